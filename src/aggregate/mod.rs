@@ -1,0 +1,66 @@
+//! Robust aggregation of the raw samples of one (sensor, point) pair into one AOA.
+//!
+//! Each angle is aggregated on its own (azimuth and elevation are the two coordinates of the
+//! bearing; within a field of view of ±65° neither wraps).
+//!
+//! 1. Samples that are not finite or fall outside the sensor's field of view are dropped.
+//! 2. A robust centre and scale are taken: the median `m` and `s = 1.4826 · MAD` (the normal
+//!    σ for Gaussian data). If more than half the samples are identical (quantised logs) the
+//!    MAD is 0 and `s = 1.2533 · mean |x − m|` is used instead.
+//! 3. Samples further than `outlier_cutoff · s` from `m` in either angle are gross outliers and
+//!    are dropped (default 5 s: a Gaussian sample is dropped with probability 6·10⁻⁷).
+//! 4. The estimate is either
+//!    * [`Aggregator::Median`] — the thesis's median filter over the kept samples. Its variance
+//!      for Gaussian noise is π/2 ≈ 1.57 times that of the mean (1.55 for 100 samples), or
+//!    * [`Aggregator::Huber`] — the Huber M-estimate with `k = 1.345 s`, found by iteratively
+//!      reweighted means from the median: weights `min(1, k s / |x − μ|)`. It is 95 % as
+//!      efficient as the mean for Gaussian noise and still bounded against outliers.
+//!
+//! The standard error of each estimate is reported: `1.2533 s / √n` for the median and the
+//! sandwich form `s · √(mean ψ²) / (mean ψ′) / √n` for Huber.
+
+mod pair;
+mod robust;
+
+pub use pair::{PairAggregate, aggregate_pair};
+pub use robust::{huber_location, mad_scale, median};
+
+use serde::{Deserialize, Serialize};
+
+/// How the samples of a pair become one measurement.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Aggregator {
+    /// The thesis's median filter.
+    Median,
+    /// Huber M-estimate (robust and ~95 % efficient). The default.
+    #[default]
+    Huber,
+}
+
+impl Aggregator {
+    /// The word used on the command line and in files.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Median => "median",
+            Self::Huber => "huber",
+        }
+    }
+}
+
+/// Aggregation settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AggregateSettings {
+    /// Which estimator.
+    pub aggregator: Aggregator,
+    /// Samples beyond this many robust σ from the median are dropped as gross outliers.
+    pub outlier_cutoff: f64,
+    /// Huber tuning constant in robust σ.
+    pub huber_k: f64,
+}
+
+impl Default for AggregateSettings {
+    fn default() -> Self {
+        Self { aggregator: Aggregator::Huber, outlier_cutoff: 5.0, huber_k: 1.345 }
+    }
+}

@@ -1,0 +1,240 @@
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use clap::CommandFactory;
+
+use crate::aggregate::Aggregator;
+use crate::io::{
+    IoError, SitePaths, Warning, import_site, load_project, project_to_string, save_project, solved_csv, solved_json,
+    write_atomic,
+};
+use crate::model::{FixedParams, Project};
+use crate::sim::{McConfig, example_project, format_table, generate_example_project, run_monte_carlo};
+use crate::solve::{Method, SiteCalibration, SiteData};
+
+use super::table::calibration_table;
+use super::{AggregatorArg, CalibrateArgs, Cli, Command, ExportArgs, FormatArg, ImportArgs, MethodArg, SiteArgs, SimulateCommand};
+
+const OK: u8 = 0;
+const UNTRUSTWORTHY: u8 = 1;
+const BAD_INPUT: u8 = 2;
+
+/// Runs a parsed command line; returns the exit code.
+pub fn run(cli: Cli) -> u8 {
+    let result = match cli.command {
+        Some(Command::Calibrate(args)) => calibrate(&args),
+        Some(Command::Import(args)) => import(&args),
+        Some(Command::Export(args)) => export(&args),
+        Some(Command::Simulate(args)) => simulate(args.what),
+        None => {
+            if let Some(path) = cli.project {
+                eprintln!(
+                    "boresight: the desktop app is not built yet; to solve {} run: boresight calibrate {}",
+                    path.display(),
+                    path.display()
+                );
+                return BAD_INPUT;
+            }
+            let _ = Cli::command().print_help();
+            println!();
+            Ok(OK)
+        }
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("boresight: {e}");
+            BAD_INPUT
+        }
+    }
+}
+
+fn print_warnings(warnings: &[Warning]) {
+    for w in warnings {
+        eprintln!("{w}");
+    }
+}
+
+fn fixed_arg(fix: Option<&str>) -> Result<FixedParams, IoError> {
+    FixedParams::parse(fix.unwrap_or(""))
+        .map_err(|m| IoError::parse("--fix", 1, 1, m))
+}
+
+/// Loads the site named by the arguments; the path is that of a project file, if one was given.
+fn load_site(site: &SiteArgs) -> Result<(Project, Option<PathBuf>), IoError> {
+    if site.example {
+        return Ok((example_project()?, None));
+    }
+    if let Some(path) = &site.project {
+        return Ok((load_project(path)?, Some(path.clone())));
+    }
+    match (&site.points, &site.sensors, &site.aoa) {
+        (Some(points), Some(sensors), Some(aoa)) => {
+            let paths = SitePaths {
+                points: points.clone(),
+                sensors: sensors.clone(),
+                aoa: aoa.clone(),
+                visits: site.visits.clone(),
+            };
+            let name = sensors.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+            let imported = import_site(&paths, &name)?;
+            print_warnings(&imported.warnings);
+            Ok((imported.project, None))
+        }
+        _ => Err(IoError::parse(
+            "<command line>",
+            1,
+            1,
+            "give a project file, --example, or --points, --sensors and --aoa",
+        )),
+    }
+}
+
+fn write_output(out: Option<&Path>, text: &str) -> Result<(), IoError> {
+    match out {
+        Some(path) => write_atomic(path, text.as_bytes()),
+        None => {
+            let mut stdout = std::io::stdout().lock();
+            stdout.write_all(text.as_bytes()).map_err(|e| IoError::io("<stdout>", e))
+        }
+    }
+}
+
+fn report_untrustworthy(cal: &SiteCalibration) -> u8 {
+    let mut code = OK;
+    for c in &cal.sensors {
+        let status = c.report.status();
+        if status != crate::solve::Status::Ok {
+            eprintln!("boresight: sensor {}: {status}: {}", c.sensor, c.report.termination.explain());
+            code = UNTRUSTWORTHY;
+        }
+    }
+    code
+}
+
+fn calibrate(args: &CalibrateArgs) -> Result<u8, IoError> {
+    let (mut project, path) = load_site(&args.site)?;
+    let fix = fixed_arg(args.fix.as_deref())?;
+    for s in &mut project.sensors {
+        s.fixed = s.fixed.union(fix);
+    }
+    if let Some(m) = args.method {
+        project.settings.method = match m {
+            MethodArg::Flexible => Method::Flexible,
+            MethodArg::SinglePoint => Method::SinglePoint,
+            MethodArg::MultiPointMedian => Method::MultiPointMedian,
+        };
+    }
+    if let Some(a) = args.aggregator {
+        project.settings.aggregation.aggregator = match a {
+            AggregatorArg::Median => Aggregator::Median,
+            AggregatorArg::Huber => Aggregator::Huber,
+        };
+    }
+    let data = SiteData::aggregate(&project);
+    let cal = SiteCalibration::from_data(&project, &data);
+    // Everything that can fail on input has been read: now write.
+    if let Some(out) = &args.out {
+        write_atomic(out, solved_csv(&project, &cal).as_bytes())?;
+    }
+    if args.save {
+        if let Some(path) = &path {
+            cal.store_in(&mut project);
+            save_project(path, &project)?;
+        }
+    }
+    if args.json {
+        write_output(None, &(solved_json(&project, &cal, Some(&data)) + "\n"))?;
+    } else {
+        write_output(None, &calibration_table(&project, &cal))?;
+    }
+    Ok(report_untrustworthy(&cal))
+}
+
+fn import(args: &ImportArgs) -> Result<u8, IoError> {
+    let paths = SitePaths {
+        points: args.points.clone(),
+        sensors: args.sensors.clone(),
+        aoa: args.aoa.clone(),
+        visits: args.visits.clone(),
+    };
+    let fix = fixed_arg(args.fix.as_deref())?;
+    let name = args
+        .name
+        .clone()
+        .unwrap_or_else(|| args.out.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default());
+    let mut imported = import_site(&paths, &name)?;
+    print_warnings(&imported.warnings);
+    for s in &mut imported.project.sensors {
+        s.fixed = s.fixed.union(fix);
+    }
+    save_project(&args.out, &imported.project)?;
+    let p = &imported.project;
+    eprintln!(
+        "boresight: wrote {}: {} sensors, {} points, {} samples in {} (sensor, point) pairs",
+        args.out.display(),
+        p.sensors.len(),
+        p.points.len(),
+        p.sample_count(),
+        p.samples.len()
+    );
+    Ok(OK)
+}
+
+fn export(args: &ExportArgs) -> Result<u8, IoError> {
+    let project = match &args.project {
+        Some(path) if !args.example => load_project(path)?,
+        _ => example_project()?,
+    };
+    let data = SiteData::aggregate(&project);
+    let cal = SiteCalibration::from_data(&project, &data);
+    let text = match args.format {
+        FormatArg::Csv => solved_csv(&project, &cal),
+        FormatArg::Json => solved_json(&project, &cal, Some(&data)) + "\n",
+    };
+    write_output(args.out.as_deref(), &text)?;
+    Ok(report_untrustworthy(&cal))
+}
+
+fn simulate(what: SimulateCommand) -> Result<u8, IoError> {
+    match what {
+        SimulateCommand::MonteCarlo { runs, seed, points, noise, outliers, json } => {
+            if runs == 0 || !(0.0..1.0).contains(&outliers) || noise.iter().any(|n| !(n.is_finite() && *n > 0.0)) {
+                return Err(IoError::parse(
+                    "<command line>",
+                    1,
+                    1,
+                    "--runs must be > 0, --outliers in [0, 1), --noise positive",
+                ));
+            }
+            let config = McConfig { runs, seed, point_counts: points, noise_rad: noise, outlier_fraction: outliers, ..McConfig::default() };
+            let rows = run_monte_carlo(&config);
+            if json {
+                let v: Vec<serde_json::Value> = rows
+                    .iter()
+                    .map(|r| {
+                        serde_json::json!({
+                            "points": r.points, "noise_rad": r.noise_rad,
+                            "thesis_position_mm": r.thesis_position_m.map(|v| v * 1000.0),
+                            "thesis_orientation_deg": r.thesis_orientation_rad.map(f64::to_degrees),
+                            "crlb_position_mm": r.crlb_position_m * 1000.0,
+                            "crlb_orientation_deg": r.crlb_orientation_rad.to_degrees(),
+                            "median": {"position_mm": r.median.position_p95_m * 1000.0, "orientation_deg": r.median.orientation_p95_rad.to_degrees(), "failures": r.median.failures},
+                            "huber": {"position_mm": r.huber.position_p95_m * 1000.0, "orientation_deg": r.huber.orientation_p95_rad.to_degrees(), "failures": r.huber.failures},
+                        })
+                    })
+                    .collect();
+                let text = serde_json::to_string_pretty(&serde_json::json!({"runs": runs, "seed": seed, "rows": v})).unwrap_or_default();
+                write_output(None, &(text + "\n"))?;
+            } else {
+                write_output(None, &format_table(&config, &rows))?;
+            }
+            Ok(OK)
+        }
+        SimulateCommand::Example { seed, out } => {
+            let project = generate_example_project(seed);
+            write_output(out.as_deref(), &project_to_string(&project)?)?;
+            Ok(OK)
+        }
+    }
+}

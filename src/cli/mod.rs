@@ -1,0 +1,220 @@
+//! The `boresight` command line. Exit codes (CONVENTIONS): 0 done; 1 the work ran but a result
+//! is not trustworthy (reason on stderr); 2 bad input or usage (file:line:column on stderr), and
+//! then nothing on disk has changed.
+
+mod commands;
+mod table;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+/// Calibrate the poses of angle-of-arrival sensors from a tag at surveyed points.
+#[derive(Debug, Parser)]
+#[command(name = "boresight", version, about, long_about = None, after_help = AFTER_HELP)]
+pub struct Cli {
+    /// A project file to open (the desktop app is not built yet: see `calibrate`).
+    pub project: Option<PathBuf>,
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+const AFTER_HELP: &str = "Examples:
+  boresight calibrate --example
+  boresight calibrate --points points.csv --sensors sensors.csv --aoa aoa.csv --out solved.csv
+  boresight calibrate --points p.csv --sensors s.csv --aoa a.csv --visits v.csv --fix \"x y z\" --json
+  boresight import --points p.csv --sensors s.csv --aoa a.csv --out site.ron
+  boresight export site.ron --format json --out sensors.json
+  boresight simulate monte-carlo --runs 1000
+
+Exit codes: 0 done, 1 a pose is not trustworthy, 2 bad input (nothing written).";
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Solve every sensor's pose and print the result (or write it with --out / --json).
+    Calibrate(CalibrateArgs),
+    /// Read CSV files into a project file.
+    Import(ImportArgs),
+    /// Write the sensor configuration (solved poses) of a project as CSV or JSON.
+    Export(ExportArgs),
+    /// Simulations: the Monte Carlo accuracy study, or regenerate the example project.
+    Simulate(SimulateArgs),
+}
+
+/// Where a site comes from: a project file, the embedded example, or CSV files.
+#[derive(Debug, Args)]
+pub struct SiteArgs {
+    /// A project file (.ron).
+    pub project: Option<PathBuf>,
+    /// Use the embedded example project (the thesis's four-sensor experiment).
+    #[arg(long, conflicts_with_all = ["project", "points"])]
+    pub example: bool,
+    /// Surveyed points (points.csv).
+    #[arg(long, requires_all = ["sensors", "aoa"], conflicts_with = "project")]
+    pub points: Option<PathBuf>,
+    /// Rough sensor poses (sensors.csv).
+    #[arg(long, requires = "points")]
+    pub sensors: Option<PathBuf>,
+    /// Raw AOA samples (aoa.csv).
+    #[arg(long, requires = "points")]
+    pub aoa: Option<PathBuf>,
+    /// Visits (visits.csv): assigns samples to points by time when aoa.csv has no point column.
+    #[arg(long, requires = "aoa")]
+    pub visits: Option<PathBuf>,
+}
+
+/// `calibrate` options.
+#[derive(Debug, Args)]
+pub struct CalibrateArgs {
+    #[command(flatten)]
+    pub site: SiteArgs,
+    /// Calibration method (default: the project's, else flexible).
+    #[arg(long, value_enum)]
+    pub method: Option<MethodArg>,
+    /// Sample aggregator (default: the project's, else huber).
+    #[arg(long, value_enum)]
+    pub aggregator: Option<AggregatorArg>,
+    /// Parameters to hold fixed for every sensor, added to each sensor's own (e.g. "x y z").
+    #[arg(long, value_name = "PARAMS")]
+    pub fix: Option<String>,
+    /// Write the solved poses as CSV (CONVENTIONS "Solved poses").
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+    /// Print the full reports as JSON on stdout instead of the table.
+    #[arg(long)]
+    pub json: bool,
+    /// Store the solved poses in the project file (project input only).
+    #[arg(long, requires = "project")]
+    pub save: bool,
+}
+
+/// `import` options.
+#[derive(Debug, Args)]
+pub struct ImportArgs {
+    /// Surveyed points (points.csv).
+    #[arg(long)]
+    pub points: PathBuf,
+    /// Rough sensor poses (sensors.csv).
+    #[arg(long)]
+    pub sensors: PathBuf,
+    /// Raw AOA samples (aoa.csv).
+    #[arg(long)]
+    pub aoa: PathBuf,
+    /// Visits (visits.csv), when aoa.csv has no point column.
+    #[arg(long)]
+    pub visits: Option<PathBuf>,
+    /// Parameters to hold fixed for every sensor (e.g. "x y z").
+    #[arg(long, value_name = "PARAMS")]
+    pub fix: Option<String>,
+    /// Project name (default: the output file's stem).
+    #[arg(long)]
+    pub name: Option<String>,
+    /// The project file to write.
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+}
+
+/// `export` options.
+#[derive(Debug, Args)]
+pub struct ExportArgs {
+    /// The project file.
+    #[arg(required_unless_present = "example")]
+    pub project: Option<PathBuf>,
+    /// Use the embedded example project.
+    #[arg(long, conflicts_with = "project")]
+    pub example: bool,
+    /// Output format.
+    #[arg(long, value_enum, default_value = "csv")]
+    pub format: FormatArg,
+    /// Output file (default: stdout).
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+}
+
+/// `simulate` subcommands.
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    /// Which simulation.
+    #[command(subcommand)]
+    pub what: SimulateCommand,
+}
+
+/// The simulations.
+#[derive(Debug, Subcommand)]
+pub enum SimulateCommand {
+    /// Monte Carlo of the thesis scenario: 95 % errors vs thesis Tables 5.1/5.2 and the CRLB.
+    MonteCarlo {
+        /// Runs per cell.
+        #[arg(long, default_value_t = 1000)]
+        runs: usize,
+        /// Seed.
+        #[arg(long, default_value_t = 2010)]
+        seed: u64,
+        /// Point counts (comma-separated).
+        #[arg(long, value_delimiter = ',', default_value = "15,7,4,3")]
+        points: Vec<usize>,
+        /// Noise levels in radians (comma-separated).
+        #[arg(long, value_delimiter = ',', default_value = "0.01,0.02")]
+        noise: Vec<f64>,
+        /// Share of gross outliers among the samples (0–1).
+        #[arg(long, default_value_t = 0.0)]
+        outliers: f64,
+        /// Print JSON instead of the table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Generate the example project (the thesis's external experiment).
+    Example {
+        /// Seed (the shipped example uses the default).
+        #[arg(long, default_value_t = crate::sim::EXAMPLE_SEED)]
+        seed: u64,
+        /// Output file (default: stdout).
+        #[arg(long, value_name = "FILE")]
+        out: Option<PathBuf>,
+    },
+}
+
+/// `--method`.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum MethodArg {
+    /// The flexible calibration (thesis ch. 5.2).
+    Flexible,
+    /// Ubisense single point.
+    SinglePoint,
+    /// Ubisense multi-point median.
+    MultiPointMedian,
+}
+
+/// `--aggregator`.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum AggregatorArg {
+    /// Median filter (the thesis).
+    Median,
+    /// Huber M-estimate.
+    Huber,
+}
+
+/// `--format`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FormatArg {
+    /// CONVENTIONS solved-pose CSV.
+    Csv,
+    /// CONVENTIONS solved-pose JSON.
+    Json,
+}
+
+/// Parses the arguments and runs; the exit code follows CONVENTIONS.
+pub fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    ExitCode::from(commands::run(cli))
+}

@@ -1,0 +1,63 @@
+//! The human-readable table of `boresight calibrate`.
+
+use crate::model::Project;
+use crate::solve::{SiteCalibration, Status};
+
+/// One line per sensor: status, pose, 1-σ and RMS; then the reasons for untrustworthy ones.
+pub fn calibration_table(project: &Project, cal: &SiteCalibration) -> String {
+    let mut out = format!(
+        "{} — method {}, aggregator {}\n",
+        project.name,
+        project.settings.method.name(),
+        project.settings.aggregation.aggregator.name()
+    );
+    out.push_str(&format!(
+        "{:<10} {:<15} {:>4} {:>4} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>6} {:>6} {:>6} {:>6} {:>6} {:>6} {:>7}\n",
+        "sensor", "status", "pts", "iter", "x m", "y m", "z m", "yaw°", "pitch°", "roll°", "σx mm", "σy mm", "σz mm",
+        "σyaw°", "σpit°", "σrol°", "rms°"
+    ));
+    for (sensor, c) in project.sensors.iter().zip(&cal.sensors) {
+        let r = &c.report;
+        let p = r.pose;
+        let s = r.sigma();
+        out.push_str(&format!(
+            "{:<10} {:<15} {:>4} {:>4} {:>8.3} {:>8.3} {:>8.3} {:>8.2} {:>8.2} {:>8.2} {:>6.1} {:>6.1} {:>6.1} {:>6.3} {:>6.3} {:>6.3} {:>7.3}\n",
+            sensor.id,
+            r.status().name(),
+            r.used_points.len(),
+            r.iterations,
+            p.position_m.x,
+            p.position_m.y,
+            p.position_m.z,
+            p.yaw_rad.to_degrees(),
+            p.pitch_rad.to_degrees(),
+            p.roll_rad.to_degrees(),
+            s[0] * 1000.0,
+            s[1] * 1000.0,
+            s[2] * 1000.0,
+            s[3].to_degrees(),
+            s[4].to_degrees(),
+            s[5].to_degrees(),
+            r.rms_rad.to_degrees(),
+        ));
+    }
+    for c in &cal.sensors {
+        let r = &c.report;
+        if r.status() != Status::Ok {
+            out.push_str(&format!("{}: {} — {}\n", c.sensor, r.status(), r.termination.explain()));
+        }
+        if !r.rejected_points.is_empty() {
+            let list: Vec<String> = r.rejected_points.iter().map(|p| format!("{} ({})", p.point, p.reason.name())).collect();
+            out.push_str(&format!("{}: points left out: {}\n", c.sensor, list.join(", ")));
+        }
+        if let Some(ratio) = r.residual_to_sample_noise() {
+            if ratio > 3.0 {
+                out.push_str(&format!(
+                    "{}: residuals are {ratio:.1}x the sample noise: errors are systematic (multipath, survey, mounting), not random\n",
+                    c.sensor
+                ));
+            }
+        }
+    }
+    out
+}

@@ -1,0 +1,17 @@
+//! Files: the CSV interchange formats of CONVENTIONS.md, the RON project file, and the solved
+//! pose outputs. Every parse error names the file, line and column; nothing is written unless
+//! everything was read, and every write is atomic (a temporary file renamed over the target).
+
+mod atomic;
+mod csv;
+mod error;
+mod import;
+mod output;
+mod project_file;
+
+pub use atomic::write_atomic;
+pub use csv::{CsvField, CsvRecord, CsvTable, parse_csv};
+pub use error::{IoError, Located, Warning};
+pub use import::{Imported, SitePaths, Visit, import_site, read_aoa, read_points, read_sensors, read_visits};
+pub use output::{solved_csv, solved_json, solved_json_value};
+pub use project_file::{FORMAT_VERSION, load_project, parse_project, project_to_string, save_project};

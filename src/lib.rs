@@ -1,0 +1,25 @@
+//! # Boresight
+//!
+//! Calibrates the poses (x, y, z, yaw, pitch, roll) of angle-of-arrival sensors of an indoor
+//! real-time location system from the angles they measure of a tag placed at surveyed points,
+//! after T. Koskinen, *UWB in 3D indoor positioning and base station calibration* (MSc thesis,
+//! University of Vaasa, 2010), ch. 5.2.
+//!
+//! This crate is the UI-free core; the desktop app (feature `gui`) is a thin layer over it.
+//!
+//! * [`geometry`] — frames, poses, AOA ↔ bearing ↔ image plane (CONVENTIONS.md);
+//! * [`model`] — the project: sensors, points, samples, settings;
+//! * [`aggregate`] — robust per-(sensor, point) aggregation of raw samples;
+//! * [`solve`] — the flexible calibration (Gauss-Newton), the Ubisense baselines, reports;
+//! * [`io`] — CSV interchange files, the RON project file, solved-pose outputs;
+//! * [`sim`] — seeded simulation: the example project, Monte Carlo and the Cramér-Rao bound;
+//! * [`cli`] — the `boresight` command line.
+
+pub mod aggregate;
+pub mod cli;
+pub mod geometry;
+pub mod io;
+mod linalg;
+pub mod model;
+pub mod sim;
+pub mod solve;

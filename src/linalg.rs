@@ -1,0 +1,182 @@
+#![allow(clippy::needless_range_loop)] // index loops mirror the matrix formulas
+//! Small dense symmetric eigen-decomposition (cyclic Jacobi) for the ≤ 6×6 normal matrices of
+//! the pose solver. Jacobi is accurate to a few ulps relative to the largest eigenvalue, needs no
+//! allocation and for n ≤ 6 converges in a handful of sweeps, so it is both the pseudo-inverse
+//! (the SVD of `J` is `J = U S Vᵀ` with `JᵀJ = V S² Vᵀ`) and the source of singular values and
+//! covariances.
+
+/// Largest matrix handled.
+pub const MAX_N: usize = 6;
+
+/// A symmetric matrix stored densely; only the leading `n × n` block is used.
+pub type Sym = [[f64; MAX_N]; MAX_N];
+
+/// Eigenvalues (unsorted) and eigenvectors (columns of `vectors`) of the leading `n × n` block.
+#[derive(Debug, Clone, Copy)]
+pub struct SymEigen {
+    /// Size of the problem.
+    pub n: usize,
+    /// Eigenvalues, `values[i]` for column `i` of `vectors`.
+    pub values: [f64; MAX_N],
+    /// Orthonormal eigenvectors as columns.
+    pub vectors: Sym,
+}
+
+/// Cyclic Jacobi eigen-decomposition of the symmetric leading block `a[..n][..n]`.
+pub fn sym_eigen(a: &Sym, n: usize) -> SymEigen {
+    let n = n.min(MAX_N);
+    let mut m = *a;
+    let mut v = [[0.0; MAX_N]; MAX_N];
+    for (i, row) in v.iter_mut().enumerate().take(n) {
+        row[i] = 1.0;
+    }
+    for _sweep in 0..60 {
+        let mut off = 0.0;
+        let mut diag = 0.0;
+        for i in 0..n {
+            diag += m[i][i] * m[i][i];
+            for j in (i + 1)..n {
+                off += m[i][j] * m[i][j];
+            }
+        }
+        if off <= 1e-32 * diag || off == 0.0 {
+            break;
+        }
+        for p in 0..n {
+            for q in (p + 1)..n {
+                let apq = m[p][q];
+                if apq == 0.0 {
+                    continue;
+                }
+                let theta = (m[q][q] - m[p][p]) / (2.0 * apq);
+                let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
+                let c = 1.0 / (t * t + 1.0).sqrt();
+                let s = t * c;
+                for row in m.iter_mut().take(n) {
+                    let (kp, kq) = (row[p], row[q]);
+                    row[p] = c * kp - s * kq;
+                    row[q] = s * kp + c * kq;
+                }
+                for k in 0..n {
+                    let (pk, qk) = (m[p][k], m[q][k]);
+                    m[p][k] = c * pk - s * qk;
+                    m[q][k] = s * pk + c * qk;
+                }
+                m[p][q] = 0.0;
+                m[q][p] = 0.0;
+                for row in v.iter_mut().take(n) {
+                    let (kp, kq) = (row[p], row[q]);
+                    row[p] = c * kp - s * kq;
+                    row[q] = s * kp + c * kq;
+                }
+            }
+        }
+    }
+    let mut values = [0.0; MAX_N];
+    for (i, value) in values.iter_mut().enumerate().take(n) {
+        *value = m[i][i];
+    }
+    SymEigen { n, values, vectors: v }
+}
+
+impl SymEigen {
+    /// The largest eigenvalue.
+    pub fn max_value(&self) -> f64 {
+        self.values[..self.n].iter().copied().fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// The smallest eigenvalue.
+    pub fn min_value(&self) -> f64 {
+        self.values[..self.n].iter().copied().fold(f64::INFINITY, f64::min)
+    }
+
+    /// Applies the pseudo-inverse `Σ_{λᵢ > cutoff} vᵢ vᵢᵀ / λᵢ` to `b`; returns the result and
+    /// the number of eigenvalues kept (the numerical rank).
+    pub fn pinv_apply(&self, b: &[f64; MAX_N], cutoff: f64) -> ([f64; MAX_N], usize) {
+        let mut x = [0.0; MAX_N];
+        let mut rank = 0;
+        for i in 0..self.n {
+            let lambda = self.values[i];
+            if lambda <= cutoff {
+                continue;
+            }
+            rank += 1;
+            let dot: f64 = (0..self.n).map(|k| self.vectors[k][i] * b[k]).sum();
+            let scale = dot / lambda;
+            for (k, xk) in x.iter_mut().enumerate().take(self.n) {
+                *xk += scale * self.vectors[k][i];
+            }
+        }
+        (x, rank)
+    }
+
+    /// The pseudo-inverse matrix with eigenvalues at or below `cutoff` dropped.
+    pub fn pinv(&self, cutoff: f64) -> Sym {
+        let mut out = [[0.0; MAX_N]; MAX_N];
+        for i in 0..self.n {
+            let lambda = self.values[i];
+            if lambda <= cutoff {
+                continue;
+            }
+            for r in 0..self.n {
+                for c in 0..self.n {
+                    out[r][c] += self.vectors[r][i] * self.vectors[c][i] / lambda;
+                }
+            }
+        }
+        out
+    }
+
+    /// Eigenvalues sorted from largest to smallest.
+    pub fn sorted_values_desc(&self) -> Vec<f64> {
+        let mut v = self.values[..self.n].to_vec();
+        v.sort_by(|a, b| b.total_cmp(a));
+        v
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn matches_nalgebra_on_a_random_spd_matrix() {
+        let b = nalgebra::SMatrix::<f64, 9, 6>::from_fn(|r, c| {
+            ((r * 7 + c * 13) as f64 * 0.37).sin() + if r == c { 2.0 } else { 0.0 }
+        });
+        let n = b.transpose() * b;
+        let mut a = [[0.0; MAX_N]; MAX_N];
+        for r in 0..6 {
+            for c in 0..6 {
+                a[r][c] = n[(r, c)];
+            }
+        }
+        let ours = sym_eigen(&a, 6);
+        let mut theirs: Vec<f64> = n.symmetric_eigen().eigenvalues.iter().copied().collect();
+        theirs.sort_by(|a, b| b.total_cmp(a));
+        for (x, y) in ours.sorted_values_desc().iter().zip(&theirs) {
+            assert!((x - y).abs() < 1e-12 * theirs[0], "{x} vs {y}");
+        }
+        // V Λ Vᵀ reconstructs the matrix, and the pseudo-inverse is the inverse.
+        let inv = ours.pinv(0.0);
+        for r in 0..6 {
+            for c in 0..6 {
+                let rec: f64 = (0..6).map(|i| ours.vectors[r][i] * ours.values[i] * ours.vectors[c][i]).sum();
+                assert!((rec - a[r][c]).abs() < 1e-11 * theirs[0]);
+                let id: f64 = (0..6).map(|k| inv[r][k] * a[k][c]).sum();
+                assert!((id - if r == c { 1.0 } else { 0.0 }).abs() < 1e-9);
+            }
+        }
+    }
+
+    #[test]
+    fn pinv_drops_null_space() {
+        let mut a = [[0.0; MAX_N]; MAX_N];
+        a[0][0] = 4.0;
+        a[1][1] = 0.0;
+        let e = sym_eigen(&a, 2);
+        let (x, rank) = e.pinv_apply(&[8.0, 5.0, 0.0, 0.0, 0.0, 0.0], 1e-12);
+        assert_eq!(rank, 1);
+        assert!((x[0] - 2.0).abs() < 1e-15 && x[1] == 0.0);
+    }
+}

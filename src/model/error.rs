@@ -1,0 +1,47 @@
+use thiserror::Error;
+
+/// An inconsistency inside a project (found when a project is loaded, imported or edited).
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ModelError {
+    /// Two sensors share an id.
+    #[error("sensor id '{0}' is used twice")]
+    DuplicateSensor(String),
+    /// Two points share an id.
+    #[error("point id '{0}' is used twice")]
+    DuplicatePoint(String),
+    /// An id is empty.
+    #[error("an empty {0} id")]
+    EmptyId(&'static str),
+    /// Samples name a sensor the project does not have.
+    #[error("samples refer to unknown sensor '{0}'")]
+    UnknownSensor(String),
+    /// Samples name a point the project does not have.
+    #[error("samples refer to unknown point '{0}'")]
+    UnknownPoint(String),
+    /// A number that must be finite is not.
+    #[error("{what} is not a finite number")]
+    NonFinite {
+        /// Which value.
+        what: String,
+    },
+    /// A number outside its allowed range.
+    #[error("{what} = {value} is outside {range}")]
+    OutOfRange {
+        /// Which value.
+        what: String,
+        /// The value as given.
+        value: f64,
+        /// The allowed range, for the message.
+        range: &'static str,
+    },
+    /// A sample series whose columns differ in length.
+    #[error("samples of sensor '{sensor}' at point '{point}': {detail}")]
+    BadSeries {
+        /// Sensor id.
+        sensor: String,
+        /// Point id.
+        point: String,
+        /// What is wrong.
+        detail: String,
+    },
+}

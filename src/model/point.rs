@@ -1,0 +1,45 @@
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+/// What a surveyed point is for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Role {
+    /// Used to solve the sensor poses.
+    #[default]
+    Calibration,
+    /// Used only to evaluate positioning accuracy.
+    Test,
+}
+
+impl Role {
+    /// The CSV word.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Calibration => "calibration",
+            Self::Test => "test",
+        }
+    }
+
+    /// Parses the CSV word (case-insensitive).
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name.to_ascii_lowercase().as_str() {
+            "calibration" => Some(Self::Calibration),
+            "test" => Some(Self::Test),
+            _ => None,
+        }
+    }
+}
+
+/// A surveyed point where the tag was placed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SurveyPoint {
+    /// Unique id, e.g. `P01`.
+    pub id: String,
+    /// Surveyed position in the world frame.
+    pub point_in_world: Vector3<f64>,
+    /// The survey's standard deviation, if known.
+    pub sigma_m: Option<f64>,
+    /// Calibration or test.
+    pub role: Role,
+}

@@ -1,0 +1,127 @@
+use std::collections::HashSet;
+
+use crate::solve::SolverSettings;
+
+use super::{ModelError, SampleSeries, Sensor, SurveyPoint};
+
+/// A calibration site: everything Boresight needs to solve and report it.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Project {
+    /// A short name shown in titles and reports.
+    pub name: String,
+    /// The base stations, in file order.
+    pub sensors: Vec<Sensor>,
+    /// The surveyed points, in file order.
+    pub points: Vec<SurveyPoint>,
+    /// Raw samples grouped by (sensor, point), in file order.
+    pub samples: Vec<SampleSeries>,
+    /// How to aggregate and solve.
+    pub settings: SolverSettings,
+}
+
+impl Project {
+    /// The index of a sensor by id.
+    pub fn sensor_index(&self, id: &str) -> Option<usize> {
+        self.sensors.iter().position(|s| s.id == id)
+    }
+
+    /// The index of a point by id.
+    pub fn point_index(&self, id: &str) -> Option<usize> {
+        self.points.iter().position(|p| p.id == id)
+    }
+
+    /// Total number of raw samples.
+    pub fn sample_count(&self) -> usize {
+        self.samples.iter().map(SampleSeries::len).sum()
+    }
+
+    /// Checks ids, references, finiteness and ranges; the first problem is returned.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        let mut sensor_ids = HashSet::new();
+        for s in &self.sensors {
+            if s.id.trim().is_empty() {
+                return Err(ModelError::EmptyId("sensor"));
+            }
+            if !sensor_ids.insert(s.id.as_str()) {
+                return Err(ModelError::DuplicateSensor(s.id.clone()));
+            }
+            let what = |name: &str| format!("sensor '{}' {name}", s.id);
+            if !s.rough_pose.is_finite() {
+                return Err(ModelError::NonFinite { what: what("rough pose") });
+            }
+            let pitch_deg = s.rough_pose.pitch_rad.to_degrees();
+            if pitch_deg.abs() > 90.0 {
+                return Err(ModelError::OutOfRange { what: what("pitch (deg)"), value: pitch_deg, range: "[-90, 90]" });
+            }
+            let fov = [s.fov.azimuth_rad.to_degrees(), s.fov.elevation_rad.to_degrees()];
+            for (value, name, max) in [(fov[0], "azimuth field of view (deg)", 90.0), (fov[1], "elevation field of view (deg)", 90.0)] {
+                if !value.is_finite() {
+                    return Err(ModelError::NonFinite { what: what(name) });
+                }
+                if value <= 0.0 || value > max {
+                    return Err(ModelError::OutOfRange { what: what(name), value, range: "(0, 90]" });
+                }
+            }
+            if let Some(c) = s.cable_offset_m {
+                if !c.is_finite() {
+                    return Err(ModelError::NonFinite { what: what("cable offset") });
+                }
+            }
+        }
+        let mut point_ids = HashSet::new();
+        for p in &self.points {
+            if p.id.trim().is_empty() {
+                return Err(ModelError::EmptyId("point"));
+            }
+            if !point_ids.insert(p.id.as_str()) {
+                return Err(ModelError::DuplicatePoint(p.id.clone()));
+            }
+            if !p.point_in_world.iter().all(|v| v.is_finite()) {
+                return Err(ModelError::NonFinite { what: format!("point '{}' position", p.id) });
+            }
+            if let Some(sigma) = p.sigma_m {
+                if !(sigma.is_finite() && sigma >= 0.0) {
+                    return Err(ModelError::OutOfRange {
+                        what: format!("point '{}' sigma (m)", p.id),
+                        value: sigma,
+                        range: "[0, inf)",
+                    });
+                }
+            }
+        }
+        for series in &self.samples {
+            if !sensor_ids.contains(series.sensor.as_str()) {
+                return Err(ModelError::UnknownSensor(series.sensor.clone()));
+            }
+            if !point_ids.contains(series.point.as_str()) {
+                return Err(ModelError::UnknownPoint(series.point.clone()));
+            }
+            let bad = |detail: String| ModelError::BadSeries {
+                sensor: series.sensor.clone(),
+                point: series.point.clone(),
+                detail,
+            };
+            if series.elevation_rad.len() != series.azimuth_rad.len() {
+                return Err(bad("azimuth and elevation lists differ in length".into()));
+            }
+            if !series.time_s.is_empty() && series.time_s.len() != series.azimuth_rad.len() {
+                return Err(bad("time list must be empty or as long as the samples".into()));
+            }
+            let all = series.azimuth_rad.iter().chain(&series.elevation_rad).chain(&series.time_s);
+            if let Some(i) = all.clone().position(|v| !v.is_finite()) {
+                return Err(bad(format!("value #{} is not finite", i + 1)));
+            }
+            for (i, (az, el)) in series.azimuth_rad.iter().zip(&series.elevation_rad).enumerate() {
+                if az.abs() > std::f64::consts::PI + 1e-12 || el.abs() > std::f64::consts::FRAC_PI_2 + 1e-12 {
+                    return Err(bad(format!(
+                        "sample #{} ({:.3}°, {:.3}°) is outside azimuth [-180, 180] / elevation [-90, 90]",
+                        i + 1,
+                        az.to_degrees(),
+                        el.to_degrees()
+                    )));
+                }
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,496 @@
+#![allow(clippy::needless_range_loop)] // index loops mirror the matrix formulas
+//! The flexible calibration: Gauss-Newton on image-plane residuals (see [`crate::solve`]).
+
+use nalgebra::{Matrix3, Vector3};
+
+use crate::geometry::{Pose, exp_so3};
+use crate::linalg::{MAX_N, Sym, SymEigen, sym_eigen};
+use crate::model::FixedParams;
+
+use super::{
+    Degeneracy, Method, Observation, PointResidual, RejectReason, RejectedPoint, RotationParams, SolveReport,
+    SolverSettings, Termination, point_terms,
+};
+
+/// Relative eigenvalue cutoff of the scaled normal matrix: singular values below 10⁻⁶ of the
+/// largest are treated as zero.
+const RANK_CUTOFF: f64 = 1e-12;
+/// Step halvings tried before giving up on a direction.
+const MAX_HALVINGS: usize = 30;
+
+/// The free Jacobian columns (indices into `x, y, z, r₁, r₂, r₃`).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Columns {
+    pub idx: [usize; MAX_N],
+    pub k: usize,
+    pub mode: RotationParams,
+}
+
+impl Columns {
+    pub(crate) fn new(fixed: FixedParams) -> Self {
+        let mode = if fixed.all_angles_free() { RotationParams::Incremental } else { RotationParams::Euler };
+        let mut idx = [0; MAX_N];
+        let mut k = 0;
+        for p in fixed.free() {
+            idx[k] = p.index();
+            k += 1;
+        }
+        Self { idx, k, mode }
+    }
+
+    fn cols(&self) -> &[usize] {
+        &self.idx[..self.k]
+    }
+}
+
+/// The normal equations at one pose.
+struct Normal {
+    n: Sym,
+    g: [f64; MAX_N],
+    cost: f64,
+}
+
+fn body_rates(pose: &Pose, mode: RotationParams) -> Option<Matrix3<f64>> {
+    match mode {
+        RotationParams::Incremental => None,
+        RotationParams::Euler => Some(pose.body_rates_from_angle_rates()),
+    }
+}
+
+/// Accumulates `JᵀJ`, `Jᵀe` and the cost without forming `J`. `Err(i)`: observation `i` is behind.
+fn normal_equations(pose: &Pose, obs: &[Observation], cols: &Columns) -> Result<Normal, usize> {
+    let r = pose.world_from_sensor_rotation();
+    let e = body_rates(pose, cols.mode);
+    let mut n = [[0.0; MAX_N]; MAX_N];
+    let mut g = [0.0; MAX_N];
+    let mut cost = 0.0;
+    let c = cols.cols();
+    for (i, o) in obs.iter().enumerate() {
+        let t = point_terms(&r, &pose.position_m, e.as_ref(), &o.point_in_world, &o.measured_image).map_err(|_| i)?;
+        for row in 0..2 {
+            let jr = &t.jacobian[row];
+            let res = t.residual[row];
+            cost += res * res;
+            for a in 0..c.len() {
+                let ja = jr[c[a]];
+                g[a] += ja * res;
+                for b in a..c.len() {
+                    n[a][b] += ja * jr[c[b]];
+                }
+            }
+        }
+    }
+    for a in 0..c.len() {
+        for b in 0..a {
+            n[a][b] = n[b][a];
+        }
+    }
+    Ok(Normal { n, g, cost })
+}
+
+/// The image-plane cost, or `None` if a point is behind the sensor.
+fn cost_at(pose: &Pose, obs: &[Observation]) -> Option<f64> {
+    let r = pose.world_from_sensor_rotation();
+    let mut cost = 0.0;
+    for o in obs {
+        let s = r.tr_mul(&(o.point_in_world - pose.position_m));
+        if s.x.is_nan() || s.x <= 0.0 {
+            return None;
+        }
+        let du = s.y / s.x - o.measured_image.u;
+        let dv = s.z / s.x - o.measured_image.v;
+        cost += du * du + dv * dv;
+    }
+    cost.is_finite().then_some(cost)
+}
+
+/// `p + δp`, and `R · Exp(δω)` or the Euler angles plus their steps.
+fn apply_step(pose: &Pose, step: &[f64; MAX_N], cols: &Columns, alpha: f64) -> Pose {
+    let mut full = [0.0; 6];
+    for (a, &col) in cols.cols().iter().enumerate() {
+        full[col] = alpha * step[a];
+    }
+    let position = pose.position_m + Vector3::new(full[0], full[1], full[2]);
+    match cols.mode {
+        RotationParams::Incremental => {
+            let rotation = pose.world_from_sensor_rotation() * exp_so3(&Vector3::new(full[3], full[4], full[5]));
+            Pose::from_rotation(position, &rotation)
+        }
+        RotationParams::Euler => {
+            Pose::new(position, pose.yaw_rad + full[3], pose.pitch_rad + full[4], pose.roll_rad + full[5]).wrapped()
+        }
+    }
+}
+
+/// Column scaling `D = diag(1/√Nᵢᵢ)`, the scaled matrix and its eigen-decomposition.
+fn scaled_eigen(normal: &Sym, k: usize) -> ([f64; MAX_N], SymEigen) {
+    let mut d = [1.0; MAX_N];
+    for a in 0..k {
+        if normal[a][a] > 0.0 {
+            d[a] = 1.0 / normal[a][a].sqrt();
+        }
+    }
+    let mut s = [[0.0; MAX_N]; MAX_N];
+    for a in 0..k {
+        for b in 0..k {
+            s[a][b] = normal[a][b] * d[a] * d[b];
+        }
+    }
+    (d, sym_eigen(&s, k))
+}
+
+/// The SVD pseudo-inverse Gauss-Newton step `−D (J D)⁺ e`, and the numerical rank.
+fn gn_step(normal: &Normal, k: usize) -> ([f64; MAX_N], usize) {
+    let (d, eig) = scaled_eigen(&normal.n, k);
+    let mut gs = [0.0; MAX_N];
+    for a in 0..k {
+        gs[a] = -normal.g[a] * d[a];
+    }
+    let cutoff = RANK_CUTOFF * eig.max_value().max(0.0);
+    let (mut x, rank) = eig.pinv_apply(&gs, cutoff);
+    for a in 0..k {
+        x[a] *= d[a];
+    }
+    (x, rank)
+}
+
+fn step_is_small(step: &[f64; MAX_N], cols: &Columns, alpha: f64, settings: &SolverSettings) -> bool {
+    let (mut pos, mut rot) = (0.0, 0.0);
+    for (a, &col) in cols.cols().iter().enumerate() {
+        let v = alpha * step[a];
+        if col < 3 {
+            pos += v * v;
+        } else {
+            rot += v * v;
+        }
+    }
+    pos.sqrt() <= settings.step_tolerance_m && rot.sqrt() <= settings.step_tolerance_rad
+}
+
+/// The least number of points for the free parameters: three while any position coordinate is
+/// free (the thesis's minimum), otherwise enough for `2n ≥ k`.
+pub(crate) fn min_points(fixed: FixedParams) -> usize {
+    if fixed.position_free() { 3 } else { fixed.free_count().div_ceil(2).max(1) }
+}
+
+/// True if every point lies within 10⁻³ (relative) of one line.
+pub(crate) fn points_collinear(obs: &[Observation]) -> bool {
+    if obs.len() < 2 {
+        return true;
+    }
+    let mean = obs.iter().map(|o| o.point_in_world).sum::<Vector3<f64>>() / obs.len() as f64;
+    let mut c = [[0.0; MAX_N]; MAX_N];
+    for o in obs {
+        let d = o.point_in_world - mean;
+        for a in 0..3 {
+            for b in 0..3 {
+                c[a][b] += d[a] * d[b];
+            }
+        }
+    }
+    let v = sym_eigen(&c, 3).sorted_values_desc();
+    v[0] <= 0.0 || v[1].max(0.0).sqrt() < 1e-3 * v[0].sqrt()
+}
+
+/// Residuals of `obs` at `pose`; points behind the sensor are skipped.
+pub(crate) fn residuals_at(pose: &Pose, obs: &[Observation], used: bool) -> Vec<PointResidual> {
+    let r = pose.world_from_sensor_rotation();
+    obs.iter()
+        .filter_map(|o| {
+            let t = point_terms(&r, &pose.position_m, None, &o.point_in_world, &o.measured_image).ok()?;
+            Some(PointResidual {
+                point: o.point.clone(),
+                used,
+                measured: o.measured,
+                predicted: t.predicted.to_aoa(),
+                measured_image: o.measured_image,
+                predicted_image: t.predicted,
+            })
+        })
+        .collect()
+}
+
+/// RMS of the azimuth and elevation residuals of the used points.
+pub(crate) fn rms_rad(residuals: &[PointResidual]) -> f64 {
+    let used: Vec<&PointResidual> = residuals.iter().filter(|r| r.used).collect();
+    if used.is_empty() {
+        return 0.0;
+    }
+    let ss: f64 = used.iter().map(|r| r.azimuth_rad().powi(2) + r.elevation_rad().powi(2)).sum();
+    (ss / (2.0 * used.len() as f64)).sqrt()
+}
+
+/// The prior image-plane σ from the observations' standard errors, if any is known.
+pub(crate) fn prior_sigma_image(obs: &[Observation]) -> Option<f64> {
+    if obs.is_empty() {
+        return None;
+    }
+    let total: f64 = obs.iter().map(|o| o.image_variance().iter().sum::<f64>()).sum();
+    let var = total / (2.0 * obs.len() as f64);
+    (var > 0.0 && var.is_finite()).then(|| var.sqrt())
+}
+
+/// Conditioning and covariance at the final pose.
+pub(crate) struct Analysis {
+    pub singular_values: Vec<f64>,
+    pub condition_number: f64,
+    pub rank: usize,
+    /// `(JᵀJ)⁺` mapped to `x, y, z, yaw, pitch, roll`.
+    pub unit_covariance: [[f64; 6]; 6],
+    pub cost: f64,
+}
+
+pub(crate) fn analyse(pose: &Pose, obs: &[Observation], cols: &Columns) -> Option<Analysis> {
+    let normal = normal_equations(pose, obs, cols).ok()?;
+    let k = cols.k;
+    let raw = sym_eigen(&normal.n, k);
+    let singular_values: Vec<f64> = raw.sorted_values_desc().iter().map(|l| l.max(0.0).sqrt()).collect();
+    let (d, eig) = scaled_eigen(&normal.n, k);
+    let lmax = eig.max_value().max(0.0);
+    let cutoff = RANK_CUTOFF * lmax;
+    let rank = eig.values[..k].iter().filter(|&&l| l > cutoff).count();
+    let lmin = eig.min_value();
+    let condition_number = if rank == k && lmin > 0.0 { (lmax / lmin).sqrt() } else { f64::INFINITY };
+    let pinv = eig.pinv(cutoff);
+    // Covariance in solve columns: D (D N D)⁺ D.
+    let mut cs = [[0.0; MAX_N]; MAX_N];
+    for a in 0..k {
+        for b in 0..k {
+            cs[a][b] = d[a] * pinv[a][b] * d[b];
+        }
+    }
+    // Map to x y z yaw pitch roll: identity for positions and Euler columns, E⁻¹ for δω.
+    let mut t = [[0.0; MAX_N]; 6];
+    let e_inv = match cols.mode {
+        RotationParams::Incremental => pose.body_rates_from_angle_rates().try_inverse(),
+        RotationParams::Euler => Some(Matrix3::identity()),
+    };
+    let mut angles_unobservable = false;
+    for (a, &col) in cols.cols().iter().enumerate() {
+        if col < 3 || cols.mode == RotationParams::Euler {
+            t[col][a] = 1.0;
+        } else if let Some(ei) = e_inv {
+            for j in 0..3 {
+                t[3 + j][a] = ei[(j, col - 3)];
+            }
+        } else {
+            angles_unobservable = true;
+        }
+    }
+    let mut cov = [[0.0; 6]; 6];
+    for r in 0..6 {
+        for c in 0..6 {
+            let mut acc = 0.0;
+            for a in 0..k {
+                if t[r][a] == 0.0 {
+                    continue;
+                }
+                for b in 0..k {
+                    acc += t[r][a] * cs[a][b] * t[c][b];
+                }
+            }
+            cov[r][c] = acc;
+        }
+    }
+    if angles_unobservable {
+        // Gimbal lock (pitch ±90°): the rotation is determined but yaw and roll separately are not.
+        for (i, row) in cov.iter_mut().enumerate().skip(3) {
+            row[i] = f64::INFINITY;
+        }
+    }
+    Some(Analysis { singular_values, condition_number, rank, unit_covariance: cov, cost: normal.cost })
+}
+
+/// Plain Gauss-Newton from `initial` over all `obs` (which must be in front of the sensor).
+pub(crate) fn gauss_newton(
+    initial: &Pose,
+    fixed: FixedParams,
+    obs: &[Observation],
+    settings: &SolverSettings,
+    method: Method,
+) -> SolveReport {
+    let cols = Columns::new(fixed);
+    let mut pose = *initial;
+    let mut history = Vec::with_capacity(settings.max_iterations + 1);
+    let mut termination = Termination::MaxIterations;
+    let mut iterations = 0;
+    for _ in 0..settings.max_iterations {
+        let normal = match normal_equations(&pose, obs, &cols) {
+            Ok(n) => n,
+            Err(i) => {
+                termination = Termination::Diverged { detail: format!("point {} went behind the sensor", obs[i].point) };
+                break;
+            }
+        };
+        if history.is_empty() {
+            history.push(normal.cost);
+        }
+        let (step, _rank) = gn_step(&normal, cols.k);
+        if step_is_small(&step, &cols, 1.0, settings) {
+            termination = Termination::Converged;
+            break;
+        }
+        let mut alpha = 1.0;
+        let mut accepted = None;
+        for _ in 0..MAX_HALVINGS {
+            let trial = apply_step(&pose, &step, &cols, alpha);
+            if let Some(c) = cost_at(&trial, obs) {
+                if c <= normal.cost {
+                    accepted = Some((trial, c));
+                    break;
+                }
+            }
+            alpha *= 0.5;
+        }
+        let Some((trial, c)) = accepted else {
+            // No descent along the Gauss-Newton direction: at a minimum up to round-off if
+            // the cost is already flat, otherwise a failure.
+            termination = if normal.cost <= 1e-24 || step_is_small(&step, &cols, 1e-3, settings) {
+                Termination::Converged
+            } else {
+                Termination::Diverged { detail: "no step along the Gauss-Newton direction lowers the cost".into() }
+            };
+            break;
+        };
+        if !trial.is_finite() {
+            termination = Termination::Diverged { detail: "the pose became non-finite".into() };
+            break;
+        }
+        pose = trial;
+        history.push(c);
+        iterations += 1;
+        if step_is_small(&step, &cols, alpha, settings) {
+            termination = Termination::Converged;
+            break;
+        }
+    }
+    finish(initial, pose, fixed, obs, settings, method, termination, iterations, history)
+}
+
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn finish(
+    initial: &Pose,
+    pose: Pose,
+    fixed: FixedParams,
+    obs: &[Observation],
+    settings: &SolverSettings,
+    method: Method,
+    mut termination: Termination,
+    iterations: usize,
+    cost_history: Vec<f64>,
+) -> SolveReport {
+    let cols = Columns::new(fixed);
+    let dof = (2 * obs.len()).saturating_sub(cols.k);
+    let residuals = residuals_at(&pose, obs, true);
+    let prior = prior_sigma_image(obs);
+    let mut report = SolveReport {
+        method,
+        termination: Termination::Converged,
+        pose,
+        initial_pose: *initial,
+        fixed,
+        rotation_params: cols.mode,
+        iterations,
+        cost_history,
+        rms_rad: rms_rad(&residuals),
+        residuals,
+        singular_values: Vec::new(),
+        condition_number: f64::INFINITY,
+        rank: 0,
+        dof,
+        sigma_image_residual: None,
+        sigma_image_prior: prior,
+        covariance: [[0.0; 6]; 6],
+        used_points: obs.iter().map(|o| o.point.clone()).collect(),
+        rejected_points: Vec::new(),
+    };
+    if let Some(a) = analyse(&pose, obs, &cols) {
+        let residual_sigma = (dof > 0).then(|| (a.cost / dof as f64).sqrt());
+        let sigma = residual_sigma.or(prior).unwrap_or(0.0);
+        let var = sigma * sigma;
+        for (r, row) in a.unit_covariance.iter().enumerate() {
+            for (c, v) in row.iter().enumerate() {
+                report.covariance[r][c] = if v.is_infinite() { f64::INFINITY } else { v * var };
+            }
+        }
+        report.sigma_image_residual = residual_sigma;
+        report.singular_values = a.singular_values;
+        report.condition_number = a.condition_number;
+        report.rank = a.rank;
+        if termination == Termination::Converged {
+            if a.rank < cols.k {
+                termination =
+                    Termination::DegenerateGeometry(Degeneracy::RankDeficient { rank: a.rank, free: cols.k });
+            } else if a.condition_number > settings.max_condition {
+                termination = Termination::DegenerateGeometry(Degeneracy::IllConditioned {
+                    condition_number: a.condition_number,
+                    limit: settings.max_condition,
+                });
+            }
+        }
+    }
+    report.termination = termination;
+    report
+}
+
+/// The preconditions every pose solve checks: enough points in front of the sensor and, while the
+/// position is free, points that are not collinear. Returns the points in front, the rejected
+/// ones, and the termination that stops the solve if the checks fail.
+pub(crate) fn usable_points(
+    start: &Pose,
+    fixed: FixedParams,
+    obs: &[Observation],
+) -> (Vec<Observation>, Vec<RejectedPoint>, Option<Termination>) {
+    let r = start.world_from_sensor_rotation();
+    let (front, behind): (Vec<&Observation>, Vec<&Observation>) =
+        obs.iter().partition(|o| r.tr_mul(&(o.point_in_world - start.position_m)).x > 0.0);
+    let front: Vec<Observation> = front.into_iter().cloned().collect();
+    let rejected: Vec<RejectedPoint> = behind
+        .iter()
+        .map(|o| RejectedPoint { point: o.point.clone(), reason: RejectReason::BehindSensor })
+        .collect();
+    let needed = min_points(fixed);
+    let stop = if front.len() < needed || 2 * front.len() < fixed.free_count() {
+        Some(if behind.is_empty() {
+            Termination::TooFewPoints { needed, have: front.len() }
+        } else {
+            Termination::PointBehindSensor { points: behind.iter().map(|o| o.point.clone()).collect() }
+        })
+    } else if fixed.position_free() && points_collinear(&front) {
+        Some(Termination::DegenerateGeometry(Degeneracy::CollinearPoints))
+    } else {
+        None
+    };
+    (front, rejected, stop)
+}
+
+/// The thesis's flexible calibration of one sensor from its observations.
+///
+/// Points behind the sensor at the rough pose are left out (and re-admitted once if they are in
+/// front of the solved pose); the rest are solved by [`gauss_newton`]. The report says whether
+/// the pose can be trusted; this never panics and never returns NaN for a usable pose.
+pub fn solve_flexible(rough: &Pose, fixed: FixedParams, obs: &[Observation], settings: &SolverSettings) -> SolveReport {
+    let method = Method::Flexible;
+    let (front, rejected, stop) = usable_points(rough, fixed, obs);
+    if let Some(termination) = stop {
+        let mut report = SolveReport::not_started(method, termination, *rough, fixed, rejected);
+        report.residuals = residuals_at(rough, &front, true);
+        report.rms_rad = rms_rad(&report.residuals);
+        return report;
+    }
+    let mut report = gauss_newton(rough, fixed, &front, settings, method);
+    if !rejected.is_empty() && report.termination == Termination::Converged {
+        // Points that were behind the rough pose but are in front of the solved one rejoin.
+        let (front_again, rejected_again, stop_again) = usable_points(&report.pose, fixed, obs);
+        if stop_again.is_none() && front_again.len() > front.len() {
+            let mut again = gauss_newton(&report.pose, fixed, &front_again, settings, method);
+            // The cost history is that of the final point set (the first pass had fewer points).
+            again.initial_pose = *rough;
+            again.iterations += report.iterations;
+            again.rejected_points = rejected_again;
+            return again;
+        }
+    }
+    report.rejected_points = rejected;
+    report
+}

@@ -1,0 +1,67 @@
+//! Sensor pose estimation from AOA measurements of surveyed points (thesis ch. 5.2).
+//!
+//! # The measurement model
+//! Each calibration point `qᵢ` with aggregated AOA `(αᵢ, βᵢ)` gives a measured image point
+//! `mᵢ = (tan αᵢ, tan βᵢ / cos αᵢ)` (eq. 5.29–5.30, f = 1). A pose `(p, R)` predicts
+//! `sᵢ = Rᵀ (qᵢ − p)` and `ûᵢ = (s_y / s_x, s_z / s_x)`. The flexible calibration minimises the
+//! image-plane cost `Σ ‖ûᵢ − mᵢ‖²` over the free pose parameters (eq. 5.19).
+//!
+//! # Jacobian (Lowe's incremental rotations, eq. 5.20–5.23)
+//! The pose is perturbed on the right: `p ← p + δp`, `R ← R · Exp([δω]×)` with `δω` a small
+//! rotation vector in the sensor frame. Then `∂s/∂δp = −Rᵀ` and `∂s/∂δω = [s]×`, and with
+//! `∂û/∂s = (1/s_x) [[−u, 1, 0], [−v, 0, 1]]` the rows of the Jacobian are
+//!
+//! ```text
+//! ∂u/∂δp = −(R e₁ − u R e₀)ᵀ / s_x      ∂u/∂δω = ( v,  u v, −(1 + u²))
+//! ∂v/∂δp = −(R e₂ − v R e₀)ᵀ / s_x      ∂v/∂δω = (−u, 1 + v², −u v)
+//! ```
+//!
+//! — the rotational derivatives depend only on the image point, as Lowe observed.
+//!
+//! When all three angles are free the solver steps in `δω` and composes the rotation, which is
+//! free of Euler-angle singularities and converges in the same 5–8 steps as the thesis. When a
+//! sensor locks an angle (CONVENTIONS `fixed`, e.g. `roll`), the step is taken in the Euler
+//! angles themselves: `∂û/∂θ = ∂û/∂δω · E(θ)` with the body-rate matrix `E` of
+//! [`crate::geometry::Pose::body_rates_from_angle_rates`], and locked parameters simply have no
+//! column. Both reach the same minimum.
+//!
+//! # The Gauss-Newton step (eq. 5.24–5.26)
+//! The columns of `J` are scaled to unit norm (`J D`), and the step is the SVD pseudo-inverse
+//! solution `δ = −D (J D)⁺ e`. It is computed from the symmetric eigen-decomposition of the
+//! scaled normal matrix `D JᵀJ D = V S² Vᵀ`, whose `V` and `S` are those of the SVD of `J D`;
+//! singular values below 10⁻⁶ of the largest are dropped (the step is then the minimum-norm one
+//! and the geometry is reported as degenerate). A step that would raise the cost or move a point
+//! behind the sensor is halved (up to 30 times); the iteration stops when the step is below
+//! `step_tolerance_m` / `step_tolerance_rad`.
+//!
+//! # Uncertainty
+//! With `n` used points and `k` free parameters, `dof = 2n − k`. The image-plane noise is
+//! estimated from the residuals, `σ̂² = cost / dof` (or, when `dof = 0`, from the aggregated
+//! samples' standard errors, the *prior*), and the covariance of the free parameters is
+//! `σ̂² (JᵀJ)⁻¹`, mapped to `x, y, z, yaw, pitch, roll` through `E⁻¹` when the solve used
+//! incremental rotations. The ratio of the residual σ̂ to the prior says whether the residuals are
+//! explained by the sample noise (≈ 1) or by something systematic such as multipath (≫ 1).
+//!
+//! The condition number is that of the column-scaled Jacobian `J D`: invariant to the units of
+//! each parameter, it is large when some combination of parameters is barely observable
+//! (nearly collinear points, points all in one plane through the sensor).
+
+mod baselines;
+mod gauss_newton;
+mod jacobian;
+mod method;
+mod observation;
+mod report;
+mod settings;
+mod site;
+mod status;
+
+pub use baselines::{solve_multi_point_median, solve_single_point};
+pub use gauss_newton::solve_flexible;
+pub use jacobian::{PointTerms, RotationParams, point_terms};
+pub use method::Method;
+pub use observation::Observation;
+pub use report::{PointResidual, RejectReason, RejectedPoint, SolveReport};
+pub use settings::SolverSettings;
+pub use site::{SensorCalibration, SensorData, SiteCalibration, SiteData, solve_sensor};
+pub use status::{Degeneracy, Status, Termination};

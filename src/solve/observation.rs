@@ -1,0 +1,59 @@
+use nalgebra::Vector3;
+
+use crate::aggregate::PairAggregate;
+use crate::geometry::{Aoa, GeometryError, ImagePoint};
+
+/// One calibration point as one sensor measured it: the input of the pose solvers.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Observation {
+    /// Point id.
+    pub point: String,
+    /// Surveyed position.
+    pub point_in_world: Vector3<f64>,
+    /// Aggregated AOA.
+    pub measured: Aoa,
+    /// `measured` on the image plane.
+    pub measured_image: ImagePoint,
+    /// Standard error of the measured angles `[azimuth, elevation]` (rad); 0 if unknown.
+    pub std_error_rad: [f64; 2],
+    /// How the samples were aggregated, when they were.
+    pub aggregate: Option<PairAggregate>,
+}
+
+impl Observation {
+    /// An observation from an exact (or already aggregated) AOA.
+    pub fn new(point: impl Into<String>, point_in_world: Vector3<f64>, measured: Aoa) -> Result<Self, GeometryError> {
+        Ok(Self {
+            point: point.into(),
+            point_in_world,
+            measured,
+            measured_image: measured.to_image()?,
+            std_error_rad: [0.0; 2],
+            aggregate: None,
+        })
+    }
+
+    /// An observation from a pair aggregate.
+    pub fn from_aggregate(
+        point: impl Into<String>,
+        point_in_world: Vector3<f64>,
+        aggregate: PairAggregate,
+    ) -> Result<Self, GeometryError> {
+        let mut obs = Self::new(point, point_in_world, aggregate.aoa)?;
+        obs.std_error_rad = aggregate.std_error_rad;
+        obs.aggregate = Some(aggregate);
+        Ok(obs)
+    }
+
+    /// The variance of the measured image point `[u, v]` implied by the angle standard errors
+    /// (first-order propagation through eq. 5.29–5.30).
+    pub fn image_variance(&self) -> [f64; 2] {
+        let (a, e) = (self.measured.azimuth_rad, self.measured.elevation_rad);
+        let (ca, ce) = (a.cos(), e.cos());
+        let [sa_err, se_err] = self.std_error_rad;
+        let du_da = 1.0 / (ca * ca);
+        let dv_da = e.tan() * a.sin() / (ca * ca);
+        let dv_de = 1.0 / (ce * ce * ca);
+        [(du_da * sa_err).powi(2), (dv_da * sa_err).powi(2) + (dv_de * se_err).powi(2)]
+    }
+}

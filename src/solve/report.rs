@@ -1,0 +1,167 @@
+use serde::Serialize;
+
+use crate::geometry::{Aoa, ImagePoint, Pose};
+use crate::model::FixedParams;
+
+use super::{Method, RotationParams, Status, Termination};
+
+/// Why a point was left out of a sensor's solve (the rest are still solved).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RejectReason {
+    /// Behind the sensor at the pose the solve started from.
+    BehindSensor,
+    /// Every sample was outside the field of view.
+    OutsideFov,
+    /// No sample survived aggregation (non-finite or outside the field of view).
+    NoUsableSamples,
+}
+
+impl RejectReason {
+    /// The word used in reports.
+    pub const fn name(&self) -> &'static str {
+        match self {
+            Self::BehindSensor => "behind_sensor",
+            Self::OutsideFov => "outside_fov",
+            Self::NoUsableSamples => "no_usable_samples",
+        }
+    }
+}
+
+/// A point left out, and why.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RejectedPoint {
+    /// Point id.
+    pub point: String,
+    /// Why.
+    pub reason: RejectReason,
+}
+
+/// One point's fit at the final pose.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointResidual {
+    /// Point id.
+    pub point: String,
+    /// False for points only evaluated, not used to estimate (single-point baseline).
+    pub used: bool,
+    /// The measured (aggregated) AOA.
+    pub measured: Aoa,
+    /// The AOA the pose predicts.
+    pub predicted: Aoa,
+    /// `measured` on the image plane.
+    pub measured_image: ImagePoint,
+    /// The prediction on the image plane.
+    pub predicted_image: ImagePoint,
+}
+
+impl PointResidual {
+    /// Predicted − measured azimuth (rad).
+    pub fn azimuth_rad(&self) -> f64 {
+        crate::geometry::wrap_angle_rad(self.predicted.azimuth_rad - self.measured.azimuth_rad)
+    }
+
+    /// Predicted − measured elevation (rad).
+    pub fn elevation_rad(&self) -> f64 {
+        self.predicted.elevation_rad - self.measured.elevation_rad
+    }
+
+    /// Image-plane residual `[du, dv]`.
+    pub fn image(&self) -> [f64; 2] {
+        [self.predicted_image.u - self.measured_image.u, self.predicted_image.v - self.measured_image.v]
+    }
+}
+
+/// Everything a solve found out: the pose, whether to trust it, and why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SolveReport {
+    /// The method used.
+    pub method: Method,
+    /// Why the iteration ended.
+    pub termination: Termination,
+    /// The solved pose (the starting pose when nothing could be solved).
+    pub pose: Pose,
+    /// The pose the solve started from.
+    pub initial_pose: Pose,
+    /// Parameters held fixed.
+    pub fixed: FixedParams,
+    /// How rotation steps were parametrised.
+    pub rotation_params: RotationParams,
+    /// Accepted Gauss-Newton steps.
+    pub iterations: usize,
+    /// Image-plane cost `Σ‖e‖²` at the start and after each accepted step.
+    pub cost_history: Vec<f64>,
+    /// Residuals at the final pose, one per point (used points first).
+    pub residuals: Vec<PointResidual>,
+    /// RMS of the used points' azimuth and elevation residuals (rad).
+    pub rms_rad: f64,
+    /// Singular values of the Jacobian of the free parameters, largest first.
+    pub singular_values: Vec<f64>,
+    /// Condition number of the column-scaled Jacobian (∞ when rank-deficient).
+    pub condition_number: f64,
+    /// Numerical rank of the Jacobian.
+    pub rank: usize,
+    /// Residual degrees of freedom, `2n − k` (or `n − 1` per angle for the median baseline).
+    pub dof: usize,
+    /// Image-plane noise σ estimated from the residuals (needs `dof > 0`).
+    pub sigma_image_residual: Option<f64>,
+    /// Image-plane noise σ implied by the samples' standard errors.
+    pub sigma_image_prior: Option<f64>,
+    /// Covariance of `x, y, z, yaw, pitch, roll` (m, rad); zero rows for fixed parameters.
+    pub covariance: [[f64; 6]; 6],
+    /// Points used.
+    pub used_points: Vec<String>,
+    /// Points left out, with the reason.
+    pub rejected_points: Vec<RejectedPoint>,
+}
+
+impl SolveReport {
+    /// The verdict.
+    pub fn status(&self) -> Status {
+        self.termination.status()
+    }
+
+    /// 1-σ of `x, y, z, yaw, pitch, roll` (m, rad); 0 for fixed parameters.
+    pub fn sigma(&self) -> [f64; 6] {
+        std::array::from_fn(|i| self.covariance[i][i].max(0.0).sqrt())
+    }
+
+    /// Residual σ over prior σ: ≈ 1 when the residuals are sample noise, ≫ 1 when something
+    /// systematic (multipath, a wrong survey) dominates.
+    pub fn residual_to_sample_noise(&self) -> Option<f64> {
+        match (self.sigma_image_residual, self.sigma_image_prior) {
+            (Some(r), Some(p)) if p > 0.0 => Some(r / p),
+            _ => None,
+        }
+    }
+
+    /// A report for a solve that could not start.
+    pub(crate) fn not_started(
+        method: Method,
+        termination: Termination,
+        initial_pose: Pose,
+        fixed: FixedParams,
+        rejected_points: Vec<RejectedPoint>,
+    ) -> Self {
+        Self {
+            method,
+            termination,
+            pose: initial_pose,
+            initial_pose,
+            fixed,
+            rotation_params: if fixed.all_angles_free() { RotationParams::Incremental } else { RotationParams::Euler },
+            iterations: 0,
+            cost_history: Vec::new(),
+            residuals: Vec::new(),
+            rms_rad: 0.0,
+            singular_values: Vec::new(),
+            condition_number: f64::INFINITY,
+            rank: 0,
+            dof: 0,
+            sigma_image_residual: None,
+            sigma_image_prior: None,
+            covariance: [[0.0; 6]; 6],
+            used_points: Vec::new(),
+            rejected_points,
+        }
+    }
+}

@@ -1,0 +1,179 @@
+//! A whole project: aggregate every (sensor, point) pair once, then solve each sensor.
+//!
+//! Aggregation is the expensive part (it touches every raw sample), so [`SiteData`] keeps its
+//! result per sensor; re-solving one sensor after its rough pose or fixed set changed costs one
+//! [`solve_sensor`] call, and editing one sensor's samples needs only
+//! [`SiteData::aggregate_sensor`] for that sensor.
+
+use std::collections::HashMap;
+
+use crate::aggregate::PairAggregate;
+use crate::model::{Project, Role, SampleSeries, Sensor, SolvedPose};
+
+use super::{
+    Method, Observation, RejectReason, RejectedPoint, SolveReport, SolverSettings, solve_flexible,
+    solve_multi_point_median, solve_single_point,
+};
+
+/// One sensor's aggregated measurements.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SensorData {
+    /// Sensor id.
+    pub sensor: String,
+    /// Calibration points with a usable measurement, in project order.
+    pub observations: Vec<Observation>,
+    /// Test points with a usable measurement (used only to evaluate accuracy).
+    pub test_observations: Vec<Observation>,
+    /// Calibration points that had samples but no usable measurement.
+    pub rejected: Vec<RejectedPoint>,
+}
+
+/// Every sensor's aggregated measurements, in project sensor order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SiteData {
+    /// Per sensor, same order as `Project::sensors`.
+    pub sensors: Vec<SensorData>,
+}
+
+fn series_by_sensor(project: &Project) -> HashMap<&str, Vec<&SampleSeries>> {
+    let mut map: HashMap<&str, Vec<&SampleSeries>> = HashMap::new();
+    for s in &project.samples {
+        map.entry(s.sensor.as_str()).or_default().push(s);
+    }
+    map
+}
+
+fn sensor_data(project: &Project, sensor: &Sensor, series: &[&SampleSeries]) -> SensorData {
+    let mut by_point: HashMap<&str, Vec<&SampleSeries>> = HashMap::new();
+    for s in series {
+        by_point.entry(s.point.as_str()).or_default().push(s);
+    }
+    let mut data = SensorData {
+        sensor: sensor.id.clone(),
+        observations: Vec::new(),
+        test_observations: Vec::new(),
+        rejected: Vec::new(),
+    };
+    for point in &project.points {
+        let Some(list) = by_point.get(point.id.as_str()) else { continue };
+        let aggregate = if list.len() == 1 {
+            crate::aggregate::aggregate_pair(
+                &list[0].azimuth_rad,
+                &list[0].elevation_rad,
+                &sensor.fov,
+                &project.settings.aggregation,
+            )
+        } else {
+            let az: Vec<f64> = list.iter().flat_map(|s| s.azimuth_rad.iter().copied()).collect();
+            let el: Vec<f64> = list.iter().flat_map(|s| s.elevation_rad.iter().copied()).collect();
+            crate::aggregate::aggregate_pair(&az, &el, &sensor.fov, &project.settings.aggregation)
+        };
+        let observation = aggregate
+            .map_err(|none| {
+                if none.dropped_outside_fov == none.samples_total {
+                    RejectReason::OutsideFov
+                } else {
+                    RejectReason::NoUsableSamples
+                }
+            })
+            .and_then(|a: PairAggregate| {
+                Observation::from_aggregate(point.id.clone(), point.point_in_world, a).map_err(|_| RejectReason::OutsideFov)
+            });
+        match (observation, point.role) {
+            (Ok(o), Role::Calibration) => data.observations.push(o),
+            (Ok(o), Role::Test) => data.test_observations.push(o),
+            (Err(reason), Role::Calibration) => data.rejected.push(RejectedPoint { point: point.id.clone(), reason }),
+            (Err(_), Role::Test) => {}
+        }
+    }
+    data
+}
+
+impl SiteData {
+    /// Aggregates every pair of the project with its settings.
+    pub fn aggregate(project: &Project) -> Self {
+        let map = series_by_sensor(project);
+        let sensors = project
+            .sensors
+            .iter()
+            .map(|s| sensor_data(project, s, map.get(s.id.as_str()).map(Vec::as_slice).unwrap_or(&[])))
+            .collect();
+        Self { sensors }
+    }
+
+    /// Aggregates one sensor's pairs (after its samples or field of view changed).
+    pub fn aggregate_sensor(project: &Project, sensor_index: usize) -> Option<SensorData> {
+        let sensor = project.sensors.get(sensor_index)?;
+        let series: Vec<&SampleSeries> = project.samples.iter().filter(|s| s.sensor == sensor.id).collect();
+        Some(sensor_data(project, sensor, &series))
+    }
+}
+
+/// Solves one sensor with the method of `settings`, from its rough pose.
+pub fn solve_sensor(sensor: &Sensor, data: &SensorData, settings: &SolverSettings) -> SolveReport {
+    let solve = match settings.method {
+        Method::Flexible => solve_flexible,
+        Method::SinglePoint => solve_single_point,
+        Method::MultiPointMedian => solve_multi_point_median,
+    };
+    let mut report = solve(&sensor.rough_pose, sensor.fixed, &data.observations, settings);
+    report.rejected_points.extend(data.rejected.iter().cloned());
+    report
+}
+
+/// One sensor's result.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SensorCalibration {
+    /// Sensor id.
+    pub sensor: String,
+    /// The full report.
+    pub report: SolveReport,
+}
+
+/// The result for a whole project.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SiteCalibration {
+    /// Per sensor, in project order.
+    pub sensors: Vec<SensorCalibration>,
+}
+
+impl SiteCalibration {
+    /// Aggregates and solves every sensor of the project.
+    pub fn run(project: &Project) -> Self {
+        Self::from_data(project, &SiteData::aggregate(project))
+    }
+
+    /// Solves every sensor from already aggregated data.
+    pub fn from_data(project: &Project, data: &SiteData) -> Self {
+        let sensors = project
+            .sensors
+            .iter()
+            .zip(&data.sensors)
+            .map(|(sensor, d)| SensorCalibration {
+                sensor: sensor.id.clone(),
+                report: solve_sensor(sensor, d, &project.settings),
+            })
+            .collect();
+        Self { sensors }
+    }
+
+    /// True if every sensor's status is `ok`.
+    pub fn all_ok(&self) -> bool {
+        self.sensors.iter().all(|s| s.report.status() == super::Status::Ok)
+    }
+
+    /// Stores each sensor's solution in the project.
+    pub fn store_in(&self, project: &mut Project) {
+        for (sensor, cal) in project.sensors.iter_mut().zip(&self.sensors) {
+            let r = &cal.report;
+            sensor.solved = Some(SolvedPose {
+                pose: r.pose,
+                status: r.status(),
+                method: r.method,
+                sigma: r.sigma(),
+                rms_rad: r.rms_rad,
+                iterations: r.iterations,
+            });
+        }
+    }
+}

@@ -1,0 +1,128 @@
+use std::fmt;
+
+use serde::{Deserialize, Serialize};
+
+/// The verdict on a solved pose (CONVENTIONS "Solved poses"): anything but `Ok` must not be used.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    /// Converged, well-conditioned.
+    Ok,
+    /// The iteration stopped without converging.
+    NotConverged,
+    /// The geometry does not determine the pose (collinear points, near-singular Jacobian).
+    IllConditioned,
+    /// Not enough usable points for the free parameters.
+    TooFewPoints,
+}
+
+impl Status {
+    /// The CONVENTIONS word.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Ok => "ok",
+            Self::NotConverged => "not_converged",
+            Self::IllConditioned => "ill_conditioned",
+            Self::TooFewPoints => "too_few_points",
+        }
+    }
+
+    /// Parses the CONVENTIONS word.
+    pub fn from_name(name: &str) -> Option<Self> {
+        [Self::Ok, Self::NotConverged, Self::IllConditioned, Self::TooFewPoints].into_iter().find(|s| s.name() == name)
+    }
+}
+
+impl fmt::Display for Status {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Why the geometry cannot determine the pose.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case", tag = "degeneracy")]
+pub enum Degeneracy {
+    /// All used points lie on one line (the sensor can turn about it unseen).
+    CollinearPoints,
+    /// Some parameter combination has no effect on the residuals.
+    RankDeficient {
+        /// Numerical rank of the Jacobian.
+        rank: usize,
+        /// Number of free parameters.
+        free: usize,
+    },
+    /// The column-scaled Jacobian's condition number exceeds the limit.
+    IllConditioned {
+        /// The condition number.
+        condition_number: f64,
+        /// The limit (`SolverSettings::max_condition`).
+        limit: f64,
+    },
+}
+
+/// Why the iteration ended.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum Termination {
+    /// The step fell below the tolerance.
+    Converged,
+    /// `max_iterations` steps were taken without converging.
+    MaxIterations,
+    /// No step reduced the cost, or the pose became non-finite.
+    Diverged {
+        /// What happened.
+        detail: String,
+    },
+    /// Too few usable points.
+    TooFewPoints {
+        /// Points needed for the free parameters.
+        needed: usize,
+        /// Usable points.
+        have: usize,
+    },
+    /// The points do not determine the free parameters.
+    DegenerateGeometry(Degeneracy),
+    /// Too few points are in front of the sensor at the rough pose.
+    PointBehindSensor {
+        /// The points behind the sensor.
+        points: Vec<String>,
+    },
+}
+
+impl Termination {
+    /// The status word this termination implies.
+    pub fn status(&self) -> Status {
+        match self {
+            Self::Converged => Status::Ok,
+            Self::MaxIterations | Self::Diverged { .. } => Status::NotConverged,
+            Self::TooFewPoints { .. } | Self::PointBehindSensor { .. } => Status::TooFewPoints,
+            Self::DegenerateGeometry(_) => Status::IllConditioned,
+        }
+    }
+
+    /// A sentence for an installer.
+    pub fn explain(&self) -> String {
+        match self {
+            Self::Converged => "converged".into(),
+            Self::MaxIterations => "did not converge within the iteration limit: check the rough pose".into(),
+            Self::Diverged { detail } => format!("diverged: {detail}; check the rough pose"),
+            Self::TooFewPoints { needed, have } => {
+                format!("too few points: {have} usable, {needed} needed for the free parameters")
+            }
+            Self::DegenerateGeometry(Degeneracy::CollinearPoints) => {
+                "the points are collinear: the sensor could turn about their line unseen; add a point off the line".into()
+            }
+            Self::DegenerateGeometry(Degeneracy::RankDeficient { rank, free }) => format!(
+                "the points determine only {rank} of the {free} free parameters; add points or fix parameters"
+            ),
+            Self::DegenerateGeometry(Degeneracy::IllConditioned { condition_number, limit }) => format!(
+                "ill-conditioned geometry (condition number {condition_number:.3e} > {limit:.0e}): spread the points over the field of view"
+            ),
+            Self::PointBehindSensor { points } => format!(
+                "points {} are behind the sensor at its rough pose, leaving too few: check the rough yaw/pitch",
+                points.join(", ")
+            ),
+        }
+    }
+}
