@@ -226,6 +226,7 @@ mod tests {
 
     #[test]
     fn body_rates_match_finite_differences() {
+        // d/dθ (R₀ᵀ R(θ)) at θ₀ is [E column]×; central differences, read off the skew part.
         let pose = Pose::from_deg([0.0; 3], 40.0, -30.0, 25.0);
         let e = pose.body_rates_from_angle_rates();
         let r0 = pose.world_from_sensor_rotation();
@@ -233,9 +234,12 @@ mod tests {
         for k in 0..3 {
             let mut a = pose.to_array();
             a[3 + k] += h;
-            let r1 = Pose::from_array(a).world_from_sensor_rotation();
-            let omega = crate::geometry::log_so3(&(r0.transpose() * r1)) / h;
-            assert!((omega - e.column(k)).norm() < 1e-6, "column {k}: {omega} vs {}", e.column(k));
+            let rp = Pose::from_array(a).world_from_sensor_rotation();
+            a[3 + k] -= 2.0 * h;
+            let rm = Pose::from_array(a).world_from_sensor_rotation();
+            let d = r0.transpose() * (rp - rm) / (2.0 * h);
+            let omega = Vector3::new(d[(2, 1)], d[(0, 2)], d[(1, 0)]);
+            assert!((omega - e.column(k)).norm() < 1e-8, "column {k}: {omega} vs {}", e.column(k));
         }
     }
 

@@ -343,7 +343,7 @@ mod tests {
         assert_eq!(p[0].role, Role::Test);
         assert_eq!(p[1].role, Role::Calibration);
         assert_eq!(w.len(), 1);
-        assert_eq!(w[0].to_string(), "f.csv:1:14: warning: unknown column 'extra' ignored");
+        assert_eq!(w[0].to_string(), "f.csv:1:18: warning: unknown column 'extra' ignored");
     }
 
     #[test]
@@ -353,7 +353,7 @@ mod tests {
         let e = points_from_table(&table("point,x,y\nP1,1,2\n")).unwrap_err();
         assert_eq!(e.to_string(), "f.csv:1:1: missing column 'z'");
         let e = points_from_table(&table("point,x,y,z,role\nP1,1,2,3,survey\n")).unwrap_err();
-        assert!(e.to_string().starts_with("f.csv:2:11: role 'survey'"));
+        assert!(e.to_string().starts_with("f.csv:2:10: role 'survey'"));
         let e = points_from_table(&table("point,x,y,z\nP1,1,inf,3\n")).unwrap_err();
         assert!(e.to_string().starts_with("f.csv:2:6: 'y'"));
     }

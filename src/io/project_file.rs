@@ -24,7 +24,7 @@ use serde::{Deserialize, Serialize};
 use crate::aggregate::{AggregateSettings, Aggregator};
 use crate::geometry::{Fov, Pose};
 use crate::model::{FixedParams, ModelError, Project, Role, SampleSeries, Sensor, SolvedPose, SurveyPoint};
-use crate::solve::{Method, SolverSettings, Status};
+use crate::solve::{Method, Residuals, SolverSettings, Status};
 
 use super::{IoError, write_atomic};
 
@@ -55,6 +55,7 @@ struct ProjectFile {
 #[serde(deny_unknown_fields, default)]
 struct SettingsFile {
     method: Method,
+    residuals: Residuals,
     aggregator: Aggregator,
     outlier_cutoff_sigma: f64,
     huber_k_sigma: f64,
@@ -74,6 +75,7 @@ impl From<&SolverSettings> for SettingsFile {
     fn from(s: &SolverSettings) -> Self {
         Self {
             method: s.method,
+            residuals: s.residuals,
             aggregator: s.aggregation.aggregator,
             outlier_cutoff_sigma: s.aggregation.outlier_cutoff,
             huber_k_sigma: s.aggregation.huber_k,
@@ -89,6 +91,7 @@ impl From<&SettingsFile> for SolverSettings {
     fn from(s: &SettingsFile) -> Self {
         Self {
             method: s.method,
+            residuals: s.residuals,
             aggregation: AggregateSettings {
                 aggregator: s.aggregator,
                 outlier_cutoff: s.outlier_cutoff_sigma,

@@ -8,8 +8,8 @@ use crate::linalg::{MAX_N, Sym, SymEigen, sym_eigen};
 use crate::model::FixedParams;
 
 use super::{
-    Degeneracy, Method, Observation, PointResidual, RejectReason, RejectedPoint, RotationParams, SolveReport,
-    SolverSettings, Termination, point_terms,
+    Degeneracy, Method, Observation, PointResidual, RejectReason, RejectedPoint, Residuals, RotationParams,
+    SolveReport, SolverSettings, Termination, point_terms,
 };
 
 /// Relative eigenvalue cutoff of the scaled normal matrix: singular values below 10⁻⁶ of the
@@ -57,8 +57,25 @@ fn body_rates(pose: &Pose, mode: RotationParams) -> Option<Matrix3<f64>> {
     }
 }
 
+/// Applies the residual weighting: identity for image-plane residuals, `∂(az, el)/∂(u, v)` for
+/// angle residuals (rows of `jacobian` and `residual` alike).
+fn weigh(o: &Observation, residuals: Residuals, residual: &mut [f64; 2], jacobian: &mut [[f64; 6]; 2]) {
+    if residuals == Residuals::ImagePlane {
+        return;
+    }
+    let b = &o.angle_from_image;
+    let r = *residual;
+    residual[0] = b[0][0] * r[0];
+    residual[1] = b[1][0] * r[0] + b[1][1] * r[1];
+    for c in 0..6 {
+        let (j0, j1) = (jacobian[0][c], jacobian[1][c]);
+        jacobian[0][c] = b[0][0] * j0;
+        jacobian[1][c] = b[1][0] * j0 + b[1][1] * j1;
+    }
+}
+
 /// Accumulates `JᵀJ`, `Jᵀe` and the cost without forming `J`. `Err(i)`: observation `i` is behind.
-fn normal_equations(pose: &Pose, obs: &[Observation], cols: &Columns) -> Result<Normal, usize> {
+fn normal_equations(pose: &Pose, obs: &[Observation], cols: &Columns, residuals: Residuals) -> Result<Normal, usize> {
     let r = pose.world_from_sensor_rotation();
     let e = body_rates(pose, cols.mode);
     let mut n = [[0.0; MAX_N]; MAX_N];
@@ -66,7 +83,9 @@ fn normal_equations(pose: &Pose, obs: &[Observation], cols: &Columns) -> Result<
     let mut cost = 0.0;
     let c = cols.cols();
     for (i, o) in obs.iter().enumerate() {
-        let t = point_terms(&r, &pose.position_m, e.as_ref(), &o.point_in_world, &o.measured_image).map_err(|_| i)?;
+        let mut t =
+            point_terms(&r, &pose.position_m, e.as_ref(), &o.point_in_world, &o.measured_image).map_err(|_| i)?;
+        weigh(o, residuals, &mut t.residual, &mut t.jacobian);
         for row in 0..2 {
             let jr = &t.jacobian[row];
             let res = t.residual[row];
@@ -88,8 +107,8 @@ fn normal_equations(pose: &Pose, obs: &[Observation], cols: &Columns) -> Result<
     Ok(Normal { n, g, cost })
 }
 
-/// The image-plane cost, or `None` if a point is behind the sensor.
-fn cost_at(pose: &Pose, obs: &[Observation]) -> Option<f64> {
+/// The cost, or `None` if a point is behind the sensor.
+fn cost_at(pose: &Pose, obs: &[Observation], residuals: Residuals) -> Option<f64> {
     let r = pose.world_from_sensor_rotation();
     let mut cost = 0.0;
     for o in obs {
@@ -99,7 +118,14 @@ fn cost_at(pose: &Pose, obs: &[Observation]) -> Option<f64> {
         }
         let du = s.y / s.x - o.measured_image.u;
         let dv = s.z / s.x - o.measured_image.v;
-        cost += du * du + dv * dv;
+        let (eu, ev) = match residuals {
+            Residuals::ImagePlane => (du, dv),
+            Residuals::Angle => {
+                let b = &o.angle_from_image;
+                (b[0][0] * du, b[1][0] * du + b[1][1] * dv)
+            }
+        };
+        cost += eu * eu + ev * ev;
     }
     cost.is_finite().then_some(cost)
 }
@@ -220,12 +246,18 @@ pub(crate) fn rms_rad(residuals: &[PointResidual]) -> f64 {
     (ss / (2.0 * used.len() as f64)).sqrt()
 }
 
-/// The prior image-plane σ from the observations' standard errors, if any is known.
-pub(crate) fn prior_sigma_image(obs: &[Observation]) -> Option<f64> {
+/// The prior noise σ (in the units of the residuals) from the observations' standard errors.
+pub(crate) fn prior_sigma(obs: &[Observation], residuals: Residuals) -> Option<f64> {
     if obs.is_empty() {
         return None;
     }
-    let total: f64 = obs.iter().map(|o| o.image_variance().iter().sum::<f64>()).sum();
+    let total: f64 = obs
+        .iter()
+        .map(|o| match residuals {
+            Residuals::ImagePlane => o.image_variance().iter().sum::<f64>(),
+            Residuals::Angle => o.std_error_rad.iter().map(|s| s * s).sum::<f64>(),
+        })
+        .sum();
     let var = total / (2.0 * obs.len() as f64);
     (var > 0.0 && var.is_finite()).then(|| var.sqrt())
 }
@@ -240,8 +272,8 @@ pub(crate) struct Analysis {
     pub cost: f64,
 }
 
-pub(crate) fn analyse(pose: &Pose, obs: &[Observation], cols: &Columns) -> Option<Analysis> {
-    let normal = normal_equations(pose, obs, cols).ok()?;
+pub(crate) fn analyse(pose: &Pose, obs: &[Observation], cols: &Columns, residuals: Residuals) -> Option<Analysis> {
+    let normal = normal_equations(pose, obs, cols, residuals).ok()?;
     let k = cols.k;
     let raw = sym_eigen(&normal.n, k);
     let singular_values: Vec<f64> = raw.sorted_values_desc().iter().map(|l| l.max(0.0).sqrt()).collect();
@@ -315,7 +347,7 @@ pub(crate) fn gauss_newton(
     let mut termination = Termination::MaxIterations;
     let mut iterations = 0;
     for _ in 0..settings.max_iterations {
-        let normal = match normal_equations(&pose, obs, &cols) {
+        let normal = match normal_equations(&pose, obs, &cols, settings.residuals) {
             Ok(n) => n,
             Err(i) => {
                 termination = Termination::Diverged { detail: format!("point {} went behind the sensor", obs[i].point) };
@@ -334,7 +366,7 @@ pub(crate) fn gauss_newton(
         let mut accepted = None;
         for _ in 0..MAX_HALVINGS {
             let trial = apply_step(&pose, &step, &cols, alpha);
-            if let Some(c) = cost_at(&trial, obs) {
+            if let Some(c) = cost_at(&trial, obs, settings.residuals) {
                 if c <= normal.cost {
                     accepted = Some((trial, c));
                     break;
@@ -382,7 +414,7 @@ pub(crate) fn finish(
     let cols = Columns::new(fixed);
     let dof = (2 * obs.len()).saturating_sub(cols.k);
     let residuals = residuals_at(&pose, obs, true);
-    let prior = prior_sigma_image(obs);
+    let prior = prior_sigma(obs, settings.residuals);
     let mut report = SolveReport {
         method,
         termination: Termination::Converged,
@@ -398,13 +430,14 @@ pub(crate) fn finish(
         condition_number: f64::INFINITY,
         rank: 0,
         dof,
-        sigma_image_residual: None,
-        sigma_image_prior: prior,
+        residual_kind: settings.residuals,
+        sigma_residual: None,
+        sigma_prior: prior,
         covariance: [[0.0; 6]; 6],
         used_points: obs.iter().map(|o| o.point.clone()).collect(),
         rejected_points: Vec::new(),
     };
-    if let Some(a) = analyse(&pose, obs, &cols) {
+    if let Some(a) = analyse(&pose, obs, &cols, settings.residuals) {
         let residual_sigma = (dof > 0).then(|| (a.cost / dof as f64).sqrt());
         let sigma = residual_sigma.or(prior).unwrap_or(0.0);
         let var = sigma * sigma;
@@ -413,7 +446,7 @@ pub(crate) fn finish(
                 report.covariance[r][c] = if v.is_infinite() { f64::INFINITY } else { v * var };
             }
         }
-        report.sigma_image_residual = residual_sigma;
+        report.sigma_residual = residual_sigma;
         report.singular_values = a.singular_values;
         report.condition_number = a.condition_number;
         report.rank = a.rank;

@@ -62,6 +62,6 @@ pub use jacobian::{PointTerms, RotationParams, point_terms};
 pub use method::Method;
 pub use observation::Observation;
 pub use report::{PointResidual, RejectReason, RejectedPoint, SolveReport};
-pub use settings::SolverSettings;
+pub use settings::{Residuals, SolverSettings};
 pub use site::{SensorCalibration, SensorData, SiteCalibration, SiteData, solve_sensor};
 pub use status::{Degeneracy, Status, Termination};

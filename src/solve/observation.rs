@@ -18,18 +18,27 @@ pub struct Observation {
     pub std_error_rad: [f64; 2],
     /// How the samples were aggregated, when they were.
     pub aggregate: Option<PairAggregate>,
+    /// `∂(az, el)/∂(u, v)` at the measured image point: turns image-plane residuals into
+    /// angle residuals (to first order).
+    pub angle_from_image: [[f64; 2]; 2],
 }
 
 impl Observation {
     /// An observation from an exact (or already aggregated) AOA.
     pub fn new(point: impl Into<String>, point_in_world: Vector3<f64>, measured: Aoa) -> Result<Self, GeometryError> {
+        let measured_image = measured.to_image()?;
+        let (u, v) = (measured_image.u, measured_image.v);
+        let w2 = 1.0 + u * u;
+        let w = w2.sqrt();
+        let d = w2 + v * v;
         Ok(Self {
             point: point.into(),
             point_in_world,
             measured,
-            measured_image: measured.to_image()?,
+            measured_image,
             std_error_rad: [0.0; 2],
             aggregate: None,
+            angle_from_image: [[1.0 / w2, 0.0], [-u * v / (w * d), w / d]],
         })
     }
 

@@ -102,10 +102,12 @@ pub struct SolveReport {
     pub rank: usize,
     /// Residual degrees of freedom, `2n − k` (or `n − 1` per angle for the median baseline).
     pub dof: usize,
-    /// Image-plane noise σ estimated from the residuals (needs `dof > 0`).
-    pub sigma_image_residual: Option<f64>,
-    /// Image-plane noise σ implied by the samples' standard errors.
-    pub sigma_image_prior: Option<f64>,
+    /// What was minimised (and the unit of the two σ below: rad, or image-plane units).
+    pub residual_kind: super::Residuals,
+    /// Measurement noise σ estimated from the residuals, `√(cost / dof)` (needs `dof > 0`).
+    pub sigma_residual: Option<f64>,
+    /// Measurement noise σ implied by the aggregated samples' standard errors.
+    pub sigma_prior: Option<f64>,
     /// Covariance of `x, y, z, yaw, pitch, roll` (m, rad); zero rows for fixed parameters.
     pub covariance: [[f64; 6]; 6],
     /// Points used.
@@ -128,7 +130,7 @@ impl SolveReport {
     /// Residual σ over prior σ: ≈ 1 when the residuals are sample noise, ≫ 1 when something
     /// systematic (multipath, a wrong survey) dominates.
     pub fn residual_to_sample_noise(&self) -> Option<f64> {
-        match (self.sigma_image_residual, self.sigma_image_prior) {
+        match (self.sigma_residual, self.sigma_prior) {
             (Some(r), Some(p)) if p > 0.0 => Some(r / p),
             _ => None,
         }
@@ -157,8 +159,9 @@ impl SolveReport {
             condition_number: f64::INFINITY,
             rank: 0,
             dof: 0,
-            sigma_image_residual: None,
-            sigma_image_prior: None,
+            residual_kind: super::Residuals::default(),
+            sigma_residual: None,
+            sigma_prior: None,
             covariance: [[0.0; 6]; 6],
             used_points: Vec::new(),
             rejected_points,

@@ -1,12 +1,28 @@
+use serde::{Deserialize, Serialize};
+
 use crate::aggregate::AggregateSettings;
 
 use super::Method;
+
+/// What the flexible calibration minimises.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Residuals {
+    /// Image-plane residuals scaled to angles by `∂(az, el)/∂(u, v)` at each measured point:
+    /// the maximum-likelihood fit for equal angle noise (the default).
+    #[default]
+    Angle,
+    /// Plain image-plane residuals, exactly the thesis's eq. 5.19.
+    ImagePlane,
+}
 
 /// Everything that controls aggregation and solving.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SolverSettings {
     /// Calibration method.
     pub method: Method,
+    /// What the flexible calibration minimises.
+    pub residuals: Residuals,
     /// How raw samples become one measurement per (sensor, point).
     pub aggregation: AggregateSettings,
     /// Gauss-Newton step limit.
@@ -23,6 +39,7 @@ impl Default for SolverSettings {
     fn default() -> Self {
         Self {
             method: Method::Flexible,
+            residuals: Residuals::Angle,
             aggregation: AggregateSettings::default(),
             max_iterations: 50,
             step_tolerance_m: 1e-7,
