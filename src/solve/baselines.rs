@@ -120,7 +120,7 @@ pub fn solve_multi_point_median(
         dof: n.saturating_sub(1),
         residual_kind: settings.residuals,
         sigma_residual: None,
-        sigma_prior: super::gauss_newton::prior_sigma(&front, settings.residuals),
+        sigma_prior: super::gauss_newton::prior_sigma(&front),
         covariance,
         used_points: good.iter().flat_map(|r| r.used_points.clone()).collect(),
         rejected_points: rejected,

@@ -246,18 +246,12 @@ pub(crate) fn rms_rad(residuals: &[PointResidual]) -> f64 {
     (ss / (2.0 * used.len() as f64)).sqrt()
 }
 
-/// The prior noise σ (in the units of the residuals) from the observations' standard errors.
-pub(crate) fn prior_sigma(obs: &[Observation], residuals: Residuals) -> Option<f64> {
+/// The prior angle noise σ (rad) from the observations' standard errors.
+pub(crate) fn prior_sigma(obs: &[Observation]) -> Option<f64> {
     if obs.is_empty() {
         return None;
     }
-    let total: f64 = obs
-        .iter()
-        .map(|o| match residuals {
-            Residuals::ImagePlane => o.image_variance().iter().sum::<f64>(),
-            Residuals::Angle => o.std_error_rad.iter().map(|s| s * s).sum::<f64>(),
-        })
-        .sum();
+    let total: f64 = obs.iter().map(|o| o.std_error_rad.iter().map(|s| s * s).sum::<f64>()).sum();
     let var = total / (2.0 * obs.len() as f64);
     (var > 0.0 && var.is_finite()).then(|| var.sqrt())
 }
@@ -267,13 +261,48 @@ pub(crate) struct Analysis {
     pub singular_values: Vec<f64>,
     pub condition_number: f64,
     pub rank: usize,
-    /// `(JᵀJ)⁺` mapped to `x, y, z, yaw, pitch, roll`.
+    /// The covariance for unit angle noise, mapped to `x, y, z, yaw, pitch, roll`.
     pub unit_covariance: [[f64; 6]; 6],
-    pub cost: f64,
+    /// `Σ ‖angle residual‖²` (rad²): `angle_cost / dof` estimates the angle noise variance.
+    pub angle_cost: f64,
+}
+
+/// `Σ (Aᵢᵀ Jᵢ)ᵀ (Aᵢᵀ Jᵢ)` over the free columns, with `Aᵢ = ∂(u, v)/∂(az, el)`: the "meat" of
+/// the sandwich covariance of unweighted image-plane least squares when the angle noise is
+/// i.i.d. (then the image noise of point `i` has covariance `σ² Aᵢ Aᵢᵀ`).
+fn image_noise_information(pose: &Pose, obs: &[Observation], cols: &Columns) -> Option<Sym> {
+    let r = pose.world_from_sensor_rotation();
+    let e = body_rates(pose, cols.mode);
+    let c = cols.cols();
+    let mut m = [[0.0; MAX_N]; MAX_N];
+    for o in obs {
+        let t = point_terms(&r, &pose.position_m, e.as_ref(), &o.point_in_world, &o.measured_image).ok()?;
+        let b = &o.angle_from_image;
+        // Aᵀ for the lower-triangular B = A⁻¹.
+        let at = [[1.0 / b[0][0], -b[1][0] / (b[0][0] * b[1][1])], [0.0, 1.0 / b[1][1]]];
+        let mut p = [[0.0; 6]; 2];
+        for row in 0..2 {
+            for col in 0..6 {
+                p[row][col] = at[row][0] * t.jacobian[0][col] + at[row][1] * t.jacobian[1][col];
+            }
+        }
+        for row in &p {
+            for a in 0..c.len() {
+                for bb in 0..c.len() {
+                    m[a][bb] += row[c[a]] * row[c[bb]];
+                }
+            }
+        }
+    }
+    Some(m)
 }
 
 pub(crate) fn analyse(pose: &Pose, obs: &[Observation], cols: &Columns, residuals: Residuals) -> Option<Analysis> {
     let normal = normal_equations(pose, obs, cols, residuals).ok()?;
+    let angle_cost = match residuals {
+        Residuals::Angle => normal.cost,
+        Residuals::ImagePlane => cost_at(pose, obs, Residuals::Angle)?,
+    };
     let k = cols.k;
     let raw = sym_eigen(&normal.n, k);
     let singular_values: Vec<f64> = raw.sorted_values_desc().iter().map(|l| l.max(0.0).sqrt()).collect();
@@ -284,13 +313,33 @@ pub(crate) fn analyse(pose: &Pose, obs: &[Observation], cols: &Columns, residual
     let lmin = eig.min_value();
     let condition_number = if rank == k && lmin > 0.0 { (lmax / lmin).sqrt() } else { f64::INFINITY };
     let pinv = eig.pinv(cutoff);
-    // Covariance in solve columns: D (D N D)⁺ D.
-    let mut cs = [[0.0; MAX_N]; MAX_N];
+    // N⁺ = D (D N D)⁺ D in solve columns. For angle residuals the unit covariance is N⁺; for
+    // plain image-plane residuals it is the sandwich N⁺ M N⁺ (the image noise is not i.i.d.).
+    let mut n_pinv = [[0.0; MAX_N]; MAX_N];
     for a in 0..k {
         for b in 0..k {
-            cs[a][b] = d[a] * pinv[a][b] * d[b];
+            n_pinv[a][b] = d[a] * pinv[a][b] * d[b];
         }
     }
+    let cs = match residuals {
+        Residuals::Angle => n_pinv,
+        Residuals::ImagePlane => {
+            let m = image_noise_information(pose, obs, cols)?;
+            let mut nm = [[0.0; MAX_N]; MAX_N];
+            for a in 0..k {
+                for b in 0..k {
+                    nm[a][b] = (0..k).map(|i| n_pinv[a][i] * m[i][b]).sum();
+                }
+            }
+            let mut out = [[0.0; MAX_N]; MAX_N];
+            for a in 0..k {
+                for b in 0..k {
+                    out[a][b] = (0..k).map(|i| nm[a][i] * n_pinv[i][b]).sum();
+                }
+            }
+            out
+        }
+    };
     // Map to x y z yaw pitch roll: identity for positions and Euler columns, E⁻¹ for δω.
     let mut t = [[0.0; MAX_N]; 6];
     let e_inv = match cols.mode {
@@ -330,7 +379,7 @@ pub(crate) fn analyse(pose: &Pose, obs: &[Observation], cols: &Columns, residual
             row[i] = f64::INFINITY;
         }
     }
-    Some(Analysis { singular_values, condition_number, rank, unit_covariance: cov, cost: normal.cost })
+    Some(Analysis { singular_values, condition_number, rank, unit_covariance: cov, angle_cost })
 }
 
 /// Plain Gauss-Newton from `initial` over all `obs` (which must be in front of the sensor).
@@ -414,7 +463,7 @@ pub(crate) fn finish(
     let cols = Columns::new(fixed);
     let dof = (2 * obs.len()).saturating_sub(cols.k);
     let residuals = residuals_at(&pose, obs, true);
-    let prior = prior_sigma(obs, settings.residuals);
+    let prior = prior_sigma(obs);
     let mut report = SolveReport {
         method,
         termination: Termination::Converged,
@@ -438,7 +487,7 @@ pub(crate) fn finish(
         rejected_points: Vec::new(),
     };
     if let Some(a) = analyse(&pose, obs, &cols, settings.residuals) {
-        let residual_sigma = (dof > 0).then(|| (a.cost / dof as f64).sqrt());
+        let residual_sigma = (dof > 0).then(|| (a.angle_cost / dof as f64).sqrt());
         let sigma = residual_sigma.or(prior).unwrap_or(0.0);
         let var = sigma * sigma;
         for (r, row) in a.unit_covariance.iter().enumerate() {

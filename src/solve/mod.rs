@@ -4,7 +4,7 @@
 //! Each calibration point `qᵢ` with aggregated AOA `(αᵢ, βᵢ)` gives a measured image point
 //! `mᵢ = (tan αᵢ, tan βᵢ / cos αᵢ)` (eq. 5.29–5.30, f = 1). A pose `(p, R)` predicts
 //! `sᵢ = Rᵀ (qᵢ − p)` and `ûᵢ = (s_y / s_x, s_z / s_x)`. The flexible calibration minimises the
-//! image-plane cost `Σ ‖ûᵢ − mᵢ‖²` over the free pose parameters (eq. 5.19).
+//! cost `Σ ‖Bᵢ (ûᵢ − mᵢ)‖²` over the free pose parameters (eq. 5.19; `Bᵢ` below).
 //!
 //! # Jacobian (Lowe's incremental rotations, eq. 5.20–5.23)
 //! The pose is perturbed on the right: `p ← p + δp`, `R ← R · Exp([δω]×)` with `δω` a small
@@ -25,6 +25,16 @@
 //! [`crate::geometry::Pose::body_rates_from_angle_rates`], and locked parameters simply have no
 //! column. Both reach the same minimum.
 //!
+//! # Residuals: angles (default) or the thesis's image plane
+//! The image-plane error of a point far off the boresight is larger for the same angle error
+//! (`du = sec²(az) daz`), so plain image-plane least squares over-weights the edges of the field
+//! of view. By default each image-plane residual and Jacobian row is multiplied by
+//! `Bᵢ = ∂(az, el)/∂(u, v)` at the measured point — a constant per point, so the iteration is
+//! unchanged — which makes the residuals angle errors to first order and the fit the
+//! maximum-likelihood one for equal angle noise. In the thesis's scenario this takes the 95 %
+//! errors from ≈ 1.12 × to ≈ 1.02–1.04 × the Cramér-Rao bound (see `boresight simulate`).
+//! [`Residuals::ImagePlane`] keeps the thesis's exact eq. 5.19.
+//!
 //! # The Gauss-Newton step (eq. 5.24–5.26)
 //! The columns of `J` are scaled to unit norm (`J D`), and the step is the SVD pseudo-inverse
 //! solution `δ = −D (J D)⁺ e`. It is computed from the symmetric eigen-decomposition of the
@@ -35,12 +45,14 @@
 //! `step_tolerance_m` / `step_tolerance_rad`.
 //!
 //! # Uncertainty
-//! With `n` used points and `k` free parameters, `dof = 2n − k`. The image-plane noise is
-//! estimated from the residuals, `σ̂² = cost / dof` (or, when `dof = 0`, from the aggregated
+//! With `n` used points and `k` free parameters, `dof = 2n − k`. The angle noise is estimated
+//! from the angle residuals, `σ̂² = Σ‖Bᵢ eᵢ‖² / dof` (or, when `dof = 0`, from the aggregated
 //! samples' standard errors, the *prior*), and the covariance of the free parameters is
-//! `σ̂² (JᵀJ)⁻¹`, mapped to `x, y, z, yaw, pitch, roll` through `E⁻¹` when the solve used
-//! incremental rotations. The ratio of the residual σ̂ to the prior says whether the residuals are
-//! explained by the sample noise (≈ 1) or by something systematic such as multipath (≫ 1).
+//! `σ̂² (JᵀJ)⁻¹` for angle residuals and the sandwich `σ̂² (JᵀJ)⁻¹ (Σ Jᵢᵀ Aᵢ Aᵢᵀ Jᵢ) (JᵀJ)⁻¹`
+//! (`Aᵢ = Bᵢ⁻¹`) for plain image-plane residuals, whose noise is not identically distributed.
+//! It is mapped to `x, y, z, yaw, pitch, roll` through `E⁻¹` when the solve used incremental
+//! rotations. The ratio of σ̂ to the prior says whether the residuals are explained by the
+//! sample noise (≈ 1) or by something systematic such as multipath or a bad survey (≫ 1).
 //!
 //! The condition number is that of the column-scaled Jacobian `J D`: invariant to the units of
 //! each parameter, it is large when some combination of parameters is barely observable

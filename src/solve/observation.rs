@@ -53,16 +53,4 @@ impl Observation {
         obs.aggregate = Some(aggregate);
         Ok(obs)
     }
-
-    /// The variance of the measured image point `[u, v]` implied by the angle standard errors
-    /// (first-order propagation through eq. 5.29–5.30).
-    pub fn image_variance(&self) -> [f64; 2] {
-        let (a, e) = (self.measured.azimuth_rad, self.measured.elevation_rad);
-        let (ca, ce) = (a.cos(), e.cos());
-        let [sa_err, se_err] = self.std_error_rad;
-        let du_da = 1.0 / (ca * ca);
-        let dv_da = e.tan() * a.sin() / (ca * ca);
-        let dv_de = 1.0 / (ce * ce * ca);
-        [(du_da * sa_err).powi(2), (dv_da * sa_err).powi(2) + (dv_de * se_err).powi(2)]
-    }
 }

@@ -102,11 +102,11 @@ pub struct SolveReport {
     pub rank: usize,
     /// Residual degrees of freedom, `2n − k` (or `n − 1` per angle for the median baseline).
     pub dof: usize,
-    /// What was minimised (and the unit of the two σ below: rad, or image-plane units).
+    /// What was minimised.
     pub residual_kind: super::Residuals,
-    /// Measurement noise σ estimated from the residuals, `√(cost / dof)` (needs `dof > 0`).
+    /// Angle noise σ (rad) estimated from the angle residuals, `√(Σ‖e‖² / dof)` (needs `dof > 0`).
     pub sigma_residual: Option<f64>,
-    /// Measurement noise σ implied by the aggregated samples' standard errors.
+    /// Angle noise σ (rad) implied by the aggregated samples' standard errors.
     pub sigma_prior: Option<f64>,
     /// Covariance of `x, y, z, yaw, pitch, roll` (m, rad); zero rows for fixed parameters.
     pub covariance: [[f64; 6]; 6],
