@@ -194,17 +194,40 @@ struct SeriesFile {
 }
 
 /// The shortest decimal degrees value that converts back to exactly `rad`, so files stay
-/// readable (`12.345`, not `12.345000000000001`) and loading gives back the same radians.
+/// readable (`12.345`, not `12.345000000000001`) and loading gives back the same radians. Not
+/// every double is `x.to_radians()` of some `x`; then the closest one is taken (1 ulp off), and
+/// saving the loaded project again gives the same file.
 fn deg(rad: f64) -> f64 {
+    if !rad.is_finite() {
+        return rad.to_degrees();
+    }
     let d = rad.to_degrees();
-    for precision in 0..=15 {
+    let mut best = d;
+    let mut best_err = (d.to_radians() - rad).abs();
+    let mut consider = |v: f64| -> bool {
+        let err = (v.to_radians() - rad).abs();
+        if err < best_err {
+            best = v;
+            best_err = err;
+        }
+        err == 0.0
+    };
+    for precision in 0..=17 {
         if let Ok(v) = format!("{d:.precision$}").parse::<f64>() {
-            if v.to_radians() == rad {
+            if consider(v) {
                 return v;
             }
         }
     }
-    d
+    let (mut up, mut down) = (d, d);
+    for _ in 0..4 {
+        up = up.next_up();
+        down = down.next_down();
+        if consider(up) || consider(down) {
+            break;
+        }
+    }
+    best
 }
 
 fn to_file(project: &Project) -> ProjectFile {
