@@ -15,6 +15,8 @@ use super::{
 /// Relative eigenvalue cutoff of the scaled normal matrix: singular values below 10⁻⁶ of the
 /// largest are treated as zero.
 const RANK_CUTOFF: f64 = 1e-12;
+/// Relative cost decrease below which an accepted step counts as converged.
+const COST_TOLERANCE: f64 = 1e-12;
 /// Step halvings tried before giving up on a direction.
 const MAX_HALVINGS: usize = 30;
 
@@ -440,7 +442,10 @@ pub(crate) fn gauss_newton(
         pose = trial;
         history.push(c);
         iterations += 1;
-        if step_is_small(&step, &cols, alpha, settings) {
+        // Converged when the step is below the tolerance, or when it no longer lowers the cost
+        // measurably (large residuals make Gauss-Newton converge only linearly; by then the
+        // pose is within ~10⁻⁶ of the minimum, far inside its σ).
+        if step_is_small(&step, &cols, alpha, settings) || normal.cost - c <= COST_TOLERANCE * normal.cost {
             termination = Termination::Converged;
             break;
         }

@@ -42,7 +42,9 @@
 //! singular values below 10⁻⁶ of the largest are dropped (the step is then the minimum-norm one
 //! and the geometry is reported as degenerate). A step that would raise the cost or move a point
 //! behind the sensor is halved (up to 30 times); the iteration stops when the step is below
-//! `step_tolerance_m` / `step_tolerance_rad`.
+//! `step_tolerance_m` / `step_tolerance_rad`, or when a step lowers the cost by less than 10⁻¹²
+//! of itself (with large residuals Gauss-Newton converges only linearly; the pose is then within
+//! about 10⁻⁶ of the minimum, far inside its σ).
 //!
 //! # Uncertainty
 //! With `n` used points and `k` free parameters, `dof = 2n − k`. The angle noise is estimated
