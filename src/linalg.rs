@@ -1,9 +1,9 @@
 #![allow(clippy::needless_range_loop)] // index loops mirror the matrix formulas
-//! Small dense symmetric eigen-decomposition (cyclic Jacobi) for the ≤ 6×6 normal matrices of
-//! the pose solver. Jacobi is accurate to a few ulps relative to the largest eigenvalue, needs no
-//! allocation and for n ≤ 6 converges in a handful of sweeps, so it is both the pseudo-inverse
-//! (the SVD of `J` is `J = U S Vᵀ` with `JᵀJ = V S² Vᵀ`) and the source of singular values and
-//! covariances.
+//! Small dense symmetric linear algebra for the ≤ 6×6 normal matrices of the pose solver, on
+//! the stack: a cyclic Jacobi eigen-decomposition (accurate to a few ulps relative to the largest
+//! eigenvalue; it gives the pseudo-inverse, since the SVD `J = U S Vᵀ` has `JᵀJ = V S² Vᵀ`, and the
+//! singular values and covariances), and a Cholesky solve for the full-rank case, where it gives
+//! the same solution at a tenth of the cost.
 
 /// Largest matrix handled.
 pub const MAX_N: usize = 6;
@@ -24,6 +24,15 @@ pub struct SymEigen {
 
 /// Cyclic Jacobi eigen-decomposition of the symmetric leading block `a[..n][..n]`.
 pub fn sym_eigen(a: &Sym, n: usize) -> SymEigen {
+    jacobi(a, n, true)
+}
+
+/// The eigenvalues only (the same Jacobi sweeps without accumulating vectors).
+pub fn sym_eigenvalues(a: &Sym, n: usize) -> SymEigen {
+    jacobi(a, n, false)
+}
+
+fn jacobi(a: &Sym, n: usize, with_vectors: bool) -> SymEigen {
     let n = n.min(MAX_N);
     let mut m = *a;
     let mut v = [[0.0; MAX_N]; MAX_N];
@@ -39,13 +48,18 @@ pub fn sym_eigen(a: &Sym, n: usize) -> SymEigen {
                 off += m[i][j] * m[i][j];
             }
         }
-        if off <= 1e-32 * diag || off == 0.0 {
+        // Off-diagonal mass at round-off level of the diagonal: done.
+        if off <= 1e-30 * diag || off == 0.0 {
             break;
         }
         for p in 0..n {
             for q in (p + 1)..n {
                 let apq = m[p][q];
-                if apq == 0.0 {
+                // An element negligible next to both diagonal entries is set to zero (it would
+                // not change them in floating point).
+                if apq.abs() <= 1e-18 * (m[p][p].abs() + m[q][q].abs()) {
+                    m[p][q] = 0.0;
+                    m[q][p] = 0.0;
                     continue;
                 }
                 let theta = (m[q][q] - m[p][p]) / (2.0 * apq);
@@ -64,6 +78,9 @@ pub fn sym_eigen(a: &Sym, n: usize) -> SymEigen {
                 }
                 m[p][q] = 0.0;
                 m[q][p] = 0.0;
+                if !with_vectors {
+                    continue;
+                }
                 for row in v.iter_mut().take(n) {
                     let (kp, kq) = (row[p], row[q]);
                     row[p] = c * kp - s * kq;
@@ -135,6 +152,74 @@ impl SymEigen {
     }
 }
 
+/// The Cholesky factor `L` (`a = L Lᵀ`) of the symmetric positive definite leading `n × n`
+/// block. `None` if a pivot falls to `min_pivot` or below (the matrix is singular or nearly so
+/// at that scale), so the caller can fall back to the pseudo-inverse.
+pub fn cholesky(a: &Sym, n: usize, min_pivot: f64) -> Option<Sym> {
+    let n = n.min(MAX_N);
+    let mut l = [[0.0; MAX_N]; MAX_N];
+    for j in 0..n {
+        let mut d = a[j][j];
+        for k in 0..j {
+            d -= l[j][k] * l[j][k];
+        }
+        if !(d > min_pivot) {
+            return None;
+        }
+        let d = d.sqrt();
+        l[j][j] = d;
+        for i in (j + 1)..n {
+            let mut s = a[i][j];
+            for k in 0..j {
+                s -= l[i][k] * l[j][k];
+            }
+            l[i][j] = s / d;
+        }
+    }
+    Some(l)
+}
+
+/// Solves `L Lᵀ x = b` with a factor from [`cholesky`].
+pub fn cholesky_apply(l: &Sym, n: usize, b: &[f64; MAX_N]) -> [f64; MAX_N] {
+    let mut y = [0.0; MAX_N];
+    for i in 0..n {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= l[i][k] * y[k];
+        }
+        y[i] = s / l[i][i];
+    }
+    let mut x = [0.0; MAX_N];
+    for i in (0..n).rev() {
+        let mut s = y[i];
+        for k in (i + 1)..n {
+            s -= l[k][i] * x[k];
+        }
+        x[i] = s / l[i][i];
+    }
+    x
+}
+
+/// Solves `a x = b` by Cholesky; `None` as for [`cholesky`].
+pub fn cholesky_solve(a: &Sym, n: usize, b: &[f64; MAX_N], min_pivot: f64) -> Option<[f64; MAX_N]> {
+    cholesky(a, n, min_pivot).map(|l| cholesky_apply(&l, n, b))
+}
+
+/// The inverse of the leading block by Cholesky; `None` as for [`cholesky`].
+pub fn cholesky_inverse(a: &Sym, n: usize, min_pivot: f64) -> Option<Sym> {
+    let l = cholesky(a, n, min_pivot)?;
+    let mut inv = [[0.0; MAX_N]; MAX_N];
+    for c in 0..n {
+        let mut e = [0.0; MAX_N];
+        e[c] = 1.0;
+        let x = cholesky_apply(&l, n, &e);
+        for r in 0..n {
+            inv[r][c] = x[r];
+        }
+    }
+    Some(inv)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -167,6 +252,44 @@ mod tests {
                 assert!((id - if r == c { 1.0 } else { 0.0 }).abs() < 1e-9);
             }
         }
+    }
+
+    #[test]
+    fn cholesky_agrees_with_the_pseudo_inverse_on_full_rank() {
+        let b = nalgebra::SMatrix::<f64, 12, 5>::from_fn(|r, c| ((r * 5 + c * 11) as f64 * 0.73).cos() + if r == c { 1.5 } else { 0.0 });
+        let n = b.transpose() * b;
+        let mut a = [[0.0; MAX_N]; MAX_N];
+        for r in 0..5 {
+            for c in 0..5 {
+                a[r][c] = n[(r, c)];
+            }
+        }
+        let rhs = [1.0, -2.0, 0.5, 3.0, -1.0, 0.0];
+        let x = cholesky_solve(&a, 5, &rhs, 1e-12).unwrap();
+        let inv = cholesky_inverse(&a, 5, 1e-12).unwrap();
+        let pinv = sym_eigen(&a, 5).pinv(0.0);
+        for r in 0..5 {
+            for c in 0..5 {
+                assert!((inv[r][c] - pinv[r][c]).abs() < 1e-10 * (1.0 + pinv[r][c].abs()));
+            }
+        }
+        let mut only = sym_eigenvalues(&a, 5).sorted_values_desc();
+        let mut both = sym_eigen(&a, 5).sorted_values_desc();
+        only.truncate(5);
+        both.truncate(5);
+        assert_eq!(only, both);
+        let (y, rank) = sym_eigen(&a, 5).pinv_apply(&rhs, 0.0);
+        assert_eq!(rank, 5);
+        for i in 0..5 {
+            assert!((x[i] - y[i]).abs() < 1e-10 * (1.0 + y[i].abs()), "{i}: {} vs {}", x[i], y[i]);
+        }
+        // A singular matrix is refused.
+        let mut s = a;
+        s[4] = s[3];
+        for r in 0..5 {
+            s[r][4] = s[r][3];
+        }
+        assert!(cholesky_solve(&s, 5, &rhs, 1e-9 * s[0][0]).is_none());
     }
 
     #[test]

@@ -174,7 +174,7 @@ fn points_behind_the_sensor_are_reported() {
     rough.yaw_rad = (-20f64).to_radians();
     let report = solve_flexible(&rough, FixedParams::NONE, &obs, &SolverSettings::default());
     assert_eq!(report.status(), Status::Ok);
-    assert!(report.used_points.contains(&"P09".to_string()), "{:?}", report.used_points);
+    assert!(report.used_points.iter().any(|p| &**p == "P09"), "{:?}", report.used_points);
     assert!(report.rejected_points.is_empty());
 
     let mut away = truth;
@@ -202,3 +202,4 @@ fn exact_data_gives_exact_pose_and_monotone_cost() {
     assert!(report.cost_history.windows(2).all(|w| w[1] <= w[0]));
     assert!(*report.cost_history.last().unwrap() < 1e-20);
 }
+

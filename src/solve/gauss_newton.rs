@@ -1,10 +1,12 @@
 #![allow(clippy::needless_range_loop)] // index loops mirror the matrix formulas
 //! The flexible calibration: Gauss-Newton on image-plane residuals (see [`crate::solve`]).
 
+use std::borrow::Cow;
+
 use nalgebra::{Matrix3, Vector3};
 
 use crate::geometry::{Pose, exp_so3};
-use crate::linalg::{MAX_N, Sym, SymEigen, sym_eigen};
+use crate::linalg::{MAX_N, Sym, cholesky_inverse, cholesky_solve, sym_eigen, sym_eigenvalues};
 use crate::model::FixedParams;
 
 use super::{
@@ -80,10 +82,11 @@ fn weigh(o: &Observation, residuals: Residuals, residual: &mut [f64; 2], jacobia
 fn normal_equations(pose: &Pose, obs: &[Observation], cols: &Columns, residuals: Residuals) -> Result<Normal, usize> {
     let r = pose.world_from_sensor_rotation();
     let e = body_rates(pose, cols.mode);
-    let mut n = [[0.0; MAX_N]; MAX_N];
-    let mut g = [0.0; MAX_N];
+    // Accumulate over all six columns (fixed-size loops the compiler unrolls), then keep the
+    // free ones.
+    let mut full = [[0.0; 6]; 6];
+    let mut full_g = [0.0; 6];
     let mut cost = 0.0;
-    let c = cols.cols();
     for (i, o) in obs.iter().enumerate() {
         let mut t =
             point_terms(&r, &pose.position_m, e.as_ref(), &o.point_in_world, &o.measured_image).map_err(|_| i)?;
@@ -92,18 +95,22 @@ fn normal_equations(pose: &Pose, obs: &[Observation], cols: &Columns, residuals:
             let jr = &t.jacobian[row];
             let res = t.residual[row];
             cost += res * res;
-            for a in 0..c.len() {
-                let ja = jr[c[a]];
-                g[a] += ja * res;
-                for b in a..c.len() {
-                    n[a][b] += ja * jr[c[b]];
+            for a in 0..6 {
+                full_g[a] += jr[a] * res;
+                for b in a..6 {
+                    full[a][b] += jr[a] * jr[b];
                 }
             }
         }
     }
+    let c = cols.cols();
+    let mut n = [[0.0; MAX_N]; MAX_N];
+    let mut g = [0.0; MAX_N];
     for a in 0..c.len() {
-        for b in 0..a {
-            n[a][b] = n[b][a];
+        g[a] = full_g[c[a]];
+        for b in 0..c.len() {
+            let (lo, hi) = if c[a] <= c[b] { (c[a], c[b]) } else { (c[b], c[a]) };
+            n[a][b] = full[lo][hi];
         }
     }
     Ok(Normal { n, g, cost })
@@ -150,8 +157,8 @@ fn apply_step(pose: &Pose, step: &[f64; MAX_N], cols: &Columns, alpha: f64) -> P
     }
 }
 
-/// Column scaling `D = diag(1/√Nᵢᵢ)`, the scaled matrix and its eigen-decomposition.
-fn scaled_eigen(normal: &Sym, k: usize) -> ([f64; MAX_N], SymEigen) {
+/// Column scaling `D = diag(1/√Nᵢᵢ)` and the scaled matrix `D N D` (unit diagonal).
+fn scale(normal: &Sym, k: usize) -> ([f64; MAX_N], Sym) {
     let mut d = [1.0; MAX_N];
     for a in 0..k {
         if normal[a][a] > 0.0 {
@@ -164,22 +171,30 @@ fn scaled_eigen(normal: &Sym, k: usize) -> ([f64; MAX_N], SymEigen) {
             s[a][b] = normal[a][b] * d[a] * d[b];
         }
     }
-    (d, sym_eigen(&s, k))
+    (d, s)
 }
 
-/// The SVD pseudo-inverse Gauss-Newton step `−D (J D)⁺ e`, and the numerical rank.
-fn gn_step(normal: &Normal, k: usize) -> ([f64; MAX_N], usize) {
-    let (d, eig) = scaled_eigen(&normal.n, k);
+/// The SVD pseudo-inverse Gauss-Newton step `−D (J D)⁺ e`. While `J D` has full rank this is
+/// the unique least-squares step and is found by Cholesky of the scaled normal matrix (unit
+/// diagonal, so a pivot below `RANK_CUTOFF` means near rank loss); otherwise the minimum-norm
+/// step comes from the eigen-decomposition with small singular values dropped.
+fn gn_step(normal: &Normal, k: usize) -> [f64; MAX_N] {
+    let (d, scaled) = scale(&normal.n, k);
     let mut gs = [0.0; MAX_N];
     for a in 0..k {
         gs[a] = -normal.g[a] * d[a];
     }
-    let cutoff = RANK_CUTOFF * eig.max_value().max(0.0);
-    let (mut x, rank) = eig.pinv_apply(&gs, cutoff);
+    let mut x = match cholesky_solve(&scaled, k, &gs, RANK_CUTOFF) {
+        Some(x) => x,
+        None => {
+            let eig = sym_eigen(&scaled, k);
+            eig.pinv_apply(&gs, RANK_CUTOFF * eig.max_value().max(0.0)).0
+        }
+    };
     for a in 0..k {
         x[a] *= d[a];
     }
-    (x, rank)
+    x
 }
 
 fn step_is_small(step: &[f64; MAX_N], cols: &Columns, alpha: f64, settings: &SolverSettings) -> bool {
@@ -225,14 +240,15 @@ pub(crate) fn residuals_at(pose: &Pose, obs: &[Observation], used: bool) -> Vec<
     let r = pose.world_from_sensor_rotation();
     obs.iter()
         .filter_map(|o| {
-            let t = point_terms(&r, &pose.position_m, None, &o.point_in_world, &o.measured_image).ok()?;
+            let s = r.tr_mul(&(o.point_in_world - pose.position_m));
+            let predicted = crate::geometry::ImagePoint::from_point_in_sensor(&s).ok()?;
             Some(PointResidual {
                 point: o.point.clone(),
                 used,
                 measured: o.measured,
-                predicted: t.predicted.to_aoa(),
+                predicted: predicted.to_aoa(),
                 measured_image: o.measured_image,
-                predicted_image: t.predicted,
+                predicted_image: predicted,
             })
         })
         .collect()
@@ -259,7 +275,7 @@ pub(crate) fn prior_sigma(obs: &[Observation]) -> Option<f64> {
 }
 
 /// Conditioning and covariance at the final pose.
-pub(crate) struct Analysis {
+struct Analysis {
     pub singular_values: Vec<f64>,
     pub condition_number: f64,
     pub rank: usize,
@@ -299,22 +315,35 @@ fn image_noise_information(pose: &Pose, obs: &[Observation], cols: &Columns) -> 
     Some(m)
 }
 
-pub(crate) fn analyse(pose: &Pose, obs: &[Observation], cols: &Columns, residuals: Residuals) -> Option<Analysis> {
-    let normal = normal_equations(pose, obs, cols, residuals).ok()?;
+fn analyse(
+    pose: &Pose,
+    obs: &[Observation],
+    cols: &Columns,
+    residuals: Residuals,
+    normal: Option<Normal>,
+) -> Option<Analysis> {
+    let normal = match normal {
+        Some(n) => n,
+        None => normal_equations(pose, obs, cols, residuals).ok()?,
+    };
     let angle_cost = match residuals {
         Residuals::Angle => normal.cost,
         Residuals::ImagePlane => cost_at(pose, obs, Residuals::Angle)?,
     };
     let k = cols.k;
-    let raw = sym_eigen(&normal.n, k);
-    let singular_values: Vec<f64> = raw.sorted_values_desc().iter().map(|l| l.max(0.0).sqrt()).collect();
-    let (d, eig) = scaled_eigen(&normal.n, k);
-    let lmax = eig.max_value().max(0.0);
+    let (d, scaled) = scale(&normal.n, k);
+    let values = sym_eigenvalues(&scaled, k);
+    let singular_values: Vec<f64> = values.sorted_values_desc().iter().map(|l| l.max(0.0).sqrt()).collect();
+    let lmax = values.max_value().max(0.0);
     let cutoff = RANK_CUTOFF * lmax;
-    let rank = eig.values[..k].iter().filter(|&&l| l > cutoff).count();
-    let lmin = eig.min_value();
+    let rank = values.values[..k].iter().filter(|&&l| l > cutoff).count();
+    let lmin = values.min_value();
     let condition_number = if rank == k && lmin > 0.0 { (lmax / lmin).sqrt() } else { f64::INFINITY };
-    let pinv = eig.pinv(cutoff);
+    // Full rank: the inverse by Cholesky; otherwise the pseudo-inverse from the eigenvectors.
+    let pinv = match (rank == k).then(|| cholesky_inverse(&scaled, k, cutoff)).flatten() {
+        Some(inv) => inv,
+        None => sym_eigen(&scaled, k).pinv(cutoff),
+    };
     // N⁺ = D (D N D)⁺ D in solve columns. For angle residuals the unit covariance is N⁺; for
     // plain image-plane residuals it is the sandwich N⁺ M N⁺ (the image noise is not i.i.d.).
     let mut n_pinv = [[0.0; MAX_N]; MAX_N];
@@ -397,6 +426,7 @@ pub(crate) fn gauss_newton(
     let mut history = Vec::with_capacity(settings.max_iterations + 1);
     let mut termination = Termination::MaxIterations;
     let mut iterations = 0;
+    let mut final_normal = None;
     for _ in 0..settings.max_iterations {
         let normal = match normal_equations(&pose, obs, &cols, settings.residuals) {
             Ok(n) => n,
@@ -408,9 +438,10 @@ pub(crate) fn gauss_newton(
         if history.is_empty() {
             history.push(normal.cost);
         }
-        let (step, _rank) = gn_step(&normal, cols.k);
+        let step = gn_step(&normal, cols.k);
         if step_is_small(&step, &cols, 1.0, settings) {
             termination = Termination::Converged;
+            final_normal = Some(normal);
             break;
         }
         let mut alpha = 1.0;
@@ -450,11 +481,11 @@ pub(crate) fn gauss_newton(
             break;
         }
     }
-    finish(initial, pose, fixed, obs, settings, method, termination, iterations, history)
+    finish(initial, pose, fixed, obs, settings, method, termination, iterations, history, final_normal)
 }
 
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn finish(
+fn finish(
     initial: &Pose,
     pose: Pose,
     fixed: FixedParams,
@@ -464,6 +495,7 @@ pub(crate) fn finish(
     mut termination: Termination,
     iterations: usize,
     cost_history: Vec<f64>,
+    normal_at_pose: Option<Normal>,
 ) -> SolveReport {
     let cols = Columns::new(fixed);
     let dof = (2 * obs.len()).saturating_sub(cols.k);
@@ -491,7 +523,7 @@ pub(crate) fn finish(
         used_points: obs.iter().map(|o| o.point.clone()).collect(),
         rejected_points: Vec::new(),
     };
-    if let Some(a) = analyse(&pose, obs, &cols, settings.residuals) {
+    if let Some(a) = analyse(&pose, obs, &cols, settings.residuals, normal_at_pose) {
         let residual_sigma = (dof > 0).then(|| (a.angle_cost / dof as f64).sqrt());
         let sigma = residual_sigma.or(prior).unwrap_or(0.0);
         let var = sigma * sigma;
@@ -523,15 +555,19 @@ pub(crate) fn finish(
 /// The preconditions every pose solve checks: enough points in front of the sensor and, while the
 /// position is free, points that are not collinear. Returns the points in front, the rejected
 /// ones, and the termination that stops the solve if the checks fail.
-pub(crate) fn usable_points(
+pub(crate) fn usable_points<'a>(
     start: &Pose,
     fixed: FixedParams,
-    obs: &[Observation],
-) -> (Vec<Observation>, Vec<RejectedPoint>, Option<Termination>) {
+    obs: &'a [Observation],
+) -> (Cow<'a, [Observation]>, Vec<RejectedPoint>, Option<Termination>) {
     let r = start.world_from_sensor_rotation();
-    let (front, behind): (Vec<&Observation>, Vec<&Observation>) =
-        obs.iter().partition(|o| r.tr_mul(&(o.point_in_world - start.position_m)).x > 0.0);
-    let front: Vec<Observation> = front.into_iter().cloned().collect();
+    let in_front = |o: &Observation| r.tr_mul(&(o.point_in_world - start.position_m)).x > 0.0;
+    let behind: Vec<&Observation> = obs.iter().filter(|o| !in_front(o)).collect();
+    let front: Cow<'a, [Observation]> = if behind.is_empty() {
+        Cow::Borrowed(obs)
+    } else {
+        Cow::Owned(obs.iter().filter(|o| in_front(o)).cloned().collect())
+    };
     let rejected: Vec<RejectedPoint> = behind
         .iter()
         .map(|o| RejectedPoint { point: o.point.clone(), reason: RejectReason::BehindSensor })
@@ -541,7 +577,7 @@ pub(crate) fn usable_points(
         Some(if behind.is_empty() {
             Termination::TooFewPoints { needed, have: front.len() }
         } else {
-            Termination::PointBehindSensor { points: behind.iter().map(|o| o.point.clone()).collect() }
+            Termination::PointBehindSensor { points: behind.iter().map(|o| o.point.to_string()).collect() }
         })
     } else if fixed.position_free() && points_collinear(&front) {
         Some(Termination::DegenerateGeometry(Degeneracy::CollinearPoints))

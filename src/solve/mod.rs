@@ -37,10 +37,12 @@
 //!
 //! # The Gauss-Newton step (eq. 5.24–5.26)
 //! The columns of `J` are scaled to unit norm (`J D`), and the step is the SVD pseudo-inverse
-//! solution `δ = −D (J D)⁺ e`. It is computed from the symmetric eigen-decomposition of the
-//! scaled normal matrix `D JᵀJ D = V S² Vᵀ`, whose `V` and `S` are those of the SVD of `J D`;
-//! singular values below 10⁻⁶ of the largest are dropped (the step is then the minimum-norm one
-//! and the geometry is reported as degenerate). A step that would raise the cost or move a point
+//! solution `δ = −D (J D)⁺ e`. `J` is never formed: `JᵀJ` and `Jᵀe` are accumulated point by
+//! point. While `J D` has full rank the pseudo-inverse solution is the unique least-squares one
+//! and a Cholesky factorisation of the scaled normal matrix gives it cheaply; when a pivot falls
+//! below 10⁻¹² (singular values below 10⁻⁶ of the unit scale) the step comes from the symmetric
+//! eigen-decomposition `D JᵀJ D = V S² Vᵀ` — the `V` and `S` of the SVD of `J D` — with those
+//! singular values dropped (the minimum-norm step; the geometry is then reported as degenerate). A step that would raise the cost or move a point
 //! behind the sensor is halved (up to 30 times); the iteration stops when the step is below
 //! `step_tolerance_m` / `step_tolerance_rad`, or when a step lowers the cost by less than 10⁻¹²
 //! of itself (with large residuals Gauss-Newton converges only linearly; the pose is then within

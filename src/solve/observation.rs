@@ -1,3 +1,5 @@
+use std::sync::Arc;
+
 use nalgebra::Vector3;
 
 use crate::aggregate::PairAggregate;
@@ -6,8 +8,8 @@ use crate::geometry::{Aoa, GeometryError, ImagePoint};
 /// One calibration point as one sensor measured it: the input of the pose solvers.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Observation {
-    /// Point id.
-    pub point: String,
+    /// Point id (shared, so reports copy it for free).
+    pub point: Arc<str>,
     /// Surveyed position.
     pub point_in_world: Vector3<f64>,
     /// Aggregated AOA.
@@ -25,7 +27,7 @@ pub struct Observation {
 
 impl Observation {
     /// An observation from an exact (or already aggregated) AOA.
-    pub fn new(point: impl Into<String>, point_in_world: Vector3<f64>, measured: Aoa) -> Result<Self, GeometryError> {
+    pub fn new(point: impl Into<Arc<str>>, point_in_world: Vector3<f64>, measured: Aoa) -> Result<Self, GeometryError> {
         let measured_image = measured.to_image()?;
         let (u, v) = (measured_image.u, measured_image.v);
         let w2 = 1.0 + u * u;
@@ -44,7 +46,7 @@ impl Observation {
 
     /// An observation from a pair aggregate.
     pub fn from_aggregate(
-        point: impl Into<String>,
+        point: impl Into<Arc<str>>,
         point_in_world: Vector3<f64>,
         aggregate: PairAggregate,
     ) -> Result<Self, GeometryError> {

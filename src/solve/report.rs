@@ -1,3 +1,5 @@
+use std::sync::Arc;
+
 use serde::Serialize;
 
 use crate::geometry::{Aoa, ImagePoint, Pose};
@@ -32,7 +34,7 @@ impl RejectReason {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RejectedPoint {
     /// Point id.
-    pub point: String,
+    pub point: Arc<str>,
     /// Why.
     pub reason: RejectReason,
 }
@@ -41,7 +43,7 @@ pub struct RejectedPoint {
 #[derive(Debug, Clone, PartialEq)]
 pub struct PointResidual {
     /// Point id.
-    pub point: String,
+    pub point: Arc<str>,
     /// False for points only evaluated, not used to estimate (single-point baseline).
     pub used: bool,
     /// The measured (aggregated) AOA.
@@ -94,7 +96,9 @@ pub struct SolveReport {
     pub residuals: Vec<PointResidual>,
     /// RMS of the used points' azimuth and elevation residuals (rad).
     pub rms_rad: f64,
-    /// Singular values of the Jacobian of the free parameters, largest first.
+    /// Singular values of the column-scaled Jacobian `J D` of the free parameters (each column
+    /// scaled to unit norm, so they are free of units), largest first; their ratio is the
+    /// condition number.
     pub singular_values: Vec<f64>,
     /// Condition number of the column-scaled Jacobian (∞ when rank-deficient).
     pub condition_number: f64,
@@ -111,7 +115,7 @@ pub struct SolveReport {
     /// Covariance of `x, y, z, yaw, pitch, roll` (m, rad); zero rows for fixed parameters.
     pub covariance: [[f64; 6]; 6],
     /// Points used.
-    pub used_points: Vec<String>,
+    pub used_points: Vec<Arc<str>>,
     /// Points left out, with the reason.
     pub rejected_points: Vec<RejectedPoint>,
 }

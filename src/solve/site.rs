@@ -82,7 +82,7 @@ fn sensor_data(project: &Project, sensor: &Sensor, series: &[&SampleSeries]) -> 
         match (observation, point.role) {
             (Ok(o), Role::Calibration) => data.observations.push(o),
             (Ok(o), Role::Test) => data.test_observations.push(o),
-            (Err(reason), Role::Calibration) => data.rejected.push(RejectedPoint { point: point.id.clone(), reason }),
+            (Err(reason), Role::Calibration) => data.rejected.push(RejectedPoint { point: point.id.as_str().into(), reason }),
             (Err(_), Role::Test) => {}
         }
     }
