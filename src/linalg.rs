@@ -27,9 +27,35 @@ pub fn sym_eigen(a: &Sym, n: usize) -> SymEigen {
     jacobi(a, n, true)
 }
 
-/// The eigenvalues only (the same Jacobi sweeps without accumulating vectors).
+/// The eigenvalues only (`vectors` is left as the identity): nalgebra's Householder
+/// tridiagonalisation and implicit QR on a stack matrix of the exact size, about twice as fast
+/// as Jacobi sweeps when no vectors are needed.
 pub fn sym_eigenvalues(a: &Sym, n: usize) -> SymEigen {
-    jacobi(a, n, false)
+    macro_rules! fixed {
+        ($k:literal) => {{
+            let m = nalgebra::SMatrix::<f64, $k, $k>::from_fn(|r, c| a[r][c]);
+            let ev = m.symmetric_eigenvalues();
+            let mut values = [0.0; MAX_N];
+            for i in 0..$k {
+                values[i] = ev[i];
+            }
+            values
+        }};
+    }
+    let values = match n {
+        1 => [a[0][0], 0.0, 0.0, 0.0, 0.0, 0.0],
+        2 => fixed!(2),
+        3 => fixed!(3),
+        4 => fixed!(4),
+        5 => fixed!(5),
+        6 => fixed!(6),
+        _ => return jacobi(a, n, false),
+    };
+    let mut vectors = [[0.0; MAX_N]; MAX_N];
+    for (i, row) in vectors.iter_mut().enumerate().take(n) {
+        row[i] = 1.0;
+    }
+    SymEigen { n, values, vectors }
 }
 
 fn jacobi(a: &Sym, n: usize, with_vectors: bool) -> SymEigen {
@@ -62,29 +88,34 @@ fn jacobi(a: &Sym, n: usize, with_vectors: bool) -> SymEigen {
                     m[q][p] = 0.0;
                     continue;
                 }
+                // The rotation that zeroes m[p][q] (Rutishauser's stable form).
                 let theta = (m[q][q] - m[p][p]) / (2.0 * apq);
                 let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
                 let c = 1.0 / (t * t + 1.0).sqrt();
                 let s = t * c;
-                for row in m.iter_mut().take(n) {
-                    let (kp, kq) = (row[p], row[q]);
-                    row[p] = c * kp - s * kq;
-                    row[q] = s * kp + c * kq;
-                }
-                for k in 0..n {
-                    let (pk, qk) = (m[p][k], m[q][k]);
-                    m[p][k] = c * pk - s * qk;
-                    m[q][k] = s * pk + c * qk;
-                }
+                let tau = s / (1.0 + c);
+                m[p][p] -= t * apq;
+                m[q][q] += t * apq;
                 m[p][q] = 0.0;
                 m[q][p] = 0.0;
-                if !with_vectors {
-                    continue;
+                for k in 0..n {
+                    if k == p || k == q {
+                        continue;
+                    }
+                    let (g, h) = (m[k][p], m[k][q]);
+                    let kp = g - s * (h + g * tau);
+                    let kq = h + s * (g - h * tau);
+                    m[k][p] = kp;
+                    m[p][k] = kp;
+                    m[k][q] = kq;
+                    m[q][k] = kq;
                 }
-                for row in v.iter_mut().take(n) {
-                    let (kp, kq) = (row[p], row[q]);
-                    row[p] = c * kp - s * kq;
-                    row[q] = s * kp + c * kq;
+                if with_vectors {
+                    for row in v.iter_mut().take(n) {
+                        let (g, h) = (row[p], row[q]);
+                        row[p] = g - s * (h + g * tau);
+                        row[q] = h + s * (g - h * tau);
+                    }
                 }
             }
         }
@@ -179,42 +210,71 @@ pub fn cholesky(a: &Sym, n: usize, min_pivot: f64) -> Option<Sym> {
     Some(l)
 }
 
-/// Solves `L Lᵀ x = b` with a factor from [`cholesky`].
-pub fn cholesky_apply(l: &Sym, n: usize, b: &[f64; MAX_N]) -> [f64; MAX_N] {
+/// Solves `a x = b` by the square-root-free Cholesky `a = L D Lᵀ`; `None` if a pivot of `D`
+/// falls to `min_pivot` or below, as for [`cholesky`].
+pub fn cholesky_solve(a: &Sym, n: usize, b: &[f64; MAX_N], min_pivot: f64) -> Option<[f64; MAX_N]> {
+    let n = n.min(MAX_N);
+    let mut l = [[0.0; MAX_N]; MAX_N];
+    let mut d = [0.0; MAX_N];
+    let mut inv_d = [0.0; MAX_N];
+    for j in 0..n {
+        let mut dj = a[j][j];
+        for k in 0..j {
+            dj -= l[j][k] * l[j][k] * d[k];
+        }
+        if !(dj > min_pivot) {
+            return None;
+        }
+        d[j] = dj;
+        inv_d[j] = 1.0 / dj;
+        for i in (j + 1)..n {
+            let mut s = a[i][j];
+            for k in 0..j {
+                s -= l[i][k] * l[j][k] * d[k];
+            }
+            l[i][j] = s * inv_d[j];
+        }
+    }
     let mut y = [0.0; MAX_N];
     for i in 0..n {
         let mut s = b[i];
         for k in 0..i {
             s -= l[i][k] * y[k];
         }
-        y[i] = s / l[i][i];
+        y[i] = s;
     }
     let mut x = [0.0; MAX_N];
     for i in (0..n).rev() {
-        let mut s = y[i];
+        let mut s = y[i] * inv_d[i];
         for k in (i + 1)..n {
             s -= l[k][i] * x[k];
         }
-        x[i] = s / l[i][i];
+        x[i] = s;
     }
-    x
-}
-
-/// Solves `a x = b` by Cholesky; `None` as for [`cholesky`].
-pub fn cholesky_solve(a: &Sym, n: usize, b: &[f64; MAX_N], min_pivot: f64) -> Option<[f64; MAX_N]> {
-    cholesky(a, n, min_pivot).map(|l| cholesky_apply(&l, n, b))
+    Some(x)
 }
 
 /// The inverse of the leading block by Cholesky; `None` as for [`cholesky`].
 pub fn cholesky_inverse(a: &Sym, n: usize, min_pivot: f64) -> Option<Sym> {
     let l = cholesky(a, n, min_pivot)?;
+    // inv = L⁻ᵀ L⁻¹: invert the triangle, then multiply.
+    let mut li = [[0.0; MAX_N]; MAX_N];
+    for j in 0..n {
+        li[j][j] = 1.0 / l[j][j];
+        for i in (j + 1)..n {
+            let mut s = 0.0;
+            for k in j..i {
+                s -= l[i][k] * li[k][j];
+            }
+            li[i][j] = s / l[i][i];
+        }
+    }
     let mut inv = [[0.0; MAX_N]; MAX_N];
-    for c in 0..n {
-        let mut e = [0.0; MAX_N];
-        e[c] = 1.0;
-        let x = cholesky_apply(&l, n, &e);
-        for r in 0..n {
-            inv[r][c] = x[r];
+    for r in 0..n {
+        for c in r..n {
+            let s: f64 = (c..n).map(|k| li[k][r] * li[k][c]).sum();
+            inv[r][c] = s;
+            inv[c][r] = s;
         }
     }
     Some(inv)
@@ -273,11 +333,11 @@ mod tests {
                 assert!((inv[r][c] - pinv[r][c]).abs() < 1e-10 * (1.0 + pinv[r][c].abs()));
             }
         }
-        let mut only = sym_eigenvalues(&a, 5).sorted_values_desc();
-        let mut both = sym_eigen(&a, 5).sorted_values_desc();
-        only.truncate(5);
-        both.truncate(5);
-        assert_eq!(only, both);
+        let only = sym_eigenvalues(&a, 5).sorted_values_desc();
+        let both = sym_eigen(&a, 5).sorted_values_desc();
+        for (x, y) in only.iter().zip(&both) {
+            assert!((x - y).abs() < 1e-12 * both[0], "{x} vs {y}");
+        }
         let (y, rank) = sym_eigen(&a, 5).pinv_apply(&rhs, 0.0);
         assert_eq!(rank, 5);
         for i in 0..5 {

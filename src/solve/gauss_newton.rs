@@ -54,10 +54,36 @@ struct Normal {
     cost: f64,
 }
 
-fn body_rates(pose: &Pose, mode: RotationParams) -> Option<Matrix3<f64>> {
+/// The iterate: with incremental rotations the rotation matrix is the state (composed with
+/// `Exp(δω)` each step, Euler angles extracted only at the end); with Euler steps the angles are.
+#[derive(Debug, Clone, Copy)]
+struct State {
+    pose: Pose,
+    rotation: Matrix3<f64>,
+}
+
+impl State {
+    fn new(pose: &Pose) -> Self {
+        Self { pose: *pose, rotation: pose.world_from_sensor_rotation() }
+    }
+
+    fn pose(&self, mode: RotationParams) -> Pose {
+        match mode {
+            RotationParams::Incremental => Pose::from_rotation(self.pose.position_m, &self.rotation),
+            RotationParams::Euler => self.pose,
+        }
+    }
+
+    fn is_finite(&self) -> bool {
+        self.pose.position_m.iter().chain(self.rotation.iter()).all(|v| v.is_finite())
+            && (self.pose.yaw_rad + self.pose.pitch_rad + self.pose.roll_rad).is_finite()
+    }
+}
+
+fn body_rates(state: &State, mode: RotationParams) -> Option<Matrix3<f64>> {
     match mode {
         RotationParams::Incremental => None,
-        RotationParams::Euler => Some(pose.body_rates_from_angle_rates()),
+        RotationParams::Euler => Some(state.pose.body_rates_from_angle_rates()),
     }
 }
 
@@ -79,9 +105,10 @@ fn weigh(o: &Observation, residuals: Residuals, residual: &mut [f64; 2], jacobia
 }
 
 /// Accumulates `JᵀJ`, `Jᵀe` and the cost without forming `J`. `Err(i)`: observation `i` is behind.
-fn normal_equations(pose: &Pose, obs: &[Observation], cols: &Columns, residuals: Residuals) -> Result<Normal, usize> {
-    let r = pose.world_from_sensor_rotation();
-    let e = body_rates(pose, cols.mode);
+fn normal_equations(state: &State, obs: &[Observation], cols: &Columns, residuals: Residuals) -> Result<Normal, usize> {
+    let r = state.rotation;
+    let pose = &state.pose;
+    let e = body_rates(state, cols.mode);
     // Accumulate over all six columns (fixed-size loops the compiler unrolls), then keep the
     // free ones.
     let mut full = [[0.0; 6]; 6];
@@ -117,8 +144,9 @@ fn normal_equations(pose: &Pose, obs: &[Observation], cols: &Columns, residuals:
 }
 
 /// The cost, or `None` if a point is behind the sensor.
-fn cost_at(pose: &Pose, obs: &[Observation], residuals: Residuals) -> Option<f64> {
-    let r = pose.world_from_sensor_rotation();
+fn cost_at(state: &State, obs: &[Observation], residuals: Residuals) -> Option<f64> {
+    let r = state.rotation;
+    let pose = &state.pose;
     let mut cost = 0.0;
     for o in obs {
         let s = r.tr_mul(&(o.point_in_world - pose.position_m));
@@ -140,19 +168,20 @@ fn cost_at(pose: &Pose, obs: &[Observation], residuals: Residuals) -> Option<f64
 }
 
 /// `p + δp`, and `R · Exp(δω)` or the Euler angles plus their steps.
-fn apply_step(pose: &Pose, step: &[f64; MAX_N], cols: &Columns, alpha: f64) -> Pose {
+fn apply_step(state: &State, step: &[f64; MAX_N], cols: &Columns, alpha: f64) -> State {
     let mut full = [0.0; 6];
     for (a, &col) in cols.cols().iter().enumerate() {
         full[col] = alpha * step[a];
     }
-    let position = pose.position_m + Vector3::new(full[0], full[1], full[2]);
+    let p = &state.pose;
+    let position = p.position_m + Vector3::new(full[0], full[1], full[2]);
     match cols.mode {
         RotationParams::Incremental => {
-            let rotation = pose.world_from_sensor_rotation() * exp_so3(&Vector3::new(full[3], full[4], full[5]));
-            Pose::from_rotation(position, &rotation)
+            let rotation = state.rotation * exp_so3(&Vector3::new(full[3], full[4], full[5]));
+            State { pose: Pose::new(position, p.yaw_rad, p.pitch_rad, p.roll_rad), rotation }
         }
         RotationParams::Euler => {
-            Pose::new(position, pose.yaw_rad + full[3], pose.pitch_rad + full[4], pose.roll_rad + full[5]).wrapped()
+            State::new(&Pose::new(position, p.yaw_rad + full[3], p.pitch_rad + full[4], p.roll_rad + full[5]).wrapped())
         }
     }
 }
@@ -216,23 +245,20 @@ pub(crate) fn min_points(fixed: FixedParams) -> usize {
     if fixed.position_free() { 3 } else { fixed.free_count().div_ceil(2).max(1) }
 }
 
-/// True if every point lies within 10⁻³ (relative) of one line.
+/// True if every point lies within 10⁻³ (relative to their extent) of one line: the line through
+/// the first point and the point farthest from it.
 pub(crate) fn points_collinear(obs: &[Observation]) -> bool {
-    if obs.len() < 2 {
+    let Some(first) = obs.first().map(|o| o.point_in_world) else { return true };
+    let Some(far) = obs.iter().map(|o| o.point_in_world - first).max_by(|a, b| a.norm_squared().total_cmp(&b.norm_squared()))
+    else {
+        return true;
+    };
+    let extent = far.norm();
+    if extent == 0.0 {
         return true;
     }
-    let mean = obs.iter().map(|o| o.point_in_world).sum::<Vector3<f64>>() / obs.len() as f64;
-    let mut c = [[0.0; MAX_N]; MAX_N];
-    for o in obs {
-        let d = o.point_in_world - mean;
-        for a in 0..3 {
-            for b in 0..3 {
-                c[a][b] += d[a] * d[b];
-            }
-        }
-    }
-    let v = sym_eigen(&c, 3).sorted_values_desc();
-    v[0] <= 0.0 || v[1].max(0.0).sqrt() < 1e-3 * v[0].sqrt()
+    let dir = far / extent;
+    obs.iter().all(|o| (o.point_in_world - first).cross(&dir).norm() < 1e-3 * extent)
 }
 
 /// Residuals of `obs` at `pose`; points behind the sensor are skipped.
@@ -288,9 +314,10 @@ struct Analysis {
 /// `Σ (Aᵢᵀ Jᵢ)ᵀ (Aᵢᵀ Jᵢ)` over the free columns, with `Aᵢ = ∂(u, v)/∂(az, el)`: the "meat" of
 /// the sandwich covariance of unweighted image-plane least squares when the angle noise is
 /// i.i.d. (then the image noise of point `i` has covariance `σ² Aᵢ Aᵢᵀ`).
-fn image_noise_information(pose: &Pose, obs: &[Observation], cols: &Columns) -> Option<Sym> {
-    let r = pose.world_from_sensor_rotation();
-    let e = body_rates(pose, cols.mode);
+fn image_noise_information(state: &State, obs: &[Observation], cols: &Columns) -> Option<Sym> {
+    let r = state.rotation;
+    let pose = &state.pose;
+    let e = body_rates(state, cols.mode);
     let c = cols.cols();
     let mut m = [[0.0; MAX_N]; MAX_N];
     for o in obs {
@@ -322,13 +349,14 @@ fn analyse(
     residuals: Residuals,
     normal: Option<Normal>,
 ) -> Option<Analysis> {
+    let state = State::new(pose);
     let normal = match normal {
         Some(n) => n,
-        None => normal_equations(pose, obs, cols, residuals).ok()?,
+        None => normal_equations(&state, obs, cols, residuals).ok()?,
     };
     let angle_cost = match residuals {
         Residuals::Angle => normal.cost,
-        Residuals::ImagePlane => cost_at(pose, obs, Residuals::Angle)?,
+        Residuals::ImagePlane => cost_at(&state, obs, Residuals::Angle)?,
     };
     let k = cols.k;
     let (d, scaled) = scale(&normal.n, k);
@@ -355,7 +383,7 @@ fn analyse(
     let cs = match residuals {
         Residuals::Angle => n_pinv,
         Residuals::ImagePlane => {
-            let m = image_noise_information(pose, obs, cols)?;
+            let m = image_noise_information(&state, obs, cols)?;
             let mut nm = [[0.0; MAX_N]; MAX_N];
             for a in 0..k {
                 for b in 0..k {
@@ -422,13 +450,13 @@ pub(crate) fn gauss_newton(
     method: Method,
 ) -> SolveReport {
     let cols = Columns::new(fixed);
-    let mut pose = *initial;
+    let mut state = State::new(initial);
     let mut history = Vec::with_capacity(settings.max_iterations + 1);
     let mut termination = Termination::MaxIterations;
     let mut iterations = 0;
     let mut final_normal = None;
     for _ in 0..settings.max_iterations {
-        let normal = match normal_equations(&pose, obs, &cols, settings.residuals) {
+        let normal = match normal_equations(&state, obs, &cols, settings.residuals) {
             Ok(n) => n,
             Err(i) => {
                 termination = Termination::Diverged { detail: format!("point {} went behind the sensor", obs[i].point) };
@@ -447,7 +475,7 @@ pub(crate) fn gauss_newton(
         let mut alpha = 1.0;
         let mut accepted = None;
         for _ in 0..MAX_HALVINGS {
-            let trial = apply_step(&pose, &step, &cols, alpha);
+            let trial = apply_step(&state, &step, &cols, alpha);
             if let Some(c) = cost_at(&trial, obs, settings.residuals) {
                 if c <= normal.cost {
                     accepted = Some((trial, c));
@@ -470,7 +498,7 @@ pub(crate) fn gauss_newton(
             termination = Termination::Diverged { detail: "the pose became non-finite".into() };
             break;
         }
-        pose = trial;
+        state = trial;
         history.push(c);
         iterations += 1;
         // Converged when the step is below the tolerance, or when it no longer lowers the cost
@@ -481,6 +509,7 @@ pub(crate) fn gauss_newton(
             break;
         }
     }
+    let pose = state.pose(cols.mode);
     finish(initial, pose, fixed, obs, settings, method, termination, iterations, history, final_normal)
 }
 
