@@ -1,4 +1,5 @@
 //! `cargo bench`: the speed targets of the core.
+#![allow(clippy::unwrap_used)] // a benchmark that cannot set up should stop loudly
 //!
 //! * `one_sensor/flexible_15_points` — one sensor, 15 aggregated points, from a rough pose, full
 //!   report (target ≤ 7.5 µs). `one_sensor/baseline_thesis_literal` is the thesis's algorithm
@@ -13,7 +14,9 @@ use std::hint::black_box;
 use boresight::geometry::{Aoa, Pose};
 use boresight::model::{FixedParams, Project, SampleSeries, Sensor, SurveyPoint};
 use boresight::sim::{Rng, simulate_samples, thesis_scenario};
-use boresight::solve::{Observation, SiteCalibration, SiteData, SolverSettings, solve_flexible, solve_sensor};
+use boresight::solve::{
+    Observation, SiteCalibration, SiteData, SolverSettings, solve_flexible, solve_sensor,
+};
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::{DMatrix, DVector, Vector3};
 
@@ -25,7 +28,10 @@ fn thesis_observations(rng: &mut Rng) -> (Pose, Pose, Vec<Observation>) {
         .enumerate()
         .map(|(i, q)| {
             let t = Aoa::from_point_in_sensor(&s.true_pose.point_in_sensor(q)).unwrap();
-            let a = Aoa::new(t.azimuth_rad + 0.001 * rng.normal(), t.elevation_rad + 0.001 * rng.normal());
+            let a = Aoa::new(
+                t.azimuth_rad + 0.001 * rng.normal(),
+                t.elevation_rad + 0.001 * rng.normal(),
+            );
             let mut o = Observation::new(format!("P{i:02}"), *q, a).unwrap();
             o.std_error_rad = [0.001; 2];
             o
@@ -45,7 +51,14 @@ fn thesis_literal(rough: &Pose, obs: &[Observation]) -> Pose {
         let mut j = DMatrix::<f64>::zeros(2 * obs.len(), 6);
         let mut res = DVector::<f64>::zeros(2 * obs.len());
         for (i, o) in obs.iter().enumerate() {
-            let t = boresight::solve::point_terms(&r, &pose.position_m, Some(&e), &o.point_in_world, &o.measured_image).unwrap();
+            let t = boresight::solve::point_terms(
+                &r,
+                &pose.position_m,
+                Some(&e),
+                &o.point_in_world,
+                &o.measured_image,
+            )
+            .unwrap();
             for row in 0..2 {
                 res[2 * i + row] = t.residual[row];
                 for c in 0..6 {
@@ -73,17 +86,36 @@ fn one_sensor(c: &mut Criterion) {
     assert!((check.pose.position_m - truth.position_m).norm() < 0.05);
     assert!((thesis_literal(&rough, &obs).position_m - check.pose.position_m).norm() < 0.05);
     let mut g = c.benchmark_group("one_sensor");
-    g.bench_function("flexible_15_points", |b| b.iter(|| solve_flexible(black_box(&rough), FixedParams::NONE, black_box(&obs), &settings)));
-    g.bench_function("baseline_thesis_literal", |b| b.iter(|| thesis_literal(black_box(&rough), black_box(&obs))));
+    g.bench_function("flexible_15_points", |b| {
+        b.iter(|| {
+            solve_flexible(
+                black_box(&rough),
+                FixedParams::NONE,
+                black_box(&obs),
+                &settings,
+            )
+        })
+    });
+    g.bench_function("baseline_thesis_literal", |b| {
+        b.iter(|| thesis_literal(black_box(&rough), black_box(&obs)))
+    });
     g.finish();
 }
 
 /// 200 sensors on a 20 × 10 grid in a hall, each seeing 30 points of its own with 100 samples.
 fn big_site() -> Project {
     let mut rng = Rng::new(2);
-    let mut project = Project { name: "bench site".into(), ..Project::default() };
+    let mut project = Project {
+        name: "bench site".into(),
+        ..Project::default()
+    };
     for k in 0..200 {
-        let truth = Pose::from_deg([(k % 20) as f64 * 6.0, (k / 20) as f64 * 6.0, 3.0], (k * 37 % 360) as f64 - 180.0, -25.0, 0.0);
+        let truth = Pose::from_deg(
+            [(k % 20) as f64 * 6.0, (k / 20) as f64 * 6.0, 3.0],
+            (k * 37 % 360) as f64 - 180.0,
+            -25.0,
+            0.0,
+        );
         let rough = Pose::from_array({
             let mut a = truth.to_array();
             a[0] += 0.2;
@@ -95,12 +127,26 @@ fn big_site() -> Project {
         project.sensors.push(Sensor::new(id.clone(), rough));
         let r = truth.world_from_sensor_rotation();
         for p in 0..30 {
-            let dir = Aoa::from_deg(rng.range(-55.0, 55.0), rng.range(-40.0, 10.0)).direction_in_sensor();
+            let dir =
+                Aoa::from_deg(rng.range(-55.0, 55.0), rng.range(-40.0, 10.0)).direction_in_sensor();
             let q: Vector3<f64> = truth.position_m + r * (dir * rng.range(2.0, 10.0));
             let pid = format!("{id}-P{p:02}");
-            project.points.push(SurveyPoint { id: pid.clone(), point_in_world: q, sigma_m: None, role: Default::default() });
-            let (az, el) = simulate_samples(&mut rng, &truth, &q, 100, 0.01, 0.01, &Default::default()).unwrap();
-            project.samples.push(SampleSeries { sensor: id.clone(), point: pid, azimuth_rad: az, elevation_rad: el, time_s: Vec::new() });
+            project.points.push(SurveyPoint {
+                id: pid.clone(),
+                point_in_world: q,
+                sigma_m: None,
+                role: Default::default(),
+            });
+            let (az, el) =
+                simulate_samples(&mut rng, &truth, &q, 100, 0.01, 0.01, &Default::default())
+                    .unwrap();
+            project.samples.push(SampleSeries {
+                sensor: id.clone(),
+                point: pid,
+                azimuth_rad: az,
+                elevation_rad: el,
+                time_s: Vec::new(),
+            });
         }
     }
     project
@@ -113,10 +159,14 @@ fn site(c: &mut Criterion) {
     assert!(cal.all_ok());
     let mut g = c.benchmark_group("site");
     g.sample_size(20);
-    g.bench_function("aggregate_and_solve_200x30x100", |b| b.iter(|| SiteCalibration::run(black_box(&project))));
+    g.bench_function("aggregate_and_solve_200x30x100", |b| {
+        b.iter(|| SiteCalibration::run(black_box(&project)))
+    });
     let mut edited = project.sensors[17].clone();
     edited.rough_pose.yaw_rad += 0.05;
-    g.bench_function("resolve_one_sensor", |b| b.iter(|| solve_sensor(black_box(&edited), &data.sensors[17], &project.settings)));
+    g.bench_function("resolve_one_sensor", |b| {
+        b.iter(|| solve_sensor(black_box(&edited), &data.sensors[17], &project.settings))
+    });
     g.finish();
 }
 

@@ -124,18 +124,28 @@ fn jacobi(a: &Sym, n: usize, with_vectors: bool) -> SymEigen {
     for (i, value) in values.iter_mut().enumerate().take(n) {
         *value = m[i][i];
     }
-    SymEigen { n, values, vectors: v }
+    SymEigen {
+        n,
+        values,
+        vectors: v,
+    }
 }
 
 impl SymEigen {
     /// The largest eigenvalue.
     pub fn max_value(&self) -> f64 {
-        self.values[..self.n].iter().copied().fold(f64::NEG_INFINITY, f64::max)
+        self.values[..self.n]
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max)
     }
 
     /// The smallest eigenvalue.
     pub fn min_value(&self) -> f64 {
-        self.values[..self.n].iter().copied().fold(f64::INFINITY, f64::min)
+        self.values[..self.n]
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min)
     }
 
     /// Applies the pseudo-inverse `Σ_{λᵢ > cutoff} vᵢ vᵢᵀ / λᵢ` to `b`; returns the result and
@@ -194,7 +204,7 @@ pub fn cholesky(a: &Sym, n: usize, min_pivot: f64) -> Option<Sym> {
         for k in 0..j {
             d -= l[j][k] * l[j][k];
         }
-        if !(d > min_pivot) {
+        if d.is_nan() || d <= min_pivot {
             return None;
         }
         let d = d.sqrt();
@@ -222,7 +232,7 @@ pub fn cholesky_solve(a: &Sym, n: usize, b: &[f64; MAX_N], min_pivot: f64) -> Op
         for k in 0..j {
             dj -= l[j][k] * l[j][k] * d[k];
         }
-        if !(dj > min_pivot) {
+        if dj.is_nan() || dj <= min_pivot {
             return None;
         }
         d[j] = dj;
@@ -306,7 +316,9 @@ mod tests {
         let inv = ours.pinv(0.0);
         for r in 0..6 {
             for c in 0..6 {
-                let rec: f64 = (0..6).map(|i| ours.vectors[r][i] * ours.values[i] * ours.vectors[c][i]).sum();
+                let rec: f64 = (0..6)
+                    .map(|i| ours.vectors[r][i] * ours.values[i] * ours.vectors[c][i])
+                    .sum();
                 assert!((rec - a[r][c]).abs() < 1e-11 * theirs[0]);
                 let id: f64 = (0..6).map(|k| inv[r][k] * a[k][c]).sum();
                 assert!((id - if r == c { 1.0 } else { 0.0 }).abs() < 1e-9);
@@ -316,7 +328,9 @@ mod tests {
 
     #[test]
     fn cholesky_agrees_with_the_pseudo_inverse_on_full_rank() {
-        let b = nalgebra::SMatrix::<f64, 12, 5>::from_fn(|r, c| ((r * 5 + c * 11) as f64 * 0.73).cos() + if r == c { 1.5 } else { 0.0 });
+        let b = nalgebra::SMatrix::<f64, 12, 5>::from_fn(|r, c| {
+            ((r * 5 + c * 11) as f64 * 0.73).cos() + if r == c { 1.5 } else { 0.0 }
+        });
         let n = b.transpose() * b;
         let mut a = [[0.0; MAX_N]; MAX_N];
         for r in 0..5 {
@@ -341,7 +355,12 @@ mod tests {
         let (y, rank) = sym_eigen(&a, 5).pinv_apply(&rhs, 0.0);
         assert_eq!(rank, 5);
         for i in 0..5 {
-            assert!((x[i] - y[i]).abs() < 1e-10 * (1.0 + y[i].abs()), "{i}: {} vs {}", x[i], y[i]);
+            assert!(
+                (x[i] - y[i]).abs() < 1e-10 * (1.0 + y[i].abs()),
+                "{i}: {} vs {}",
+                x[i],
+                y[i]
+            );
         }
         // A singular matrix is refused.
         let mut s = a;
@@ -350,6 +369,48 @@ mod tests {
             s[r][4] = s[r][3];
         }
         assert!(cholesky_solve(&s, 5, &rhs, 1e-9 * s[0][0]).is_none());
+    }
+
+    #[test]
+    fn eigenvalues_match_nalgebra_for_every_size() {
+        for n in 1..=6 {
+            for seed in 0..20 {
+                let b = nalgebra::DMatrix::<f64>::from_fn(n + 3, n, |r, c| {
+                    ((r * 31 + c * 17 + seed * 7) as f64 * 0.61).sin()
+                        * (1.0 + (c * seed) as f64 % 5.0)
+                });
+                let full = b.transpose() * &b;
+                let mut a = [[0.0; MAX_N]; MAX_N];
+                for r in 0..n {
+                    for c in 0..n {
+                        a[r][c] = full[(r, c)];
+                    }
+                }
+                let mut theirs: Vec<f64> = full
+                    .clone()
+                    .symmetric_eigen()
+                    .eigenvalues
+                    .iter()
+                    .copied()
+                    .collect();
+                theirs.sort_by(|x, y| y.total_cmp(x));
+                let ours = sym_eigenvalues(&a, n).sorted_values_desc();
+                for (x, y) in ours.iter().zip(&theirs) {
+                    assert!(
+                        (x - y).abs() <= 1e-12 * theirs[0].abs().max(1e-300),
+                        "n {n} seed {seed}: {ours:?} vs {theirs:?}"
+                    );
+                }
+            }
+        }
+        // Diagonal and rank-deficient inputs.
+        let mut a = [[0.0; MAX_N]; MAX_N];
+        a[0][0] = 3.0;
+        a[2][2] = 1.0;
+        assert_eq!(
+            sym_eigenvalues(&a, 3).sorted_values_desc(),
+            vec![3.0, 1.0, 0.0]
+        );
     }
 
     #[test]

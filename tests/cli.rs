@@ -1,11 +1,15 @@
 //! The command line as a user or a script runs it: outputs, status words and exit codes are
 //! the contract of CONVENTIONS.md ("Solved poses", "Exit codes of the command line").
+#![allow(clippy::unwrap_used)] // test helpers fail loudly
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn boresight(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_boresight")).args(args).output().unwrap()
+    Command::new(env!("CARGO_BIN_EXE_boresight"))
+        .args(args)
+        .output()
+        .unwrap()
 }
 
 fn code(o: &Output) -> i32 {
@@ -50,7 +54,15 @@ fn example_csvs(dir: &Dir) -> (String, String, String) {
     let mut points = String::from("point,x,y,z,sigma,role\n");
     for p in &project.points {
         let q = p.point_in_world;
-        points.push_str(&format!("{},{},{},{},{},{}\n", p.id, q.x, q.y, q.z, p.sigma_m.unwrap(), p.role.name()));
+        points.push_str(&format!(
+            "{},{},{},{},{},{}\n",
+            p.id,
+            q.x,
+            q.y,
+            q.z,
+            p.sigma_m.unwrap(),
+            p.role.name()
+        ));
     }
     let mut sensors = String::from("sensor,x,y,z,yaw,pitch,roll\n");
     for s in &project.sensors {
@@ -69,10 +81,20 @@ fn example_csvs(dir: &Dir) -> (String, String, String) {
     let mut aoa = String::from("sensor,point,azimuth,elevation\n");
     for s in &project.samples {
         for (a, e) in s.azimuth_rad.iter().zip(&s.elevation_rad) {
-            aoa.push_str(&format!("{},{},{},{}\n", s.sensor, s.point, a.to_degrees(), e.to_degrees()));
+            aoa.push_str(&format!(
+                "{},{},{},{}\n",
+                s.sensor,
+                s.point,
+                a.to_degrees(),
+                e.to_degrees()
+            ));
         }
     }
-    (dir.file("points.csv", &points), dir.file("sensors.csv", &sensors), dir.file("aoa.csv", &aoa))
+    (
+        dir.file("points.csv", &points),
+        dir.file("sensors.csv", &sensors),
+        dir.file("aoa.csv", &aoa),
+    )
 }
 
 #[test]
@@ -88,7 +110,17 @@ fn calibrate_csv_files_writes_the_solved_pose_contract() {
     let dir = Dir::new("ok");
     let (points, sensors, aoa) = example_csvs(&dir);
     let out = dir.path("solved.csv");
-    let o = boresight(&["calibrate", "--points", &points, "--sensors", &sensors, "--aoa", &aoa, "--out", &out]);
+    let o = boresight(&[
+        "calibrate",
+        "--points",
+        &points,
+        "--sensors",
+        &sensors,
+        "--aoa",
+        &aoa,
+        "--out",
+        &out,
+    ]);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     assert!(stdout(&o).contains("S4"), "a table is printed");
     let csv = std::fs::read_to_string(&out).unwrap();
@@ -103,7 +135,10 @@ fn calibrate_csv_files_writes_the_solved_pose_contract() {
     // Table 5.3's "Algorithm" pose of sensor 1 (the example's truth): (0.42, 0.33, 1.98), yaw 26.2.
     let x: f64 = s1[1].parse().unwrap();
     let yaw: f64 = s1[4].parse().unwrap();
-    assert!((x - 0.42).abs() < 0.01 && (yaw - 26.2).abs() < 0.2, "{s1:?}");
+    assert!(
+        (x - 0.42).abs() < 0.01 && (yaw - 26.2).abs() < 0.2,
+        "{s1:?}"
+    );
     // The solved CSV reads back as a sensors file (it is "also the layout of exported poses").
     let (sensors_back, warnings) = boresight::io::read_sensors(Path::new(&out)).unwrap();
     assert_eq!(sensors_back.len(), 4);
@@ -119,11 +154,23 @@ fn calibrate_json_has_the_fixed_keys() {
     let sensors = v["sensors"].as_array().unwrap();
     assert_eq!(sensors.len(), 4);
     for s in sensors {
-        for key in ["id", "status", "pose", "sigma", "iterations", "rms_deg", "used_points", "rejected_points"] {
+        for key in [
+            "id",
+            "status",
+            "pose",
+            "sigma",
+            "iterations",
+            "rms_deg",
+            "used_points",
+            "rejected_points",
+        ] {
             assert!(s.get(key).is_some(), "missing {key}");
         }
         for key in ["x", "y", "z", "yaw_deg", "pitch_deg", "roll_deg"] {
-            assert!(s["pose"][key].is_f64() && s["sigma"][key].is_f64(), "pose/sigma {key}");
+            assert!(
+                s["pose"][key].is_f64() && s["sigma"][key].is_f64(),
+                "pose/sigma {key}"
+            );
         }
         assert_eq!(s["status"], "ok");
         assert_eq!(s["used_points"].as_array().unwrap().len(), 15);
@@ -136,22 +183,55 @@ fn calibrate_json_has_the_fixed_keys() {
 #[test]
 fn untrustworthy_result_exits_1() {
     let dir = Dir::new("one");
-    let points = dir.file("points.csv", "point,x,y,z\nA,3,0,1\nB,4,1,1\nC,5,2,1\nD,6,3,1\n");
-    let sensors = dir.file("sensors.csv", "sensor,x,y,z,yaw,pitch,roll\nS1,0,0,2,10,-10,0\nS2,0,0,2,10,-10,0\n");
+    let points = dir.file(
+        "points.csv",
+        "point,x,y,z\nA,3,0,1\nB,4,1,1\nC,5,2,1\nD,6,3,1\n",
+    );
+    let sensors = dir.file(
+        "sensors.csv",
+        "sensor,x,y,z,yaw,pitch,roll\nS1,0,0,2,10,-10,0\nS2,0,0,2,10,-10,0\n",
+    );
     // S1 sees four collinear points; S2 sees only two.
     let aoa = dir.file(
         "aoa.csv",
         "sensor,point,azimuth,elevation\nS1,A,0,-18.4\nS1,B,14,-13.3\nS1,C,21.8,-10.5\nS1,D,26.6,-8.5\nS2,A,0,-18.4\nS2,B,14,-13.3\n",
     );
     let out = dir.path("solved.csv");
-    let o = boresight(&["calibrate", "--points", &points, "--sensors", &sensors, "--aoa", &aoa, "--out", &out]);
+    let o = boresight(&[
+        "calibrate",
+        "--points",
+        &points,
+        "--sensors",
+        &sensors,
+        "--aoa",
+        &aoa,
+        "--out",
+        &out,
+    ]);
     assert_eq!(code(&o), 1, "{}", stderr(&o));
-    assert!(stderr(&o).contains("S1: ill_conditioned") && stderr(&o).contains("collinear"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("S1: ill_conditioned") && stderr(&o).contains("collinear"),
+        "{}",
+        stderr(&o)
+    );
     assert!(stderr(&o).contains("S2: too_few_points"), "{}", stderr(&o));
     let csv = std::fs::read_to_string(&out).unwrap();
-    assert!(csv.contains(",ill_conditioned,") && csv.contains(",too_few_points,"), "{csv}");
+    assert!(
+        csv.contains(",ill_conditioned,") && csv.contains(",too_few_points,"),
+        "{csv}"
+    );
     // Fixing the positions makes both solvable.
-    let o = boresight(&["calibrate", "--points", &points, "--sensors", &sensors, "--aoa", &aoa, "--fix", "x y z"]);
+    let o = boresight(&[
+        "calibrate",
+        "--points",
+        &points,
+        "--sensors",
+        &sensors,
+        "--aoa",
+        &aoa,
+        "--fix",
+        "x y z",
+    ]);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
 }
 
@@ -160,19 +240,49 @@ fn untrustworthy_result_exits_1() {
 fn bad_input_exits_2_and_writes_nothing() {
     let dir = Dir::new("two");
     let (points, sensors, _) = example_csvs(&dir);
-    let aoa = dir.file("bad.csv", "sensor,point,azimuth,elevation\nS1,P01,1.0,2.0\nS1,P01,1.0,x\n");
+    let aoa = dir.file(
+        "bad.csv",
+        "sensor,point,azimuth,elevation\nS1,P01,1.0,2.0\nS1,P01,1.0,x\n",
+    );
     let out = dir.path("solved.csv");
-    let o = boresight(&["calibrate", "--points", &points, "--sensors", &sensors, "--aoa", &aoa, "--out", &out]);
+    let o = boresight(&[
+        "calibrate",
+        "--points",
+        &points,
+        "--sensors",
+        &sensors,
+        "--aoa",
+        &aoa,
+        "--out",
+        &out,
+    ]);
     assert_eq!(code(&o), 2);
-    assert!(stderr(&o).contains("bad.csv:3:12: 'elevation': \"x\" is not a number"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("bad.csv:3:12: 'elevation': \"x\" is not a number"),
+        "{}",
+        stderr(&o)
+    );
     assert!(!Path::new(&out).exists(), "nothing is written on bad input");
     // An existing output is left as it was.
     std::fs::write(&out, "keep").unwrap();
-    let o = boresight(&["calibrate", "--points", &points, "--sensors", &sensors, "--aoa", &aoa, "--out", &out]);
+    let o = boresight(&[
+        "calibrate",
+        "--points",
+        &points,
+        "--sensors",
+        &sensors,
+        "--aoa",
+        &aoa,
+        "--out",
+        &out,
+    ]);
     assert_eq!(code(&o), 2);
     assert_eq!(std::fs::read_to_string(&out).unwrap(), "keep");
     // Usage errors are 2 too.
-    assert_eq!(code(&boresight(&["calibrate", "--method", "magic", "--example"])), 2);
+    assert_eq!(
+        code(&boresight(&["calibrate", "--method", "magic", "--example"])),
+        2
+    );
     assert_eq!(code(&boresight(&["calibrate", "missing.ron"])), 2);
 }
 
@@ -182,23 +292,54 @@ fn import_calibrate_export() {
     let dir = Dir::new("flow");
     let (points, sensors, aoa) = example_csvs(&dir);
     let ron = dir.path("site.ron");
-    let o = boresight(&["import", "--points", &points, "--sensors", &sensors, "--aoa", &aoa, "--out", &ron, "--fix", "roll"]);
+    let o = boresight(&[
+        "import",
+        "--points",
+        &points,
+        "--sensors",
+        &sensors,
+        "--aoa",
+        &aoa,
+        "--out",
+        &ron,
+        "--fix",
+        "roll",
+    ]);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     let project = boresight::io::load_project(Path::new(&ron)).unwrap();
     assert_eq!(project.name, "site");
     assert_eq!(project.sensors.len(), 4);
-    assert!(project.sensors.iter().all(|s| s.fixed.contains(boresight::geometry::PoseParam::Roll)));
-    assert_eq!(project.sample_count(), boresight::sim::example_project().unwrap().sample_count());
+    assert!(
+        project
+            .sensors
+            .iter()
+            .all(|s| s.fixed.contains(boresight::geometry::PoseParam::Roll))
+    );
+    assert_eq!(
+        project.sample_count(),
+        boresight::sim::example_project().unwrap().sample_count()
+    );
 
-    let o = boresight(&["calibrate", &ron, "--save", "--method", "multi-point-median"]);
+    let o = boresight(&[
+        "calibrate",
+        &ron,
+        "--save",
+        "--method",
+        "multi-point-median",
+    ]);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     let saved = boresight::io::load_project(Path::new(&ron)).unwrap();
-    assert!(saved.sensors.iter().all(|s| s.solved.as_ref().is_some_and(|v| v.method == boresight::solve::Method::MultiPointMedian)));
+    assert!(saved.sensors.iter().all(|s| {
+        s.solved
+            .as_ref()
+            .is_some_and(|v| v.method == boresight::solve::Method::MultiPointMedian)
+    }));
 
     let json = dir.path("config.json");
     let o = boresight(&["export", &ron, "--format", "json", "--out", &json]);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
-    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(v["sensors"][0]["id"], "S1");
     let o = boresight(&["export", &ron, "--format", "csv"]);
     assert_eq!(code(&o), 0);
@@ -210,6 +351,12 @@ fn import_calibrate_export() {
 fn simulate_example_regenerates_the_shipped_project() {
     let o = boresight(&["simulate", "example"]);
     assert_eq!(code(&o), 0);
-    let shipped = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("projects/thesis-external.ron")).unwrap();
-    assert!(stdout(&o) == shipped, "projects/thesis-external.ron is not what `boresight simulate example` generates");
+    let shipped = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("projects/thesis-external.ron"),
+    )
+    .unwrap();
+    assert!(
+        stdout(&o) == shipped,
+        "projects/thesis-external.ron is not what `boresight simulate example` generates"
+    );
 }

@@ -1,32 +1,55 @@
 //! The embedded example (the thesis's external experiment, Table 5.3) solves from the
 //! installer's rough poses, and the Ubisense baselines behave as ch. 4.2.4 describes.
+#![allow(clippy::unwrap_used)] // test helpers fail loudly
 
 mod common;
 
 use boresight::geometry::{Pose, log_so3};
 use boresight::model::FixedParams;
 use boresight::sim::{Rng, example_project, example_true_poses};
-use boresight::solve::{Method, SiteCalibration, SolverSettings, Status, solve_flexible, solve_multi_point_median, solve_single_point};
+use boresight::solve::{
+    Method, SiteCalibration, SolverSettings, Status, solve_flexible, solve_multi_point_median,
+    solve_single_point,
+};
 use common::{observe, pose_error};
 
 #[test]
 fn example_project_solves_to_table_5_3() {
     let project = example_project().unwrap();
     assert_eq!(project.sensors.len(), 4);
-    assert_eq!(project.points.iter().filter(|p| p.role == boresight::model::Role::Calibration).count(), 15);
+    assert_eq!(
+        project
+            .points
+            .iter()
+            .filter(|p| p.role == boresight::model::Role::Calibration)
+            .count(),
+        15
+    );
     let cal = SiteCalibration::run(&project);
     assert!(cal.all_ok());
-    for ((id, truth), (sensor, c)) in example_true_poses().iter().zip(project.sensors.iter().zip(&cal.sensors)) {
+    for ((id, truth), (sensor, c)) in example_true_poses()
+        .iter()
+        .zip(project.sensors.iter().zip(&cal.sensors))
+    {
         assert_eq!(id, &sensor.id);
         let r = &c.report;
-        assert!(r.iterations <= 8, "{id}: {} iterations (thesis: 6–8)", r.iterations);
+        assert!(
+            r.iterations <= 8,
+            "{id}: {} iterations (thesis: 6–8)",
+            r.iterations
+        );
         // The rough pose is tens of centimetres and 10–20° off; the solution is within 4σ.
         let rough_err = pose_error(&sensor.rough_pose, truth);
         assert!(rough_err[3].abs().to_degrees() > 10.0 || rough_err[4].abs().to_degrees() > 10.0);
         let err = pose_error(&r.pose, truth);
         let sigma = r.sigma();
         for i in 0..6 {
-            assert!(err[i].abs() < 4.0 * sigma[i], "{id} param {i}: {} vs σ {}", err[i], sigma[i]);
+            assert!(
+                err[i].abs() < 4.0 * sigma[i],
+                "{id} param {i}: {} vs σ {}",
+                err[i],
+                sigma[i]
+            );
         }
         // 0.01 rad noise over ~100 samples: the residual σ is near the samples' standard error.
         let ratio = r.residual_to_sample_noise().unwrap();
@@ -37,7 +60,9 @@ fn example_project_solves_to_table_5_3() {
 }
 
 fn rotation_error_deg(a: &Pose, b: &Pose) -> f64 {
-    log_so3(&(a.world_from_sensor_rotation().transpose() * b.world_from_sensor_rotation())).norm().to_degrees()
+    log_so3(&(a.world_from_sensor_rotation().transpose() * b.world_from_sensor_rotation()))
+        .norm()
+        .to_degrees()
 }
 
 #[test]
@@ -57,9 +82,19 @@ fn baselines_recover_yaw_and_pitch_when_the_position_is_right() {
         solve_single_point(&rough, FixedParams::NONE, &obs, &settings),
         solve_multi_point_median(&rough, FixedParams::NONE, &obs, &settings),
     ] {
-        assert_eq!(report.status(), Status::Ok, "{:?}: {:?}", report.method, report.termination);
+        assert_eq!(
+            report.status(),
+            Status::Ok,
+            "{:?}: {:?}",
+            report.method,
+            report.termination
+        );
         let err = pose_error(&report.pose, &truth);
-        assert!(err.iter().all(|e| e.abs() < 1e-7), "{:?}: {err:?}", report.method);
+        assert!(
+            err.iter().all(|e| e.abs() < 1e-7),
+            "{:?}: {err:?}",
+            report.method
+        );
         assert_eq!(report.pose.position_m, rough.position_m);
         assert_eq!(report.residuals.len(), 15, "all points are evaluated");
     }
@@ -90,6 +125,9 @@ fn flexible_beats_baselines_on_a_displaced_survey() {
     assert_eq!(median.status(), Status::Ok);
     let e_flex = rotation_error_deg(&flexible.pose, &truth);
     let e_median = rotation_error_deg(&median.pose, &truth);
-    assert!(e_flex < 0.1 && e_median > 1.0, "flexible {e_flex}°, median {e_median}°");
+    assert!(
+        e_flex < 0.1 && e_median > 1.0,
+        "flexible {e_flex}°, median {e_median}°"
+    );
     assert!(flexible.rms_rad < median.rms_rad / 10.0);
 }

@@ -1,12 +1,20 @@
 //! Property tests of the CONVENTIONS.md geometry: AOA ↔ bearing ↔ image plane, pose inverse,
 //! rotation order, and the behind-sensor rule.
+#![allow(clippy::unwrap_used)] // test helpers fail loudly
 
 use boresight::geometry::{Aoa, GeometryError, ImagePoint, Pose, wrap_angle_rad};
 use nalgebra::{Point3, Rotation3, Vector3};
 use proptest::prelude::*;
 
 fn pose_strategy() -> impl Strategy<Value = Pose> {
-    (-10.0..10.0f64, -10.0..10.0f64, 0.0..5.0f64, -180.0..180.0f64, -89.0..89.0f64, -180.0..180.0f64)
+    (
+        -10.0..10.0f64,
+        -10.0..10.0f64,
+        0.0..5.0f64,
+        -180.0..180.0f64,
+        -89.0..89.0f64,
+        -180.0..180.0f64,
+    )
         .prop_map(|(x, y, z, yaw, pitch, roll)| Pose::from_deg([x, y, z], yaw, pitch, roll))
 }
 
@@ -83,8 +91,20 @@ proptest! {
 
 #[test]
 fn non_finite_and_zero_inputs_are_errors() {
-    assert_eq!(Aoa::from_point_in_sensor(&Vector3::zeros()), Err(GeometryError::ZeroDirection));
-    assert_eq!(Aoa::from_point_in_sensor(&Vector3::new(f64::NAN, 0.0, 0.0)), Err(GeometryError::NonFinite));
-    assert_eq!(Aoa::new(f64::INFINITY, 0.0).to_image(), Err(GeometryError::NonFinite));
-    assert!(matches!(Aoa::from_deg(95.0, 0.0).to_image(), Err(GeometryError::AzimuthBeyondImagePlane { .. })));
+    assert_eq!(
+        Aoa::from_point_in_sensor(&Vector3::zeros()),
+        Err(GeometryError::ZeroDirection)
+    );
+    assert_eq!(
+        Aoa::from_point_in_sensor(&Vector3::new(f64::NAN, 0.0, 0.0)),
+        Err(GeometryError::NonFinite)
+    );
+    assert_eq!(
+        Aoa::new(f64::INFINITY, 0.0).to_image(),
+        Err(GeometryError::NonFinite)
+    );
+    assert!(matches!(
+        Aoa::from_deg(95.0, 0.0).to_image(),
+        Err(GeometryError::AzimuthBeyondImagePlane { .. })
+    ));
 }

@@ -1,10 +1,13 @@
 //! The CSV interchange files and the RON project file (CONVENTIONS.md "Interchange files"):
 //! both ways of assigning samples to points, every error naming file, line and column, round
 //! trips, and atomic, lossless saves.
+#![allow(clippy::unwrap_used)] // test helpers fail loudly
 
 use std::path::{Path, PathBuf};
 
-use boresight::io::{SitePaths, import_site, load_project, parse_project, project_to_string, save_project};
+use boresight::io::{
+    SitePaths, import_site, load_project, parse_project, project_to_string, save_project,
+};
 use boresight::model::{FixedParams, Role};
 use boresight::sim::generate_example_project;
 
@@ -53,8 +56,18 @@ fn samples_by_point_column() {
     assert_eq!(p.points[2].role, Role::Test);
     assert_eq!(p.points[1].sigma_m, None);
     assert_eq!(p.samples.len(), 2);
-    assert_eq!((p.samples[0].sensor.as_str(), p.samples[0].point.as_str(), p.samples[0].len()), ("S1", "P01", 2));
-    assert!((p.samples[0].azimuth_rad[0] - 12.31f64.to_radians()).abs() < 1e-15, "degrees become radians once");
+    assert_eq!(
+        (
+            p.samples[0].sensor.as_str(),
+            p.samples[0].point.as_str(),
+            p.samples[0].len()
+        ),
+        ("S1", "P01", 2)
+    );
+    assert!(
+        (p.samples[0].azimuth_rad[0] - 12.31f64.to_radians()).abs() < 1e-15,
+        "degrees become radians once"
+    );
     assert_eq!(p.samples[0].time_s, vec![1712.25, 1712.35]);
     assert!(p.samples[1].time_s.is_empty());
     assert!(imported.warnings.is_empty());
@@ -68,12 +81,25 @@ fn samples_by_visits_and_radians() {
     let imported = import_site(&site(&dir, aoa, Some(visits)), "t").unwrap();
     let p = &imported.project;
     assert_eq!(p.samples.len(), 2);
-    assert_eq!((p.samples[0].point.as_str(), p.samples[0].len()), ("P01", 2));
+    assert_eq!(
+        (p.samples[0].point.as_str(), p.samples[0].len()),
+        ("P01", 2)
+    );
     assert_eq!(p.samples[0].azimuth_rad, vec![0.2, 0.21]);
-    assert_eq!((p.samples[1].sensor.as_str(), p.samples[1].point.as_str()), ("S2", "P02"));
+    assert_eq!(
+        (p.samples[1].sensor.as_str(), p.samples[1].point.as_str()),
+        ("S2", "P02")
+    );
     let w: Vec<String> = imported.warnings.iter().map(ToString::to_string).collect();
-    assert!(w.iter().any(|w| w.contains("unknown column 'rssi'")), "{w:?}");
-    assert!(w.iter().any(|w| w.contains("1 of 4 samples fall in no visit")), "{w:?}");
+    assert!(
+        w.iter().any(|w| w.contains("unknown column 'rssi'")),
+        "{w:?}"
+    );
+    assert!(
+        w.iter()
+            .any(|w| w.contains("1 of 4 samples fall in no visit")),
+        "{w:?}"
+    );
 }
 
 /// Each malformed file is refused with `file:line:column: message`.
@@ -81,33 +107,86 @@ fn samples_by_visits_and_radians() {
 fn bad_files_name_file_line_and_column() {
     let dir = Dir::new("bad");
     let cases: &[(&str, &str, &str)] = &[
-        ("sensor,point,azimuth,elevation\nS1,P01,1,2\nS9,P01,1,2\n", "aoa.csv:3:1: unknown sensor 'S9'", "unknown sensor"),
-        ("sensor,point,azimuth,elevation\nS1,P07,1,2\n", "aoa.csv:2:4: unknown point 'P07'", "unknown point"),
-        ("sensor,point,azimuth,elevation\nS1,P01,NaN,2\n", "aoa.csv:2:8: 'azimuth': \"NaN\" is not a finite number", "NaN"),
-        ("sensor,point,azimuth,elevation\nS1,P01,10,95\n", "aoa.csv:2:11: 'elevation' = 95 is outside [-90, 90]", "range"),
-        ("sensor,point,azimuth,elevation\nS1,P01,1,abc\n", "aoa.csv:2:10: 'elevation': \"abc\" is not a number", "text"),
-        ("sensor,point,azimuth\nS1,P01,1\n", "aoa.csv:1:1: missing column 'elevation'", "missing column"),
+        (
+            "sensor,point,azimuth,elevation\nS1,P01,1,2\nS9,P01,1,2\n",
+            "aoa.csv:3:1: unknown sensor 'S9'",
+            "unknown sensor",
+        ),
+        (
+            "sensor,point,azimuth,elevation\nS1,P07,1,2\n",
+            "aoa.csv:2:4: unknown point 'P07'",
+            "unknown point",
+        ),
+        (
+            "sensor,point,azimuth,elevation\nS1,P01,NaN,2\n",
+            "aoa.csv:2:8: 'azimuth': \"NaN\" is not a finite number",
+            "NaN",
+        ),
+        (
+            "sensor,point,azimuth,elevation\nS1,P01,10,95\n",
+            "aoa.csv:2:11: 'elevation' = 95 is outside [-90, 90]",
+            "range",
+        ),
+        (
+            "sensor,point,azimuth,elevation\nS1,P01,1,abc\n",
+            "aoa.csv:2:10: 'elevation': \"abc\" is not a number",
+            "text",
+        ),
+        (
+            "sensor,point,azimuth\nS1,P01,1\n",
+            "aoa.csv:1:1: missing column 'elevation'",
+            "missing column",
+        ),
         ("", "aoa.csv:1:1: the file is empty", "empty"),
-        ("sensor,azimuth,elevation\nS1,1,2\n", "aoa.csv:1:1: no 'point' column: give a visits file", "no point column"),
+        (
+            "sensor,azimuth,elevation\nS1,1,2\n",
+            "aoa.csv:1:1: no 'point' column: give a visits file",
+            "no point column",
+        ),
     ];
     for (aoa, expected, what) in cases {
         let paths = site(&dir, aoa, None);
         let err = import_site(&paths, "t").unwrap_err().to_string();
         let rel = err.replace(&format!("{}/", dir.0.display()), "");
-        assert!(rel.starts_with(expected), "{what}: got '{rel}', expected '{expected}'");
+        assert!(
+            rel.starts_with(expected),
+            "{what}: got '{rel}', expected '{expected}'"
+        );
     }
     let mut paths = site(&dir, "sensor,point,azimuth,elevation\nS1,P01,1,2\n", None);
-    paths.sensors = dir.file("sensors.csv", "sensor,x,y,z,yaw,pitch,roll\nS1,0,0,2,0,0,0\nS1,1,0,2,0,0,0\n");
+    paths.sensors = dir.file(
+        "sensors.csv",
+        "sensor,x,y,z,yaw,pitch,roll\nS1,0,0,2,0,0,0\nS1,1,0,2,0,0,0\n",
+    );
     let err = import_site(&paths, "t").unwrap_err().to_string();
-    assert!(err.ends_with("sensors.csv:3:1: duplicate sensor id 'S1' (first on line 2)"), "{err}");
-    paths.sensors = dir.file("sensors.csv", "sensor,x,y,z,yaw,pitch,roll\nS1,0,0,2,0,0,200\n");
+    assert!(
+        err.ends_with("sensors.csv:3:1: duplicate sensor id 'S1' (first on line 2)"),
+        "{err}"
+    );
+    paths.sensors = dir.file(
+        "sensors.csv",
+        "sensor,x,y,z,yaw,pitch,roll\nS1,0,0,2,0,0,200\n",
+    );
     let err = import_site(&paths, "t").unwrap_err().to_string();
-    assert!(err.ends_with("sensors.csv:2:14: 'roll' = 200 is outside [-180, 180]"), "{err}");
+    assert!(
+        err.ends_with("sensors.csv:2:14: 'roll' = 200 is outside [-180, 180]"),
+        "{err}"
+    );
     let visits_bad = "point,start,end\nP01,10,9\n";
-    let paths = site(&dir, "sensor,azimuth,elevation,time\nS1,1,2,3\n", Some(visits_bad));
+    let paths = site(
+        &dir,
+        "sensor,azimuth,elevation,time\nS1,1,2,3\n",
+        Some(visits_bad),
+    );
     let err = import_site(&paths, "t").unwrap_err().to_string();
-    assert!(err.ends_with("visits.csv:2:8: 'end' = 9 is before 'start' = 10"), "{err}");
-    let missing = SitePaths { points: dir.0.join("nope.csv"), ..paths };
+    assert!(
+        err.ends_with("visits.csv:2:8: 'end' = 9 is before 'start' = 10"),
+        "{err}"
+    );
+    let missing = SitePaths {
+        points: dir.0.join("nope.csv"),
+        ..paths
+    };
     let err = import_site(&missing, "t").unwrap_err().to_string();
     assert!(err.contains("nope.csv"), "{err}");
 }
@@ -126,18 +205,43 @@ fn project_round_trips_exactly() {
     assert_eq!(back.settings, project.settings);
     assert!(back.samples == project.samples, "samples differ");
     for (a, b) in back.sensors.iter().zip(&project.sensors) {
-        assert_eq!((&a.id, &a.label, a.rough_pose, a.fixed, a.cable_offset_m, a.fov), (&b.id, &b.label, b.rough_pose, b.fixed, b.cable_offset_m, b.fov));
+        assert_eq!(
+            (
+                &a.id,
+                &a.label,
+                a.rough_pose,
+                a.fixed,
+                a.cable_offset_m,
+                a.fov
+            ),
+            (
+                &b.id,
+                &b.label,
+                b.rough_pose,
+                b.fixed,
+                b.cable_offset_m,
+                b.fov
+            )
+        );
         // ... computed values in degrees to within one ulp of their radians,
         let (sa, sb) = (a.solved.as_ref().unwrap(), b.solved.as_ref().unwrap());
         for (x, y) in sa.pose.to_array().iter().zip(sb.pose.to_array()) {
-            assert!((x - y).abs() <= 2.0 * f64::EPSILON * y.abs().max(1e-300), "{x} vs {y}");
+            assert!(
+                (x - y).abs() <= 2.0 * f64::EPSILON * y.abs().max(1e-300),
+                "{x} vs {y}"
+            );
         }
-        assert_eq!((sa.status, sa.method, sa.iterations), (sb.status, sb.method, sb.iterations));
+        assert_eq!(
+            (sa.status, sa.method, sa.iterations),
+            (sb.status, sb.method, sb.iterations)
+        );
     }
     // ... and saving what was loaded gives the same file: nothing drifts.
     assert_eq!(project_to_string(&back).unwrap(), text);
     // Readable: units in field names, one sensor per block, comments allowed.
-    assert!(text.contains("position_m: (") && text.contains("yaw_deg:") && text.contains("aoa_deg: [("));
+    assert!(
+        text.contains("position_m: (") && text.contains("yaw_deg:") && text.contains("aoa_deg: [(")
+    );
     let commented = text.replacen("sensors: [", "// the base stations\n    sensors: [", 1);
     assert_eq!(parse_project(Path::new("x.ron"), &commented).unwrap(), back);
 }
@@ -145,17 +249,47 @@ fn project_round_trips_exactly() {
 #[test]
 fn bad_project_files_are_clear() {
     let text = project_to_string(&generate_example_project(1)).unwrap();
-    let e = parse_project(Path::new("p.ron"), &text.replace("format_version: 1", "format_version: 2")).unwrap_err();
-    assert!(e.to_string().contains("version 2") && e.to_string().contains("newer"), "{e}");
+    let e = parse_project(
+        Path::new("p.ron"),
+        &text.replace("format_version: 1", "format_version: 2"),
+    )
+    .unwrap_err();
+    assert!(
+        e.to_string().contains("version 2") && e.to_string().contains("newer"),
+        "{e}"
+    );
     let e = parse_project(Path::new("p.ron"), &text.replace("format_version: 1,", "")).unwrap_err();
     assert!(e.to_string().contains("no 'format_version'"), "{e}");
-    let e = parse_project(Path::new("p.ron"), &text.replacen("yaw_deg", "yow_deg", 1)).unwrap_err().to_string();
+    let e = parse_project(Path::new("p.ron"), &text.replacen("yaw_deg", "yow_deg", 1))
+        .unwrap_err()
+        .to_string();
     assert!(e.starts_with("p.ron:22:") && e.contains("yow_deg"), "{e}");
-    let e = parse_project(Path::new("p.ron"), &text.replacen("id: \"S2\"", "id: \"S1\"", 1)).unwrap_err().to_string();
-    assert!(e.starts_with("p.ron:30:17:") && e.contains("sensor id 'S1' is used twice"), "{e}");
-    let e = parse_project(Path::new("p.ron"), &text.replacen("point: \"P01\"", "point: \"P99\"", 1)).unwrap_err().to_string();
-    assert!(e.contains("unknown point 'P99'") && !e.starts_with("p.ron:1:1"), "{e}");
-    let e = parse_project(Path::new("p.ron"), "(format_version: 1, name: \"x\", sensors: [").unwrap_err().to_string();
+    let e = parse_project(
+        Path::new("p.ron"),
+        &text.replacen("id: \"S2\"", "id: \"S1\"", 1),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.starts_with("p.ron:30:17:") && e.contains("sensor id 'S1' is used twice"),
+        "{e}"
+    );
+    let e = parse_project(
+        Path::new("p.ron"),
+        &text.replacen("point: \"P01\"", "point: \"P99\"", 1),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("unknown point 'P99'") && !e.starts_with("p.ron:1:1"),
+        "{e}"
+    );
+    let e = parse_project(
+        Path::new("p.ron"),
+        "(format_version: 1, name: \"x\", sensors: [",
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.starts_with("p.ron:1:"), "{e}");
 }
 
@@ -174,6 +308,9 @@ fn saves_are_atomic_and_failed_loads_change_nothing() {
     assert_eq!(std::fs::read(&path).unwrap(), before);
     // A save into a missing directory fails and leaves no temporary files behind.
     assert!(save_project(&dir.0.join("missing/site.ron"), &project).is_err());
-    let names: Vec<_> = std::fs::read_dir(&dir.0).unwrap().map(|e| e.unwrap().file_name()).collect();
+    let names: Vec<_> = std::fs::read_dir(&dir.0)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
     assert_eq!(names.len(), 1, "{names:?}");
 }

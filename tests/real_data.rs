@@ -3,6 +3,7 @@
 //! `visits.csv`, the anchor positions are known (`fixed = x y z`) and only the orientations are
 //! calibrated. Real indoor noise must not break anything, and the report must show that the
 //! residuals are far above the sample spread (multipath), not hide it.
+#![allow(clippy::unwrap_used)] // test helpers fail loudly
 
 use std::path::PathBuf;
 
@@ -12,7 +13,11 @@ use boresight::solve::{SiteCalibration, SiteData, Status};
 
 fn data_dir() -> PathBuf {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/ble-aoa-girolami");
-    assert!(dir.is_dir(), "the real data set is expected at {}", dir.display());
+    assert!(
+        dir.is_dir(),
+        "the real data set is expected at {}",
+        dir.display()
+    );
     dir
 }
 
@@ -38,11 +43,25 @@ fn every_run_imports_and_calibrates_with_fixed_positions() {
         };
         let imported = import_site(&paths, &name).unwrap_or_else(|e| panic!("{name}: {e}"));
         // The extra RSSI/channel columns are reported, and most samples lie between waypoints.
-        assert!(imported.warnings.iter().any(|w| w.message.contains("unknown column 'rssi_1st_pol'")));
-        assert!(imported.warnings.iter().any(|w| w.message.contains("fall in no visit")));
+        assert!(
+            imported
+                .warnings
+                .iter()
+                .any(|w| w.message.contains("unknown column 'rssi_1st_pol'"))
+        );
+        assert!(
+            imported
+                .warnings
+                .iter()
+                .any(|w| w.message.contains("fall in no visit"))
+        );
         let mut project = imported.project;
         assert_eq!(project.sensors.len(), 4);
-        assert!(project.samples.len() >= 4 * 8, "{name}: {} pairs", project.samples.len());
+        assert!(
+            project.samples.len() >= 4 * 8,
+            "{name}: {} pairs",
+            project.samples.len()
+        );
         for s in &mut project.sensors {
             s.fixed = FixedParams::POSITION;
         }
@@ -56,17 +75,32 @@ fn every_run_imports_and_calibrates_with_fixed_positions() {
                 sensor.id,
                 r.termination
             );
-            assert_eq!(r.pose.position_m, sensor.rough_pose.position_m, "positions stay fixed");
+            assert_eq!(
+                r.pose.position_m, sensor.rough_pose.position_m,
+                "positions stay fixed"
+            );
             assert!(r.pose.is_finite() && r.rms_rad.is_finite());
             let sigma = r.sigma();
-            assert!(sigma[..3].iter().all(|s| *s == 0.0) && sigma[3..].iter().all(|s| s.is_finite() && *s > 0.0));
+            assert!(
+                sigma[..3].iter().all(|s| *s == 0.0)
+                    && sigma[3..].iter().all(|s| s.is_finite() && *s > 0.0)
+            );
             // Multipath: the residuals are many times what the sample spread explains, and the
             // report says so.
             let ratio = r.residual_to_sample_noise().unwrap();
-            assert!(ratio > 3.0, "{name} {}: residual/sample noise {ratio}", sensor.id);
+            assert!(
+                ratio > 3.0,
+                "{name} {}: residual/sample noise {ratio}",
+                sensor.id
+            );
             // With every point at one height roll is poorly determined: its σ is degrees, not
             // hundredths.
-            assert!(sigma[5].to_degrees() > 1.0, "{name} {}: σ_roll {}°", sensor.id, sigma[5].to_degrees());
+            assert!(
+                sigma[5].to_degrees() > 1.0,
+                "{name} {}: σ_roll {}°",
+                sensor.id,
+                sigma[5].to_degrees()
+            );
         }
         // The JSON report has no NaN (serde_json would refuse it) and keeps every key.
         let json = solved_json_value(&project, &cal, Some(&data));

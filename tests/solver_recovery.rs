@@ -1,12 +1,15 @@
 //! The flexible calibration recovers known poses from seeded synthetic data, reports honest
 //! uncertainties, and refuses degenerate problems. Frames and angles follow CONVENTIONS.md.
+#![allow(clippy::unwrap_used)] // test helpers fail loudly
 
 mod common;
 
 use boresight::geometry::{Pose, PoseParam};
 use boresight::model::FixedParams;
 use boresight::sim::Rng;
-use boresight::solve::{Degeneracy, RejectReason, Residuals, SolverSettings, Status, Termination, solve_flexible};
+use boresight::solve::{
+    Degeneracy, RejectReason, Residuals, SolverSettings, Status, Termination, solve_flexible,
+};
 use common::{observe, perturb, points_in_view, pose_error};
 
 /// Random poses — yaw across ±180°, pitch from −75° to +45°, roll 0, 90° or arbitrary — solved
@@ -21,20 +24,57 @@ fn recovers_random_poses_within_four_sigma() {
             1 => 90.0,
             _ => rng.range(-180.0, 180.0),
         };
-        let yaw_deg = if run == 7 { 179.7 } else if run == 8 { -179.9 } else { rng.range(-180.0, 180.0) };
-        let pitch_deg = if run == 9 { -75.0 } else { rng.range(-60.0, 45.0) };
-        let truth = Pose::from_deg([rng.range(-5.0, 5.0), rng.range(-5.0, 5.0), rng.range(1.0, 4.0)], yaw_deg, pitch_deg, roll_deg);
+        let yaw_deg = if run == 7 {
+            179.7
+        } else if run == 8 {
+            -179.9
+        } else {
+            rng.range(-180.0, 180.0)
+        };
+        let pitch_deg = if run == 9 {
+            -75.0
+        } else {
+            rng.range(-60.0, 45.0)
+        };
+        let truth = Pose::from_deg(
+            [
+                rng.range(-5.0, 5.0),
+                rng.range(-5.0, 5.0),
+                rng.range(1.0, 4.0),
+            ],
+            yaw_deg,
+            pitch_deg,
+            roll_deg,
+        );
         let points = points_in_view(&mut rng, &truth, 15);
         let obs = observe(&mut rng, &truth, &points, 0.002);
         let rough = perturb(&mut rng, &truth, 0.3, 10.0);
         let report = solve_flexible(&rough, FixedParams::NONE, &obs, &settings);
-        assert_eq!(report.status(), Status::Ok, "run {run}: {:?}", report.termination);
-        assert!(report.iterations <= 10, "run {run}: {} iterations", report.iterations);
+        assert_eq!(
+            report.status(),
+            Status::Ok,
+            "run {run}: {:?}",
+            report.termination
+        );
+        assert!(
+            report.iterations <= 10,
+            "run {run}: {} iterations",
+            report.iterations
+        );
         let err = pose_error(&report.pose, &truth);
         let sigma = report.sigma();
         for i in 0..6 {
-            assert!(sigma[i] > 0.0 && sigma[i].is_finite(), "run {run}: σ[{i}] = {}", sigma[i]);
-            assert!(err[i].abs() < 4.0 * sigma[i], "run {run} param {i}: error {} vs σ {}", err[i], sigma[i]);
+            assert!(
+                sigma[i] > 0.0 && sigma[i].is_finite(),
+                "run {run}: σ[{i}] = {}",
+                sigma[i]
+            );
+            assert!(
+                err[i].abs() < 4.0 * sigma[i],
+                "run {run} param {i}: error {} vs σ {}",
+                err[i],
+                sigma[i]
+            );
         }
         assert_eq!(report.dof, 2 * 15 - 6);
     }
@@ -45,7 +85,10 @@ fn recovers_random_poses_within_four_sigma() {
 #[test]
 fn reported_sigma_matches_monte_carlo_spread() {
     for residuals in [Residuals::Angle, Residuals::ImagePlane] {
-        let settings = SolverSettings { residuals, ..SolverSettings::default() };
+        let settings = SolverSettings {
+            residuals,
+            ..SolverSettings::default()
+        };
         let mut rng = Rng::new(7);
         let truth = Pose::from_deg([0.5, 0.4, 2.3], 25.0, -15.0, 2.0);
         let points = points_in_view(&mut rng, &truth, 12);
@@ -64,10 +107,15 @@ fn reported_sigma_matches_monte_carlo_spread() {
         }
         for i in 0..6 {
             let mean = errors.iter().map(|e| e[i]).sum::<f64>() / runs as f64;
-            let spread = (errors.iter().map(|e| (e[i] - mean).powi(2)).sum::<f64>() / (runs - 1) as f64).sqrt();
+            let spread = (errors.iter().map(|e| (e[i] - mean).powi(2)).sum::<f64>()
+                / (runs - 1) as f64)
+                .sqrt();
             let reported = sigma_sum[i] / runs as f64;
             let ratio = reported / spread;
-            assert!((0.8..1.2).contains(&ratio), "{residuals:?} param {i}: reported σ {reported} vs spread {spread}");
+            assert!(
+                (0.8..1.2).contains(&ratio),
+                "{residuals:?} param {i}: reported σ {reported} vs spread {spread}"
+            );
         }
     }
 }
@@ -81,7 +129,12 @@ fn fixed_position_solves_orientation_from_two_points() {
     let obs = observe(&mut rng, &truth, &points, 0.001);
     let mut rough = perturb(&mut rng, &truth, 0.0, 12.0);
     rough.position_m = truth.position_m;
-    let report = solve_flexible(&rough, FixedParams::POSITION, &obs, &SolverSettings::default());
+    let report = solve_flexible(
+        &rough,
+        FixedParams::POSITION,
+        &obs,
+        &SolverSettings::default(),
+    );
     assert_eq!(report.status(), Status::Ok, "{:?}", report.termination);
     assert_eq!(report.dof, 1);
     assert_eq!(report.pose.position_m, truth.position_m);
@@ -94,7 +147,10 @@ fn fixed_position_solves_orientation_from_two_points() {
     // Without the lock, two points are too few.
     let free = solve_flexible(&rough, FixedParams::NONE, &obs, &SolverSettings::default());
     assert_eq!(free.status(), Status::TooFewPoints);
-    assert_eq!(free.termination, Termination::TooFewPoints { needed: 3, have: 2 });
+    assert_eq!(
+        free.termination,
+        Termination::TooFewPoints { needed: 3, have: 2 }
+    );
 }
 
 /// A locked angle stays exactly at its given value (Euler-angle steps) and the rest is solved.
@@ -115,7 +171,12 @@ fn locked_roll_stays_put() {
     let err = pose_error(&report.pose, &truth);
     let sigma = report.sigma();
     for i in 0..5 {
-        assert!(err[i].abs() < 4.0 * sigma[i], "param {i}: {} vs {}", err[i], sigma[i]);
+        assert!(
+            err[i].abs() < 4.0 * sigma[i],
+            "param {i}: {} vs {}",
+            err[i],
+            sigma[i]
+        );
     }
 }
 
@@ -132,9 +193,17 @@ fn converges_from_thesis_sized_rough_starts() {
         let obs = observe(&mut rng, &truth, &points, 0.001);
         let rough = perturb(&mut rng, &truth, 1.0, 30.0);
         let report = solve_flexible(&rough, FixedParams::NONE, &obs, &SolverSettings::default());
-        assert_eq!(report.status(), Status::Ok, "from {rough:?}: {:?}", report.termination);
+        assert_eq!(
+            report.status(),
+            Status::Ok,
+            "from {rough:?}: {:?}",
+            report.termination
+        );
         let err = pose_error(&report.pose, &truth);
-        assert!(err[..3].iter().all(|e| e.abs() < 0.02) && err[3..].iter().all(|e| e.abs() < 0.01), "{err:?}");
+        assert!(
+            err[..3].iter().all(|e| e.abs() < 0.02) && err[3..].iter().all(|e| e.abs() < 0.01),
+            "{err:?}"
+        );
     }
 }
 
@@ -142,21 +211,37 @@ fn converges_from_thesis_sized_rough_starts() {
 #[test]
 fn collinear_points_are_ill_conditioned() {
     let truth = Pose::from_deg([0.0, 0.0, 2.3], 0.0, -20.0, 0.0);
-    let line: Vec<_> = (0..6).map(|i| nalgebra::Vector3::new(3.0 + i as f64, -2.0 + 0.8 * i as f64, 0.91)).collect();
+    let line: Vec<_> = (0..6)
+        .map(|i| nalgebra::Vector3::new(3.0 + i as f64, -2.0 + 0.8 * i as f64, 0.91))
+        .collect();
     let mut rng = Rng::new(5);
     let obs = observe(&mut rng, &truth, &line, 0.0);
     let report = solve_flexible(&truth, FixedParams::NONE, &obs, &SolverSettings::default());
     assert_eq!(report.status(), Status::IllConditioned);
-    assert_eq!(report.termination, Termination::DegenerateGeometry(Degeneracy::CollinearPoints));
+    assert_eq!(
+        report.termination,
+        Termination::DegenerateGeometry(Degeneracy::CollinearPoints)
+    );
     // Almost collinear (1 mm off the line over 5 m): the Jacobian is near-singular.
     let mut near = line.clone();
     near[2].z += 0.002;
     near[4].y += 0.001;
     let obs = observe(&mut rng, &truth, &near, 1e-4);
     let report = solve_flexible(&truth, FixedParams::NONE, &obs, &SolverSettings::default());
-    assert_eq!(report.status(), Status::IllConditioned, "{:?}, cond {}", report.termination, report.condition_number);
+    assert_eq!(
+        report.status(),
+        Status::IllConditioned,
+        "{:?}, cond {}",
+        report.termination,
+        report.condition_number
+    );
     // With the position known, the same points determine the orientation well.
-    let report = solve_flexible(&truth, FixedParams::POSITION, &obs, &SolverSettings::default());
+    let report = solve_flexible(
+        &truth,
+        FixedParams::POSITION,
+        &obs,
+        &SolverSettings::default(),
+    );
     assert_eq!(report.status(), Status::Ok, "{:?}", report.termination);
 }
 
@@ -174,15 +259,27 @@ fn points_behind_the_sensor_are_reported() {
     rough.yaw_rad = (-20f64).to_radians();
     let report = solve_flexible(&rough, FixedParams::NONE, &obs, &SolverSettings::default());
     assert_eq!(report.status(), Status::Ok);
-    assert!(report.used_points.iter().any(|p| &**p == "P09"), "{:?}", report.used_points);
+    assert!(
+        report.used_points.iter().any(|p| &**p == "P09"),
+        "{:?}",
+        report.used_points
+    );
     assert!(report.rejected_points.is_empty());
 
     let mut away = truth;
     away.yaw_rad = std::f64::consts::PI;
     let report = solve_flexible(&away, FixedParams::NONE, &obs, &SolverSettings::default());
     assert_eq!(report.status(), Status::TooFewPoints);
-    assert!(matches!(report.termination, Termination::PointBehindSensor { .. }));
-    assert!(report.rejected_points.iter().all(|p| p.reason == RejectReason::BehindSensor));
+    assert!(matches!(
+        report.termination,
+        Termination::PointBehindSensor { .. }
+    ));
+    assert!(
+        report
+            .rejected_points
+            .iter()
+            .all(|p| p.reason == RejectReason::BehindSensor)
+    );
     assert!(report.pose.is_finite());
     assert!(!report.termination.explain().is_empty());
 }
@@ -202,4 +299,3 @@ fn exact_data_gives_exact_pose_and_monotone_cost() {
     assert!(report.cost_history.windows(2).all(|w| w[1] <= w[0]));
     assert!(*report.cost_history.last().unwrap() < 1e-20);
 }
-

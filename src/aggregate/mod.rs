@@ -61,6 +61,10 @@ pub struct AggregateSettings {
 
 impl Default for AggregateSettings {
     fn default() -> Self {
-        Self { aggregator: Aggregator::Huber, outlier_cutoff: 5.0, huber_k: 1.345 }
+        Self {
+            aggregator: Aggregator::Huber,
+            outlier_cutoff: 5.0,
+            huber_k: 1.345,
+        }
     }
 }

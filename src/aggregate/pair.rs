@@ -58,7 +58,11 @@ pub fn aggregate_pair(
         }
     }
     if az.is_empty() {
-        return Err(NoUsableSamples { samples_total: total, dropped_non_finite: non_finite, dropped_outside_fov: outside });
+        return Err(NoUsableSamples {
+            samples_total: total,
+            dropped_non_finite: non_finite,
+            dropped_outside_fov: outside,
+        });
     }
     let mut scratch = az.clone();
     let med_az = median(&mut scratch).unwrap_or(0.0);
@@ -73,7 +77,8 @@ pub fn aggregate_pair(
     let before = az.len();
     let mut keep = 0;
     for i in 0..az.len() {
-        let is_outlier = (s_az > 0.0 && (az[i] - med_az).abs() > cut_az) || (s_el > 0.0 && (el[i] - med_el).abs() > cut_el);
+        let is_outlier = (s_az > 0.0 && (az[i] - med_az).abs() > cut_az)
+            || (s_el > 0.0 && (el[i] - med_el).abs() > cut_el);
         if !is_outlier {
             az[keep] = az[i];
             el[keep] = el[i];
@@ -131,7 +136,13 @@ mod tests {
 
     #[test]
     fn nothing_usable_is_an_error_not_nan() {
-        let e = aggregate_pair(&[2.0, f64::NAN], &[0.0, 0.0], &Fov::default(), &AggregateSettings::default()).unwrap_err();
+        let e = aggregate_pair(
+            &[2.0, f64::NAN],
+            &[0.0, 0.0],
+            &Fov::default(),
+            &AggregateSettings::default(),
+        )
+        .unwrap_err();
         assert_eq!(e.dropped_outside_fov, 1);
         assert_eq!(e.dropped_non_finite, 1);
     }

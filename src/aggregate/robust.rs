@@ -12,7 +12,10 @@ pub fn median(values: &mut [f64]) -> Option<f64> {
     if n % 2 == 1 {
         Some(upper)
     } else {
-        let lower = values[..mid].iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let lower = values[..mid]
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max);
         Some(0.5 * (lower + upper))
     }
 }
@@ -69,7 +72,11 @@ pub fn huber_location(values: &[f64], start: f64, scale: f64, k: f64) -> (f64, f
             psi2 += k * k;
         }
     }
-    let se = if dpsi > 0.0 { scale * (psi2 / n).sqrt() / (dpsi / n) / n.sqrt() } else { scale / n.sqrt() };
+    let se = if dpsi > 0.0 {
+        scale * (psi2 / n).sqrt() / (dpsi / n) / n.sqrt()
+    } else {
+        scale / n.sqrt()
+    };
     (mu, se)
 }
 

@@ -5,15 +5,20 @@ use clap::CommandFactory;
 
 use crate::aggregate::Aggregator;
 use crate::io::{
-    IoError, SitePaths, Warning, import_site, load_project, project_to_string, save_project, solved_csv, solved_json,
-    write_atomic,
+    IoError, SitePaths, Warning, import_site, load_project, project_to_string, save_project,
+    solved_csv, solved_json, write_atomic,
 };
 use crate::model::{FixedParams, Project};
-use crate::sim::{McConfig, example_project, format_table, generate_example_project, run_monte_carlo};
+use crate::sim::{
+    McConfig, example_project, format_table, generate_example_project, run_monte_carlo,
+};
 use crate::solve::{Method, SiteCalibration, SiteData};
 
 use super::table::calibration_table;
-use super::{AggregatorArg, CalibrateArgs, Cli, Command, ExportArgs, FormatArg, ImportArgs, MethodArg, SiteArgs, SimulateCommand};
+use super::{
+    AggregatorArg, CalibrateArgs, Cli, Command, ExportArgs, FormatArg, ImportArgs, MethodArg,
+    SimulateCommand, SiteArgs,
+};
 
 const OK: u8 = 0;
 const UNTRUSTWORTHY: u8 = 1;
@@ -56,8 +61,7 @@ fn print_warnings(warnings: &[Warning]) {
 }
 
 fn fixed_arg(fix: Option<&str>) -> Result<FixedParams, IoError> {
-    FixedParams::parse(fix.unwrap_or(""))
-        .map_err(|m| IoError::parse("--fix", 1, 1, m))
+    FixedParams::parse(fix.unwrap_or("")).map_err(|m| IoError::parse("--fix", 1, 1, m))
 }
 
 /// Loads the site named by the arguments; the path is that of a project file, if one was given.
@@ -76,7 +80,10 @@ fn load_site(site: &SiteArgs) -> Result<(Project, Option<PathBuf>), IoError> {
                 aoa: aoa.clone(),
                 visits: site.visits.clone(),
             };
-            let name = sensors.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+            let name = sensors
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
             let imported = import_site(&paths, &name)?;
             print_warnings(&imported.warnings);
             Ok((imported.project, None))
@@ -95,7 +102,9 @@ fn write_output(out: Option<&Path>, text: &str) -> Result<(), IoError> {
         Some(path) => write_atomic(path, text.as_bytes()),
         None => {
             let mut stdout = std::io::stdout().lock();
-            stdout.write_all(text.as_bytes()).map_err(|e| IoError::io("<stdout>", e))
+            stdout
+                .write_all(text.as_bytes())
+                .map_err(|e| IoError::io("<stdout>", e))
         }
     }
 }
@@ -105,7 +114,11 @@ fn report_untrustworthy(cal: &SiteCalibration) -> u8 {
     for c in &cal.sensors {
         let status = c.report.status();
         if status != crate::solve::Status::Ok {
-            eprintln!("boresight: sensor {}: {status}: {}", c.sensor, c.report.termination.explain());
+            eprintln!(
+                "boresight: sensor {}: {status}: {}",
+                c.sensor,
+                c.report.termination.explain()
+            );
             code = UNTRUSTWORTHY;
         }
     }
@@ -159,10 +172,12 @@ fn import(args: &ImportArgs) -> Result<u8, IoError> {
         visits: args.visits.clone(),
     };
     let fix = fixed_arg(args.fix.as_deref())?;
-    let name = args
-        .name
-        .clone()
-        .unwrap_or_else(|| args.out.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default());
+    let name = args.name.clone().unwrap_or_else(|| {
+        args.out
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default()
+    });
     let mut imported = import_site(&paths, &name)?;
     print_warnings(&imported.warnings);
     for s in &mut imported.project.sensors {
@@ -198,8 +213,18 @@ fn export(args: &ExportArgs) -> Result<u8, IoError> {
 
 fn simulate(what: SimulateCommand) -> Result<u8, IoError> {
     match what {
-        SimulateCommand::MonteCarlo { runs, seed, points, noise, outliers, json } => {
-            if runs == 0 || !(0.0..1.0).contains(&outliers) || noise.iter().any(|n| !(n.is_finite() && *n > 0.0)) {
+        SimulateCommand::MonteCarlo {
+            runs,
+            seed,
+            points,
+            noise,
+            outliers,
+            json,
+        } => {
+            if runs == 0
+                || !(0.0..1.0).contains(&outliers)
+                || noise.iter().any(|n| !(n.is_finite() && *n > 0.0))
+            {
                 return Err(IoError::parse(
                     "<command line>",
                     1,
@@ -207,7 +232,14 @@ fn simulate(what: SimulateCommand) -> Result<u8, IoError> {
                     "--runs must be > 0, --outliers in [0, 1), --noise positive",
                 ));
             }
-            let config = McConfig { runs, seed, point_counts: points, noise_rad: noise, outlier_fraction: outliers, ..McConfig::default() };
+            let config = McConfig {
+                runs,
+                seed,
+                point_counts: points,
+                noise_rad: noise,
+                outlier_fraction: outliers,
+                ..McConfig::default()
+            };
             let rows = run_monte_carlo(&config);
             if json {
                 let v: Vec<serde_json::Value> = rows
@@ -224,7 +256,10 @@ fn simulate(what: SimulateCommand) -> Result<u8, IoError> {
                         })
                     })
                     .collect();
-                let text = serde_json::to_string_pretty(&serde_json::json!({"runs": runs, "seed": seed, "rows": v})).unwrap_or_default();
+                let text = serde_json::to_string_pretty(
+                    &serde_json::json!({"runs": runs, "seed": seed, "rows": v}),
+                )
+                .unwrap_or_default();
                 write_output(None, &(text + "\n"))?;
             } else {
                 write_output(None, &format_table(&config, &rows))?;

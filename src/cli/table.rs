@@ -44,11 +44,24 @@ pub fn calibration_table(project: &Project, cal: &SiteCalibration) -> String {
     for c in &cal.sensors {
         let r = &c.report;
         if r.status() != Status::Ok {
-            out.push_str(&format!("{}: {} — {}\n", c.sensor, r.status(), r.termination.explain()));
+            out.push_str(&format!(
+                "{}: {} — {}\n",
+                c.sensor,
+                r.status(),
+                r.termination.explain()
+            ));
         }
         if !r.rejected_points.is_empty() {
-            let list: Vec<String> = r.rejected_points.iter().map(|p| format!("{} ({})", p.point, p.reason.name())).collect();
-            out.push_str(&format!("{}: points left out: {}\n", c.sensor, list.join(", ")));
+            let list: Vec<String> = r
+                .rejected_points
+                .iter()
+                .map(|p| format!("{} ({})", p.point, p.reason.name()))
+                .collect();
+            out.push_str(&format!(
+                "{}: points left out: {}\n",
+                c.sensor,
+                list.join(", ")
+            ));
         }
         if let Some(ratio) = r.residual_to_sample_noise() {
             if ratio > 3.0 {

@@ -17,7 +17,10 @@ pub struct Aoa {
 impl Aoa {
     /// An AOA pair from radians.
     pub const fn new(azimuth_rad: f64, elevation_rad: f64) -> Self {
-        Self { azimuth_rad, elevation_rad }
+        Self {
+            azimuth_rad,
+            elevation_rad,
+        }
     }
 
     /// An AOA pair from degrees.
@@ -83,6 +86,9 @@ pub struct Fov {
 impl Default for Fov {
     /// ±65° azimuth, ±50° elevation: the Ubisense limits of the thesis (ch. 5.2.3).
     fn default() -> Self {
-        Self { azimuth_rad: 65f64.to_radians(), elevation_rad: 50f64.to_radians() }
+        Self {
+            azimuth_rad: 65f64.to_radians(),
+            elevation_rad: 50f64.to_radians(),
+        }
     }
 }

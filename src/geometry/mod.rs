@@ -23,6 +23,9 @@ pub use pose::{Pose, PoseParam};
 
 /// Wraps an angle to (−π, π].
 pub fn wrap_angle_rad(angle_rad: f64) -> f64 {
+    if angle_rad > -std::f64::consts::PI && angle_rad <= std::f64::consts::PI {
+        return angle_rad;
+    }
     let two_pi = std::f64::consts::TAU;
     let mut a = angle_rad.rem_euclid(two_pi);
     if a > std::f64::consts::PI {

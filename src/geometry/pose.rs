@@ -32,7 +32,14 @@ pub enum PoseParam {
 
 impl PoseParam {
     /// All six, in `x, y, z, yaw, pitch, roll` order.
-    pub const ALL: [PoseParam; 6] = [Self::X, Self::Y, Self::Z, Self::Yaw, Self::Pitch, Self::Roll];
+    pub const ALL: [PoseParam; 6] = [
+        Self::X,
+        Self::Y,
+        Self::Z,
+        Self::Yaw,
+        Self::Pitch,
+        Self::Roll,
+    ];
 
     /// The name used in CSV columns and `fixed` lists.
     pub const fn name(self) -> &'static str {
@@ -48,7 +55,9 @@ impl PoseParam {
 
     /// Parses a CSV/`fixed` name (case-insensitive).
     pub fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|p| p.name().eq_ignore_ascii_case(name))
+        Self::ALL
+            .into_iter()
+            .find(|p| p.name().eq_ignore_ascii_case(name))
     }
 
     /// Index in the `x, y, z, yaw, pitch, roll` order.
@@ -78,7 +87,12 @@ pub struct Pose {
 impl Pose {
     /// A pose from position (m) and angles (rad).
     pub fn new(position_m: Vector3<f64>, yaw_rad: f64, pitch_rad: f64, roll_rad: f64) -> Self {
-        Self { position_m, yaw_rad, pitch_rad, roll_rad }
+        Self {
+            position_m,
+            yaw_rad,
+            pitch_rad,
+            roll_rad,
+        }
     }
 
     /// A pose from `x, y, z` (m) and `yaw, pitch, roll` in degrees.
@@ -195,7 +209,11 @@ mod tests {
         let expected = Rotation3::from_axis_angle(&Vector3::z_axis(), 33f64.to_radians())
             * Rotation3::from_axis_angle(&Vector3::y_axis(), 21f64.to_radians())
             * Rotation3::from_axis_angle(&Vector3::x_axis(), 7f64.to_radians());
-        assert!(close(&pose.world_from_sensor_rotation(), expected.matrix(), 1e-14));
+        assert!(close(
+            &pose.world_from_sensor_rotation(),
+            expected.matrix(),
+            1e-14
+        ));
     }
 
     #[test]
@@ -215,7 +233,11 @@ mod tests {
 
     #[test]
     fn angles_round_trip_through_rotation() {
-        for &(y, p, r) in &[(10.0, -20.0, 3.0), (-170.0, 60.0, 90.0), (179.0, -85.0, -120.0)] {
+        for &(y, p, r) in &[
+            (10.0, -20.0, 3.0),
+            (-170.0, 60.0, 90.0),
+            (179.0, -85.0, -120.0),
+        ] {
             let pose = Pose::from_deg([1.0, 2.0, 3.0], y, p, r);
             let back = Pose::from_rotation(pose.position_m, &pose.world_from_sensor_rotation());
             assert!((back.yaw_rad - pose.yaw_rad).abs() < 1e-12);
@@ -239,7 +261,11 @@ mod tests {
             let rm = Pose::from_array(a).world_from_sensor_rotation();
             let d = r0.transpose() * (rp - rm) / (2.0 * h);
             let omega = Vector3::new(d[(2, 1)], d[(0, 2)], d[(1, 0)]);
-            assert!((omega - e.column(k)).norm() < 1e-8, "column {k}: {omega} vs {}", e.column(k));
+            assert!(
+                (omega - e.column(k)).norm() < 1e-8,
+                "column {k}: {omega} vs {}",
+                e.column(k)
+            );
         }
     }
 

@@ -118,7 +118,11 @@ pub fn parse_csv(file: &Path, text: &str) -> Result<CsvTable, IoError> {
                 let trimmed = value.trim_end().len();
                 value.truncate(trimmed);
             }
-            fields.push(CsvField { text: value, line: f_line, column: f_col });
+            fields.push(CsvField {
+                text: value,
+                line: f_line,
+                column: f_col,
+            });
             if i < chars.len() && chars[i] == ',' {
                 i += 1;
                 col += 1;
@@ -135,7 +139,10 @@ pub fn parse_csv(file: &Path, text: &str) -> Result<CsvTable, IoError> {
             col = 1;
             break;
         }
-        records.push(CsvRecord { line: record_line, fields });
+        records.push(CsvRecord {
+            line: record_line,
+            fields,
+        });
     }
     let mut records = records.into_iter();
     let Some(header) = records.next() else {
@@ -143,7 +150,11 @@ pub fn parse_csv(file: &Path, text: &str) -> Result<CsvTable, IoError> {
     };
     let rows: Vec<CsvRecord> = records.collect();
     if rows.is_empty() {
-        return Err(err(header.line, 1, "the file has a header but no data rows"));
+        return Err(err(
+            header.line,
+            1,
+            "the file has a header but no data rows",
+        ));
     }
     for row in &rows {
         if row.fields.len() > header.fields.len() {
@@ -151,28 +162,48 @@ pub fn parse_csv(file: &Path, text: &str) -> Result<CsvTable, IoError> {
             return Err(err(
                 extra.line,
                 extra.column,
-                &format!("{} fields, but the header has {}", row.fields.len(), header.fields.len()),
+                &format!(
+                    "{} fields, but the header has {}",
+                    row.fields.len(),
+                    header.fields.len()
+                ),
             ));
         }
     }
-    Ok(CsvTable { file: file.to_path_buf(), header, rows })
+    Ok(CsvTable {
+        file: file.to_path_buf(),
+        header,
+        rows,
+    })
 }
 
 impl CsvTable {
     /// The location of a field.
     pub fn at(&self, field: &CsvField) -> Located {
-        Located { file: self.file.clone(), line: field.line, column: field.column }
+        Located {
+            file: self.file.clone(),
+            line: field.line,
+            column: field.column,
+        }
     }
 
     /// The index of a header column (case-insensitive), if present.
     pub fn column(&self, name: &str) -> Option<usize> {
-        self.header.fields.iter().position(|f| f.text.eq_ignore_ascii_case(name))
+        self.header
+            .fields
+            .iter()
+            .position(|f| f.text.eq_ignore_ascii_case(name))
     }
 
     /// The index of a required column, or an error at the header.
     pub fn required(&self, name: &str) -> Result<usize, IoError> {
         self.column(name).ok_or_else(|| {
-            IoError::parse(&self.file, self.header.line, 1, format!("missing column '{name}'"))
+            IoError::parse(
+                &self.file,
+                self.header.line,
+                1,
+                format!("missing column '{name}'"),
+            )
         })
     }
 
@@ -193,7 +224,10 @@ impl CsvTable {
 
     /// A parse error at a field.
     pub fn error(&self, field: &CsvField, message: impl Into<String>) -> IoError {
-        IoError::Parse { at: self.at(field), message: message.into() }
+        IoError::Parse {
+            at: self.at(field),
+            message: message.into(),
+        }
     }
 
     /// A required finite number.
@@ -206,7 +240,12 @@ impl CsvTable {
     }
 
     /// An optional finite number (empty = `None`).
-    pub fn optional_number(&self, row: &CsvRecord, index: Option<usize>, name: &str) -> Result<Option<f64>, IoError> {
+    pub fn optional_number(
+        &self,
+        row: &CsvRecord,
+        index: Option<usize>,
+        name: &str,
+    ) -> Result<Option<f64>, IoError> {
         match index {
             Some(i) if !self.field(row, i).text.is_empty() => self.number(row, i, name).map(Some),
             _ => Ok(None),
@@ -214,7 +253,14 @@ impl CsvTable {
     }
 
     /// A number within `[lo, hi]`.
-    pub fn number_in(&self, row: &CsvRecord, index: usize, name: &str, lo: f64, hi: f64) -> Result<f64, IoError> {
+    pub fn number_in(
+        &self,
+        row: &CsvRecord,
+        index: usize,
+        name: &str,
+        lo: f64,
+        hi: f64,
+    ) -> Result<f64, IoError> {
         let v = self.number(row, index, name)?;
         if v < lo || v > hi {
             let f = self.field(row, index);
@@ -229,7 +275,10 @@ impl CsvTable {
             .fields
             .iter()
             .filter(|f| !known.iter().any(|k| k.eq_ignore_ascii_case(&f.text)))
-            .map(|f| super::Warning { at: self.at(f), message: format!("unknown column '{}' ignored", f.text) })
+            .map(|f| super::Warning {
+                at: self.at(f),
+                message: format!("unknown column '{}' ignored", f.text),
+            })
             .collect()
     }
 }
@@ -252,7 +301,8 @@ mod tests {
 
     #[test]
     fn fields_know_their_place() {
-        let t = parse("\u{feff}# comment\npoint, x ,y\r\n\n P1,\"1,5\" , 2\n\"a\"\"b\",3,\n").unwrap();
+        let t =
+            parse("\u{feff}# comment\npoint, x ,y\r\n\n P1,\"1,5\" , 2\n\"a\"\"b\",3,\n").unwrap();
         assert_eq!(t.header.line, 2);
         assert_eq!(t.rows.len(), 2);
         let r = &t.rows[0];
@@ -272,7 +322,12 @@ mod tests {
         let e = parse("a,b\n1,2,3\n").unwrap_err().to_string();
         assert_eq!(e, "t.csv:2:5: 3 fields, but the header has 2");
         assert!(parse("").unwrap_err().to_string().contains("empty"));
-        assert!(parse("# only\na,b\n").unwrap_err().to_string().contains("t.csv:2:1: the file has a header but no data rows"));
+        assert!(
+            parse("# only\na,b\n")
+                .unwrap_err()
+                .to_string()
+                .contains("t.csv:2:1: the file has a header but no data rows")
+        );
         let t = parse("a,b\n1,nan\n").unwrap();
         let e = t.number(&t.rows[0], 1, "b").unwrap_err().to_string();
         assert_eq!(e, "t.csv:2:3: 'b': \"nan\" is not a finite number");

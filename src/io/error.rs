@@ -70,12 +70,27 @@ pub enum IoError {
 
 impl IoError {
     /// A parse error at `file:line:column`.
-    pub fn parse(file: impl Into<PathBuf>, line: usize, column: usize, message: impl Into<String>) -> Self {
-        Self::Parse { at: Located { file: file.into(), line, column }, message: message.into() }
+    pub fn parse(
+        file: impl Into<PathBuf>,
+        line: usize,
+        column: usize,
+        message: impl Into<String>,
+    ) -> Self {
+        Self::Parse {
+            at: Located {
+                file: file.into(),
+                line,
+                column,
+            },
+            message: message.into(),
+        }
     }
 
     /// An OS error on `file`.
     pub fn io(file: impl Into<PathBuf>, source: std::io::Error) -> Self {
-        Self::Io { file: file.into(), source }
+        Self::Io {
+            file: file.into(),
+            source,
+        }
     }
 }

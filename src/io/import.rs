@@ -30,7 +30,13 @@ fn check_duplicate(
         return Err(table.error(field, format!("empty {what} id")));
     }
     if let Some(first) = seen.insert(field.text.clone(), field.line) {
-        return Err(table.error(field, format!("duplicate {what} id '{}' (first on line {first})", field.text)));
+        return Err(table.error(
+            field,
+            format!(
+                "duplicate {what} id '{}' (first on line {first})",
+                field.text
+            ),
+        ));
     }
     Ok(())
 }
@@ -42,37 +48,66 @@ pub fn read_points(path: &Path) -> Result<(Vec<SurveyPoint>, Vec<Warning>), IoEr
 
 fn points_from_table(t: &CsvTable) -> Result<(Vec<SurveyPoint>, Vec<Warning>), IoError> {
     let warnings = t.unknown_columns(&["point", "x", "y", "z", "sigma", "role"]);
-    let (c_id, c_x, c_y, c_z) = (t.required("point")?, t.required("x")?, t.required("y")?, t.required("z")?);
+    let (c_id, c_x, c_y, c_z) = (
+        t.required("point")?,
+        t.required("x")?,
+        t.required("y")?,
+        t.required("z")?,
+    );
     let (c_sigma, c_role) = (t.column("sigma"), t.column("role"));
     let mut seen = HashMap::new();
     let mut points = Vec::with_capacity(t.rows.len());
     for row in &t.rows {
         let id = t.field(row, c_id);
         check_duplicate(t, &mut seen, &id, "point")?;
-        let xyz = [t.number(row, c_x, "x")?, t.number(row, c_y, "y")?, t.number(row, c_z, "z")?];
+        let xyz = [
+            t.number(row, c_x, "x")?,
+            t.number(row, c_y, "y")?,
+            t.number(row, c_z, "z")?,
+        ];
         let sigma_m = t.optional_number(row, c_sigma, "sigma")?;
         if let (Some(s), Some(c)) = (sigma_m, c_sigma) {
             if s < 0.0 {
-                return Err(t.error(&t.field(row, c), format!("'sigma' = {s} must not be negative")));
+                return Err(t.error(
+                    &t.field(row, c),
+                    format!("'sigma' = {s} must not be negative"),
+                ));
             }
         }
         let role = match c_role {
             Some(c) if !t.field(row, c).text.is_empty() => {
                 let f = t.field(row, c);
                 Role::from_name(&f.text).ok_or_else(|| {
-                    t.error(&f, format!("role '{}' is neither 'calibration' nor 'test'", f.text))
+                    t.error(
+                        &f,
+                        format!("role '{}' is neither 'calibration' nor 'test'", f.text),
+                    )
                 })?
             }
             _ => Role::Calibration,
         };
-        points.push(SurveyPoint { id: id.text.clone(), point_in_world: Vector3::from(xyz), sigma_m, role });
+        points.push(SurveyPoint {
+            id: id.text.clone(),
+            point_in_world: Vector3::from(xyz),
+            sigma_m,
+            role,
+        });
     }
     Ok((points, warnings))
 }
 
 /// Columns of the solved-pose CSV that a sensors file may carry (read back silently).
-const SOLVED_COLUMNS: [&str; 9] =
-    ["status", "iterations", "rms_deg", "sigma_x", "sigma_y", "sigma_z", "sigma_yaw", "sigma_pitch", "sigma_roll"];
+const SOLVED_COLUMNS: [&str; 9] = [
+    "status",
+    "iterations",
+    "rms_deg",
+    "sigma_x",
+    "sigma_y",
+    "sigma_z",
+    "sigma_yaw",
+    "sigma_pitch",
+    "sigma_roll",
+];
 
 /// Reads `sensors.csv`: `sensor,x,y,z,yaw,pitch,roll[,cable_offset][,fixed][,label]`.
 /// Yaw may be given in [−360, 360] and is wrapped to (−180, 180]; pitch must be in [−90, 90],
@@ -82,13 +117,30 @@ pub fn read_sensors(path: &Path) -> Result<(Vec<Sensor>, Vec<Warning>), IoError>
 }
 
 fn sensors_from_table(t: &CsvTable) -> Result<(Vec<Sensor>, Vec<Warning>), IoError> {
-    let mut known = vec!["sensor", "x", "y", "z", "yaw", "pitch", "roll", "cable_offset", "fixed", "label"];
+    let mut known = vec![
+        "sensor",
+        "x",
+        "y",
+        "z",
+        "yaw",
+        "pitch",
+        "roll",
+        "cable_offset",
+        "fixed",
+        "label",
+    ];
     known.extend(SOLVED_COLUMNS);
     let warnings = t.unknown_columns(&known);
     let c_id = t.required("sensor")?;
-    let cols: Vec<usize> =
-        ["x", "y", "z", "yaw", "pitch", "roll"].iter().map(|n| t.required(n)).collect::<Result<_, _>>()?;
-    let (c_cable, c_fixed, c_label) = (t.column("cable_offset"), t.column("fixed"), t.column("label"));
+    let cols: Vec<usize> = ["x", "y", "z", "yaw", "pitch", "roll"]
+        .iter()
+        .map(|n| t.required(n))
+        .collect::<Result<_, _>>()?;
+    let (c_cable, c_fixed, c_label) = (
+        t.column("cable_offset"),
+        t.column("fixed"),
+        t.column("label"),
+    );
     let mut seen = HashMap::new();
     let mut sensors = Vec::with_capacity(t.rows.len());
     for row in &t.rows {
@@ -106,7 +158,8 @@ fn sensors_from_table(t: &CsvTable) -> Result<(Vec<Sensor>, Vec<Warning>), IoErr
         sensor.cable_offset_m = t.optional_number(row, c_cable, "cable_offset")?;
         if let Some(c) = c_fixed {
             let f = t.field(row, c);
-            sensor.fixed = FixedParams::parse(&f.text).map_err(|m| t.error(&f, format!("'fixed': {m}")))?;
+            sensor.fixed =
+                FixedParams::parse(&f.text).map_err(|m| t.error(&f, format!("'fixed': {m}")))?;
         }
         if let Some(c) = c_label {
             let f = t.field(row, c);
@@ -133,24 +186,44 @@ pub struct Visit {
 }
 
 /// Reads `visits.csv`: `point,start,end[,kind]`; every point must be in `points`.
-pub fn read_visits(path: &Path, points: &[SurveyPoint]) -> Result<(Vec<Visit>, Vec<Warning>), IoError> {
+pub fn read_visits(
+    path: &Path,
+    points: &[SurveyPoint],
+) -> Result<(Vec<Visit>, Vec<Warning>), IoError> {
     let t = read_table(path)?;
     let mut warnings = t.unknown_columns(&["point", "start", "end", "kind"]);
-    let (c_id, c_start, c_end) = (t.required("point")?, t.required("start")?, t.required("end")?);
+    let (c_id, c_start, c_end) = (
+        t.required("point")?,
+        t.required("start")?,
+        t.required("end")?,
+    );
     let c_kind = t.column("kind");
     let mut visits = Vec::with_capacity(t.rows.len());
     for row in &t.rows {
         let id = t.field(row, c_id);
         if !points.iter().any(|p| p.id == id.text) {
-            return Err(t.error(&id, format!("unknown point '{}' (not in the points file)", id.text)));
+            return Err(t.error(
+                &id,
+                format!("unknown point '{}' (not in the points file)", id.text),
+            ));
         }
         let start_s = t.number(row, c_start, "start")?;
         let end_s = t.number(row, c_end, "end")?;
         if end_s < start_s {
-            return Err(t.error(&t.field(row, c_end), format!("'end' = {end_s} is before 'start' = {start_s}")));
+            return Err(t.error(
+                &t.field(row, c_end),
+                format!("'end' = {end_s} is before 'start' = {start_s}"),
+            ));
         }
-        let kind = c_kind.map(|c| t.field(row, c).text.clone()).filter(|k| !k.is_empty());
-        visits.push(Visit { point: id.text.clone(), start_s, end_s, kind });
+        let kind = c_kind
+            .map(|c| t.field(row, c).text.clone())
+            .filter(|k| !k.is_empty());
+        visits.push(Visit {
+            point: id.text.clone(),
+            start_s,
+            end_s,
+            kind,
+        });
     }
     let mut sorted: Vec<(usize, &Visit)> = visits.iter().enumerate().collect();
     sorted.sort_by(|a, b| a.1.start_s.total_cmp(&b.1.start_s));
@@ -199,7 +272,11 @@ pub fn read_aoa(
     let mut sorted_visits: Vec<&Visit> = Vec::new();
     match (c_point, visits) {
         (Some(_), Some(_)) => warnings.push(Warning {
-            at: Located { file: t.file.clone(), line: t.header.line, column: 1 },
+            at: Located {
+                file: t.file.clone(),
+                line: t.header.line,
+                column: 1,
+            },
             message: "the file has a 'point' column: the visits file is not used".into(),
         }),
         (None, None) => {
@@ -237,10 +314,17 @@ pub fn read_aoa(
     for row in &t.rows {
         let sensor = t.field(row, c_sensor);
         if !sensor_ids.contains_key(sensor.text.as_str()) {
-            return Err(t.error(&sensor, format!("unknown sensor '{}' (not in the sensors file)", sensor.text)));
+            return Err(t.error(
+                &sensor,
+                format!("unknown sensor '{}' (not in the sensors file)", sensor.text),
+            ));
         }
         let az_name = if radians { "azimuth_rad" } else { "azimuth" };
-        let el_name = if radians { "elevation_rad" } else { "elevation" };
+        let el_name = if radians {
+            "elevation_rad"
+        } else {
+            "elevation"
+        };
         let az = t.number_in(row, c_az, az_name, -az_range, az_range)?;
         let el = t.number_in(row, c_el, el_name, -el_range, el_range)?;
         let time = t.optional_number(row, c_time, "time")?;
@@ -248,14 +332,20 @@ pub fn read_aoa(
             Some(c) => {
                 let f = t.field(row, c);
                 if !point_ids.contains_key(f.text.as_str()) {
-                    return Err(t.error(&f, format!("unknown point '{}' (not in the points file)", f.text)));
+                    return Err(t.error(
+                        &f,
+                        format!("unknown point '{}' (not in the points file)", f.text),
+                    ));
                 }
                 f.text.clone()
             }
             None => {
                 let Some(time) = time else {
                     let f = t.field(row, c_time.unwrap_or(0));
-                    return Err(t.error(&f, "'time' is empty: the sample cannot be assigned to a visit"));
+                    return Err(t.error(
+                        &f,
+                        "'time' is empty: the sample cannot be assigned to a visit",
+                    ));
                 };
                 let end = sorted_visits.partition_point(|v| v.start_s <= time);
                 match sorted_visits[..end].iter().find(|v| v.end_s >= time) {
@@ -267,7 +357,11 @@ pub fn read_aoa(
                 }
             }
         };
-        let (az, el) = if radians { (az, el) } else { (az.to_radians(), el.to_radians()) };
+        let (az, el) = if radians {
+            (az, el)
+        } else {
+            (az.to_radians(), el.to_radians())
+        };
         let key = (sensor.text.clone(), point);
         let index = *groups.entry(key.clone()).or_insert_with(|| {
             series.push(SampleSeries::new(key.0, key.1));
@@ -277,7 +371,11 @@ pub fn read_aoa(
     }
     if unassigned > 0 {
         warnings.push(Warning {
-            at: Located { file: t.file.clone(), line: t.header.line, column: 1 },
+            at: Located {
+                file: t.file.clone(),
+                line: t.header.line,
+                column: 1,
+            },
             message: format!(
                 "{unassigned} of {} samples fall in no visit and are not calibration data",
                 t.rows.len()
@@ -324,7 +422,13 @@ pub fn import_site(paths: &SitePaths, name: &str) -> Result<Imported, IoError> {
     };
     let (samples, w) = read_aoa(&paths.aoa, &sensors, &points, visits.as_deref())?;
     warnings.extend(w);
-    let project = Project { name: name.to_string(), sensors, points, samples, settings: Default::default() };
+    let project = Project {
+        name: name.to_string(),
+        sensors,
+        points,
+        samples,
+        settings: Default::default(),
+    };
     Ok(Imported { project, warnings })
 }
 
@@ -338,18 +442,27 @@ mod tests {
 
     #[test]
     fn points_with_optional_columns() {
-        let (p, w) = points_from_table(&table("point,x,y,z,role,extra\nP1,1,2,0.91,test,9\nP2,1,2,3,,\n")).unwrap();
+        let (p, w) = points_from_table(&table(
+            "point,x,y,z,role,extra\nP1,1,2,0.91,test,9\nP2,1,2,3,,\n",
+        ))
+        .unwrap();
         assert_eq!(p.len(), 2);
         assert_eq!(p[0].role, Role::Test);
         assert_eq!(p[1].role, Role::Calibration);
         assert_eq!(w.len(), 1);
-        assert_eq!(w[0].to_string(), "f.csv:1:18: warning: unknown column 'extra' ignored");
+        assert_eq!(
+            w[0].to_string(),
+            "f.csv:1:18: warning: unknown column 'extra' ignored"
+        );
     }
 
     #[test]
     fn bad_points_name_their_place() {
         let e = points_from_table(&table("point,x,y,z\nP1,1,2,3\nP1,1,2,3\n")).unwrap_err();
-        assert_eq!(e.to_string(), "f.csv:3:1: duplicate point id 'P1' (first on line 2)");
+        assert_eq!(
+            e.to_string(),
+            "f.csv:3:1: duplicate point id 'P1' (first on line 2)"
+        );
         let e = points_from_table(&table("point,x,y\nP1,1,2\n")).unwrap_err();
         assert_eq!(e.to_string(), "f.csv:1:1: missing column 'z'");
         let e = points_from_table(&table("point,x,y,z,role\nP1,1,2,3,survey\n")).unwrap_err();
@@ -360,12 +473,22 @@ mod tests {
 
     #[test]
     fn sensors_ranges_and_fixed() {
-        let (s, _) = sensors_from_table(&table("sensor,x,y,z,yaw,pitch,roll,fixed\nS1,0,0,2,270,-10,0,x y z\n")).unwrap();
+        let (s, _) = sensors_from_table(&table(
+            "sensor,x,y,z,yaw,pitch,roll,fixed\nS1,0,0,2,270,-10,0,x y z\n",
+        ))
+        .unwrap();
         assert!((s[0].rough_pose.yaw_rad.to_degrees() + 90.0).abs() < 1e-9);
         assert_eq!(s[0].fixed, FixedParams::POSITION);
-        let e = sensors_from_table(&table("sensor,x,y,z,yaw,pitch,roll\nS1,0,0,2,0,-95,0\n")).unwrap_err();
-        assert_eq!(e.to_string(), "f.csv:2:12: 'pitch' = -95 is outside [-90, 90]");
-        let e = sensors_from_table(&table("sensor,x,y,z,yaw,pitch,roll,fixed\nS1,0,0,2,0,0,0,x q\n")).unwrap_err();
+        let e = sensors_from_table(&table("sensor,x,y,z,yaw,pitch,roll\nS1,0,0,2,0,-95,0\n"))
+            .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "f.csv:2:12: 'pitch' = -95 is outside [-90, 90]"
+        );
+        let e = sensors_from_table(&table(
+            "sensor,x,y,z,yaw,pitch,roll,fixed\nS1,0,0,2,0,0,0,x q\n",
+        ))
+        .unwrap_err();
         assert!(e.to_string().starts_with("f.csv:2:16: 'fixed': 'q' is not"));
     }
 }

@@ -12,6 +12,10 @@ mod project_file;
 pub use atomic::write_atomic;
 pub use csv::{CsvField, CsvRecord, CsvTable, parse_csv};
 pub use error::{IoError, Located, Warning};
-pub use import::{Imported, SitePaths, Visit, import_site, read_aoa, read_points, read_sensors, read_visits};
+pub use import::{
+    Imported, SitePaths, Visit, import_site, read_aoa, read_points, read_sensors, read_visits,
+};
 pub use output::{solved_csv, solved_json, solved_json_value};
-pub use project_file::{FORMAT_VERSION, load_project, parse_project, project_to_string, save_project};
+pub use project_file::{
+    FORMAT_VERSION, load_project, parse_project, project_to_string, save_project,
+};

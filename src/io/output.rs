@@ -24,7 +24,10 @@ pub fn solved_csv(project: &Project, calibration: &SiteCalibration) -> String {
         let r = &cal.report;
         let p = r.pose;
         let s = r.sigma();
-        let cable = sensor.cable_offset_m.map(|c| format!("{c}")).unwrap_or_default();
+        let cable = sensor
+            .cable_offset_m
+            .map(|c| format!("{c}"))
+            .unwrap_or_default();
         out.push_str(&format!(
             "{},{:.5},{:.5},{:.5},{:.4},{:.4},{:.4},{},{},{},{},{:.4},{:.5},{:.5},{:.5},{:.4},{:.4},{:.4}\n",
             csv_field(&sensor.id),
@@ -61,11 +64,27 @@ fn pose_json(p: &crate::geometry::Pose) -> Value {
     })
 }
 
-fn report_json(sensor: &crate::model::Sensor, r: &SolveReport, data: Option<&crate::solve::SensorData>) -> Value {
+fn report_json(
+    sensor: &crate::model::Sensor,
+    r: &SolveReport,
+    data: Option<&crate::solve::SensorData>,
+) -> Value {
     let s = r.sigma();
-    let deg = [1.0, 1.0, 1.0, 180.0 / std::f64::consts::PI, 180.0 / std::f64::consts::PI, 180.0 / std::f64::consts::PI];
-    let covariance: Vec<Vec<Value>> =
-        (0..6).map(|i| (0..6).map(|j| finite(r.covariance[i][j] * deg[i] * deg[j])).collect()).collect();
+    let deg = [
+        1.0,
+        1.0,
+        1.0,
+        180.0 / std::f64::consts::PI,
+        180.0 / std::f64::consts::PI,
+        180.0 / std::f64::consts::PI,
+    ];
+    let covariance: Vec<Vec<Value>> = (0..6)
+        .map(|i| {
+            (0..6)
+                .map(|j| finite(r.covariance[i][j] * deg[i] * deg[j]))
+                .collect()
+        })
+        .collect();
     let residuals: Vec<Value> = r
         .residuals
         .iter()
@@ -137,13 +156,19 @@ fn report_json(sensor: &crate::model::Sensor, r: &SolveReport, data: Option<&cra
 }
 
 /// The solved-pose JSON as a value (`{"sensors": [...]}`, keys per CONVENTIONS plus more).
-pub fn solved_json_value(project: &Project, calibration: &SiteCalibration, data: Option<&crate::solve::SiteData>) -> Value {
+pub fn solved_json_value(
+    project: &Project,
+    calibration: &SiteCalibration,
+    data: Option<&crate::solve::SiteData>,
+) -> Value {
     let sensors: Vec<Value> = project
         .sensors
         .iter()
         .zip(&calibration.sensors)
         .enumerate()
-        .map(|(i, (sensor, cal))| report_json(sensor, &cal.report, data.and_then(|d| d.sensors.get(i))))
+        .map(|(i, (sensor, cal))| {
+            report_json(sensor, &cal.report, data.and_then(|d| d.sensors.get(i)))
+        })
         .collect();
     json!({
         "project": project.name,
@@ -154,7 +179,11 @@ pub fn solved_json_value(project: &Project, calibration: &SiteCalibration, data:
 }
 
 /// The solved-pose JSON text, pretty-printed.
-pub fn solved_json(project: &Project, calibration: &SiteCalibration, data: Option<&crate::solve::SiteData>) -> String {
+pub fn solved_json(
+    project: &Project,
+    calibration: &SiteCalibration,
+    data: Option<&crate::solve::SiteData>,
+) -> String {
     let v = solved_json_value(project, calibration, data);
     serde_json::to_string_pretty(&v).unwrap_or_else(|_| "{}".into())
 }

@@ -23,7 +23,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::aggregate::{AggregateSettings, Aggregator};
 use crate::geometry::{Fov, Pose};
-use crate::model::{FixedParams, ModelError, Project, Role, SampleSeries, Sensor, SolvedPose, SurveyPoint};
+use crate::model::{
+    FixedParams, ModelError, Project, Role, SampleSeries, Sensor, SolvedPose, SurveyPoint,
+};
 use crate::solve::{Method, Residuals, SolverSettings, Status};
 
 use super::{IoError, write_atomic};
@@ -275,7 +277,12 @@ fn to_file(project: &Project) -> ProjectFile {
             .map(|s| SeriesFile {
                 sensor: s.sensor.clone(),
                 point: s.point.clone(),
-                aoa_deg: s.azimuth_rad.iter().zip(&s.elevation_rad).map(|(a, e)| (deg(*a), deg(*e))).collect(),
+                aoa_deg: s
+                    .azimuth_rad
+                    .iter()
+                    .zip(&s.elevation_rad)
+                    .map(|(a, e)| (deg(*a), deg(*e)))
+                    .collect(),
                 time_s: s.time_s.clone(),
             })
             .collect(),
@@ -286,21 +293,36 @@ fn from_file(file: ProjectFile) -> Result<Project, (ModelError, Option<String>)>
     let mut sensors = Vec::with_capacity(file.sensors.len());
     for s in file.sensors {
         let fixed = FixedParams::parse(&s.fixed).map_err(|m| {
-            (ModelError::NonFinite { what: format!("sensor '{}' fixed: {m}", s.id) }, Some(s.fixed.clone()))
+            (
+                ModelError::NonFinite {
+                    what: format!("sensor '{}' fixed: {m}", s.id),
+                },
+                Some(s.fixed.clone()),
+            )
         })?;
         sensors.push(Sensor {
             label: s.label,
             rough_pose: Pose::from(&s.rough),
             fixed,
             cable_offset_m: s.cable_offset_m,
-            fov: Fov { azimuth_rad: s.fov_azimuth_deg.to_radians(), elevation_rad: s.fov_elevation_deg.to_radians() },
+            fov: Fov {
+                azimuth_rad: s.fov_azimuth_deg.to_radians(),
+                elevation_rad: s.fov_elevation_deg.to_radians(),
+            },
             solved: s.solved.map(|v| {
                 let g = v.sigma_m_deg;
                 SolvedPose {
                     pose: Pose::from(&v.pose),
                     status: v.status,
                     method: v.method,
-                    sigma: [g.0, g.1, g.2, g.3.to_radians(), g.4.to_radians(), g.5.to_radians()],
+                    sigma: [
+                        g.0,
+                        g.1,
+                        g.2,
+                        g.3.to_radians(),
+                        g.4.to_radians(),
+                        g.5.to_radians(),
+                    ],
                     rms_rad: v.rms_deg.to_radians(),
                     iterations: v.iterations,
                 }
@@ -329,7 +351,13 @@ fn from_file(file: ProjectFile) -> Result<Project, (ModelError, Option<String>)>
             time_s: s.time_s,
         })
         .collect();
-    let project = Project { name: file.name, sensors, points, samples, settings: SolverSettings::from(&file.settings) };
+    let project = Project {
+        name: file.name,
+        sensors,
+        points,
+        samples,
+        settings: SolverSettings::from(&file.settings),
+    };
     project.validate().map_err(|e| (e, None))?;
     Ok(project)
 }
@@ -354,18 +382,34 @@ fn locate(text: &str, error: &ModelError, needle: Option<&str>) -> (usize, usize
     if pattern.is_empty() {
         return (1, 1);
     }
-    let offset = text.match_indices(&pattern).map(|(i, _)| i).nth(nth).or_else(|| text.find(&pattern));
+    let offset = text
+        .match_indices(&pattern)
+        .map(|(i, _)| i)
+        .nth(nth)
+        .or_else(|| text.find(&pattern));
     offset.map_or((1, 1), |o| line_col(text, o))
 }
 
 /// Parses project text; `file` is used in messages.
 pub fn parse_project(file: &Path, text: &str) -> Result<Project, IoError> {
     let spanned = |e: ron::error::SpannedError| {
-        IoError::parse(file, e.span.start.line.max(1), e.span.start.col.max(1), e.code.to_string())
+        IoError::parse(
+            file,
+            e.span.start.line.max(1),
+            e.span.start.col.max(1),
+            e.code.to_string(),
+        )
     };
     let probe: VersionProbe = ron::from_str(text).map_err(spanned)?;
     match probe.format_version {
-        0 => return Err(IoError::parse(file, 1, 1, "not a Boresight project: no 'format_version' field")),
+        0 => {
+            return Err(IoError::parse(
+                file,
+                1,
+                1,
+                "not a Boresight project: no 'format_version' field",
+            ));
+        }
         v if v > FORMAT_VERSION => {
             return Err(IoError::Version {
                 file: file.to_path_buf(),
@@ -399,9 +443,18 @@ pub fn load_project(path: &Path) -> Result<Project, IoError> {
 
 /// The project as RON text, with a header comment.
 pub fn project_to_string(project: &Project) -> Result<String, IoError> {
-    let config = ron::ser::PrettyConfig::new().depth_limit(3).struct_names(false).separate_tuple_members(false);
-    let body = ron::ser::to_string_pretty(&to_file(project), config)
-        .map_err(|e| IoError::parse("<project>", 1, 1, format!("cannot serialise the project: {e}")))?;
+    let config = ron::ser::PrettyConfig::new()
+        .depth_limit(3)
+        .struct_names(false)
+        .separate_tuple_members(false);
+    let body = ron::ser::to_string_pretty(&to_file(project), config).map_err(|e| {
+        IoError::parse(
+            "<project>",
+            1,
+            1,
+            format!("cannot serialise the project: {e}"),
+        )
+    })?;
     let mut out = String::with_capacity(body.len() + 400);
     out.push_str("// Boresight project. Lengths in metres, angles in degrees, time in seconds.\n");
     out.push_str("// Pose: R = Rz(yaw) * Ry(-pitch) * Rx(roll), pitch < 0 points down (see CONVENTIONS.md).\n");
@@ -413,6 +466,13 @@ pub fn project_to_string(project: &Project) -> Result<String, IoError> {
 
 /// Writes a project file atomically.
 pub fn save_project(path: &Path, project: &Project) -> Result<(), IoError> {
-    project.validate().map_err(|e| IoError::parse(path, 1, 1, format!("refusing to save an invalid project: {e}")))?;
+    project.validate().map_err(|e| {
+        IoError::parse(
+            path,
+            1,
+            1,
+            format!("refusing to save an invalid project: {e}"),
+        )
+    })?;
     write_atomic(path, project_to_string(project)?.as_bytes())
 }

@@ -36,12 +36,16 @@ impl FixedParams {
 
     /// The parameters that are solved, in report order.
     pub fn free(self) -> impl Iterator<Item = PoseParam> {
-        PoseParam::ALL.into_iter().filter(move |p| !self.contains(*p))
+        PoseParam::ALL
+            .into_iter()
+            .filter(move |p| !self.contains(*p))
     }
 
     /// The fixed parameters, in report order.
     pub fn iter(self) -> impl Iterator<Item = PoseParam> {
-        PoseParam::ALL.into_iter().filter(move |p| self.contains(*p))
+        PoseParam::ALL
+            .into_iter()
+            .filter(move |p| self.contains(*p))
     }
 
     /// Number of solved parameters.
@@ -56,13 +60,18 @@ impl FixedParams {
 
     /// True if no angle is fixed (the solver then uses incremental rotations).
     pub fn all_angles_free(self) -> bool {
-        !(self.contains(PoseParam::Yaw) || self.contains(PoseParam::Pitch) || self.contains(PoseParam::Roll))
+        !(self.contains(PoseParam::Yaw)
+            || self.contains(PoseParam::Pitch)
+            || self.contains(PoseParam::Roll))
     }
 
     /// Parses a space- (or comma-) separated list such as `x y z` or `roll`. Empty = none.
     pub fn parse(text: &str) -> Result<Self, String> {
         let mut set = Self::NONE;
-        for word in text.split(|c: char| c.is_whitespace() || c == ',' || c == ';').filter(|w| !w.is_empty()) {
+        for word in text
+            .split(|c: char| c.is_whitespace() || c == ',' || c == ';')
+            .filter(|w| !w.is_empty())
+        {
             match PoseParam::from_name(word) {
                 Some(p) => set = set.with(p),
                 None => {

@@ -47,24 +47,42 @@ impl Project {
             }
             let what = |name: &str| format!("sensor '{}' {name}", s.id);
             if !s.rough_pose.is_finite() {
-                return Err(ModelError::NonFinite { what: what("rough pose") });
+                return Err(ModelError::NonFinite {
+                    what: what("rough pose"),
+                });
             }
             let pitch_deg = s.rough_pose.pitch_rad.to_degrees();
             if pitch_deg.abs() > 90.0 {
-                return Err(ModelError::OutOfRange { what: what("pitch (deg)"), value: pitch_deg, range: "[-90, 90]" });
+                return Err(ModelError::OutOfRange {
+                    what: what("pitch (deg)"),
+                    value: pitch_deg,
+                    range: "[-90, 90]",
+                });
             }
-            let fov = [s.fov.azimuth_rad.to_degrees(), s.fov.elevation_rad.to_degrees()];
-            for (value, name, max) in [(fov[0], "azimuth field of view (deg)", 90.0), (fov[1], "elevation field of view (deg)", 90.0)] {
+            let fov = [
+                s.fov.azimuth_rad.to_degrees(),
+                s.fov.elevation_rad.to_degrees(),
+            ];
+            for (value, name, max) in [
+                (fov[0], "azimuth field of view (deg)", 90.0),
+                (fov[1], "elevation field of view (deg)", 90.0),
+            ] {
                 if !value.is_finite() {
                     return Err(ModelError::NonFinite { what: what(name) });
                 }
                 if value <= 0.0 || value > max {
-                    return Err(ModelError::OutOfRange { what: what(name), value, range: "(0, 90]" });
+                    return Err(ModelError::OutOfRange {
+                        what: what(name),
+                        value,
+                        range: "(0, 90]",
+                    });
                 }
             }
             if let Some(c) = s.cable_offset_m {
                 if !c.is_finite() {
-                    return Err(ModelError::NonFinite { what: what("cable offset") });
+                    return Err(ModelError::NonFinite {
+                        what: what("cable offset"),
+                    });
                 }
             }
         }
@@ -77,7 +95,9 @@ impl Project {
                 return Err(ModelError::DuplicatePoint(p.id.clone()));
             }
             if !p.point_in_world.iter().all(|v| v.is_finite()) {
-                return Err(ModelError::NonFinite { what: format!("point '{}' position", p.id) });
+                return Err(ModelError::NonFinite {
+                    what: format!("point '{}' position", p.id),
+                });
             }
             if let Some(sigma) = p.sigma_m {
                 if !(sigma.is_finite() && sigma >= 0.0) {
@@ -105,14 +125,27 @@ impl Project {
                 return Err(bad("azimuth and elevation lists differ in length".into()));
             }
             if !series.time_s.is_empty() && series.time_s.len() != series.azimuth_rad.len() {
-                return Err(bad("time list must be empty or as long as the samples".into()));
+                return Err(bad(
+                    "time list must be empty or as long as the samples".into()
+                ));
             }
-            let all = series.azimuth_rad.iter().chain(&series.elevation_rad).chain(&series.time_s);
+            let all = series
+                .azimuth_rad
+                .iter()
+                .chain(&series.elevation_rad)
+                .chain(&series.time_s);
             if let Some(i) = all.clone().position(|v| !v.is_finite()) {
                 return Err(bad(format!("value #{} is not finite", i + 1)));
             }
-            for (i, (az, el)) in series.azimuth_rad.iter().zip(&series.elevation_rad).enumerate() {
-                if az.abs() > std::f64::consts::PI + 1e-12 || el.abs() > std::f64::consts::FRAC_PI_2 + 1e-12 {
+            for (i, (az, el)) in series
+                .azimuth_rad
+                .iter()
+                .zip(&series.elevation_rad)
+                .enumerate()
+            {
+                if az.abs() > std::f64::consts::PI + 1e-12
+                    || el.abs() > std::f64::consts::FRAC_PI_2 + 1e-12
+                {
                     return Err(bad(format!(
                         "sample #{} ({:.3}°, {:.3}°) is outside azimuth [-180, 180] / elevation [-90, 90]",
                         i + 1,

@@ -16,7 +16,11 @@ pub struct SampleSeries {
 impl SampleSeries {
     /// An empty series for a sensor/point pair.
     pub fn new(sensor: impl Into<String>, point: impl Into<String>) -> Self {
-        Self { sensor: sensor.into(), point: point.into(), ..Self::default() }
+        Self {
+            sensor: sensor.into(),
+            point: point.into(),
+            ..Self::default()
+        }
     }
 
     /// Number of samples.

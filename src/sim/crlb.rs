@@ -21,7 +21,12 @@ use crate::solve::point_terms;
 use super::Rng;
 
 /// The Fisher information of `(x, y, z, δω)` (metres, radians), or `None` if a point is behind.
-pub fn fisher_information(pose: &Pose, points: &[Vector3<f64>], noise_rad: f64, samples_per_point: usize) -> Option<Matrix6<f64>> {
+pub fn fisher_information(
+    pose: &Pose,
+    points: &[Vector3<f64>],
+    noise_rad: f64,
+    samples_per_point: usize,
+) -> Option<Matrix6<f64>> {
     let r = pose.world_from_sensor_rotation();
     let mut f = Matrix6::zeros();
     let w = samples_per_point as f64 / (noise_rad * noise_rad);
@@ -61,7 +66,13 @@ pub struct Crlb {
 
 impl Crlb {
     /// The bound, if the Fisher information is invertible.
-    pub fn new(pose: &Pose, points: &[Vector3<f64>], noise_rad: f64, samples_per_point: usize, _fov: &Fov) -> Option<Self> {
+    pub fn new(
+        pose: &Pose,
+        points: &[Vector3<f64>],
+        noise_rad: f64,
+        samples_per_point: usize,
+        _fov: &Fov,
+    ) -> Option<Self> {
         let f = fisher_information(pose, points, noise_rad, samples_per_point)?;
         f.try_inverse().map(|covariance| Self { covariance })
     }
@@ -93,7 +104,13 @@ pub fn norm_quantile(covariance: &Matrix3<f64>, q: f64, draws: usize, seed: u64)
     let lambdas: Vec<f64> = eig.eigenvalues.iter().map(|l| l.max(0.0)).collect();
     let mut rng = Rng::new(seed);
     let mut norms: Vec<f64> = (0..draws.max(1))
-        .map(|_| lambdas.iter().map(|l| l * rng.normal().powi(2)).sum::<f64>().sqrt())
+        .map(|_| {
+            lambdas
+                .iter()
+                .map(|l| l * rng.normal().powi(2))
+                .sum::<f64>()
+                .sqrt()
+        })
         .collect();
     super::percentile(&mut norms, q)
 }

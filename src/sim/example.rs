@@ -31,22 +31,44 @@ pub const EXAMPLE_PROJECT_RON: &str = include_str!("../../projects/thesis-extern
 
 /// The embedded example, parsed.
 pub fn example_project() -> Result<Project, IoError> {
-    parse_project(std::path::Path::new("projects/thesis-external.ron"), EXAMPLE_PROJECT_RON)
+    parse_project(
+        std::path::Path::new("projects/thesis-external.ron"),
+        EXAMPLE_PROJECT_RON,
+    )
 }
 
 /// The true poses (Table 5.3, "Algorithm") and the rough poses an installer typed.
 fn sensor_table() -> [(&'static str, Pose, Pose); 4] {
     [
-        ("S1", Pose::from_deg([0.42, 0.33, 1.98], 26.2, -13.5, 3.4), Pose::from_deg([0.5, 0.5, 2.3], 40.0, -25.0, 0.0)),
-        ("S2", Pose::from_deg([0.34, 4.40, 2.26], -25.7, -20.3, -1.9), Pose::from_deg([0.5, 4.2, 2.3], -40.0, -10.0, 0.0)),
-        ("S3", Pose::from_deg([10.19, 0.73, 2.43], 158.1, -18.1, 0.8), Pose::from_deg([10.0, 0.5, 2.3], 145.0, -30.0, 0.0)),
-        ("S4", Pose::from_deg([10.43, 4.73, 2.17], -153.0, -13.8, 0.1), Pose::from_deg([10.2, 4.5, 2.5], -135.0, -25.0, 0.0)),
+        (
+            "S1",
+            Pose::from_deg([0.42, 0.33, 1.98], 26.2, -13.5, 3.4),
+            Pose::from_deg([0.5, 0.5, 2.3], 40.0, -25.0, 0.0),
+        ),
+        (
+            "S2",
+            Pose::from_deg([0.34, 4.40, 2.26], -25.7, -20.3, -1.9),
+            Pose::from_deg([0.5, 4.2, 2.3], -40.0, -10.0, 0.0),
+        ),
+        (
+            "S3",
+            Pose::from_deg([10.19, 0.73, 2.43], 158.1, -18.1, 0.8),
+            Pose::from_deg([10.0, 0.5, 2.3], 145.0, -30.0, 0.0),
+        ),
+        (
+            "S4",
+            Pose::from_deg([10.43, 4.73, 2.17], -153.0, -13.8, 0.1),
+            Pose::from_deg([10.2, 4.5, 2.5], -135.0, -25.0, 0.0),
+        ),
     ]
 }
 
 /// The true poses of the example's sensors, by id (for tests and documentation).
 pub fn example_true_poses() -> Vec<(String, Pose)> {
-    sensor_table().iter().map(|(id, truth, _)| (id.to_string(), *truth)).collect()
+    sensor_table()
+        .iter()
+        .map(|(id, truth, _)| (id.to_string(), *truth))
+        .collect()
 }
 
 /// Rounds to `decimals` places (dividing, so 5.108 stays the double nearest 5.108).
@@ -72,7 +94,10 @@ pub fn generate_example_project(seed: u64) -> Project {
             });
         }
     }
-    for (k, (x, y)) in [(2.2, 1.6), (4.2, 3.1), (5.2, 1.6), (6.2, 3.1), (8.2, 1.6)].iter().enumerate() {
+    for (k, (x, y)) in [(2.2, 1.6), (4.2, 3.1), (5.2, 1.6), (6.2, 3.1), (8.2, 1.6)]
+        .iter()
+        .enumerate()
+    {
         points.push(SurveyPoint {
             id: format!("T{}", k + 1),
             point_in_world: Vector3::new(*x, *y, 0.91),
@@ -84,21 +109,28 @@ pub fn generate_example_project(seed: u64) -> Project {
     let mut samples = Vec::new();
     for (id, truth, rough) in sensor_table() {
         let mut sensor = Sensor::new(id, rough);
-        sensor.label = Some(format!("{} corner", match id {
-            "S1" => "south-west",
-            "S2" => "north-west",
-            "S3" => "south-east",
-            _ => "north-east",
-        }));
+        sensor.label = Some(format!(
+            "{} corner",
+            match id {
+                "S1" => "south-west",
+                "S2" => "north-west",
+                "S3" => "south-east",
+                _ => "north-east",
+            }
+        ));
         sensors.push(sensor);
         for p in &points {
             let s = truth.point_in_sensor(&p.point_in_world);
-            let in_view = Aoa::from_point_in_sensor(&s).map(|a| s.x > 0.0 && a.within(&fov)).unwrap_or(false);
+            let in_view = Aoa::from_point_in_sensor(&s)
+                .map(|a| s.x > 0.0 && a.within(&fov))
+                .unwrap_or(false);
             if !in_view {
                 continue;
             }
             let n = 90 + (rng.next_u64() % 21) as usize;
-            let Some((az, el)) = simulate_samples(&mut rng, &truth, &p.point_in_world, n, 0.01, 0.02, &fov) else {
+            let Some((az, el)) =
+                simulate_samples(&mut rng, &truth, &p.point_in_world, n, 0.01, 0.02, &fov)
+            else {
                 continue;
             };
             let mut series = SampleSeries::new(id, p.id.clone());

@@ -12,7 +12,10 @@ mod rng;
 mod scenario;
 
 pub use crlb::{Crlb, fisher_information, norm_quantile};
-pub use example::{EXAMPLE_PROJECT_RON, EXAMPLE_SEED, example_project, example_true_poses, generate_example_project};
+pub use example::{
+    EXAMPLE_PROJECT_RON, EXAMPLE_SEED, example_project, example_true_poses,
+    generate_example_project,
+};
 pub use monte_carlo::{McConfig, McRow, McStats, format_table, percentile, run_monte_carlo};
 pub use rng::Rng;
 pub use scenario::{Scenario, thesis_scenario};

@@ -102,7 +102,10 @@ fn thesis_values(points: usize, noise_rad: f64) -> Option<(f64, f64)> {
         (4, [15.0, 31.0], [0.2, 0.41]),
         (3, [18.0, 42.0], [0.25, 0.58]),
     ];
-    table.iter().find(|r| r.0 == points).map(|r| (r.1[col] / 1000.0, r.2[col].to_radians()))
+    table
+        .iter()
+        .find(|r| r.0 == points)
+        .map(|r| (r.1[col] / 1000.0, r.2[col].to_radians()))
 }
 
 /// The `q`-quantile (linear interpolation between order statistics) of `values` (reorders).
@@ -130,7 +133,13 @@ struct Acc {
 
 impl Acc {
     fn new(n: usize) -> Self {
-        Self { pos: Vec::with_capacity(n), ori: Vec::with_capacity(n), failures: 0, sigma_x: Vec::new(), err_x: Vec::new() }
+        Self {
+            pos: Vec::with_capacity(n),
+            ori: Vec::with_capacity(n),
+            failures: 0,
+            sigma_x: Vec::new(),
+            err_x: Vec::new(),
+        }
     }
 
     fn add(&mut self, truth: &Pose, report: &crate::solve::SolveReport) {
@@ -142,7 +151,8 @@ impl Acc {
         }
         let e = report.pose.position_m - truth.position_m;
         self.pos.push(e.norm());
-        let dr = truth.world_from_sensor_rotation().transpose() * report.pose.world_from_sensor_rotation();
+        let dr = truth.world_from_sensor_rotation().transpose()
+            * report.pose.world_from_sensor_rotation();
         self.ori.push(log_so3(&dr).norm());
         self.sigma_x.push(report.sigma()[0]);
         self.err_x.push(e.x);
@@ -166,14 +176,26 @@ impl Acc {
 pub fn run_monte_carlo(config: &McConfig) -> Vec<McRow> {
     let mut rows = Vec::new();
     let settings = SolverSettings::default();
-    let median = AggregateSettings { aggregator: Aggregator::Median, ..AggregateSettings::default() };
-    let huber = AggregateSettings { aggregator: Aggregator::Huber, ..AggregateSettings::default() };
+    let median = AggregateSettings {
+        aggregator: Aggregator::Median,
+        ..AggregateSettings::default()
+    };
+    let huber = AggregateSettings {
+        aggregator: Aggregator::Huber,
+        ..AggregateSettings::default()
+    };
     for (ci, &count) in config.point_counts.iter().enumerate() {
         let scenario = thesis_scenario(count);
         let truth = scenario.true_pose;
         for (ni, &noise) in config.noise_rad.iter().enumerate() {
             let mut rng = Rng::new(config.seed).fork((ci * 1000 + ni) as u64 + 1);
-            let crlb = Crlb::new(&truth, &scenario.points, noise, config.samples_per_point, &scenario.fov);
+            let crlb = Crlb::new(
+                &truth,
+                &scenario.points,
+                noise,
+                config.samples_per_point,
+                &scenario.fov,
+            );
             let (mut acc_m, mut acc_h) = (Acc::new(config.runs), Acc::new(config.runs));
             for _ in 0..config.runs {
                 let mut rough = truth.to_array();
@@ -181,7 +203,9 @@ pub fn run_monte_carlo(config: &McConfig) -> Vec<McRow> {
                     *v += rng.range(-config.rough_offset_m, config.rough_offset_m);
                 }
                 for v in rough.iter_mut().skip(3) {
-                    *v += rng.range(-config.rough_offset_deg, config.rough_offset_deg).to_radians();
+                    *v += rng
+                        .range(-config.rough_offset_deg, config.rough_offset_deg)
+                        .to_radians();
                 }
                 let rough = Pose::from_array(rough);
                 let mut obs_m = Vec::with_capacity(count);
@@ -207,8 +231,14 @@ pub fn run_monte_carlo(config: &McConfig) -> Vec<McRow> {
                         }
                     }
                 }
-                acc_m.add(&truth, &solve_flexible(&rough, FixedParams::NONE, &obs_m, &settings));
-                acc_h.add(&truth, &solve_flexible(&rough, FixedParams::NONE, &obs_h, &settings));
+                acc_m.add(
+                    &truth,
+                    &solve_flexible(&rough, FixedParams::NONE, &obs_m, &settings),
+                );
+                acc_h.add(
+                    &truth,
+                    &solve_flexible(&rough, FixedParams::NONE, &obs_h, &settings),
+                );
             }
             let thesis = thesis_values(count, noise);
             rows.push(McRow {
@@ -244,7 +274,9 @@ pub fn format_table(config: &McConfig, rows: &[McRow]) -> String {
     out.push_str("95th percentiles. Position error |p - p_true| (mm); orientation error = angle of R_true^T R (deg).\n");
     out.push_str("The thesis's values are printed for reference only: they lie below the Cramer-Rao bound (shared/reference/README.md).\n\n");
     out.push_str("points  noise  | position mm: thesis   CRLB  median  huber  huber/CRLB | orientation deg: thesis   CRLB  median  huber  huber/CRLB | failures m/h\n");
-    let opt = |v: Option<f64>, scale: f64, prec: usize| v.map_or("-".to_string(), |x| format!("{:.*}", prec, x * scale));
+    let opt = |v: Option<f64>, scale: f64, prec: usize| {
+        v.map_or("-".to_string(), |x| format!("{:.*}", prec, x * scale))
+    };
     for r in rows {
         let deg = 180.0 / std::f64::consts::PI;
         out.push_str(&format!(

@@ -38,10 +38,22 @@ pub fn thesis_scenario(points: usize) -> Scenario {
     let z = 0.91;
     let p = |x: f64, y: f64| Vector3::new(x, y, z);
     let list: Vec<Vector3<f64>> = match points {
-        7 => vec![p(1.0, 0.5), p(10.0, 0.5), p(1.0, 4.5), p(10.0, 4.5), p(5.5, 0.5), p(5.5, 2.5), p(5.5, 4.5)],
+        7 => vec![
+            p(1.0, 0.5),
+            p(10.0, 0.5),
+            p(1.0, 4.5),
+            p(10.0, 4.5),
+            p(5.5, 0.5),
+            p(5.5, 2.5),
+            p(5.5, 4.5),
+        ],
         4 => vec![p(1.0, 0.5), p(10.0, 0.5), p(1.0, 4.5), p(10.0, 4.5)],
         3 => vec![p(1.0, 0.5), p(10.0, 0.5), p(1.0, 4.5)],
-        n => xs.iter().flat_map(|&x| ys.iter().map(move |&y| p(x, y))).take(n.min(15)).collect(),
+        n => xs
+            .iter()
+            .flat_map(|&x| ys.iter().map(move |&y| p(x, y)))
+            .take(n.min(15))
+            .collect(),
     };
     let yaw_deg = 2.5f64.atan2(5.5).to_degrees();
     Scenario {

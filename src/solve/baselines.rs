@@ -24,25 +24,51 @@ fn baseline_fixed(fixed: FixedParams) -> FixedParams {
     fixed.union(FixedParams::POSITION).with(PoseParam::Roll)
 }
 
-fn single_from(rough: &Pose, fixed: FixedParams, obs: &Observation, settings: &SolverSettings) -> SolveReport {
-    gauss_newton(rough, fixed, std::slice::from_ref(obs), settings, Method::SinglePoint)
+fn single_from(
+    rough: &Pose,
+    fixed: FixedParams,
+    obs: &Observation,
+    settings: &SolverSettings,
+) -> SolveReport {
+    gauss_newton(
+        rough,
+        fixed,
+        std::slice::from_ref(obs),
+        settings,
+        Method::SinglePoint,
+    )
 }
 
 /// Ubisense "single point": yaw and pitch from the point nearest the boresight.
-pub fn solve_single_point(rough: &Pose, fixed: FixedParams, obs: &[Observation], settings: &SolverSettings) -> SolveReport {
+pub fn solve_single_point(
+    rough: &Pose,
+    fixed: FixedParams,
+    obs: &[Observation],
+    settings: &SolverSettings,
+) -> SolveReport {
     let fixed = baseline_fixed(fixed);
     let (front, rejected, stop) = usable_points(rough, fixed, obs);
     if let Some(termination) = stop {
         return SolveReport::not_started(Method::SinglePoint, termination, *rough, fixed, rejected);
     }
-    let off_axis = |o: &Observation| o.measured.azimuth_rad.powi(2) + o.measured.elevation_rad.powi(2);
-    let Some(best) = front.iter().min_by(|a, b| off_axis(a).total_cmp(&off_axis(b))) else {
+    let off_axis =
+        |o: &Observation| o.measured.azimuth_rad.powi(2) + o.measured.elevation_rad.powi(2);
+    let Some(best) = front
+        .iter()
+        .min_by(|a, b| off_axis(a).total_cmp(&off_axis(b)))
+    else {
         let termination = Termination::TooFewPoints { needed: 1, have: 0 };
         return SolveReport::not_started(Method::SinglePoint, termination, *rough, fixed, rejected);
     };
     let mut report = single_from(rough, fixed, best, settings);
-    let others: Vec<Observation> = front.iter().filter(|o| o.point != best.point).cloned().collect();
-    report.residuals.extend(residuals_at(&report.pose, &others, false));
+    let others: Vec<Observation> = front
+        .iter()
+        .filter(|o| o.point != best.point)
+        .cloned()
+        .collect();
+    report
+        .residuals
+        .extend(residuals_at(&report.pose, &others, false));
     report.rejected_points = rejected;
     report
 }
@@ -60,8 +86,14 @@ pub fn solve_multi_point_median(
     if let Some(termination) = stop {
         return SolveReport::not_started(method, termination, *rough, fixed, rejected);
     }
-    let singles: Vec<SolveReport> = front.iter().map(|o| single_from(rough, fixed, o, settings)).collect();
-    let good: Vec<&SolveReport> = singles.iter().filter(|r| r.status() == Status::Ok).collect();
+    let singles: Vec<SolveReport> = front
+        .iter()
+        .map(|o| single_from(rough, fixed, o, settings))
+        .collect();
+    let good: Vec<&SolveReport> = singles
+        .iter()
+        .filter(|r| r.status() == Status::Ok)
+        .collect();
     if good.is_empty() {
         let termination = singles
             .first()
@@ -73,20 +105,32 @@ pub fn solve_multi_point_median(
         return report;
     }
     // Yaw is a circular quantity: take the median of the offsets from the rough yaw.
-    let mut yaw_offsets: Vec<f64> = good.iter().map(|r| wrap_angle_rad(r.pose.yaw_rad - rough.yaw_rad)).collect();
+    let mut yaw_offsets: Vec<f64> = good
+        .iter()
+        .map(|r| wrap_angle_rad(r.pose.yaw_rad - rough.yaw_rad))
+        .collect();
     let mut pitches: Vec<f64> = good.iter().map(|r| r.pose.pitch_rad).collect();
     let mut scratch = Vec::new();
     let yaw_offset = median(&mut yaw_offsets.clone()).unwrap_or(0.0);
     let pitch = median(&mut pitches.clone()).unwrap_or(rough.pitch_rad);
     let n = good.len();
     let sigma_of = |values: &mut Vec<f64>, centre: f64, fallback: f64, scratch: &mut Vec<f64>| {
-        if n >= 3 { 1.2533 * mad_scale(values, centre, scratch) / (n as f64).sqrt() } else { fallback }
+        if n >= 3 {
+            1.2533 * mad_scale(values, centre, scratch) / (n as f64).sqrt()
+        } else {
+            fallback
+        }
     };
     let median_single_sigma = |i: usize| {
         let mut s: Vec<f64> = good.iter().map(|r| r.sigma()[i]).collect();
         median(&mut s).unwrap_or(0.0)
     };
-    let sigma_yaw = sigma_of(&mut yaw_offsets, yaw_offset, median_single_sigma(3), &mut scratch);
+    let sigma_yaw = sigma_of(
+        &mut yaw_offsets,
+        yaw_offset,
+        median_single_sigma(3),
+        &mut scratch,
+    );
     let sigma_pitch = sigma_of(&mut pitches, pitch, median_single_sigma(4), &mut scratch);
     let mut pose = *rough;
     if !fixed.contains(PoseParam::Yaw) {
@@ -100,7 +144,10 @@ pub fn solve_multi_point_median(
     covariance[3][3] = sigma_yaw * sigma_yaw;
     covariance[4][4] = sigma_pitch * sigma_pitch;
     let cost_at = |p: &Pose| {
-        residuals_at(p, &front, true).iter().map(|r| r.image().iter().map(|e| e * e).sum::<f64>()).sum::<f64>()
+        residuals_at(p, &front, true)
+            .iter()
+            .map(|r| r.image().iter().map(|e| e * e).sum::<f64>())
+            .sum::<f64>()
     };
     let single_ok = good.first();
     SolveReport {
@@ -114,8 +161,12 @@ pub fn solve_multi_point_median(
         cost_history: vec![cost_at(rough), cost_at(&pose)],
         rms_rad: rms_rad(&residuals),
         residuals,
-        singular_values: single_ok.map(|r| r.singular_values.clone()).unwrap_or_default(),
-        condition_number: single_ok.map(|r| r.condition_number).unwrap_or(f64::INFINITY),
+        singular_values: single_ok
+            .map(|r| r.singular_values.clone())
+            .unwrap_or_default(),
+        condition_number: single_ok
+            .map(|r| r.condition_number)
+            .unwrap_or(f64::INFINITY),
         rank: single_ok.map(|r| r.rank).unwrap_or(0),
         dof: n.saturating_sub(1),
         residual_kind: settings.residuals,

@@ -10,8 +10,8 @@ use crate::linalg::{MAX_N, Sym, cholesky_inverse, cholesky_solve, sym_eigen, sym
 use crate::model::FixedParams;
 
 use super::{
-    Degeneracy, Method, Observation, PointResidual, RejectReason, RejectedPoint, Residuals, RotationParams,
-    SolveReport, SolverSettings, Termination, point_terms,
+    Degeneracy, Method, Observation, PointResidual, RejectReason, RejectedPoint, Residuals,
+    RotationParams, SolveReport, SolverSettings, Termination, point_terms,
 };
 
 /// Relative eigenvalue cutoff of the scaled normal matrix: singular values below 10⁻⁶ of the
@@ -32,7 +32,11 @@ pub(crate) struct Columns {
 
 impl Columns {
     pub(crate) fn new(fixed: FixedParams) -> Self {
-        let mode = if fixed.all_angles_free() { RotationParams::Incremental } else { RotationParams::Euler };
+        let mode = if fixed.all_angles_free() {
+            RotationParams::Incremental
+        } else {
+            RotationParams::Euler
+        };
         let mut idx = [0; MAX_N];
         let mut k = 0;
         for p in fixed.free() {
@@ -64,18 +68,27 @@ struct State {
 
 impl State {
     fn new(pose: &Pose) -> Self {
-        Self { pose: *pose, rotation: pose.world_from_sensor_rotation() }
+        Self {
+            pose: *pose,
+            rotation: pose.world_from_sensor_rotation(),
+        }
     }
 
     fn pose(&self, mode: RotationParams) -> Pose {
         match mode {
-            RotationParams::Incremental => Pose::from_rotation(self.pose.position_m, &self.rotation),
+            RotationParams::Incremental => {
+                Pose::from_rotation(self.pose.position_m, &self.rotation)
+            }
             RotationParams::Euler => self.pose,
         }
     }
 
     fn is_finite(&self) -> bool {
-        self.pose.position_m.iter().chain(self.rotation.iter()).all(|v| v.is_finite())
+        self.pose
+            .position_m
+            .iter()
+            .chain(self.rotation.iter())
+            .all(|v| v.is_finite())
             && (self.pose.yaw_rad + self.pose.pitch_rad + self.pose.roll_rad).is_finite()
     }
 }
@@ -89,7 +102,13 @@ fn body_rates(state: &State, mode: RotationParams) -> Option<Matrix3<f64>> {
 
 /// Applies the residual weighting: identity for image-plane residuals, `∂(az, el)/∂(u, v)` for
 /// angle residuals (rows of `jacobian` and `residual` alike).
-fn weigh(o: &Observation, residuals: Residuals, residual: &mut [f64; 2], jacobian: &mut [[f64; 6]; 2]) {
+#[inline(always)]
+fn weigh(
+    o: &Observation,
+    residuals: Residuals,
+    residual: &mut [f64; 2],
+    jacobian: &mut [[f64; 6]; 2],
+) {
     if residuals == Residuals::ImagePlane {
         return;
     }
@@ -105,7 +124,12 @@ fn weigh(o: &Observation, residuals: Residuals, residual: &mut [f64; 2], jacobia
 }
 
 /// Accumulates `JᵀJ`, `Jᵀe` and the cost without forming `J`. `Err(i)`: observation `i` is behind.
-fn normal_equations(state: &State, obs: &[Observation], cols: &Columns, residuals: Residuals) -> Result<Normal, usize> {
+fn normal_equations(
+    state: &State,
+    obs: &[Observation],
+    cols: &Columns,
+    residuals: Residuals,
+) -> Result<Normal, usize> {
     let r = state.rotation;
     let pose = &state.pose;
     let e = body_rates(state, cols.mode);
@@ -115,8 +139,14 @@ fn normal_equations(state: &State, obs: &[Observation], cols: &Columns, residual
     let mut full_g = [0.0; 6];
     let mut cost = 0.0;
     for (i, o) in obs.iter().enumerate() {
-        let mut t =
-            point_terms(&r, &pose.position_m, e.as_ref(), &o.point_in_world, &o.measured_image).map_err(|_| i)?;
+        let mut t = point_terms(
+            &r,
+            &pose.position_m,
+            e.as_ref(),
+            &o.point_in_world,
+            &o.measured_image,
+        )
+        .map_err(|_| i)?;
         weigh(o, residuals, &mut t.residual, &mut t.jacobian);
         for row in 0..2 {
             let jr = &t.jacobian[row];
@@ -136,7 +166,11 @@ fn normal_equations(state: &State, obs: &[Observation], cols: &Columns, residual
     for a in 0..c.len() {
         g[a] = full_g[c[a]];
         for b in 0..c.len() {
-            let (lo, hi) = if c[a] <= c[b] { (c[a], c[b]) } else { (c[b], c[a]) };
+            let (lo, hi) = if c[a] <= c[b] {
+                (c[a], c[b])
+            } else {
+                (c[b], c[a])
+            };
             n[a][b] = full[lo][hi];
         }
     }
@@ -178,11 +212,20 @@ fn apply_step(state: &State, step: &[f64; MAX_N], cols: &Columns, alpha: f64) ->
     match cols.mode {
         RotationParams::Incremental => {
             let rotation = state.rotation * exp_so3(&Vector3::new(full[3], full[4], full[5]));
-            State { pose: Pose::new(position, p.yaw_rad, p.pitch_rad, p.roll_rad), rotation }
+            State {
+                pose: Pose::new(position, p.yaw_rad, p.pitch_rad, p.roll_rad),
+                rotation,
+            }
         }
-        RotationParams::Euler => {
-            State::new(&Pose::new(position, p.yaw_rad + full[3], p.pitch_rad + full[4], p.roll_rad + full[5]).wrapped())
-        }
+        RotationParams::Euler => State::new(
+            &Pose::new(
+                position,
+                p.yaw_rad + full[3],
+                p.pitch_rad + full[4],
+                p.roll_rad + full[5],
+            )
+            .wrapped(),
+        ),
     }
 }
 
@@ -217,7 +260,8 @@ fn gn_step(normal: &Normal, k: usize) -> [f64; MAX_N] {
         Some(x) => x,
         None => {
             let eig = sym_eigen(&scaled, k);
-            eig.pinv_apply(&gs, RANK_CUTOFF * eig.max_value().max(0.0)).0
+            eig.pinv_apply(&gs, RANK_CUTOFF * eig.max_value().max(0.0))
+                .0
         }
     };
     for a in 0..k {
@@ -226,7 +270,12 @@ fn gn_step(normal: &Normal, k: usize) -> [f64; MAX_N] {
     x
 }
 
-fn step_is_small(step: &[f64; MAX_N], cols: &Columns, alpha: f64, settings: &SolverSettings) -> bool {
+fn step_is_small(
+    step: &[f64; MAX_N],
+    cols: &Columns,
+    alpha: f64,
+    settings: &SolverSettings,
+) -> bool {
     let (mut pos, mut rot) = (0.0, 0.0);
     for (a, &col) in cols.cols().iter().enumerate() {
         let v = alpha * step[a];
@@ -242,14 +291,23 @@ fn step_is_small(step: &[f64; MAX_N], cols: &Columns, alpha: f64, settings: &Sol
 /// The least number of points for the free parameters: three while any position coordinate is
 /// free (the thesis's minimum), otherwise enough for `2n ≥ k`.
 pub(crate) fn min_points(fixed: FixedParams) -> usize {
-    if fixed.position_free() { 3 } else { fixed.free_count().div_ceil(2).max(1) }
+    if fixed.position_free() {
+        3
+    } else {
+        fixed.free_count().div_ceil(2).max(1)
+    }
 }
 
 /// True if every point lies within 10⁻³ (relative to their extent) of one line: the line through
 /// the first point and the point farthest from it.
 pub(crate) fn points_collinear(obs: &[Observation]) -> bool {
-    let Some(first) = obs.first().map(|o| o.point_in_world) else { return true };
-    let Some(far) = obs.iter().map(|o| o.point_in_world - first).max_by(|a, b| a.norm_squared().total_cmp(&b.norm_squared()))
+    let Some(first) = obs.first().map(|o| o.point_in_world) else {
+        return true;
+    };
+    let Some(far) = obs
+        .iter()
+        .map(|o| o.point_in_world - first)
+        .max_by(|a, b| a.norm_squared().total_cmp(&b.norm_squared()))
     else {
         return true;
     };
@@ -258,7 +316,8 @@ pub(crate) fn points_collinear(obs: &[Observation]) -> bool {
         return true;
     }
     let dir = far / extent;
-    obs.iter().all(|o| (o.point_in_world - first).cross(&dir).norm() < 1e-3 * extent)
+    obs.iter()
+        .all(|o| (o.point_in_world - first).cross(&dir).norm() < 1e-3 * extent)
 }
 
 /// Residuals of `obs` at `pose`; points behind the sensor are skipped.
@@ -286,7 +345,10 @@ pub(crate) fn rms_rad(residuals: &[PointResidual]) -> f64 {
     if used.is_empty() {
         return 0.0;
     }
-    let ss: f64 = used.iter().map(|r| r.azimuth_rad().powi(2) + r.elevation_rad().powi(2)).sum();
+    let ss: f64 = used
+        .iter()
+        .map(|r| r.azimuth_rad().powi(2) + r.elevation_rad().powi(2))
+        .sum();
     (ss / (2.0 * used.len() as f64)).sqrt()
 }
 
@@ -295,7 +357,10 @@ pub(crate) fn prior_sigma(obs: &[Observation]) -> Option<f64> {
     if obs.is_empty() {
         return None;
     }
-    let total: f64 = obs.iter().map(|o| o.std_error_rad.iter().map(|s| s * s).sum::<f64>()).sum();
+    let total: f64 = obs
+        .iter()
+        .map(|o| o.std_error_rad.iter().map(|s| s * s).sum::<f64>())
+        .sum();
     let var = total / (2.0 * obs.len() as f64);
     (var > 0.0 && var.is_finite()).then(|| var.sqrt())
 }
@@ -321,10 +386,20 @@ fn image_noise_information(state: &State, obs: &[Observation], cols: &Columns) -
     let c = cols.cols();
     let mut m = [[0.0; MAX_N]; MAX_N];
     for o in obs {
-        let t = point_terms(&r, &pose.position_m, e.as_ref(), &o.point_in_world, &o.measured_image).ok()?;
+        let t = point_terms(
+            &r,
+            &pose.position_m,
+            e.as_ref(),
+            &o.point_in_world,
+            &o.measured_image,
+        )
+        .ok()?;
         let b = &o.angle_from_image;
         // Aᵀ for the lower-triangular B = A⁻¹.
-        let at = [[1.0 / b[0][0], -b[1][0] / (b[0][0] * b[1][1])], [0.0, 1.0 / b[1][1]]];
+        let at = [
+            [1.0 / b[0][0], -b[1][0] / (b[0][0] * b[1][1])],
+            [0.0, 1.0 / b[1][1]],
+        ];
         let mut p = [[0.0; 6]; 2];
         for row in 0..2 {
             for col in 0..6 {
@@ -361,14 +436,25 @@ fn analyse(
     let k = cols.k;
     let (d, scaled) = scale(&normal.n, k);
     let values = sym_eigenvalues(&scaled, k);
-    let singular_values: Vec<f64> = values.sorted_values_desc().iter().map(|l| l.max(0.0).sqrt()).collect();
+    let singular_values: Vec<f64> = values
+        .sorted_values_desc()
+        .iter()
+        .map(|l| l.max(0.0).sqrt())
+        .collect();
     let lmax = values.max_value().max(0.0);
     let cutoff = RANK_CUTOFF * lmax;
     let rank = values.values[..k].iter().filter(|&&l| l > cutoff).count();
     let lmin = values.min_value();
-    let condition_number = if rank == k && lmin > 0.0 { (lmax / lmin).sqrt() } else { f64::INFINITY };
+    let condition_number = if rank == k && lmin > 0.0 {
+        (lmax / lmin).sqrt()
+    } else {
+        f64::INFINITY
+    };
     // Full rank: the inverse by Cholesky; otherwise the pseudo-inverse from the eigenvectors.
-    let pinv = match (rank == k).then(|| cholesky_inverse(&scaled, k, cutoff)).flatten() {
+    let pinv = match (rank == k)
+        .then(|| cholesky_inverse(&scaled, k, cutoff))
+        .flatten()
+    {
         Some(inv) => inv,
         None => sym_eigen(&scaled, k).pinv(cutoff),
     };
@@ -417,19 +503,19 @@ fn analyse(
             angles_unobservable = true;
         }
     }
+    // cov = T C Tᵀ, as (T C) then · Tᵀ.
+    let mut tc = [[0.0; MAX_N]; 6];
+    for r in 0..6 {
+        for b in 0..k {
+            tc[r][b] = (0..k).map(|a| t[r][a] * cs[a][b]).sum();
+        }
+    }
     let mut cov = [[0.0; 6]; 6];
     for r in 0..6 {
-        for c in 0..6 {
-            let mut acc = 0.0;
-            for a in 0..k {
-                if t[r][a] == 0.0 {
-                    continue;
-                }
-                for b in 0..k {
-                    acc += t[r][a] * cs[a][b] * t[c][b];
-                }
-            }
-            cov[r][c] = acc;
+        for c in r..6 {
+            let v: f64 = (0..k).map(|b| tc[r][b] * t[c][b]).sum();
+            cov[r][c] = v;
+            cov[c][r] = v;
         }
     }
     if angles_unobservable {
@@ -438,7 +524,13 @@ fn analyse(
             row[i] = f64::INFINITY;
         }
     }
-    Some(Analysis { singular_values, condition_number, rank, unit_covariance: cov, angle_cost })
+    Some(Analysis {
+        singular_values,
+        condition_number,
+        rank,
+        unit_covariance: cov,
+        angle_cost,
+    })
 }
 
 /// Plain Gauss-Newton from `initial` over all `obs` (which must be in front of the sensor).
@@ -451,7 +543,7 @@ pub(crate) fn gauss_newton(
 ) -> SolveReport {
     let cols = Columns::new(fixed);
     let mut state = State::new(initial);
-    let mut history = Vec::with_capacity(settings.max_iterations + 1);
+    let mut history = Vec::with_capacity(12);
     let mut termination = Termination::MaxIterations;
     let mut iterations = 0;
     let mut final_normal = None;
@@ -459,7 +551,9 @@ pub(crate) fn gauss_newton(
         let normal = match normal_equations(&state, obs, &cols, settings.residuals) {
             Ok(n) => n,
             Err(i) => {
-                termination = Termination::Diverged { detail: format!("point {} went behind the sensor", obs[i].point) };
+                termination = Termination::Diverged {
+                    detail: format!("point {} went behind the sensor", obs[i].point),
+                };
                 break;
             }
         };
@@ -490,12 +584,16 @@ pub(crate) fn gauss_newton(
             termination = if normal.cost <= 1e-24 || step_is_small(&step, &cols, 1e-3, settings) {
                 Termination::Converged
             } else {
-                Termination::Diverged { detail: "no step along the Gauss-Newton direction lowers the cost".into() }
+                Termination::Diverged {
+                    detail: "no step along the Gauss-Newton direction lowers the cost".into(),
+                }
             };
             break;
         };
         if !trial.is_finite() {
-            termination = Termination::Diverged { detail: "the pose became non-finite".into() };
+            termination = Termination::Diverged {
+                detail: "the pose became non-finite".into(),
+            };
             break;
         }
         state = trial;
@@ -504,13 +602,26 @@ pub(crate) fn gauss_newton(
         // Converged when the step is below the tolerance, or when it no longer lowers the cost
         // measurably (large residuals make Gauss-Newton converge only linearly; by then the
         // pose is within ~10⁻⁶ of the minimum, far inside its σ).
-        if step_is_small(&step, &cols, alpha, settings) || normal.cost - c <= COST_TOLERANCE * normal.cost {
+        if step_is_small(&step, &cols, alpha, settings)
+            || normal.cost - c <= COST_TOLERANCE * normal.cost
+        {
             termination = Termination::Converged;
             break;
         }
     }
     let pose = state.pose(cols.mode);
-    finish(initial, pose, fixed, obs, settings, method, termination, iterations, history, final_normal)
+    finish(
+        initial,
+        pose,
+        fixed,
+        obs,
+        settings,
+        method,
+        termination,
+        iterations,
+        history,
+        final_normal,
+    )
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -558,7 +669,11 @@ fn finish(
         let var = sigma * sigma;
         for (r, row) in a.unit_covariance.iter().enumerate() {
             for (c, v) in row.iter().enumerate() {
-                report.covariance[r][c] = if v.is_infinite() { f64::INFINITY } else { v * var };
+                report.covariance[r][c] = if v.is_infinite() {
+                    f64::INFINITY
+                } else {
+                    v * var
+                };
             }
         }
         report.sigma_residual = residual_sigma;
@@ -567,8 +682,10 @@ fn finish(
         report.rank = a.rank;
         if termination == Termination::Converged {
             if a.rank < cols.k {
-                termination =
-                    Termination::DegenerateGeometry(Degeneracy::RankDeficient { rank: a.rank, free: cols.k });
+                termination = Termination::DegenerateGeometry(Degeneracy::RankDeficient {
+                    rank: a.rank,
+                    free: cols.k,
+                });
             } else if a.condition_number > settings.max_condition {
                 termination = Termination::DegenerateGeometry(Degeneracy::IllConditioned {
                     condition_number: a.condition_number,
@@ -588,7 +705,11 @@ pub(crate) fn usable_points<'a>(
     start: &Pose,
     fixed: FixedParams,
     obs: &'a [Observation],
-) -> (Cow<'a, [Observation]>, Vec<RejectedPoint>, Option<Termination>) {
+) -> (
+    Cow<'a, [Observation]>,
+    Vec<RejectedPoint>,
+    Option<Termination>,
+) {
     let r = start.world_from_sensor_rotation();
     let in_front = |o: &Observation| r.tr_mul(&(o.point_in_world - start.position_m)).x > 0.0;
     let behind: Vec<&Observation> = obs.iter().filter(|o| !in_front(o)).collect();
@@ -599,14 +720,22 @@ pub(crate) fn usable_points<'a>(
     };
     let rejected: Vec<RejectedPoint> = behind
         .iter()
-        .map(|o| RejectedPoint { point: o.point.clone(), reason: RejectReason::BehindSensor })
+        .map(|o| RejectedPoint {
+            point: o.point.clone(),
+            reason: RejectReason::BehindSensor,
+        })
         .collect();
     let needed = min_points(fixed);
     let stop = if front.len() < needed || 2 * front.len() < fixed.free_count() {
         Some(if behind.is_empty() {
-            Termination::TooFewPoints { needed, have: front.len() }
+            Termination::TooFewPoints {
+                needed,
+                have: front.len(),
+            }
         } else {
-            Termination::PointBehindSensor { points: behind.iter().map(|o| o.point.to_string()).collect() }
+            Termination::PointBehindSensor {
+                points: behind.iter().map(|o| o.point.to_string()).collect(),
+            }
         })
     } else if fixed.position_free() && points_collinear(&front) {
         Some(Termination::DegenerateGeometry(Degeneracy::CollinearPoints))
@@ -621,7 +750,12 @@ pub(crate) fn usable_points<'a>(
 /// Points behind the sensor at the rough pose are left out (and re-admitted once if they are in
 /// front of the solved pose); the rest are solved by [`gauss_newton`]. The report says whether
 /// the pose can be trusted; this never panics and never returns NaN for a usable pose.
-pub fn solve_flexible(rough: &Pose, fixed: FixedParams, obs: &[Observation], settings: &SolverSettings) -> SolveReport {
+pub fn solve_flexible(
+    rough: &Pose,
+    fixed: FixedParams,
+    obs: &[Observation],
+    settings: &SolverSettings,
+) -> SolveReport {
     let method = Method::Flexible;
     let (front, rejected, stop) = usable_points(rough, fixed, obs);
     if let Some(termination) = stop {

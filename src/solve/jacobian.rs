@@ -30,6 +30,7 @@ pub struct PointTerms {
 /// Residual and Jacobian of one point. `world_from_sensor` is `R`; `body_rates` is the matrix `E`
 /// of [`crate::geometry::Pose::body_rates_from_angle_rates`] for Euler columns, `None` for
 /// incremental rotations. A point with `s_x ≤ 0` is [`GeometryError::BehindSensor`].
+#[inline(always)]
 pub fn point_terms(
     world_from_sensor: &Matrix3<f64>,
     position_m: &Vector3<f64>,
@@ -70,7 +71,11 @@ pub fn point_terms(
             }
         }
     }
-    Ok(PointTerms { residual: [u - measured.u, v - measured.v], jacobian: j, predicted: ImagePoint::new(u, v) })
+    Ok(PointTerms {
+        residual: [u - measured.u, v - measured.v],
+        jacobian: j,
+        predicted: ImagePoint::new(u, v),
+    })
 }
 
 #[cfg(test)]
@@ -88,30 +93,44 @@ mod tests {
         let r = pose.world_from_sensor_rotation();
         let e = pose.body_rates_from_angle_rates();
         let h = 1e-6;
-        let predict = |rot: &Matrix3<f64>, p: &Vector3<f64>| point_terms(rot, p, None, &q, &m).unwrap().residual;
+        let predict = |rot: &Matrix3<f64>, p: &Vector3<f64>| {
+            point_terms(rot, p, None, &q, &m).unwrap().residual
+        };
         for (mode, rates) in [("incremental", None), ("euler", Some(&e))] {
             let t = point_terms(&r, &pose.position_m, rates, &q, &m).unwrap();
             for col in 0..6 {
                 let (plus, minus) = if col < 3 {
                     let mut dp = Vector3::zeros();
                     dp[col] = h;
-                    (predict(&r, &(pose.position_m + dp)), predict(&r, &(pose.position_m - dp)))
+                    (
+                        predict(&r, &(pose.position_m + dp)),
+                        predict(&r, &(pose.position_m - dp)),
+                    )
                 } else if rates.is_none() {
                     let mut w = Vector3::zeros();
                     w[col - 3] = h;
-                    (predict(&(r * exp_so3(&w)), &pose.position_m), predict(&(r * exp_so3(&-w)), &pose.position_m))
+                    (
+                        predict(&(r * exp_so3(&w)), &pose.position_m),
+                        predict(&(r * exp_so3(&-w)), &pose.position_m),
+                    )
                 } else {
                     let mut a = pose.to_array();
                     a[col] += h;
                     let rp = Pose::from_array(a).world_from_sensor_rotation();
                     a[col] -= 2.0 * h;
                     let rm = Pose::from_array(a).world_from_sensor_rotation();
-                    (predict(&rp, &pose.position_m), predict(&rm, &pose.position_m))
+                    (
+                        predict(&rp, &pose.position_m),
+                        predict(&rm, &pose.position_m),
+                    )
                 };
                 for row in 0..2 {
                     let fd = (plus[row] - minus[row]) / (2.0 * h);
                     let an = t.jacobian[row][col];
-                    assert!((fd - an).abs() < 1e-7 * (1.0 + an.abs()), "{mode} row {row} col {col}: fd {fd} analytic {an}");
+                    assert!(
+                        (fd - an).abs() < 1e-7 * (1.0 + an.abs()),
+                        "{mode} row {row} col {col}: fd {fd} analytic {an}"
+                    );
                 }
             }
         }
@@ -121,7 +140,13 @@ mod tests {
     fn behind_is_an_error() {
         let pose = Pose::from_deg([0.0; 3], 0.0, 0.0, 0.0);
         let r = pose.world_from_sensor_rotation();
-        let err = point_terms(&r, &pose.position_m, None, &Vector3::new(-1.0, 0.0, 0.0), &ImagePoint::new(0.0, 0.0));
+        let err = point_terms(
+            &r,
+            &pose.position_m,
+            None,
+            &Vector3::new(-1.0, 0.0, 0.0),
+            &ImagePoint::new(0.0, 0.0),
+        );
         assert!(matches!(err, Err(GeometryError::BehindSensor { .. })));
     }
 }

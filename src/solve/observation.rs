@@ -27,7 +27,11 @@ pub struct Observation {
 
 impl Observation {
     /// An observation from an exact (or already aggregated) AOA.
-    pub fn new(point: impl Into<Arc<str>>, point_in_world: Vector3<f64>, measured: Aoa) -> Result<Self, GeometryError> {
+    pub fn new(
+        point: impl Into<Arc<str>>,
+        point_in_world: Vector3<f64>,
+        measured: Aoa,
+    ) -> Result<Self, GeometryError> {
         let measured_image = measured.to_image()?;
         let (u, v) = (measured_image.u, measured_image.v);
         let w2 = 1.0 + u * u;

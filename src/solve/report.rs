@@ -69,7 +69,10 @@ impl PointResidual {
 
     /// Image-plane residual `[du, dv]`.
     pub fn image(&self) -> [f64; 2] {
-        [self.predicted_image.u - self.measured_image.u, self.predicted_image.v - self.measured_image.v]
+        [
+            self.predicted_image.u - self.measured_image.u,
+            self.predicted_image.v - self.measured_image.v,
+        ]
     }
 }
 
@@ -154,7 +157,11 @@ impl SolveReport {
             pose: initial_pose,
             initial_pose,
             fixed,
-            rotation_params: if fixed.all_angles_free() { RotationParams::Incremental } else { RotationParams::Euler },
+            rotation_params: if fixed.all_angles_free() {
+                RotationParams::Incremental
+            } else {
+                RotationParams::Euler
+            },
             iterations: 0,
             cost_history: Vec::new(),
             residuals: Vec::new(),

@@ -55,7 +55,9 @@ fn sensor_data(project: &Project, sensor: &Sensor, series: &[&SampleSeries]) -> 
         rejected: Vec::new(),
     };
     for point in &project.points {
-        let Some(list) = by_point.get(point.id.as_str()) else { continue };
+        let Some(list) = by_point.get(point.id.as_str()) else {
+            continue;
+        };
         let aggregate = if list.len() == 1 {
             crate::aggregate::aggregate_pair(
                 &list[0].azimuth_rad,
@@ -64,8 +66,14 @@ fn sensor_data(project: &Project, sensor: &Sensor, series: &[&SampleSeries]) -> 
                 &project.settings.aggregation,
             )
         } else {
-            let az: Vec<f64> = list.iter().flat_map(|s| s.azimuth_rad.iter().copied()).collect();
-            let el: Vec<f64> = list.iter().flat_map(|s| s.elevation_rad.iter().copied()).collect();
+            let az: Vec<f64> = list
+                .iter()
+                .flat_map(|s| s.azimuth_rad.iter().copied())
+                .collect();
+            let el: Vec<f64> = list
+                .iter()
+                .flat_map(|s| s.elevation_rad.iter().copied())
+                .collect();
             crate::aggregate::aggregate_pair(&az, &el, &sensor.fov, &project.settings.aggregation)
         };
         let observation = aggregate
@@ -77,12 +85,16 @@ fn sensor_data(project: &Project, sensor: &Sensor, series: &[&SampleSeries]) -> 
                 }
             })
             .and_then(|a: PairAggregate| {
-                Observation::from_aggregate(point.id.clone(), point.point_in_world, a).map_err(|_| RejectReason::OutsideFov)
+                Observation::from_aggregate(point.id.clone(), point.point_in_world, a)
+                    .map_err(|_| RejectReason::OutsideFov)
             });
         match (observation, point.role) {
             (Ok(o), Role::Calibration) => data.observations.push(o),
             (Ok(o), Role::Test) => data.test_observations.push(o),
-            (Err(reason), Role::Calibration) => data.rejected.push(RejectedPoint { point: point.id.as_str().into(), reason }),
+            (Err(reason), Role::Calibration) => data.rejected.push(RejectedPoint {
+                point: point.id.as_str().into(),
+                reason,
+            }),
             (Err(_), Role::Test) => {}
         }
     }
@@ -96,7 +108,13 @@ impl SiteData {
         let sensors = project
             .sensors
             .iter()
-            .map(|s| sensor_data(project, s, map.get(s.id.as_str()).map(Vec::as_slice).unwrap_or(&[])))
+            .map(|s| {
+                sensor_data(
+                    project,
+                    s,
+                    map.get(s.id.as_str()).map(Vec::as_slice).unwrap_or(&[]),
+                )
+            })
             .collect();
         Self { sensors }
     }
@@ -104,7 +122,11 @@ impl SiteData {
     /// Aggregates one sensor's pairs (after its samples or field of view changed).
     pub fn aggregate_sensor(project: &Project, sensor_index: usize) -> Option<SensorData> {
         let sensor = project.sensors.get(sensor_index)?;
-        let series: Vec<&SampleSeries> = project.samples.iter().filter(|s| s.sensor == sensor.id).collect();
+        let series: Vec<&SampleSeries> = project
+            .samples
+            .iter()
+            .filter(|s| s.sensor == sensor.id)
+            .collect();
         Some(sensor_data(project, sensor, &series))
     }
 }
@@ -116,7 +138,12 @@ pub fn solve_sensor(sensor: &Sensor, data: &SensorData, settings: &SolverSetting
         Method::SinglePoint => solve_single_point,
         Method::MultiPointMedian => solve_multi_point_median,
     };
-    let mut report = solve(&sensor.rough_pose, sensor.fixed, &data.observations, settings);
+    let mut report = solve(
+        &sensor.rough_pose,
+        sensor.fixed,
+        &data.observations,
+        settings,
+    );
     report.rejected_points.extend(data.rejected.iter().cloned());
     report
 }
@@ -159,7 +186,9 @@ impl SiteCalibration {
 
     /// True if every sensor's status is `ok`.
     pub fn all_ok(&self) -> bool {
-        self.sensors.iter().all(|s| s.report.status() == super::Status::Ok)
+        self.sensors
+            .iter()
+            .all(|s| s.report.status() == super::Status::Ok)
     }
 
     /// Stores each sensor's solution in the project.

@@ -29,7 +29,14 @@ impl Status {
 
     /// Parses the CONVENTIONS word.
     pub fn from_name(name: &str) -> Option<Self> {
-        [Self::Ok, Self::NotConverged, Self::IllConditioned, Self::TooFewPoints].into_iter().find(|s| s.name() == name)
+        [
+            Self::Ok,
+            Self::NotConverged,
+            Self::IllConditioned,
+            Self::TooFewPoints,
+        ]
+        .into_iter()
+        .find(|s| s.name() == name)
     }
 }
 

@@ -1,5 +1,5 @@
 //! Shared helpers for the integration tests: seeded synthetic sites.
-#![allow(dead_code)]
+#![allow(dead_code, clippy::unwrap_used)]
 
 use boresight::geometry::{Aoa, Pose};
 use boresight::sim::Rng;
@@ -12,7 +12,8 @@ pub fn points_in_view(rng: &mut Rng, pose: &Pose, n: usize) -> Vec<Vector3<f64>>
     let r = pose.world_from_sensor_rotation();
     (0..n)
         .map(|_| {
-            let dir = Aoa::from_deg(rng.range(-55.0, 55.0), rng.range(-40.0, 40.0)).direction_in_sensor();
+            let dir =
+                Aoa::from_deg(rng.range(-55.0, 55.0), rng.range(-40.0, 40.0)).direction_in_sensor();
             pose.position_m + r * (dir * rng.range(2.0, 8.0))
         })
         .collect()
@@ -20,7 +21,12 @@ pub fn points_in_view(rng: &mut Rng, pose: &Pose, n: usize) -> Vec<Vector3<f64>>
 
 /// Observations of `points` from `true_pose` with Gaussian noise `noise_rad` on each aggregated
 /// angle (the standard error is set to `noise_rad`).
-pub fn observe(rng: &mut Rng, true_pose: &Pose, points: &[Vector3<f64>], noise_rad: f64) -> Vec<Observation> {
+pub fn observe(
+    rng: &mut Rng,
+    true_pose: &Pose,
+    points: &[Vector3<f64>],
+    noise_rad: f64,
+) -> Vec<Observation> {
     points
         .iter()
         .enumerate()
@@ -54,6 +60,10 @@ pub fn pose_error(estimate: &Pose, truth: &Pose) -> [f64; 6] {
     let (e, t) = (estimate.to_array(), truth.to_array());
     std::array::from_fn(|i| {
         let d = e[i] - t[i];
-        if i >= 3 { boresight::geometry::wrap_angle_rad(d) } else { d }
+        if i >= 3 {
+            boresight::geometry::wrap_angle_rad(d)
+        } else {
+            d
+        }
     })
 }
