@@ -141,8 +141,8 @@ fn fixed_position_solves_orientation_from_two_points() {
     let err = pose_error(&report.pose, &truth);
     let sigma = report.sigma();
     assert_eq!(&sigma[..3], &[0.0; 3]);
-    for i in 3..6 {
-        assert!(err[i].abs() < 0.01, "param {i}: {}", err[i]);
+    for (i, e) in err.iter().enumerate().skip(3) {
+        assert!(e.abs() < 0.01, "param {i}: {e}");
     }
     // Without the lock, two points are too few.
     let free = solve_flexible(&rough, FixedParams::NONE, &obs, &SolverSettings::default());
