@@ -360,3 +360,37 @@ fn simulate_example_regenerates_the_shipped_project() {
         "projects/thesis-external.ron is not what `boresight simulate example` generates"
     );
 }
+
+/// A failing output makes the whole command fail before anything is replaced: with `--save`
+/// and an `--out` that cannot be written, the project file is unchanged.
+#[test]
+fn failed_output_changes_nothing() {
+    let dir = Dir::new("atomic");
+    let ron = dir.path("site.ron");
+    std::fs::write(&ron, boresight::sim::EXAMPLE_PROJECT_RON).unwrap();
+    let out = dir.path("missing-dir/solved.csv");
+    let o = boresight(&["calibrate", &ron, "--save", "--out", &out]);
+    assert_eq!(code(&o), 2, "{}", stderr(&o));
+    assert!(stderr(&o).contains("missing-dir"), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read_to_string(&ron).unwrap(),
+        boresight::sim::EXAMPLE_PROJECT_RON
+    );
+    let names: Vec<_> = std::fs::read_dir(&dir.0)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names.len(), 1, "no temporary files left: {names:?}");
+    // And with a writable --out both are written.
+    let out = dir.path("solved.csv");
+    let o = boresight(&["calibrate", &ron, "--save", "--out", &out]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    assert!(
+        boresight::io::load_project(Path::new(&ron))
+            .unwrap()
+            .sensors
+            .iter()
+            .all(|s| s.solved.is_some())
+    );
+    assert!(Path::new(&out).exists());
+}

@@ -264,16 +264,36 @@ fn bad_project_files_are_clear() {
         .unwrap_err()
         .to_string();
     assert!(e.starts_with("p.ron:22:") && e.contains("yow_deg"), "{e}");
-    let e = parse_project(
-        Path::new("p.ron"),
-        &text.replacen("id: \"S2\"", "id: \"S1\"", 1),
-    )
-    .unwrap_err()
-    .to_string();
+    let dup = text.replacen("id: \"S2\"", "id: \"S1\"", 1);
+    let second = dup.match_indices("id: \"S1\"").nth(1).unwrap().0;
+    let line = dup[..second].matches('\n').count() + 1;
+    let e = parse_project(Path::new("p.ron"), &dup)
+        .unwrap_err()
+        .to_string();
     assert!(
-        e.starts_with("p.ron:30:17:") && e.contains("sensor id 'S1' is used twice"),
+        e.starts_with(&format!("p.ron:{line}:13:")) && e.contains("sensor id 'S1' is used twice"),
         "{e}"
     );
+    // Semantic errors name the entry they are about, not line 1.
+    let bad = |from: &str, to: &str| {
+        parse_project(Path::new("p.ron"), &text.replacen(from, to, 1))
+            .unwrap_err()
+            .to_string()
+    };
+    let e = bad("pitch_deg: -25.0", "pitch_deg: -95.0");
+    assert!(e.contains("pitch") && e.starts_with("p.ron:20:"), "{e}");
+    let e = bad("fixed: \"\"", "fixed: \"x q\"");
+    assert!(
+        e.contains("'q' is not a pose parameter") && e.starts_with("p.ron:23:"),
+        "{e}"
+    );
+    let e = bad("huber_k_sigma: 1.345", "huber_k_sigma: 0.0");
+    assert!(
+        e.contains("huber_k_sigma must be a positive number") && e.starts_with("p.ron:7:"),
+        "{e}"
+    );
+    let e = bad("fov_azimuth_deg: 65.0", "fov_azimuth_deg: 90.0");
+    assert!(e.contains("(0, 90)") && e.starts_with("p.ron:20:"), "{e}");
     let e = parse_project(
         Path::new("p.ron"),
         &text.replacen("point: \"P01\"", "point: \"P99\"", 1),

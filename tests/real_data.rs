@@ -70,7 +70,7 @@ fn every_run_imports_and_calibrates_with_fixed_positions() {
         for (sensor, c) in project.sensors.iter().zip(&cal.sensors) {
             let r = &c.report;
             assert!(
-                matches!(r.status(), Status::Ok | Status::NotConverged),
+                r.status() == Status::Ok,
                 "{name} {}: {:?}",
                 sensor.id,
                 r.termination
@@ -102,10 +102,16 @@ fn every_run_imports_and_calibrates_with_fixed_positions() {
                 sigma[5].to_degrees()
             );
         }
-        // The JSON report has no NaN (serde_json would refuse it) and keeps every key.
+        // Every pose, σ and RMS in the JSON report is a number (a NaN would show as null).
         let json = solved_json_value(&project, &cal, Some(&data));
-        let text = serde_json::to_string(&json).unwrap();
-        assert!(!text.contains("NaN"));
-        assert_eq!(json["sensors"].as_array().unwrap().len(), 4);
+        for s in json["sensors"].as_array().unwrap() {
+            for key in ["x", "y", "z", "yaw_deg", "pitch_deg", "roll_deg"] {
+                assert!(
+                    s["pose"][key].is_f64() && s["sigma"][key].is_f64(),
+                    "{name}: {key}"
+                );
+            }
+            assert!(s["rms_deg"].is_f64() && s["condition_number"].is_f64());
+        }
     }
 }

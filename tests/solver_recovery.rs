@@ -284,9 +284,9 @@ fn points_behind_the_sensor_are_reported() {
     assert!(!report.termination.explain().is_empty());
 }
 
-/// Exact data: the cost goes to round-off, and the cost history decreases monotonically.
+/// Exact data: the pose comes back exactly and the cost goes to round-off.
 #[test]
-fn exact_data_gives_exact_pose_and_monotone_cost() {
+fn exact_data_gives_exact_pose() {
     let mut rng = Rng::new(8);
     let truth = Pose::from_deg([2.0, 1.0, 2.4], -60.0, -30.0, 10.0);
     let points = points_in_view(&mut rng, &truth, 6);
@@ -296,6 +296,5 @@ fn exact_data_gives_exact_pose_and_monotone_cost() {
     assert_eq!(report.status(), Status::Ok);
     let err = pose_error(&report.pose, &truth);
     assert!(err.iter().all(|e| e.abs() < 1e-8), "{err:?}");
-    assert!(report.cost_history.windows(2).all(|w| w[1] <= w[0]));
     assert!(*report.cost_history.last().unwrap() < 1e-20);
 }

@@ -6,7 +6,7 @@ use clap::CommandFactory;
 use crate::aggregate::Aggregator;
 use crate::io::{
     IoError, SitePaths, Warning, import_site, load_project, project_to_string, save_project,
-    solved_csv, solved_json, write_atomic,
+    solved_csv, solved_json, stage, write_atomic,
 };
 use crate::model::{FixedParams, Project};
 use crate::sim::{
@@ -146,21 +146,32 @@ fn calibrate(args: &CalibrateArgs) -> Result<u8, IoError> {
     }
     let data = SiteData::aggregate(&project);
     let cal = SiteCalibration::from_data(&project, &data);
-    // Everything that can fail on input has been read: now write.
-    if let Some(out) = &args.out {
-        write_atomic(out, solved_csv(&project, &cal).as_bytes())?;
-    }
-    if args.save {
-        if let Some(path) = &path {
-            cal.store_in(&mut project);
-            save_project(path, &project)?;
-        }
-    }
-    if args.json {
-        write_output(None, &(solved_json(&project, &cal, Some(&data)) + "\n"))?;
+    // Everything that can fail on input has been read. Write every output to its temporary
+    // file first and rename them only when all were written: on any failure (exit 2) nothing
+    // on disk has changed. `--save` stores the solution with the settings it was solved with
+    // (including --fix / --method / --aggregator).
+    let stdout_text = if args.json {
+        solved_json(&project, &cal, Some(&data)) + "\n"
     } else {
-        write_output(None, &calibration_table(&project, &cal))?;
+        calibration_table(&project, &cal)
+    };
+    let mut staged = Vec::new();
+    if let Some(out) = &args.out {
+        staged.push(stage(out, solved_csv(&project, &cal).as_bytes())?);
     }
+    if args.save
+        && let Some(path) = &path
+    {
+        cal.store_in(&mut project);
+        project
+            .validate()
+            .map_err(|e| IoError::parse(path, 1, 1, format!("refusing to save: {e}")))?;
+        staged.push(stage(path, project_to_string(&project)?.as_bytes())?);
+    }
+    for s in staged {
+        s.commit()?;
+    }
+    write_output(None, &stdout_text)?;
     Ok(report_untrustworthy(&cal))
 }
 

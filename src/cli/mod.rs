@@ -86,7 +86,8 @@ pub struct CalibrateArgs {
     /// Print the full reports as JSON on stdout instead of the table.
     #[arg(long)]
     pub json: bool,
-    /// Store the solved poses in the project file (project input only).
+    /// Store the solved poses in the project file (project input only), with the settings they
+    /// were solved with (including --fix, --method and --aggregator).
     #[arg(long, requires = "project")]
     pub save: bool,
 }

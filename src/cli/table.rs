@@ -19,9 +19,17 @@ pub fn calibration_table(project: &Project, cal: &SiteCalibration) -> String {
     for (sensor, c) in project.sensors.iter().zip(&cal.sensors) {
         let r = &c.report;
         let p = r.pose;
+        // σ that cannot be known (no residual degrees of freedom, no sample spread) shows as "?".
         let s = r.sigma();
+        let sig = |v: f64, prec: usize| {
+            if v.is_finite() {
+                format!("{v:.prec$}")
+            } else {
+                "?".into()
+            }
+        };
         out.push_str(&format!(
-            "{:<10} {:<15} {:>4} {:>4} {:>8.3} {:>8.3} {:>8.3} {:>8.2} {:>8.2} {:>8.2} {:>6.1} {:>6.1} {:>6.1} {:>6.3} {:>6.3} {:>6.3} {:>7.3}\n",
+            "{:<10} {:<15} {:>4} {:>4} {:>8.3} {:>8.3} {:>8.3} {:>8.2} {:>8.2} {:>8.2} {:>6} {:>6} {:>6} {:>6} {:>6} {:>6} {:>7.3}\n",
             sensor.id,
             r.status().name(),
             r.used_points.len(),
@@ -32,12 +40,12 @@ pub fn calibration_table(project: &Project, cal: &SiteCalibration) -> String {
             p.yaw_rad.to_degrees(),
             p.pitch_rad.to_degrees(),
             p.roll_rad.to_degrees(),
-            s[0] * 1000.0,
-            s[1] * 1000.0,
-            s[2] * 1000.0,
-            s[3].to_degrees(),
-            s[4].to_degrees(),
-            s[5].to_degrees(),
+            sig(s[0] * 1000.0, 1),
+            sig(s[1] * 1000.0, 1),
+            sig(s[2] * 1000.0, 1),
+            sig(s[3].to_degrees(), 3),
+            sig(s[4].to_degrees(), 3),
+            sig(s[5].to_degrees(), 3),
             r.rms_rad.to_degrees(),
         ));
     }
@@ -63,13 +71,13 @@ pub fn calibration_table(project: &Project, cal: &SiteCalibration) -> String {
                 list.join(", ")
             ));
         }
-        if let Some(ratio) = r.residual_to_sample_noise() {
-            if ratio > 3.0 {
-                out.push_str(&format!(
+        if let Some(ratio) = r.residual_to_sample_noise()
+            && ratio > 3.0
+        {
+            out.push_str(&format!(
                     "{}: residuals are {ratio:.1}x the sample noise: errors are systematic (multipath, survey, mounting), not random\n",
                     c.sensor
                 ));
-            }
         }
     }
     out

@@ -55,13 +55,14 @@ impl Aoa {
             return Err(GeometryError::NonFinite);
         }
         let (sa, ca) = self.azimuth_rad.sin_cos();
-        if ca <= 0.0 {
+        // cos(π/2) is 6e-17, not 0: within 10⁻⁹ of ±90° is off the image plane too.
+        if ca <= 1e-9 {
             return Err(GeometryError::AzimuthBeyondImagePlane {
                 azimuth_deg: self.azimuth_rad.to_degrees(),
             });
         }
         let (se, ce) = self.elevation_rad.sin_cos();
-        if ce <= 0.0 {
+        if ce <= 1e-9 {
             return Err(GeometryError::BehindSensor { x_in_sensor_m: 0.0 });
         }
         // u = sin a / cos a; v = sqrt(1+u²) tan e = tan e / cos a.

@@ -56,7 +56,11 @@ pub fn parse_csv(file: &Path, text: &str) -> Result<CsvTable, IoError> {
             break;
         }
         if chars[j] == '\n' || chars[j] == '\r' || chars[j] == '#' {
-            while j < chars.len() && chars[j] != '\n' {
+            // Skip to the end of the line: LF, CRLF or a lone CR.
+            while j < chars.len() && chars[j] != '\n' && chars[j] != '\r' {
+                j += 1;
+            }
+            if j < chars.len() && chars[j] == '\r' && chars.get(j + 1) == Some(&'\n') {
                 j += 1;
             }
             i = j + 1;

@@ -66,13 +66,13 @@ fn points_from_table(t: &CsvTable) -> Result<(Vec<SurveyPoint>, Vec<Warning>), I
             t.number(row, c_z, "z")?,
         ];
         let sigma_m = t.optional_number(row, c_sigma, "sigma")?;
-        if let (Some(s), Some(c)) = (sigma_m, c_sigma) {
-            if s < 0.0 {
-                return Err(t.error(
-                    &t.field(row, c),
-                    format!("'sigma' = {s} must not be negative"),
-                ));
-            }
+        if let (Some(s), Some(c)) = (sigma_m, c_sigma)
+            && s < 0.0
+        {
+            return Err(t.error(
+                &t.field(row, c),
+                format!("'sigma' = {s} must not be negative"),
+            ));
         }
         let role = match c_role {
             Some(c) if !t.field(row, c).text.is_empty() => {
@@ -110,6 +110,7 @@ const SOLVED_COLUMNS: [&str; 9] = [
 ];
 
 /// Reads `sensors.csv`: `sensor,x,y,z,yaw,pitch,roll[,cable_offset][,fixed][,label]`.
+/// `cable_offset` is in seconds and becomes metres of range (`cable_offset_m` gives metres).
 /// Yaw may be given in [−360, 360] and is wrapped to (−180, 180]; pitch must be in [−90, 90],
 /// roll in [−180, 180].
 pub fn read_sensors(path: &Path) -> Result<(Vec<Sensor>, Vec<Warning>), IoError> {
@@ -126,6 +127,7 @@ fn sensors_from_table(t: &CsvTable) -> Result<(Vec<Sensor>, Vec<Warning>), IoErr
         "pitch",
         "roll",
         "cable_offset",
+        "cable_offset_m",
         "fixed",
         "label",
     ];
@@ -136,8 +138,9 @@ fn sensors_from_table(t: &CsvTable) -> Result<(Vec<Sensor>, Vec<Warning>), IoErr
         .iter()
         .map(|n| t.required(n))
         .collect::<Result<_, _>>()?;
-    let (c_cable, c_fixed, c_label) = (
+    let (c_cable, c_cable_m, c_fixed, c_label) = (
         t.column("cable_offset"),
+        t.column("cable_offset_m"),
         t.column("fixed"),
         t.column("label"),
     );
@@ -155,7 +158,13 @@ fn sensors_from_table(t: &CsvTable) -> Result<(Vec<Sensor>, Vec<Warning>), IoErr
         let mut pose = Pose::from_deg([x, y, z], yaw, pitch, roll);
         pose.yaw_rad = wrap_angle_rad(pose.yaw_rad);
         let mut sensor = Sensor::new(id.text.clone(), pose);
-        sensor.cable_offset_m = t.optional_number(row, c_cable, "cable_offset")?;
+        // CONVENTIONS: time in seconds in files, metres of range in the core (× c, once, here).
+        sensor.cable_offset_m = match t.optional_number(row, c_cable_m, "cable_offset_m")? {
+            Some(m) => Some(m),
+            None => t
+                .optional_number(row, c_cable, "cable_offset")?
+                .map(|s| s * crate::model::SPEED_OF_LIGHT_M_PER_S),
+        };
         if let Some(c) = c_fixed {
             let f = t.field(row, c);
             sensor.fixed =
@@ -227,10 +236,14 @@ pub fn read_visits(
     }
     let mut sorted: Vec<(usize, &Visit)> = visits.iter().enumerate().collect();
     sorted.sort_by(|a, b| a.1.start_s.total_cmp(&b.1.start_s));
-    for pair in sorted.windows(2) {
-        let (a, b) = (pair[0].1, pair[1].1);
-        if b.start_s <= a.end_s && a.point != b.point {
-            let row = &t.rows[pair[1].0];
+    // Each visit against the one reaching furthest so far (which may not be its neighbour).
+    let mut reach: Option<&Visit> = None;
+    for &(row_index, b) in &sorted {
+        if let Some(a) = reach
+            && b.start_s <= a.end_s
+            && a.point != b.point
+        {
+            let row = &t.rows[row_index];
             warnings.push(Warning {
                 at: t.at(&t.field(row, c_start)),
                 message: format!(
@@ -238,6 +251,9 @@ pub fn read_visits(
                     b.point, a.point, a.point
                 ),
             });
+        }
+        if reach.is_none_or(|a| b.end_s > a.end_s) {
+            reach = Some(b);
         }
     }
     Ok((visits, warnings))
@@ -469,6 +485,21 @@ mod tests {
         assert!(e.to_string().starts_with("f.csv:2:10: role 'survey'"));
         let e = points_from_table(&table("point,x,y,z\nP1,1,inf,3\n")).unwrap_err();
         assert!(e.to_string().starts_with("f.csv:2:6: 'y'"));
+    }
+
+    #[test]
+    fn cable_offsets_become_metres_of_range_once() {
+        let (s, _) = sensors_from_table(&table(
+            "sensor,x,y,z,yaw,pitch,roll,cable_offset\nS1,0,0,2,0,0,0,1e-6\nS2,0,0,2,0,0,0,\n",
+        ))
+        .unwrap();
+        assert!((s[0].cable_offset_m.unwrap() - 299.792458).abs() < 1e-9);
+        assert_eq!(s[1].cable_offset_m, None);
+        let (s, _) = sensors_from_table(&table(
+            "sensor,x,y,z,yaw,pitch,roll,cable_offset_m\nS1,0,0,2,0,0,0,337.1\n",
+        ))
+        .unwrap();
+        assert_eq!(s[0].cable_offset_m, Some(337.1));
     }
 
     #[test]

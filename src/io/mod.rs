@@ -9,7 +9,7 @@ mod import;
 mod output;
 mod project_file;
 
-pub use atomic::write_atomic;
+pub use atomic::{Staged, stage, write_atomic};
 pub use csv::{CsvField, CsvRecord, CsvTable, parse_csv};
 pub use error::{IoError, Located, Warning};
 pub use import::{

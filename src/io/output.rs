@@ -24,12 +24,21 @@ pub fn solved_csv(project: &Project, calibration: &SiteCalibration) -> String {
         let r = &cal.report;
         let p = r.pose;
         let s = r.sigma();
+        // The sensors.csv column is seconds.
         let cable = sensor
             .cable_offset_m
-            .map(|c| format!("{c}"))
+            .map(|m| format!("{:e}", m / crate::model::SPEED_OF_LIGHT_M_PER_S))
             .unwrap_or_default();
+        // Unknown (NaN) or unbounded σ is left empty, never printed as a number.
+        let num = |v: f64, prec: usize| {
+            if v.is_finite() {
+                format!("{v:.prec$}")
+            } else {
+                String::new()
+            }
+        };
         out.push_str(&format!(
-            "{},{:.5},{:.5},{:.5},{:.4},{:.4},{:.4},{},{},{},{},{:.4},{:.5},{:.5},{:.5},{:.4},{:.4},{:.4}\n",
+            "{},{:.5},{:.5},{:.5},{:.4},{:.4},{:.4},{},{},{},{},{:.4},{},{},{},{},{},{}\n",
             csv_field(&sensor.id),
             p.position_m.x,
             p.position_m.y,
@@ -42,12 +51,12 @@ pub fn solved_csv(project: &Project, calibration: &SiteCalibration) -> String {
             r.status(),
             r.iterations,
             r.rms_rad.to_degrees(),
-            s[0],
-            s[1],
-            s[2],
-            s[3].to_degrees(),
-            s[4].to_degrees(),
-            s[5].to_degrees(),
+            num(s[0], 5),
+            num(s[1], 5),
+            num(s[2], 5),
+            num(s[3].to_degrees(), 4),
+            num(s[4].to_degrees(), 4),
+            num(s[5].to_degrees(), 4),
         ));
     }
     out

@@ -215,10 +215,10 @@ fn deg(rad: f64) -> f64 {
         err == 0.0
     };
     for precision in 0..=17 {
-        if let Ok(v) = format!("{d:.precision$}").parse::<f64>() {
-            if consider(v) {
-                return v;
-            }
+        if let Ok(v) = format!("{d:.precision$}").parse::<f64>()
+            && consider(v)
+        {
+            return v;
         }
     }
     let (mut up, mut down) = (d, d);
@@ -289,16 +289,12 @@ fn to_file(project: &Project) -> ProjectFile {
     }
 }
 
-fn from_file(file: ProjectFile) -> Result<Project, (ModelError, Option<String>)> {
+fn from_file(file: ProjectFile) -> Result<Project, ModelError> {
     let mut sensors = Vec::with_capacity(file.sensors.len());
     for s in file.sensors {
-        let fixed = FixedParams::parse(&s.fixed).map_err(|m| {
-            (
-                ModelError::NonFinite {
-                    what: format!("sensor '{}' fixed: {m}", s.id),
-                },
-                Some(s.fixed.clone()),
-            )
+        let fixed = FixedParams::parse(&s.fixed).map_err(|message| ModelError::BadFixed {
+            sensor: s.id.clone(),
+            message,
         })?;
         sensors.push(Sensor {
             label: s.label,
@@ -358,7 +354,7 @@ fn from_file(file: ProjectFile) -> Result<Project, (ModelError, Option<String>)>
         samples,
         settings: SolverSettings::from(&file.settings),
     };
-    project.validate().map_err(|e| (e, None))?;
+    project.validate()?;
     Ok(project)
 }
 
@@ -370,23 +366,44 @@ fn line_col(text: &str, offset: usize) -> (usize, usize) {
     (line, col)
 }
 
-/// Best-effort place of a semantic error: the occurrence of the offending id or value.
-fn locate(text: &str, error: &ModelError, needle: Option<&str>) -> (usize, usize) {
-    let quoted = |id: &str| format!("\"{id}\"");
-    let (pattern, nth) = match error {
-        ModelError::DuplicateSensor(id) | ModelError::DuplicatePoint(id) => (quoted(id), 1),
-        ModelError::UnknownSensor(id) | ModelError::UnknownPoint(id) => (quoted(id), 0),
-        ModelError::BadSeries { sensor, .. } => (quoted(sensor), 1),
-        _ => (needle.map(str::to_string).unwrap_or_default(), 0),
-    };
-    if pattern.is_empty() {
-        return (1, 1);
+/// The id quoted in a "sensor 'S1' …" / "point 'P1' …" message, with its kind.
+fn subject(what: &str) -> Option<(&'static str, &str)> {
+    for kind in ["sensor", "point"] {
+        if let Some(rest) = what.strip_prefix(kind).and_then(|r| r.strip_prefix(" '")) {
+            return rest.split('\'').next().map(|id| (kind, id));
+        }
     }
-    let offset = text
-        .match_indices(&pattern)
-        .map(|(i, _)| i)
-        .nth(nth)
-        .or_else(|| text.find(&pattern));
+    None
+}
+
+/// Best-effort place of a semantic error: the entry (or field) it is about.
+fn locate(text: &str, error: &ModelError) -> (usize, usize) {
+    let id_field = |id: &str| format!("id: \"{id}\"");
+    let find_nth = |pattern: &str, nth: usize| text.match_indices(pattern).map(|(i, _)| i).nth(nth);
+    let offset = match error {
+        ModelError::DuplicateSensor(id) | ModelError::DuplicatePoint(id) => {
+            find_nth(&id_field(id), 1)
+        }
+        ModelError::UnknownSensor(id) => find_nth(&format!("sensor: \"{id}\""), 0),
+        ModelError::UnknownPoint(id) => find_nth(&format!("point: \"{id}\""), 0),
+        ModelError::BadSeries { sensor, point, .. } => {
+            let (s, p) = (
+                format!("sensor: \"{sensor}\""),
+                format!("point: \"{point}\""),
+            );
+            text.match_indices(&s)
+                .map(|(i, _)| i)
+                .find(|&i| text[i..].get(..200).is_some_and(|w| w.contains(&p)))
+        }
+        ModelError::BadFixed { sensor, .. } => {
+            find_nth(&id_field(sensor), 0).and_then(|at| text[at..].find("fixed:").map(|f| at + f))
+        }
+        ModelError::BadSetting(_) => text.find("settings:"),
+        ModelError::NonFinite { what } | ModelError::OutOfRange { what, .. } => {
+            subject(what).and_then(|(_, id)| find_nth(&id_field(id), 0))
+        }
+        ModelError::EmptyId(_) => text.find("id: \"\""),
+    };
     offset.map_or((1, 1), |o| line_col(text, o))
 }
 
@@ -429,8 +446,8 @@ pub fn parse_project(file: &Path, text: &str) -> Result<Project, IoError> {
         _ => {}
     }
     let parsed: ProjectFile = ron::from_str(text).map_err(spanned)?;
-    from_file(parsed).map_err(|(e, needle)| {
-        let (line, column) = locate(text, &e, needle.as_deref());
+    from_file(parsed).map_err(|e| {
+        let (line, column) = locate(text, &e);
         IoError::parse(file, line, column, e.to_string())
     })
 }

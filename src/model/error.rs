@@ -34,6 +34,17 @@ pub enum ModelError {
         /// The allowed range, for the message.
         range: &'static str,
     },
+    /// A `fixed` list naming something that is not a pose parameter.
+    #[error("sensor '{sensor}' fixed: {message}")]
+    BadFixed {
+        /// Sensor id.
+        sensor: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A solver setting outside its range.
+    #[error("settings: {0}")]
+    BadSetting(String),
     /// A sample series whose columns differ in length.
     #[error("samples of sensor '{sensor}' at point '{point}': {detail}")]
     BadSeries {

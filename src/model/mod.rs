@@ -2,6 +2,9 @@
 //! solver settings. Ids are strings; the order of every list is the order of the file.
 //! Everything here is in SI units (metres, radians); degrees exist only in files and on screen.
 
+/// The speed of light, for time ↔ range conversions (CONVENTIONS: once, at import).
+pub const SPEED_OF_LIGHT_M_PER_S: f64 = 299_792_458.0;
+
 mod error;
 mod fixed;
 mod point;

@@ -37,6 +37,7 @@ impl Project {
 
     /// Checks ids, references, finiteness and ranges; the first problem is returned.
     pub fn validate(&self) -> Result<(), ModelError> {
+        self.settings.validate().map_err(ModelError::BadSetting)?;
         let mut sensor_ids = HashSet::new();
         for s in &self.sensors {
             if s.id.trim().is_empty() {
@@ -70,20 +71,20 @@ impl Project {
                 if !value.is_finite() {
                     return Err(ModelError::NonFinite { what: what(name) });
                 }
-                if value <= 0.0 || value > max {
+                if value <= 0.0 || value >= max {
                     return Err(ModelError::OutOfRange {
                         what: what(name),
                         value,
-                        range: "(0, 90]",
+                        range: "(0, 90)",
                     });
                 }
             }
-            if let Some(c) = s.cable_offset_m {
-                if !c.is_finite() {
-                    return Err(ModelError::NonFinite {
-                        what: what("cable offset"),
-                    });
-                }
+            if let Some(c) = s.cable_offset_m
+                && !c.is_finite()
+            {
+                return Err(ModelError::NonFinite {
+                    what: what("cable offset"),
+                });
             }
         }
         let mut point_ids = HashSet::new();
@@ -99,14 +100,14 @@ impl Project {
                     what: format!("point '{}' position", p.id),
                 });
             }
-            if let Some(sigma) = p.sigma_m {
-                if !(sigma.is_finite() && sigma >= 0.0) {
-                    return Err(ModelError::OutOfRange {
-                        what: format!("point '{}' sigma (m)", p.id),
-                        value: sigma,
-                        range: "[0, inf)",
-                    });
-                }
+            if let Some(sigma) = p.sigma_m
+                && !(sigma.is_finite() && sigma >= 0.0)
+            {
+                return Err(ModelError::OutOfRange {
+                    what: format!("point '{}' sigma (m)", p.id),
+                    value: sigma,
+                    range: "[0, inf)",
+                });
             }
         }
         for series in &self.samples {

@@ -15,7 +15,7 @@
 
 use nalgebra::{Matrix3, Matrix6, Vector3};
 
-use crate::geometry::{Fov, Pose};
+use crate::geometry::Pose;
 use crate::solve::point_terms;
 
 use super::Rng;
@@ -71,7 +71,6 @@ impl Crlb {
         points: &[Vector3<f64>],
         noise_rad: f64,
         samples_per_point: usize,
-        _fov: &Fov,
     ) -> Option<Self> {
         let f = fisher_information(pose, points, noise_rad, samples_per_point)?;
         f.try_inverse().map(|covariance| Self { covariance })
@@ -129,8 +128,8 @@ mod tests {
     #[test]
     fn bound_scales_with_noise() {
         let s = super::super::thesis_scenario(15);
-        let a = Crlb::new(&s.true_pose, &s.points, 0.01, 100, &s.fov).unwrap();
-        let b = Crlb::new(&s.true_pose, &s.points, 0.02, 100, &s.fov).unwrap();
+        let a = Crlb::new(&s.true_pose, &s.points, 0.01, 100).unwrap();
+        let b = Crlb::new(&s.true_pose, &s.points, 0.02, 100).unwrap();
         let ratio = b.position_p95_m() / a.position_p95_m();
         assert!((ratio - 2.0).abs() < 0.02, "{ratio}");
     }

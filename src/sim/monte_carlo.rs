@@ -189,13 +189,7 @@ pub fn run_monte_carlo(config: &McConfig) -> Vec<McRow> {
         let truth = scenario.true_pose;
         for (ni, &noise) in config.noise_rad.iter().enumerate() {
             let mut rng = Rng::new(config.seed).fork((ci * 1000 + ni) as u64 + 1);
-            let crlb = Crlb::new(
-                &truth,
-                &scenario.points,
-                noise,
-                config.samples_per_point,
-                &scenario.fov,
-            );
+            let crlb = Crlb::new(&truth, &scenario.points, noise, config.samples_per_point);
             let (mut acc_m, mut acc_h) = (Acc::new(config.runs), Acc::new(config.runs));
             for _ in 0..config.runs {
                 let mut rough = truth.to_array();
@@ -224,10 +218,10 @@ pub fn run_monte_carlo(config: &McConfig) -> Vec<McRow> {
                     };
                     let id = format!("P{:02}", k + 1);
                     for (agg, out) in [(&median, &mut obs_m), (&huber, &mut obs_h)] {
-                        if let Ok(a) = aggregate_pair(&az, &el, &scenario.fov, agg) {
-                            if let Ok(o) = Observation::from_aggregate(id.clone(), *q, a) {
-                                out.push(o);
-                            }
+                        if let Ok(a) = aggregate_pair(&az, &el, &scenario.fov, agg)
+                            && let Ok(o) = Observation::from_aggregate(id.clone(), *q, a)
+                        {
+                            out.push(o);
                         }
                     }
                 }

@@ -217,15 +217,15 @@ fn apply_step(state: &State, step: &[f64; MAX_N], cols: &Columns, alpha: f64) ->
                 rotation,
             }
         }
-        RotationParams::Euler => State::new(
-            &Pose::new(
-                position,
-                p.yaw_rad + full[3],
-                p.pitch_rad + full[4],
-                p.roll_rad + full[5],
+        RotationParams::Euler => {
+            // Pitch stays in [−90°, 90°]: beyond it the same rotation has another yaw and roll,
+            // which would break a locked yaw or roll.
+            let half_pi = std::f64::consts::FRAC_PI_2;
+            let pitch = (p.pitch_rad + full[4]).clamp(-half_pi, half_pi);
+            State::new(
+                &Pose::new(position, p.yaw_rad + full[3], pitch, p.roll_rad + full[5]).wrapped(),
             )
-            .wrapped(),
-        ),
+        }
     }
 }
 
@@ -570,11 +570,11 @@ pub(crate) fn gauss_newton(
         let mut accepted = None;
         for _ in 0..MAX_HALVINGS {
             let trial = apply_step(&state, &step, &cols, alpha);
-            if let Some(c) = cost_at(&trial, obs, settings.residuals) {
-                if c <= normal.cost {
-                    accepted = Some((trial, c));
-                    break;
-                }
+            if let Some(c) = cost_at(&trial, obs, settings.residuals)
+                && c <= normal.cost
+            {
+                accepted = Some((trial, c));
+                break;
             }
             alpha *= 0.5;
         }
@@ -602,8 +602,11 @@ pub(crate) fn gauss_newton(
         // Converged when the step is below the tolerance, or when it no longer lowers the cost
         // measurably (large residuals make Gauss-Newton converge only linearly; by then the
         // pose is within ~10⁻⁶ of the minimum, far inside its σ).
-        if step_is_small(&step, &cols, alpha, settings)
-            || normal.cost - c <= COST_TOLERANCE * normal.cost
+        // Both tests are on the full Gauss-Newton step: a step that had to be halved many times
+        // is short because the line search stalled, not because the iteration converged.
+        if alpha == 1.0
+            && (step_is_small(&step, &cols, 1.0, settings)
+                || normal.cost - c <= COST_TOLERANCE * normal.cost)
         {
             termination = Termination::Converged;
             break;
@@ -665,7 +668,9 @@ fn finish(
     };
     if let Some(a) = analyse(&pose, obs, &cols, settings.residuals, normal_at_pose) {
         let residual_sigma = (dof > 0).then(|| (a.angle_cost / dof as f64).sqrt());
-        let sigma = residual_sigma.or(prior).unwrap_or(0.0);
+        // No residual degrees of freedom and no sample spread: the noise, and so the
+        // covariance, is unknown (NaN, shown as unknown / null), never a made-up zero.
+        let sigma = residual_sigma.or(prior).unwrap_or(f64::NAN);
         let var = sigma * sigma;
         for (r, row) in a.unit_covariance.iter().enumerate() {
             for (c, v) in row.iter().enumerate() {

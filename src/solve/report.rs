@@ -115,7 +115,8 @@ pub struct SolveReport {
     pub sigma_residual: Option<f64>,
     /// Angle noise σ (rad) implied by the aggregated samples' standard errors.
     pub sigma_prior: Option<f64>,
-    /// Covariance of `x, y, z, yaw, pitch, roll` (m, rad); zero rows for fixed parameters.
+    /// Covariance of `x, y, z, yaw, pitch, roll` (m, rad); zero rows for fixed parameters; NaN
+    /// when the noise level is unknown (see [`SolveReport::sigma`]), ∞ for yaw/roll at pitch ±90°.
     pub covariance: [[f64; 6]; 6],
     /// Points used.
     pub used_points: Vec<Arc<str>>,
@@ -129,9 +130,18 @@ impl SolveReport {
         self.termination.status()
     }
 
-    /// 1-σ of `x, y, z, yaw, pitch, roll` (m, rad); 0 for fixed parameters.
+    /// 1-σ of `x, y, z, yaw, pitch, roll` (m, rad); 0 for fixed parameters; NaN when the noise
+    /// cannot be known (no residual degrees of freedom and no sample spread) — shown as unknown,
+    /// `null` in JSON, an empty CSV field.
     pub fn sigma(&self) -> [f64; 6] {
-        std::array::from_fn(|i| self.covariance[i][i].max(0.0).sqrt())
+        std::array::from_fn(|i| {
+            let v = self.covariance[i][i];
+            if v.is_nan() {
+                f64::NAN
+            } else {
+                v.max(0.0).sqrt()
+            }
+        })
     }
 
     /// Residual σ over prior σ: ≈ 1 when the residuals are sample noise, ≫ 1 when something

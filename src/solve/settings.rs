@@ -35,6 +35,43 @@ pub struct SolverSettings {
     pub max_condition: f64,
 }
 
+impl SolverSettings {
+    /// Checks every setting's range; the message names the setting.
+    pub fn validate(&self) -> Result<(), String> {
+        let a = &self.aggregation;
+        let checks: [(bool, &str); 6] = [
+            (
+                a.huber_k.is_finite() && a.huber_k > 0.0,
+                "huber_k_sigma must be a positive number",
+            ),
+            (
+                a.outlier_cutoff.is_finite() && a.outlier_cutoff >= 1.0,
+                "outlier_cutoff_sigma must be at least 1",
+            ),
+            (
+                self.max_iterations >= 1,
+                "max_iterations must be at least 1",
+            ),
+            (
+                self.step_tolerance_m.is_finite() && self.step_tolerance_m > 0.0,
+                "step_tolerance_m must be positive",
+            ),
+            (
+                self.step_tolerance_rad.is_finite() && self.step_tolerance_rad > 0.0,
+                "step_tolerance_rad must be positive",
+            ),
+            (
+                self.max_condition.is_finite() && self.max_condition > 1.0,
+                "max_condition must be a number above 1",
+            ),
+        ];
+        match checks.iter().find(|(ok, _)| !ok) {
+            Some((_, message)) => Err((*message).to_string()),
+            None => Ok(()),
+        }
+    }
+}
+
 impl Default for SolverSettings {
     fn default() -> Self {
         Self {

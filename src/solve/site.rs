@@ -78,7 +78,7 @@ fn sensor_data(project: &Project, sensor: &Sensor, series: &[&SampleSeries]) -> 
         };
         let observation = aggregate
             .map_err(|none| {
-                if none.dropped_outside_fov == none.samples_total {
+                if none.samples_total > 0 && none.dropped_outside_fov == none.samples_total {
                     RejectReason::OutsideFov
                 } else {
                     RejectReason::NoUsableSamples
