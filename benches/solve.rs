@@ -6,8 +6,9 @@
 //!   written plainly — the 30 × 6 Jacobian formed, nalgebra's SVD pseudo-inverse, Euler angles
 //!   added — measured in the same run as the yardstick for the ratio.
 //! * `site/aggregate_and_solve_200x30x100` — 200 sensors × 30 points × 100 raw samples, from
-//!   scratch (target < 200 ms); `site/resolve_one_sensor` — re-solving one sensor whose rough pose
-//!   was edited, aggregates cached (target < 1 ms).
+//!   scratch (target < 200 ms), next to `site/baseline_read_every_sample` (summing every raw
+//!   sample once, the floor for any aggregation); `site/resolve_one_sensor` — re-solving one
+//!   sensor whose rough pose was edited, aggregates cached (target < 1 ms).
 
 use std::hint::black_box;
 
@@ -159,6 +160,16 @@ fn site(c: &mut Criterion) {
     assert!(cal.all_ok());
     let mut g = c.benchmark_group("site");
     g.sample_size(20);
+    // Yardstick: touching every raw sample once (a sum), the floor for any aggregation.
+    g.bench_function("baseline_read_every_sample", |b| {
+        b.iter(|| {
+            black_box(&project)
+                .samples
+                .iter()
+                .map(|s| s.azimuth_rad.iter().chain(&s.elevation_rad).sum::<f64>())
+                .sum::<f64>()
+        })
+    });
     g.bench_function("aggregate_and_solve_200x30x100", |b| {
         b.iter(|| SiteCalibration::run(black_box(&project)))
     });

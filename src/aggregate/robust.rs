@@ -56,7 +56,8 @@ pub fn huber_location(values: &[f64], start: f64, scale: f64, k: f64) -> (f64, f
             swx += w * x;
         }
         let next = swx / sw;
-        let done = (next - mu).abs() <= 1e-12 * scale;
+        // 10⁻⁹ σ: a thousand times below the standard error of any practical sample count.
+        let done = (next - mu).abs() <= 1e-9 * scale;
         mu = next;
         if done {
             break;

@@ -43,10 +43,36 @@ fn series_by_sensor(project: &Project) -> HashMap<&str, Vec<&SampleSeries>> {
     map
 }
 
-fn sensor_data(project: &Project, sensor: &Sensor, series: &[&SampleSeries]) -> SensorData {
-    let mut by_point: HashMap<&str, Vec<&SampleSeries>> = HashMap::new();
-    for s in series {
-        by_point.entry(s.point.as_str()).or_default().push(s);
+/// Point ids → their index in `project.points` (built once per aggregation).
+fn point_indices(project: &Project) -> HashMap<&str, usize> {
+    project
+        .points
+        .iter()
+        .enumerate()
+        .map(|(i, p)| (p.id.as_str(), i))
+        .collect()
+}
+
+/// One sensor's observations, in project point order. Only the sensor's own series are
+/// visited, so a whole site costs O(samples), not O(sensors × points).
+fn sensor_data(
+    project: &Project,
+    point_index: &HashMap<&str, usize>,
+    sensor: &Sensor,
+    series: &[&SampleSeries],
+) -> SensorData {
+    // Series in point order; several series of one pair are pooled.
+    let mut indexed: Vec<(usize, &SampleSeries)> = series
+        .iter()
+        .filter_map(|s| point_index.get(s.point.as_str()).map(|&i| (i, *s)))
+        .collect();
+    indexed.sort_by_key(|(i, _)| *i);
+    let mut by_point: Vec<(usize, Vec<&SampleSeries>)> = Vec::new();
+    for (index, s) in indexed {
+        match by_point.last_mut() {
+            Some((last, list)) if *last == index => list.push(s),
+            _ => by_point.push((index, vec![s])),
+        }
     }
     let mut data = SensorData {
         sensor: sensor.id.clone(),
@@ -54,10 +80,8 @@ fn sensor_data(project: &Project, sensor: &Sensor, series: &[&SampleSeries]) -> 
         test_observations: Vec::new(),
         rejected: Vec::new(),
     };
-    for point in &project.points {
-        let Some(list) = by_point.get(point.id.as_str()) else {
-            continue;
-        };
+    for (index, list) in &by_point {
+        let point = &project.points[*index];
         let aggregate = if list.len() == 1 {
             crate::aggregate::aggregate_pair(
                 &list[0].azimuth_rad,
@@ -105,12 +129,14 @@ impl SiteData {
     /// Aggregates every pair of the project with its settings.
     pub fn aggregate(project: &Project) -> Self {
         let map = series_by_sensor(project);
+        let point_index = point_indices(project);
         let sensors = project
             .sensors
             .iter()
             .map(|s| {
                 sensor_data(
                     project,
+                    &point_index,
                     s,
                     map.get(s.id.as_str()).map(Vec::as_slice).unwrap_or(&[]),
                 )
@@ -127,7 +153,12 @@ impl SiteData {
             .iter()
             .filter(|s| s.sensor == sensor.id)
             .collect();
-        Some(sensor_data(project, sensor, &series))
+        Some(sensor_data(
+            project,
+            &point_indices(project),
+            sensor,
+            &series,
+        ))
     }
 }
 
