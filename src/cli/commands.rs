@@ -230,6 +230,7 @@ fn simulate(what: SimulateCommand) -> Result<u8, IoError> {
             points,
             noise,
             outliers,
+            residuals,
             json,
         } => {
             if runs == 0
@@ -249,6 +250,10 @@ fn simulate(what: SimulateCommand) -> Result<u8, IoError> {
                 point_counts: points,
                 noise_rad: noise,
                 outlier_fraction: outliers,
+                residuals: match residuals {
+                    super::ResidualsArg::Angle => crate::solve::Residuals::Angle,
+                    super::ResidualsArg::ImagePlane => crate::solve::Residuals::ImagePlane,
+                },
                 ..McConfig::default()
             };
             let rows = run_monte_carlo(&config);

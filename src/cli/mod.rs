@@ -163,6 +163,9 @@ pub enum SimulateCommand {
         /// Share of gross outliers among the samples (0–1).
         #[arg(long, default_value_t = 0.0)]
         outliers: f64,
+        /// Residuals to minimise: angle (default) or the thesis's image-plane ones.
+        #[arg(long, value_enum, default_value = "angle")]
+        residuals: ResidualsArg,
         /// Print JSON instead of the table.
         #[arg(long)]
         json: bool,
@@ -196,6 +199,15 @@ pub enum AggregatorArg {
     Median,
     /// Huber M-estimate.
     Huber,
+}
+
+/// `--residuals`.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum ResidualsArg {
+    /// Angle-weighted image-plane residuals (maximum likelihood).
+    Angle,
+    /// Plain image-plane residuals (thesis eq. 5.19).
+    ImagePlane,
 }
 
 /// `--format`.

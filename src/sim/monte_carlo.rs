@@ -34,6 +34,8 @@ pub struct McConfig {
     pub rough_offset_m: f64,
     /// Rough-start offset per angle (deg).
     pub rough_offset_deg: f64,
+    /// What the flexible calibration minimises.
+    pub residuals: crate::solve::Residuals,
 }
 
 impl Default for McConfig {
@@ -47,6 +49,7 @@ impl Default for McConfig {
             outlier_fraction: 0.0,
             rough_offset_m: 0.3,
             rough_offset_deg: 10.0,
+            residuals: crate::solve::Residuals::Angle,
         }
     }
 }
@@ -175,7 +178,10 @@ impl Acc {
 /// Runs the Monte Carlo.
 pub fn run_monte_carlo(config: &McConfig) -> Vec<McRow> {
     let mut rows = Vec::new();
-    let settings = SolverSettings::default();
+    let settings = SolverSettings {
+        residuals: config.residuals,
+        ..SolverSettings::default()
+    };
     let median = AggregateSettings {
         aggregator: Aggregator::Median,
         ..AggregateSettings::default()
@@ -260,10 +266,14 @@ pub fn format_table(config: &McConfig, rows: &[McRow]) -> String {
     out.push_str("Layout: sensor (0, 0, 2.3) m, yaw 24.44 deg, pitch -20 deg; points at z = 0.91 m on the 5 x 3 grid\n");
     out.push_str("x in {1, 3.25, 5.5, 7.75, 10}, y in {0.5, 2.5, 4.5} m (7 = corners + middle column, 4 = corners, 3 = three corners).\n");
     out.push_str(&format!(
-        "Rough start: truth + U(+-{} m) per axis, U(+-{} deg) per angle; outliers {:.1} %.\n",
+        "Rough start: truth + U(+-{} m) per axis, U(+-{} deg) per angle; outliers {:.1} %; {} residuals.\n",
         config.rough_offset_m,
         config.rough_offset_deg,
-        100.0 * config.outlier_fraction
+        100.0 * config.outlier_fraction,
+        match config.residuals {
+            crate::solve::Residuals::Angle => "angle",
+            crate::solve::Residuals::ImagePlane => "image-plane",
+        }
     ));
     out.push_str("95th percentiles. Position error |p - p_true| (mm); orientation error = angle of R_true^T R (deg).\n");
     out.push_str("The thesis's values are printed for reference only: they lie below the Cramer-Rao bound (shared/reference/README.md).\n\n");
