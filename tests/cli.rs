@@ -2,7 +2,11 @@
 //! the contract of CONVENTIONS.md ("Solved poses", "Exit codes of the command line").
 #![allow(clippy::unwrap_used)] // test helpers fail loudly
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::Path;
+
+use common::TempDir;
 use std::process::{Command, Output};
 
 fn boresight(args: &[&str]) -> Output {
@@ -24,31 +28,7 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
-struct Dir(PathBuf);
-
-impl Dir {
-    fn new(name: &str) -> Self {
-        let d = std::env::temp_dir().join(format!("boresight-cli-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
-        std::fs::create_dir_all(&d).unwrap();
-        Self(d)
-    }
-    fn path(&self, name: &str) -> String {
-        self.0.join(name).display().to_string()
-    }
-    fn file(&self, name: &str, text: &str) -> String {
-        std::fs::write(self.0.join(name), text).unwrap();
-        self.path(name)
-    }
-}
-
-impl Drop for Dir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
-fn example_csvs(dir: &Dir) -> (String, String, String) {
+fn example_csvs(dir: &TempDir) -> (String, String, String) {
     // The embedded example written out as the three CSV files a surveyor would have.
     let project = boresight::sim::example_project().unwrap();
     let mut points = String::from("point,x,y,z,sigma,role\n");
@@ -91,9 +71,9 @@ fn example_csvs(dir: &Dir) -> (String, String, String) {
         }
     }
     (
-        dir.file("points.csv", &points),
-        dir.file("sensors.csv", &sensors),
-        dir.file("aoa.csv", &aoa),
+        dir.file_arg("points.csv", &points),
+        dir.file_arg("sensors.csv", &sensors),
+        dir.file_arg("aoa.csv", &aoa),
     )
 }
 
@@ -107,9 +87,9 @@ fn no_arguments_prints_help() {
 /// Exit code 0 and the CONVENTIONS CSV columns and status words for a good site.
 #[test]
 fn calibrate_csv_files_writes_the_solved_pose_contract() {
-    let dir = Dir::new("ok");
+    let dir = TempDir::new("ok");
     let (points, sensors, aoa) = example_csvs(&dir);
-    let out = dir.path("solved.csv");
+    let out = dir.path_arg("solved.csv");
     let o = boresight(&[
         "calibrate",
         "--points",
@@ -182,21 +162,21 @@ fn calibrate_json_has_the_fixed_keys() {
 /// Exit code 1 with the reason on stderr when a pose is not trustworthy; the CSV says which.
 #[test]
 fn untrustworthy_result_exits_1() {
-    let dir = Dir::new("one");
-    let points = dir.file(
+    let dir = TempDir::new("one");
+    let points = dir.file_arg(
         "points.csv",
         "point,x,y,z\nA,3,0,1\nB,4,1,1\nC,5,2,1\nD,6,3,1\n",
     );
-    let sensors = dir.file(
+    let sensors = dir.file_arg(
         "sensors.csv",
         "sensor,x,y,z,yaw,pitch,roll\nS1,0,0,2,10,-10,0\nS2,0,0,2,10,-10,0\n",
     );
     // S1 sees four collinear points; S2 sees only two.
-    let aoa = dir.file(
+    let aoa = dir.file_arg(
         "aoa.csv",
         "sensor,point,azimuth,elevation\nS1,A,0,-18.4\nS1,B,14,-13.3\nS1,C,21.8,-10.5\nS1,D,26.6,-8.5\nS2,A,0,-18.4\nS2,B,14,-13.3\n",
     );
-    let out = dir.path("solved.csv");
+    let out = dir.path_arg("solved.csv");
     let o = boresight(&[
         "calibrate",
         "--points",
@@ -238,13 +218,13 @@ fn untrustworthy_result_exits_1() {
 /// Exit code 2 with file:line:column, and nothing written.
 #[test]
 fn bad_input_exits_2_and_writes_nothing() {
-    let dir = Dir::new("two");
+    let dir = TempDir::new("two");
     let (points, sensors, _) = example_csvs(&dir);
-    let aoa = dir.file(
+    let aoa = dir.file_arg(
         "bad.csv",
         "sensor,point,azimuth,elevation\nS1,P01,1.0,2.0\nS1,P01,1.0,x\n",
     );
-    let out = dir.path("solved.csv");
+    let out = dir.path_arg("solved.csv");
     let o = boresight(&[
         "calibrate",
         "--points",
@@ -289,9 +269,9 @@ fn bad_input_exits_2_and_writes_nothing() {
 /// import → calibrate --save → export: the project flow.
 #[test]
 fn import_calibrate_export() {
-    let dir = Dir::new("flow");
+    let dir = TempDir::new("flow");
     let (points, sensors, aoa) = example_csvs(&dir);
-    let ron = dir.path("site.ron");
+    let ron = dir.path_arg("site.ron");
     let o = boresight(&[
         "import",
         "--points",
@@ -335,7 +315,7 @@ fn import_calibrate_export() {
             .is_some_and(|v| v.method == boresight::solve::Method::MultiPointMedian)
     }));
 
-    let json = dir.path("config.json");
+    let json = dir.path_arg("config.json");
     let o = boresight(&["export", &ron, "--format", "json", "--out", &json]);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     let v: serde_json::Value =
@@ -365,10 +345,10 @@ fn simulate_example_regenerates_the_shipped_project() {
 /// and an `--out` that cannot be written, the project file is unchanged.
 #[test]
 fn failed_output_changes_nothing() {
-    let dir = Dir::new("atomic");
-    let ron = dir.path("site.ron");
+    let dir = TempDir::new("atomic");
+    let ron = dir.path_arg("site.ron");
     std::fs::write(&ron, boresight::sim::EXAMPLE_PROJECT_RON).unwrap();
-    let out = dir.path("missing-dir/solved.csv");
+    let out = dir.path_arg("missing-dir/solved.csv");
     let o = boresight(&["calibrate", &ron, "--save", "--out", &out]);
     assert_eq!(code(&o), 2, "{}", stderr(&o));
     assert!(stderr(&o).contains("missing-dir"), "{}", stderr(&o));
@@ -382,7 +362,7 @@ fn failed_output_changes_nothing() {
         .collect();
     assert_eq!(names.len(), 1, "no temporary files left: {names:?}");
     // And with a writable --out both are written.
-    let out = dir.path("solved.csv");
+    let out = dir.path_arg("solved.csv");
     let o = boresight(&["calibrate", &ron, "--save", "--out", &out]);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     assert!(

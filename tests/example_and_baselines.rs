@@ -68,10 +68,7 @@ fn rotation_error_deg(a: &Pose, b: &Pose) -> f64 {
 #[test]
 fn baselines_recover_yaw_and_pitch_when_the_position_is_right() {
     let truth = Pose::from_deg([0.47, 0.43, 2.25], 24.9, -15.4, 0.0);
-    let points: Vec<_> = [1.2, 3.2, 5.2, 7.2, 9.2]
-        .iter()
-        .flat_map(|&x| [0.9, 2.35, 3.8].map(|y| nalgebra::Vector3::new(x, y, 0.91)))
-        .collect();
+    let points = common::thesis_room_points();
     let mut rng = Rng::new(4);
     let obs = observe(&mut rng, &truth, &points, 0.0);
     let mut rough = truth;
@@ -109,10 +106,7 @@ fn baselines_recover_yaw_and_pitch_when_the_position_is_right() {
 #[test]
 fn flexible_beats_baselines_on_a_displaced_survey() {
     let truth = Pose::from_deg([0.42, 0.33, 1.98], 26.2, -13.5, 3.4);
-    let points: Vec<_> = [1.2, 3.2, 5.2, 7.2, 9.2]
-        .iter()
-        .flat_map(|&x| [0.9, 2.35, 3.8].map(|y| nalgebra::Vector3::new(x, y, 0.91)))
-        .collect();
+    let points = common::thesis_room_points();
     let mut rng = Rng::new(6);
     let obs = observe(&mut rng, &truth, &points, 0.001);
     let mut displaced = truth;

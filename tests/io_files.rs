@@ -3,7 +3,11 @@
 //! trips, and atomic, lossless saves.
 #![allow(clippy::unwrap_used)] // test helpers fail loudly
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::Path;
+
+use common::TempDir;
 
 use boresight::io::{
     SitePaths, import_site, load_project, parse_project, project_to_string, save_project,
@@ -11,32 +15,10 @@ use boresight::io::{
 use boresight::model::{FixedParams, Role};
 use boresight::sim::generate_example_project;
 
-struct Dir(PathBuf);
-
-impl Dir {
-    fn new(name: &str) -> Self {
-        let d = std::env::temp_dir().join(format!("boresight-io-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
-        std::fs::create_dir_all(&d).unwrap();
-        Self(d)
-    }
-    fn file(&self, name: &str, text: &str) -> PathBuf {
-        let p = self.0.join(name);
-        std::fs::write(&p, text).unwrap();
-        p
-    }
-}
-
-impl Drop for Dir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
 const POINTS: &str = "# surveyed\npoint,x,y,z,sigma,role\nP01,1.0,1.0,0.91,0.005,calibration\nP02,3.0,1.0,0.91,,\nT1,2.0,2.0,0.91,0.01,test\n";
 const SENSORS: &str = "sensor,x,y,z,yaw,pitch,roll,cable_offset,fixed\nS1,0.5,0.4,2.3,25,-15,0,,\nS2,0.4,4.35,2.36,-26,-19,0,,x y z\n";
 
-fn site(dir: &Dir, aoa: &str, visits: Option<&str>) -> SitePaths {
+fn site(dir: &TempDir, aoa: &str, visits: Option<&str>) -> SitePaths {
     SitePaths {
         points: dir.file("points.csv", POINTS),
         sensors: dir.file("sensors.csv", SENSORS),
@@ -47,7 +29,7 @@ fn site(dir: &Dir, aoa: &str, visits: Option<&str>) -> SitePaths {
 
 #[test]
 fn samples_by_point_column() {
-    let dir = Dir::new("point");
+    let dir = TempDir::new("point");
     let aoa = "sensor,point,azimuth,elevation,time\nS1,P01,12.31,-21.07,1712.25\nS1,P01,12.35,-21.1,1712.35\nS2,P02,-3.0,-10.0,\n";
     let imported = import_site(&site(&dir, aoa, None), "t").unwrap();
     let p = imported.project;
@@ -75,7 +57,7 @@ fn samples_by_point_column() {
 
 #[test]
 fn samples_by_visits_and_radians() {
-    let dir = Dir::new("visits");
+    let dir = TempDir::new("visits");
     let aoa = "sensor,azimuth_rad,elevation_rad,time,rssi\nS1,0.2,-0.3,10.5,-70\nS1,0.21,-0.31,11.0,-70\nS2,0.1,0.0,20.2,-60\nS2,0.1,0.0,30.0,-60\n";
     let visits = "point,start,end,kind\nP01,10.0,11.0,dwell\nP02,20.0,21.0,pass\n";
     let imported = import_site(&site(&dir, aoa, Some(visits)), "t").unwrap();
@@ -105,7 +87,7 @@ fn samples_by_visits_and_radians() {
 /// Each malformed file is refused with `file:line:column: message`.
 #[test]
 fn bad_files_name_file_line_and_column() {
-    let dir = Dir::new("bad");
+    let dir = TempDir::new("bad");
     let cases: &[(&str, &str, &str)] = &[
         (
             "sensor,point,azimuth,elevation\nS1,P01,1,2\nS9,P01,1,2\n",
@@ -315,7 +297,7 @@ fn bad_project_files_are_clear() {
 
 #[test]
 fn saves_are_atomic_and_failed_loads_change_nothing() {
-    let dir = Dir::new("save");
+    let dir = TempDir::new("save");
     let path = dir.0.join("site.ron");
     let project = generate_example_project(2);
     save_project(&path, &project).unwrap();

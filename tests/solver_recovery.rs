@@ -185,10 +185,7 @@ fn locked_roll_stays_put() {
 fn converges_from_thesis_sized_rough_starts() {
     let mut rng = Rng::new(99);
     let truth = Pose::from_deg([0.42, 0.33, 1.98], 26.2, -13.5, 3.4);
-    let points: Vec<_> = [1.2, 3.2, 5.2, 7.2, 9.2]
-        .iter()
-        .flat_map(|&x| [0.9, 2.35, 3.8].map(|y| nalgebra::Vector3::new(x, y, 0.91)))
-        .collect();
+    let points = common::thesis_room_points();
     for _ in 0..50 {
         let obs = observe(&mut rng, &truth, &points, 0.001);
         let rough = perturb(&mut rng, &truth, 1.0, 30.0);

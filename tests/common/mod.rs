@@ -5,6 +5,56 @@ use boresight::geometry::{Aoa, Pose};
 use boresight::sim::Rng;
 use boresight::solve::Observation;
 use nalgebra::Vector3;
+use std::path::PathBuf;
+
+/// A scratch directory, removed when dropped.
+pub struct TempDir(pub PathBuf);
+
+impl TempDir {
+    /// A fresh directory named after the test and the process.
+    pub fn new(name: &str) -> Self {
+        let d = std::env::temp_dir().join(format!("boresight-test-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        Self(d)
+    }
+
+    /// A path inside the directory.
+    pub fn path(&self, name: &str) -> PathBuf {
+        self.0.join(name)
+    }
+
+    /// Writes a file and returns its path.
+    pub fn file(&self, name: &str, text: &str) -> PathBuf {
+        let p = self.path(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    }
+
+    /// [`TempDir::path`] as a command-line argument.
+    pub fn path_arg(&self, name: &str) -> String {
+        self.path(name).display().to_string()
+    }
+
+    /// [`TempDir::file`] as a command-line argument.
+    pub fn file_arg(&self, name: &str, text: &str) -> String {
+        self.file(name, text).display().to_string()
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// The 15 calibration points of the thesis-like room (5 × 3 grid at tag height 0.91 m).
+pub fn thesis_room_points() -> Vec<Vector3<f64>> {
+    [1.2, 3.2, 5.2, 7.2, 9.2]
+        .iter()
+        .flat_map(|&x| [0.9, 2.35, 3.8].map(|y| Vector3::new(x, y, 0.91)))
+        .collect()
+}
 
 /// `n` points in front of `pose`: directions uniform within ±55° azimuth, ±40° elevation,
 /// ranges 2–8 m, so the points are spread in the image and in depth.
