@@ -17,6 +17,8 @@ use super::{
 /// Relative eigenvalue cutoff of the scaled normal matrix: singular values below 10⁻⁶ of the
 /// largest are treated as zero.
 const RANK_CUTOFF: f64 = 1e-12;
+/// Remaining step, in units of the parameters' σ, below which the iteration has converged.
+const STATISTICAL_TOLERANCE: f64 = 0.01;
 /// Relative cost decrease below which an accepted step counts as converged.
 const COST_TOLERANCE: f64 = 1e-12;
 /// Step halvings tried before giving up on a direction.
@@ -288,6 +290,19 @@ fn step_is_small(
     pos.sqrt() <= settings.step_tolerance_m && rot.sqrt() <= settings.step_tolerance_rad
 }
 
+/// Statistical convergence: the remaining Gauss-Newton step `δ` is below 1 % of the parameters'
+/// own uncertainty. Its size in σ units is `√(δᵀ JᵀJ δ / σ̂²)` with `σ̂² = cost / dof`, and
+/// `δᵀ JᵀJ δ = −gᵀδ` is the cost decrease the step predicts. Moving by 1 % of σ changes nothing
+/// a user could see (it adds 10⁻⁴ to the error variance), so the iteration stops there instead of
+/// taking one more step. Needs residual degrees of freedom; exact data converge by step size.
+fn within_noise(normal: &Normal, step: &[f64; MAX_N], k: usize, dof: usize) -> bool {
+    if dof == 0 || normal.cost <= 0.0 {
+        return false;
+    }
+    let predicted_decrease: f64 = -(0..k).map(|a| normal.g[a] * step[a]).sum::<f64>();
+    predicted_decrease <= STATISTICAL_TOLERANCE * STATISTICAL_TOLERANCE * normal.cost / dof as f64
+}
+
 /// The least number of points for the free parameters: three while any position coordinate is
 /// free (the thesis's minimum), otherwise enough for `2n ≥ k`.
 pub(crate) fn min_points(fixed: FixedParams) -> usize {
@@ -542,6 +557,7 @@ pub(crate) fn gauss_newton(
     method: Method,
 ) -> SolveReport {
     let cols = Columns::new(fixed);
+    let dof = (2 * obs.len()).saturating_sub(cols.k);
     let mut state = State::new(initial);
     let mut history = Vec::with_capacity(12);
     let mut termination = Termination::MaxIterations;
@@ -561,7 +577,7 @@ pub(crate) fn gauss_newton(
             history.push(normal.cost);
         }
         let step = gn_step(&normal, cols.k);
-        if step_is_small(&step, &cols, 1.0, settings) {
+        if step_is_small(&step, &cols, 1.0, settings) || within_noise(&normal, &step, cols.k, dof) {
             termination = Termination::Converged;
             final_normal = Some(normal);
             break;
