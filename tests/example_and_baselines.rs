@@ -123,5 +123,5 @@ fn flexible_beats_baselines_on_a_displaced_survey() {
         e_flex < 0.1 && e_median > 1.0,
         "flexible {e_flex}°, median {e_median}°"
     );
-    assert!(flexible.rms_rad < median.rms_rad / 10.0);
+    assert!(flexible.rms_rad() < median.rms_rad() / 10.0);
 }

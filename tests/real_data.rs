@@ -79,7 +79,7 @@ fn every_run_imports_and_calibrates_with_fixed_positions() {
                 r.pose.position_m, sensor.rough_pose.position_m,
                 "positions stay fixed"
             );
-            assert!(r.pose.is_finite() && r.rms_rad.is_finite());
+            assert!(r.pose.is_finite() && r.rms_rad().is_finite());
             let sigma = r.sigma();
             assert!(
                 sigma[..3].iter().all(|s| *s == 0.0)

@@ -46,7 +46,7 @@ pub fn calibration_table(project: &Project, cal: &SiteCalibration) -> String {
             sig(s[3].to_degrees(), 3),
             sig(s[4].to_degrees(), 3),
             sig(s[5].to_degrees(), 3),
-            r.rms_rad.to_degrees(),
+            r.rms_rad().to_degrees(),
         ));
     }
     for c in &cal.sensors {

@@ -50,7 +50,7 @@ pub fn solved_csv(project: &Project, calibration: &SiteCalibration) -> String {
             sensor.fixed,
             r.status(),
             r.iterations,
-            r.rms_rad.to_degrees(),
+            r.rms_rad().to_degrees(),
             num(s[0], 5),
             num(s[1], 5),
             num(s[2], 5),
@@ -105,7 +105,7 @@ fn report_json(
                 "elevation_deg": p.elevation_rad().to_degrees(),
                 "image": p.image(),
                 "measured": {"azimuth_deg": p.measured.azimuth_rad.to_degrees(), "elevation_deg": p.measured.elevation_rad.to_degrees()},
-                "predicted": {"azimuth_deg": p.predicted.azimuth_rad.to_degrees(), "elevation_deg": p.predicted.elevation_rad.to_degrees()},
+                "predicted": {"azimuth_deg": p.predicted().azimuth_rad.to_degrees(), "elevation_deg": p.predicted().elevation_rad.to_degrees()},
             })
         })
         .collect();
@@ -140,7 +140,7 @@ fn report_json(
             "yaw_deg": finite(s[3].to_degrees()), "pitch_deg": finite(s[4].to_degrees()), "roll_deg": finite(s[5].to_degrees()),
         },
         "iterations": r.iterations,
-        "rms_deg": r.rms_rad.to_degrees(),
+        "rms_deg": r.rms_rad().to_degrees(),
         "used_points": r.used_points,
         "rejected_points": r.rejected_points.iter().map(|p| json!({"point": p.point, "reason": p.reason.name()})).collect::<Vec<_>>(),
         "method": r.method.name(),

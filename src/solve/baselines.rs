@@ -17,7 +17,7 @@ use crate::aggregate::{mad_scale, median};
 use crate::geometry::{Pose, PoseParam, wrap_angle_rad};
 use crate::model::FixedParams;
 
-use super::gauss_newton::{gauss_newton, residuals_at, rms_rad, usable_points};
+use super::gauss_newton::{gauss_newton, residuals_at, usable_points};
 use super::{Method, Observation, SolveReport, SolverSettings, Status, Termination};
 
 fn baseline_fixed(fixed: FixedParams) -> FixedParams {
@@ -101,7 +101,6 @@ pub fn solve_multi_point_median(
             .unwrap_or(Termination::TooFewPoints { needed: 1, have: 0 });
         let mut report = SolveReport::not_started(method, termination, *rough, fixed, rejected);
         report.residuals = residuals_at(rough, &front, true);
-        report.rms_rad = rms_rad(&report.residuals);
         return report;
     }
     // Yaw is a circular quantity: take the median of the offsets from the rough yaw.
@@ -159,7 +158,6 @@ pub fn solve_multi_point_median(
         rotation_params: super::RotationParams::Euler,
         iterations: good.iter().map(|r| r.iterations).max().unwrap_or(0),
         cost_history: vec![cost_at(rough), cost_at(&pose)],
-        rms_rad: rms_rad(&residuals),
         residuals,
         singular_values: single_ok
             .map(|r| r.singular_values.clone())

@@ -338,33 +338,20 @@ pub(crate) fn points_collinear(obs: &[Observation]) -> bool {
 /// Residuals of `obs` at `pose`; points behind the sensor are skipped.
 pub(crate) fn residuals_at(pose: &Pose, obs: &[Observation], used: bool) -> Vec<PointResidual> {
     let r = pose.world_from_sensor_rotation();
-    obs.iter()
-        .filter_map(|o| {
-            let s = r.tr_mul(&(o.point_in_world - pose.position_m));
-            let predicted = crate::geometry::ImagePoint::from_point_in_sensor(&s).ok()?;
-            Some(PointResidual {
+    let mut out = Vec::with_capacity(obs.len());
+    for o in obs {
+        let s = r.tr_mul(&(o.point_in_world - pose.position_m));
+        if let Ok(predicted) = crate::geometry::ImagePoint::from_point_in_sensor(&s) {
+            out.push(PointResidual {
                 point: o.point.clone(),
                 used,
                 measured: o.measured,
-                predicted: predicted.to_aoa(),
                 measured_image: o.measured_image,
                 predicted_image: predicted,
-            })
-        })
-        .collect()
-}
-
-/// RMS of the azimuth and elevation residuals of the used points.
-pub(crate) fn rms_rad(residuals: &[PointResidual]) -> f64 {
-    let used: Vec<&PointResidual> = residuals.iter().filter(|r| r.used).collect();
-    if used.is_empty() {
-        return 0.0;
+            });
+        }
     }
-    let ss: f64 = used
-        .iter()
-        .map(|r| r.azimuth_rad().powi(2) + r.elevation_rad().powi(2))
-        .sum();
-    (ss / (2.0 * used.len() as f64)).sqrt()
+    out
 }
 
 /// The prior angle noise σ (rad) from the observations' standard errors.
@@ -669,7 +656,6 @@ fn finish(
         rotation_params: cols.mode,
         iterations,
         cost_history,
-        rms_rad: rms_rad(&residuals),
         residuals,
         singular_values: Vec::new(),
         condition_number: f64::INFINITY,
@@ -782,7 +768,6 @@ pub fn solve_flexible(
     if let Some(termination) = stop {
         let mut report = SolveReport::not_started(method, termination, *rough, fixed, rejected);
         report.residuals = residuals_at(rough, &front, true);
-        report.rms_rad = rms_rad(&report.residuals);
         return report;
     }
     let mut report = gauss_newton(rough, fixed, &front, settings, method);

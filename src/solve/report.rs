@@ -48,8 +48,6 @@ pub struct PointResidual {
     pub used: bool,
     /// The measured (aggregated) AOA.
     pub measured: Aoa,
-    /// The AOA the pose predicts.
-    pub predicted: Aoa,
     /// `measured` on the image plane.
     pub measured_image: ImagePoint,
     /// The prediction on the image plane.
@@ -57,14 +55,28 @@ pub struct PointResidual {
 }
 
 impl PointResidual {
+    /// The AOA the pose predicts (derived from `predicted_image`).
+    pub fn predicted(&self) -> Aoa {
+        self.predicted_image.to_aoa()
+    }
+
     /// Predicted − measured azimuth (rad).
     pub fn azimuth_rad(&self) -> f64 {
-        crate::geometry::wrap_angle_rad(self.predicted.azimuth_rad - self.measured.azimuth_rad)
+        crate::geometry::wrap_angle_rad(self.predicted().azimuth_rad - self.measured.azimuth_rad)
     }
 
     /// Predicted − measured elevation (rad).
     pub fn elevation_rad(&self) -> f64 {
-        self.predicted.elevation_rad - self.measured.elevation_rad
+        self.predicted().elevation_rad - self.measured.elevation_rad
+    }
+
+    /// Both angle residuals `[azimuth, elevation]` (rad), with one image → AOA conversion.
+    pub fn angles_rad(&self) -> [f64; 2] {
+        let p = self.predicted();
+        [
+            crate::geometry::wrap_angle_rad(p.azimuth_rad - self.measured.azimuth_rad),
+            p.elevation_rad - self.measured.elevation_rad,
+        ]
     }
 
     /// Image-plane residual `[du, dv]`.
@@ -97,8 +109,6 @@ pub struct SolveReport {
     pub cost_history: Vec<f64>,
     /// Residuals at the final pose, one per point (used points first).
     pub residuals: Vec<PointResidual>,
-    /// RMS of the used points' azimuth and elevation residuals (rad).
-    pub rms_rad: f64,
     /// Singular values of the column-scaled Jacobian `J D` of the free parameters (each column
     /// scaled to unit norm, so they are free of units), largest first; their ratio is the
     /// condition number.
@@ -128,6 +138,21 @@ impl SolveReport {
     /// The verdict.
     pub fn status(&self) -> Status {
         self.termination.status()
+    }
+
+    /// RMS of the used points' azimuth and elevation residuals (rad); 0 with no used point.
+    pub fn rms_rad(&self) -> f64 {
+        let (mut ss, mut n) = (0.0, 0usize);
+        for r in self.residuals.iter().filter(|r| r.used) {
+            let [a, e] = r.angles_rad();
+            ss += a * a + e * e;
+            n += 1;
+        }
+        if n == 0 {
+            0.0
+        } else {
+            (ss / (2 * n) as f64).sqrt()
+        }
     }
 
     /// 1-σ of `x, y, z, yaw, pitch, roll` (m, rad); 0 for fixed parameters; NaN when the noise
@@ -175,7 +200,6 @@ impl SolveReport {
             iterations: 0,
             cost_history: Vec::new(),
             residuals: Vec::new(),
-            rms_rad: 0.0,
             singular_values: Vec::new(),
             condition_number: f64::INFINITY,
             rank: 0,

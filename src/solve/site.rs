@@ -231,7 +231,7 @@ impl SiteCalibration {
                 status: r.status(),
                 method: r.method,
                 sigma: r.sigma(),
-                rms_rad: r.rms_rad,
+                rms_rad: r.rms_rad(),
                 iterations: r.iterations,
             });
         }
