@@ -426,14 +426,15 @@ fn analyse(
     residuals: Residuals,
     normal: Option<Normal>,
 ) -> Option<Analysis> {
-    let state = State::new(pose);
+    // The state (its rotation matrix) is needed only for what was not computed already.
+    let state = || State::new(pose);
     let normal = match normal {
         Some(n) => n,
-        None => normal_equations(&state, obs, cols, residuals).ok()?,
+        None => normal_equations(&state(), obs, cols, residuals).ok()?,
     };
     let angle_cost = match residuals {
         Residuals::Angle => normal.cost,
-        Residuals::ImagePlane => cost_at(&state, obs, Residuals::Angle)?,
+        Residuals::ImagePlane => cost_at(&state(), obs, Residuals::Angle)?,
     };
     let k = cols.k;
     let (d, scaled) = scale(&normal.n, k);
@@ -471,7 +472,7 @@ fn analyse(
     let cs = match residuals {
         Residuals::Angle => n_pinv,
         Residuals::ImagePlane => {
-            let m = image_noise_information(&state, obs, cols)?;
+            let m = image_noise_information(&state(), obs, cols)?;
             let mut nm = [[0.0; MAX_N]; MAX_N];
             for a in 0..k {
                 for b in 0..k {
