@@ -42,11 +42,13 @@
 //! and a Cholesky factorisation of the scaled normal matrix gives it cheaply; when a pivot falls
 //! below 10⁻¹² (singular values below 10⁻⁶ of the unit scale) the step comes from the symmetric
 //! eigen-decomposition `D JᵀJ D = V S² Vᵀ` — the `V` and `S` of the SVD of `J D` — with those
-//! singular values dropped (the minimum-norm step; the geometry is then reported as degenerate). A step that would raise the cost or move a point
-//! behind the sensor is halved (up to 30 times); the iteration stops when the step is below
-//! `step_tolerance_m` / `step_tolerance_rad`, or when a step lowers the cost by less than 10⁻¹²
-//! of itself (with large residuals Gauss-Newton converges only linearly; the pose is then within
-//! about 10⁻⁶ of the minimum, far inside its σ).
+//! singular values dropped (the minimum-norm step; the geometry is then reported as degenerate).
+//! A step that would raise the cost or move a point behind the sensor is halved (up to 30
+//! times). The iteration stops when the full step is below
+//! `step_tolerance_m` / `step_tolerance_rad`, when the step it would take is below 1 % of the
+//! parameters' own σ (its predicted cost decrease `−gᵀδ` is below `10⁻⁴ · cost / dof`: moving
+//! further changes nothing a user could see), or when a full step lowers the cost by less than
+//! 10⁻¹² of itself (large residuals make Gauss-Newton converge only linearly).
 //!
 //! # Uncertainty
 //! With `n` used points and `k` free parameters, `dof = 2n − k`. The angle noise is estimated
