@@ -756,8 +756,9 @@ pub(crate) fn usable_points<'a>(
 /// The thesis's flexible calibration of one sensor from its observations.
 ///
 /// Points behind the sensor at the rough pose are left out (and re-admitted once if they are in
-/// front of the solved pose); the rest are solved by Gauss-Newton (see the module docs). The report says whether
-/// the pose can be trusted; this never panics and never returns NaN for a usable pose.
+/// front of the solved pose); the rest are solved by Gauss-Newton (see the module docs). The
+/// report says whether the pose can be trusted; this never panics and never returns NaN for a
+/// usable pose.
 pub fn solve_flexible(
     rough: &Pose,
     fixed: FixedParams,
