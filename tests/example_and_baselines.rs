@@ -125,3 +125,18 @@ fn flexible_beats_baselines_on_a_displaced_survey() {
     );
     assert!(flexible.rms_rad() < median.rms_rad() / 10.0);
 }
+
+/// Re-aggregating one sensor (after its samples or field of view changed) gives exactly what the
+/// whole-site aggregation gave for it, and re-solving it from the cache gives the same report.
+#[test]
+fn one_sensor_can_be_reaggregated_and_resolved_alone() {
+    let project = example_project().unwrap();
+    let site = boresight::solve::SiteData::aggregate(&project);
+    let full = SiteCalibration::from_data(&project, &site);
+    let i = project.sensor_index("S3").unwrap();
+    let alone = boresight::solve::SiteData::aggregate_sensor(&project, i).unwrap();
+    assert_eq!(alone, site.sensors[i]);
+    let report = boresight::solve::solve_sensor(&project.sensors[i], &alone, &project.settings);
+    assert_eq!(report, full.sensors[i].report);
+    assert!(boresight::solve::SiteData::aggregate_sensor(&project, 99).is_none());
+}

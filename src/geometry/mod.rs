@@ -34,11 +34,6 @@ pub fn wrap_angle_rad(angle_rad: f64) -> f64 {
     a
 }
 
-/// The skew-symmetric matrix `[v]×` with `[v]× w = v × w`.
-pub fn skew(v: &nalgebra::Vector3<f64>) -> nalgebra::Matrix3<f64> {
-    nalgebra::Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
-}
-
 /// The rotation `Exp([ω]×)` of the rotation vector `ω` (Rodrigues' formula).
 pub fn exp_so3(omega: &nalgebra::Vector3<f64>) -> nalgebra::Matrix3<f64> {
     nalgebra::Rotation3::new(*omega).into_inner()

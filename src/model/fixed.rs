@@ -108,6 +108,11 @@ mod tests {
         let r = FixedParams::parse("ROLL").unwrap();
         assert!(r.contains(PoseParam::Roll) && !r.all_angles_free() && r.position_free());
         assert!(FixedParams::parse("").unwrap() == FixedParams::NONE);
+        assert_eq!(
+            FixedParams::POSITION.without(PoseParam::Z).to_string(),
+            "x y"
+        );
+        assert!(FixedParams::POSITION.without(PoseParam::Z).position_free());
         assert!(FixedParams::parse("x w").unwrap_err().contains("'w'"));
     }
 }
