@@ -16,6 +16,21 @@ fn boresight(args: &[&str]) -> Output {
         .unwrap()
 }
 
+/// `boresight calibrate --points P --sensors S --aoa A`, then `extra`.
+fn calibrate_csv(points: &str, sensors: &str, aoa: &str, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "calibrate",
+        "--points",
+        points,
+        "--sensors",
+        sensors,
+        "--aoa",
+        aoa,
+    ];
+    args.extend_from_slice(extra);
+    boresight(&args)
+}
+
 fn code(o: &Output) -> i32 {
     o.status.code().unwrap()
 }
@@ -90,17 +105,7 @@ fn calibrate_csv_files_writes_the_solved_pose_contract() {
     let dir = TempDir::new("ok");
     let (points, sensors, aoa) = example_csvs(&dir);
     let out = dir.path_arg("solved.csv");
-    let o = boresight(&[
-        "calibrate",
-        "--points",
-        &points,
-        "--sensors",
-        &sensors,
-        "--aoa",
-        &aoa,
-        "--out",
-        &out,
-    ]);
+    let o = calibrate_csv(&points, &sensors, &aoa, &["--out", &out]);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     assert!(stdout(&o).contains("S4"), "a table is printed");
     let csv = std::fs::read_to_string(&out).unwrap();
@@ -177,17 +182,7 @@ fn untrustworthy_result_exits_1() {
         "sensor,point,azimuth,elevation\nS1,A,0,-18.4\nS1,B,14,-13.3\nS1,C,21.8,-10.5\nS1,D,26.6,-8.5\nS2,A,0,-18.4\nS2,B,14,-13.3\n",
     );
     let out = dir.path_arg("solved.csv");
-    let o = boresight(&[
-        "calibrate",
-        "--points",
-        &points,
-        "--sensors",
-        &sensors,
-        "--aoa",
-        &aoa,
-        "--out",
-        &out,
-    ]);
+    let o = calibrate_csv(&points, &sensors, &aoa, &["--out", &out]);
     assert_eq!(code(&o), 1, "{}", stderr(&o));
     assert!(
         stderr(&o).contains("S1: ill_conditioned") && stderr(&o).contains("collinear"),
@@ -201,17 +196,7 @@ fn untrustworthy_result_exits_1() {
         "{csv}"
     );
     // Fixing the positions makes both solvable.
-    let o = boresight(&[
-        "calibrate",
-        "--points",
-        &points,
-        "--sensors",
-        &sensors,
-        "--aoa",
-        &aoa,
-        "--fix",
-        "x y z",
-    ]);
+    let o = calibrate_csv(&points, &sensors, &aoa, &["--fix", "x y z"]);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
 }
 
@@ -225,17 +210,7 @@ fn bad_input_exits_2_and_writes_nothing() {
         "sensor,point,azimuth,elevation\nS1,P01,1.0,2.0\nS1,P01,1.0,x\n",
     );
     let out = dir.path_arg("solved.csv");
-    let o = boresight(&[
-        "calibrate",
-        "--points",
-        &points,
-        "--sensors",
-        &sensors,
-        "--aoa",
-        &aoa,
-        "--out",
-        &out,
-    ]);
+    let o = calibrate_csv(&points, &sensors, &aoa, &["--out", &out]);
     assert_eq!(code(&o), 2);
     assert!(
         stderr(&o).contains("bad.csv:3:12: 'elevation': \"x\" is not a number"),
@@ -245,17 +220,7 @@ fn bad_input_exits_2_and_writes_nothing() {
     assert!(!Path::new(&out).exists(), "nothing is written on bad input");
     // An existing output is left as it was.
     std::fs::write(&out, "keep").unwrap();
-    let o = boresight(&[
-        "calibrate",
-        "--points",
-        &points,
-        "--sensors",
-        &sensors,
-        "--aoa",
-        &aoa,
-        "--out",
-        &out,
-    ]);
+    let o = calibrate_csv(&points, &sensors, &aoa, &["--out", &out]);
     assert_eq!(code(&o), 2);
     assert_eq!(std::fs::read_to_string(&out).unwrap(), "keep");
     // Usage errors are 2 too.

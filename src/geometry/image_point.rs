@@ -31,8 +31,40 @@ impl ImagePoint {
         Ok(Self::new(s.y / s.x, s.z / s.x))
     }
 
+    /// `∂(azimuth, elevation)/∂(u, v)` at this point, rows `[az, el]`: with `w = √(1 + u²)`,
+    /// `[[1/w², 0], [−u v / (w (w² + v²)), w / (w² + v²)]]`. It turns small image-plane errors
+    /// into angle errors.
+    #[inline]
+    pub fn angle_jacobian(&self) -> [[f64; 2]; 2] {
+        let (u, v) = (self.u, self.v);
+        let w2 = 1.0 + u * u;
+        let w = w2.sqrt();
+        let d = w2 + v * v;
+        [[1.0 / w2, 0.0], [-u * v / (w * d), w / d]]
+    }
+
     /// The AOA of this image point: `az = atan u`, `el = atan(v / sqrt(1 + u²))`.
     pub fn to_aoa(&self) -> Aoa {
         Aoa::new(self.u.atan(), self.v.atan2((1.0 + self.u * self.u).sqrt()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn angle_jacobian_matches_finite_differences() {
+        let p = ImagePoint::new(0.7, -0.4);
+        let j = p.angle_jacobian();
+        let h = 1e-7;
+        for (col, (du, dv)) in [(h, 0.0), (0.0, h)].into_iter().enumerate() {
+            let plus = ImagePoint::new(p.u + du, p.v + dv).to_aoa();
+            let minus = ImagePoint::new(p.u - du, p.v - dv).to_aoa();
+            let d_az = (plus.azimuth_rad - minus.azimuth_rad) / (2.0 * h);
+            let d_el = (plus.elevation_rad - minus.elevation_rad) / (2.0 * h);
+            assert!((d_az - j[0][col]).abs() < 1e-8, "az col {col}");
+            assert!((d_el - j[1][col]).abs() < 1e-8, "el col {col}");
+        }
     }
 }

@@ -34,12 +34,7 @@ pub fn fisher_information(
         let s = pose.point_in_sensor(q);
         let truth = crate::geometry::ImagePoint::from_point_in_sensor(&s).ok()?;
         let t = point_terms(&r, &pose.position_m, None, q, &truth).ok()?;
-        let (u, v) = (truth.u, truth.v);
-        let w2 = 1.0 + u * u;
-        let wr = w2.sqrt();
-        let d = w2 + v * v;
-        // ∂(az, el)/∂(u, v)
-        let a = [[1.0 / w2, 0.0], [-v * u / (wr * d), wr / d]];
+        let a = truth.angle_jacobian();
         let mut rows = [[0.0; 6]; 2];
         for (i, row) in rows.iter_mut().enumerate() {
             for (c, cell) in row.iter_mut().enumerate() {

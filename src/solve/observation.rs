@@ -33,10 +33,6 @@ impl Observation {
         measured: Aoa,
     ) -> Result<Self, GeometryError> {
         let measured_image = measured.to_image()?;
-        let (u, v) = (measured_image.u, measured_image.v);
-        let w2 = 1.0 + u * u;
-        let w = w2.sqrt();
-        let d = w2 + v * v;
         Ok(Self {
             point: point.into(),
             point_in_world,
@@ -44,7 +40,7 @@ impl Observation {
             measured_image,
             std_error_rad: [0.0; 2],
             aggregate: None,
-            angle_from_image: [[1.0 / w2, 0.0], [-u * v / (w * d), w / d]],
+            angle_from_image: measured_image.angle_jacobian(),
         })
     }
 
