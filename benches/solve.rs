@@ -13,13 +13,13 @@
 use std::hint::black_box;
 
 use boresight::geometry::{Aoa, Pose};
-use boresight::model::{FixedParams, Project, SampleSeries, Sensor, SurveyPoint};
-use boresight::sim::{Rng, simulate_samples, thesis_scenario};
+use boresight::model::FixedParams;
+use boresight::sim::{Rng, large_site, thesis_scenario};
 use boresight::solve::{
     Observation, SiteCalibration, SiteData, SolverSettings, solve_flexible, solve_sensor,
 };
 use criterion::{Criterion, criterion_group, criterion_main};
-use nalgebra::{DMatrix, DVector, Vector3};
+use nalgebra::{DMatrix, DVector};
 
 fn thesis_observations(rng: &mut Rng) -> (Pose, Pose, Vec<Observation>) {
     let s = thesis_scenario(15);
@@ -103,58 +103,8 @@ fn one_sensor(c: &mut Criterion) {
     g.finish();
 }
 
-/// 200 sensors on a 20 × 10 grid in a hall, each seeing 30 points of its own with 100 samples.
-fn big_site() -> Project {
-    let mut rng = Rng::new(2);
-    let mut project = Project {
-        name: "bench site".into(),
-        ..Project::default()
-    };
-    for k in 0..200 {
-        let truth = Pose::from_deg(
-            [(k % 20) as f64 * 6.0, (k / 20) as f64 * 6.0, 3.0],
-            (k * 37 % 360) as f64 - 180.0,
-            -25.0,
-            0.0,
-        );
-        let rough = Pose::from_array({
-            let mut a = truth.to_array();
-            a[0] += 0.2;
-            a[3] += 0.1;
-            a[4] -= 0.1;
-            a
-        });
-        let id = format!("S{k:03}");
-        project.sensors.push(Sensor::new(id.clone(), rough));
-        let r = truth.world_from_sensor_rotation();
-        for p in 0..30 {
-            let dir =
-                Aoa::from_deg(rng.range(-55.0, 55.0), rng.range(-40.0, 10.0)).direction_in_sensor();
-            let q: Vector3<f64> = truth.position_m + r * (dir * rng.range(2.0, 10.0));
-            let pid = format!("{id}-P{p:02}");
-            project.points.push(SurveyPoint {
-                id: pid.clone(),
-                point_in_world: q,
-                sigma_m: None,
-                role: Default::default(),
-            });
-            let (az, el) =
-                simulate_samples(&mut rng, &truth, &q, 100, 0.01, 0.01, &Default::default())
-                    .unwrap();
-            project.samples.push(SampleSeries {
-                sensor: id.clone(),
-                point: pid,
-                azimuth_rad: az,
-                elevation_rad: el,
-                time_s: Vec::new(),
-            });
-        }
-    }
-    project
-}
-
 fn site(c: &mut Criterion) {
-    let project = big_site();
+    let project = large_site(200, 30, 100, 2);
     let data = SiteData::aggregate(&project);
     let cal = SiteCalibration::from_data(&project, &data);
     assert!(cal.all_ok());

@@ -13,13 +13,18 @@
 //! * [`solve`] — the flexible calibration (Gauss-Newton), the Ubisense baselines, reports;
 //! * [`io`] — CSV interchange files, the RON project file, solved-pose outputs;
 //! * [`sim`] — seeded simulation: the example project, Monte Carlo and the Cramér-Rao bound;
+//! * [`session`] — editing live: edits with inverses, undo/redo, re-solving what changed;
+//! * `app` (feature `gui`) — the desktop app (egui), a thin layer over [`session`];
 //! * [`cli`] — the `boresight` command line.
 
 pub mod aggregate;
+#[cfg(feature = "gui")]
+pub mod app;
 pub mod cli;
 pub mod geometry;
 pub mod io;
 mod linalg;
 pub mod model;
+pub mod session;
 pub mod sim;
 pub mod solve;

@@ -93,10 +93,29 @@ fn example_csvs(dir: &TempDir) -> (String, String, String) {
 }
 
 #[test]
-fn no_arguments_prints_help() {
+fn help_lists_the_commands() {
+    let o = boresight(&["--help"]);
+    assert_eq!(code(&o), 0);
+    assert!(stdout(&o).contains("calibrate") && stdout(&o).contains("Usage"));
+}
+
+/// Without the desktop app, no arguments print help (with it, they open the app).
+#[cfg(not(feature = "gui"))]
+#[test]
+fn no_arguments_prints_help_without_the_app() {
     let o = boresight(&[]);
     assert_eq!(code(&o), 0);
     assert!(stdout(&o).contains("calibrate") && stdout(&o).contains("Usage"));
+}
+
+/// A project that cannot be read is reported before any window opens.
+#[test]
+fn opening_a_bad_project_names_the_file_and_exits_2() {
+    let dir = TempDir::new("bad-open");
+    let bad = dir.file_arg("bad.ron", "(format_version: 1, name: \"x\", sensors: [oops])");
+    let o = boresight(&[&bad]);
+    assert_eq!(code(&o), 2, "{}", stderr(&o));
+    assert!(stderr(&o).contains("bad.ron"), "{}", stderr(&o));
 }
 
 /// Exit code 0 and the CONVENTIONS CSV columns and status words for a good site.

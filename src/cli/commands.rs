@@ -1,6 +1,7 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+#[cfg(not(feature = "gui"))]
 use clap::CommandFactory;
 
 use crate::aggregate::Aggregator;
@@ -31,19 +32,7 @@ pub fn run(cli: Cli) -> u8 {
         Some(Command::Import(args)) => import(&args),
         Some(Command::Export(args)) => export(&args),
         Some(Command::Simulate(args)) => simulate(args.what),
-        None => {
-            if let Some(path) = cli.project {
-                eprintln!(
-                    "boresight: the desktop app is not built yet; to solve {} run: boresight calibrate {}",
-                    path.display(),
-                    path.display()
-                );
-                return BAD_INPUT;
-            }
-            let _ = Cli::command().print_help();
-            println!();
-            Ok(OK)
-        }
+        None => return open_app(cli.project),
     };
     match result {
         Ok(code) => code,
@@ -52,6 +41,27 @@ pub fn run(cli: Cli) -> u8 {
             BAD_INPUT
         }
     }
+}
+
+/// `boresight [PROJECT]` with no subcommand: the desktop app, or help when it is not built.
+#[cfg(feature = "gui")]
+fn open_app(project: Option<std::path::PathBuf>) -> u8 {
+    crate::app::run(project)
+}
+
+#[cfg(not(feature = "gui"))]
+fn open_app(project: Option<std::path::PathBuf>) -> u8 {
+    if let Some(path) = project {
+        eprintln!(
+            "boresight: built without the desktop app (feature `gui`); to solve {} run: boresight calibrate {}",
+            path.display(),
+            path.display()
+        );
+        return BAD_INPUT;
+    }
+    let _ = Cli::command().print_help();
+    println!();
+    OK
 }
 
 fn print_warnings(warnings: &[Warning]) {
@@ -280,6 +290,17 @@ fn simulate(what: SimulateCommand) -> Result<u8, IoError> {
             } else {
                 write_output(None, &format_table(&config, &rows))?;
             }
+            Ok(OK)
+        }
+        SimulateCommand::Site {
+            sensors,
+            points,
+            samples,
+            seed,
+            out,
+        } => {
+            let project = crate::sim::large_site(sensors, points, samples, seed);
+            write_output(out.as_deref(), &project_to_string(&project)?)?;
             Ok(OK)
         }
         SimulateCommand::Example { seed, out } => {

@@ -14,7 +14,8 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 #[derive(Debug, Parser)]
 #[command(name = "boresight", version, about, long_about = None, after_help = AFTER_HELP)]
 pub struct Cli {
-    /// A project file to open (the desktop app is not built yet: see `calibrate`).
+    /// A project file to open in the desktop app (without one, and without a subcommand, the
+    /// app opens the embedded example).
     pub project: Option<PathBuf>,
     /// What to do.
     #[command(subcommand)]
@@ -22,6 +23,8 @@ pub struct Cli {
 }
 
 const AFTER_HELP: &str = "Examples:
+  boresight                       (the desktop app on the embedded example)
+  boresight site.ron              (the desktop app on a project)
   boresight calibrate --example
   boresight calibrate --points points.csv --sensors sensors.csv --aoa aoa.csv --out solved.csv
   boresight calibrate --points p.csv --sensors s.csv --aoa a.csv --visits v.csv --fix \"x y z\" --json
@@ -169,6 +172,24 @@ pub enum SimulateCommand {
         /// Print JSON instead of the table.
         #[arg(long)]
         json: bool,
+    },
+    /// Generate a large synthetic site (the benchmark site; a load test for the app).
+    Site {
+        /// Sensors.
+        #[arg(long, default_value_t = 200)]
+        sensors: usize,
+        /// Points per sensor.
+        #[arg(long, default_value_t = 30)]
+        points: usize,
+        /// Samples per (sensor, point).
+        #[arg(long, default_value_t = 100)]
+        samples: usize,
+        /// Seed.
+        #[arg(long, default_value_t = 2)]
+        seed: u64,
+        /// Output file (default: stdout).
+        #[arg(long, value_name = "FILE")]
+        out: Option<PathBuf>,
     },
     /// Generate the example project (the thesis's external experiment).
     Example {

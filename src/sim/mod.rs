@@ -7,6 +7,7 @@
 
 mod crlb;
 mod example;
+mod large_site;
 mod monte_carlo;
 mod rng;
 mod scenario;
@@ -16,6 +17,7 @@ pub use example::{
     EXAMPLE_PROJECT_RON, EXAMPLE_SEED, example_project, example_true_poses,
     generate_example_project,
 };
+pub use large_site::large_site;
 pub use monte_carlo::{McConfig, McRow, McStats, format_table, percentile, run_monte_carlo};
 pub use rng::Rng;
 pub use scenario::{Scenario, thesis_scenario};

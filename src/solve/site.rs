@@ -145,6 +145,24 @@ impl SiteData {
         Self { sensors }
     }
 
+    /// Aggregates the sensors at `indices` (in that order), reading the samples once.
+    pub fn aggregate_sensors(project: &Project, indices: &[usize]) -> Vec<SensorData> {
+        let map = series_by_sensor(project);
+        let point_index = point_indices(project);
+        indices
+            .iter()
+            .filter_map(|&i| project.sensors.get(i))
+            .map(|s| {
+                sensor_data(
+                    project,
+                    &point_index,
+                    s,
+                    map.get(s.id.as_str()).map(Vec::as_slice).unwrap_or(&[]),
+                )
+            })
+            .collect()
+    }
+
     /// Aggregates one sensor's pairs (after its samples or field of view changed).
     pub fn aggregate_sensor(project: &Project, sensor_index: usize) -> Option<SensorData> {
         let sensor = project.sensors.get(sensor_index)?;

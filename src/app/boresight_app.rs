@@ -1,0 +1,788 @@
+//! The app: one document, the views, and the one place commands are carried out.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use egui::{Key, KeyboardShortcut, Modifiers, ViewportCommand};
+
+use crate::geometry::Pose;
+use crate::io::load_project;
+use crate::model::{Project, Role, Sensor, SurveyPoint};
+use crate::session::{Document, Edit};
+use crate::sim::example_project;
+
+use super::files::{self, ExportFormat, ImportKind, ImportMode, ImportPreview};
+use super::recovery::{Recovered, Recovery};
+use super::views::{self, Views};
+use super::{AppCommand, PlotCache, Selection};
+
+/// Start-up options.
+#[derive(Debug, Clone)]
+pub struct AppOptions {
+    /// Where unsaved work is written every `autosave_interval_s`; `None` turns it off.
+    pub recovery: Option<Recovery>,
+    /// Seconds between recovery writes while there are unsaved changes.
+    pub autosave_interval_s: f64,
+}
+
+impl AppOptions {
+    /// The recovery directory from the environment ([`Recovery::default_location`]).
+    pub fn from_env() -> Self {
+        Self {
+            recovery: Recovery::default_location(),
+            autosave_interval_s: 10.0,
+        }
+    }
+
+    /// Recovery files in `dir` (tests).
+    pub fn with_recovery_dir(dir: impl Into<PathBuf>) -> Self {
+        Self {
+            recovery: Some(Recovery::in_dir(dir)),
+            autosave_interval_s: 10.0,
+        }
+    }
+}
+
+/// What the unsaved-changes question was asked for.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Pending {
+    /// Start an empty project.
+    New,
+    /// Open the example.
+    OpenExample,
+    /// Open this file.
+    Open(PathBuf),
+    /// Close the window.
+    Quit,
+}
+
+/// A window that blocks the rest until answered.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Modal {
+    /// A message (an error, mostly).
+    Message {
+        /// Title.
+        title: String,
+        /// Text.
+        text: String,
+    },
+    /// "Save changes to … before …?"
+    Unsaved(Pending),
+    /// "Restore unsaved work from the last session?"
+    Recovery {
+        /// Project name.
+        name: String,
+        /// The file it belonged to.
+        path: Option<PathBuf>,
+        /// How long ago it was written.
+        age: String,
+    },
+}
+
+/// The import window's state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ImportDialog {
+    /// What is being imported.
+    pub kind: ImportKind,
+    /// The path as typed.
+    pub path_text: String,
+    /// The visits file as typed (samples only).
+    pub visits_text: String,
+    /// Merge or replace.
+    pub mode: ImportMode,
+    /// The preview of the file last read.
+    pub preview: Option<ImportPreview>,
+}
+
+/// The Boresight desktop app.
+pub struct BoresightApp {
+    pub(super) doc: Document,
+    pub(super) selection: Selection,
+    pub(super) cache: PlotCache,
+    pub(super) views: Views,
+    pub(super) commands: Vec<AppCommand>,
+    pub(super) modal: Option<Modal>,
+    pub(super) import: Option<ImportDialog>,
+    pub(super) status: String,
+    pub(super) frame_ms: Option<f32>,
+    options: AppOptions,
+    recovered: Option<Recovered>,
+    autosaved_state: Option<u64>,
+    last_autosave_s: f64,
+    title: String,
+    allow_close: bool,
+}
+
+impl BoresightApp {
+    /// The app on `doc`; offers the recovery file if the last session left one.
+    pub fn new(ctx: &egui::Context, mut doc: Document, options: AppOptions) -> Self {
+        let repaint = ctx.clone();
+        doc.live_mut().set_notify(Arc::new(move || repaint.request_repaint()));
+        let selection = doc
+            .project()
+            .sensors
+            .first()
+            .map(|s| Selection::Sensor(s.id.clone()))
+            .unwrap_or_default();
+        let mut app = Self {
+            doc,
+            selection,
+            cache: PlotCache::default(),
+            views: Views::default(),
+            commands: Vec::new(),
+            modal: None,
+            import: None,
+            status: String::new(),
+            frame_ms: None,
+            options,
+            recovered: None,
+            autosaved_state: None,
+            last_autosave_s: 0.0,
+            title: String::new(),
+            allow_close: false,
+        };
+        app.status = app.solve_summary();
+        if let Some(recovery) = &app.options.recovery {
+            match recovery.read() {
+                Some(Ok(r)) => {
+                    let age = r
+                        .written
+                        .and_then(|t| t.elapsed().ok())
+                        .map(|d| format_age(d.as_secs()))
+                        .unwrap_or_else(|| "at an unknown time".into());
+                    app.modal = Some(Modal::Recovery {
+                        name: r.project.name.clone(),
+                        path: r.path.clone(),
+                        age,
+                    });
+                    app.recovered = Some(r);
+                }
+                Some(Err(e)) => {
+                    app.modal = Some(Modal::Message {
+                        title: "Recovery file unreadable".into(),
+                        text: format!("{e}\nIt was left in place: {}", recovery.project_file().display()),
+                    });
+                }
+                None => {}
+            }
+        }
+        app
+    }
+
+    /// The open document.
+    pub fn document(&self) -> &Document {
+        &self.doc
+    }
+
+    /// The open document, mutable (tests: wait for work with `finish`).
+    pub fn document_mut(&mut self) -> &mut Document {
+        &mut self.doc
+    }
+
+    /// The selection.
+    pub fn selection(&self) -> &Selection {
+        &self.selection
+    }
+
+    /// The modal window, if one is open.
+    pub fn modal(&self) -> Option<&Modal> {
+        self.modal.as_ref()
+    }
+
+    /// The import window, if open.
+    pub fn import_dialog(&self) -> Option<&ImportDialog> {
+        self.import.as_ref()
+    }
+
+    /// The status-bar message.
+    pub fn status(&self) -> &str {
+        &self.status
+    }
+
+    /// The window title: project name, unsaved marker, file name.
+    pub fn window_title(&self) -> String {
+        let p = self.doc.project();
+        let name = if p.name.is_empty() { "untitled" } else { &p.name };
+        let marker = if self.doc.is_dirty() { "*" } else { "" };
+        match self.doc.path().and_then(Path::file_name) {
+            Some(f) => format!("{marker}{name} ({}) — Boresight", f.to_string_lossy()),
+            None => format!("{marker}{name} — Boresight"),
+        }
+    }
+
+    /// Queues a command (carried out after the frame, or by [`BoresightApp::apply_pending`]).
+    pub fn push(&mut self, command: AppCommand) {
+        self.commands.push(command);
+    }
+
+    /// Carries out the queued commands.
+    pub fn apply_pending(&mut self, ctx: &egui::Context) {
+        let commands = std::mem::take(&mut self.commands);
+        for c in commands {
+            self.apply(ctx, c);
+        }
+    }
+
+    fn solve_summary(&self) -> String {
+        let n = self.doc.project().sensors.len();
+        let ok = (0..n)
+            .filter(|&i| self.doc.report(i).is_some_and(|r| r.status() == crate::solve::Status::Ok))
+            .count();
+        format!("{n} sensors, {ok} solved ok")
+    }
+
+    fn message(&mut self, title: &str, text: impl Into<String>) {
+        self.modal = Some(Modal::Message {
+            title: title.into(),
+            text: text.into(),
+        });
+    }
+
+    fn replace_document(&mut self, ctx: &egui::Context, project: Project, path: Option<PathBuf>) {
+        let background = self.doc.live().background_samples;
+        let mut doc = Document::new(project, path);
+        doc.live_mut().background_samples = background;
+        let repaint = ctx.clone();
+        doc.live_mut().set_notify(Arc::new(move || repaint.request_repaint()));
+        self.doc = doc;
+        self.selection = self
+            .doc
+            .project()
+            .sensors
+            .first()
+            .map(|s| Selection::Sensor(s.id.clone()))
+            .unwrap_or_default();
+        self.autosaved_state = None;
+        if let Some(r) = &self.options.recovery {
+            r.clear();
+        }
+    }
+
+    /// Opens a project file (no question asked: see [`AppCommand::Open`] for the guarded
+    /// path). On failure the open project stays as it was and the error is shown.
+    pub fn open_path(&mut self, ctx: &egui::Context, path: &Path) -> bool {
+        match load_project(path) {
+            Ok(project) => {
+                self.replace_document(ctx, project, Some(path.to_path_buf()));
+                self.status = format!("Opened {} — {}", path.display(), self.solve_summary());
+                true
+            }
+            Err(e) => {
+                self.message("Cannot open the project", format!("{e}\n\nThe open project is unchanged."));
+                false
+            }
+        }
+    }
+
+    /// Saves to `path`; on failure the document stays unsaved and the error is shown.
+    pub fn save_to(&mut self, path: &Path) -> bool {
+        match self.doc.save_to(path) {
+            Ok(()) => {
+                self.status = format!("Saved {}", path.display());
+                if let Some(r) = &self.options.recovery {
+                    r.clear();
+                }
+                self.autosaved_state = None;
+                true
+            }
+            Err(e) => {
+                self.message(
+                    "Cannot save",
+                    format!("{e}\n\nNothing was written; the project still has its unsaved changes."),
+                );
+                false
+            }
+        }
+    }
+
+    /// Reads a CSV file and opens the import window with its preview (nothing changes yet).
+    pub fn preview_import(&mut self, kind: ImportKind, path: &Path) {
+        let (visits_text, mode) = self
+            .import
+            .as_ref()
+            .filter(|d| d.kind == kind)
+            .map(|d| (d.visits_text.clone(), d.mode))
+            .unwrap_or_default();
+        let visits = Some(visits_text.trim()).filter(|v| !v.is_empty()).map(PathBuf::from);
+        let preview = ImportPreview::new(self.doc.project(), kind, path.to_path_buf(), visits, mode);
+        self.import = Some(ImportDialog {
+            kind,
+            path_text: path.display().to_string(),
+            visits_text,
+            mode,
+            preview: Some(preview),
+        });
+    }
+
+    /// Writes the sensor configuration; errors are shown.
+    pub fn export_to(&mut self, path: &Path, format: ExportFormat) -> bool {
+        match files::export(&mut self.doc, path, format) {
+            Ok(()) => {
+                self.status = format!("Exported the sensor configuration to {}", path.display());
+                true
+            }
+            Err(e) => {
+                self.message("Cannot export", format!("{e}\n\nNothing was written."));
+                false
+            }
+        }
+    }
+
+    /// Writes the recovery file now if there are unsaved changes not yet written.
+    pub fn autosave_now(&mut self) {
+        let Some(r) = &self.options.recovery else { return };
+        if !self.doc.is_dirty() || self.autosaved_state == Some(self.doc.state()) {
+            return;
+        }
+        match r.write(self.doc.project(), self.doc.path()) {
+            Ok(()) => self.autosaved_state = Some(self.doc.state()),
+            Err(e) => self.status = format!("Could not write the recovery file: {e}"),
+        }
+    }
+
+    fn guarded(&mut self, ctx: &egui::Context, pending: Pending) {
+        if self.doc.is_dirty() {
+            self.modal = Some(Modal::Unsaved(pending));
+        } else {
+            self.go_on(ctx, pending);
+        }
+    }
+
+    fn go_on(&mut self, ctx: &egui::Context, pending: Pending) {
+        match pending {
+            Pending::New => {
+                let project = Project {
+                    name: "untitled".into(),
+                    ..Project::default()
+                };
+                self.replace_document(ctx, project, None);
+                self.status = "New project: import points, sensors and samples from the File menu".into();
+            }
+            Pending::OpenExample => match example_project() {
+                Ok(p) => {
+                    self.replace_document(ctx, p, None);
+                    self.status = format!("Opened the example — {}", self.solve_summary());
+                }
+                Err(e) => self.message("Cannot open the example", e.to_string()),
+            },
+            Pending::Open(path) => {
+                self.open_path(ctx, &path);
+            }
+            Pending::Quit => {
+                if let Some(r) = &self.options.recovery {
+                    r.clear();
+                }
+                self.allow_close = true;
+                ctx.send_viewport_cmd(ViewportCommand::Close);
+            }
+        }
+    }
+
+    fn edit(&mut self, edit: Edit, label: String, merge: Option<crate::session::MergeKey>) {
+        match self.doc.apply(edit, label.clone(), merge) {
+            Ok(()) => self.status = label,
+            Err(e) => self.status = format!("Not changed: {e}"),
+        }
+    }
+
+    fn set_rough(&mut self, index: usize, pose: Pose, label: String) {
+        if let Some(s) = self.doc.project().sensors.get(index) {
+            let mut s = s.clone();
+            s.rough_pose = pose;
+            self.edit(Edit::SetSensor { index, sensor: Box::new(s) }, label, None);
+        }
+    }
+
+    fn unique_id(&self, prefix: &str, taken: impl Fn(&str) -> bool) -> String {
+        (1..)
+            .map(|k| format!("{prefix}{k}"))
+            .find(|id| !taken(id))
+            .unwrap_or_else(|| prefix.to_owned())
+    }
+
+    /// Carries out one command.
+    pub fn apply(&mut self, ctx: &egui::Context, command: AppCommand) {
+        match command {
+            AppCommand::Edit { edit, label, merge } => self.edit(edit, label, merge),
+            AppCommand::Undo => {
+                self.status = match self.doc.undo() {
+                    Some(l) => format!("Undid: {l}"),
+                    None => "Nothing to undo".into(),
+                };
+                self.keep_selection_valid();
+            }
+            AppCommand::Redo => {
+                self.status = match self.doc.redo() {
+                    Some(l) => format!("Redid: {l}"),
+                    None => "Nothing to redo".into(),
+                };
+                self.keep_selection_valid();
+            }
+            AppCommand::Select(s) => self.selection = s,
+            AppCommand::New => self.guarded(ctx, Pending::New),
+            AppCommand::OpenExample => self.guarded(ctx, Pending::OpenExample),
+            AppCommand::OpenDialog => {
+                if let Some(path) = rfd::FileDialog::new()
+                    .add_filter("Boresight project", &["ron"])
+                    .pick_file()
+                {
+                    self.guarded(ctx, Pending::Open(path));
+                }
+            }
+            AppCommand::Open(path) => self.guarded(ctx, Pending::Open(path)),
+            AppCommand::Save => match self.doc.path().map(Path::to_path_buf) {
+                Some(p) => {
+                    self.save_to(&p);
+                }
+                None => self.apply(ctx, AppCommand::SaveAsDialog),
+            },
+            AppCommand::SaveAsDialog => {
+                let name = format!("{}.ron", self.doc.project().name.replace([' ', '/'], "-"));
+                if let Some(path) = rfd::FileDialog::new()
+                    .add_filter("Boresight project", &["ron"])
+                    .set_file_name(name)
+                    .save_file()
+                {
+                    self.save_to(&path);
+                }
+            }
+            AppCommand::SaveAs(path) => {
+                self.save_to(&path);
+            }
+            AppCommand::ImportDialog(kind) => {
+                self.import = Some(ImportDialog {
+                    kind,
+                    path_text: String::new(),
+                    visits_text: String::new(),
+                    mode: ImportMode::Merge,
+                    preview: None,
+                });
+            }
+            AppCommand::PreviewImport { kind, path } => self.preview_import(kind, &path),
+            AppCommand::ConfirmImport => {
+                let Some(dialog) = self.import.take() else { return };
+                let Some(preview) = &dialog.preview else {
+                    self.import = Some(dialog);
+                    return;
+                };
+                match &preview.outcome {
+                    Ok(project) => {
+                        let file = preview
+                            .path
+                            .file_name()
+                            .map(|f| f.to_string_lossy().into_owned())
+                            .unwrap_or_default();
+                        let label = format!("import {file}");
+                        self.edit(Edit::ReplaceProject(Box::new(project.clone())), label, None);
+                        if self.doc.project().sensors.len() == 1 || self.selection == Selection::None {
+                            self.selection = self
+                                .doc
+                                .project()
+                                .sensors
+                                .first()
+                                .map(|s| Selection::Sensor(s.id.clone()))
+                                .unwrap_or_default();
+                        }
+                        self.keep_selection_valid();
+                    }
+                    Err(_) => self.import = Some(dialog),
+                }
+            }
+            AppCommand::CancelImport => self.import = None,
+            AppCommand::ExportDialog(format) => {
+                let name = format!(
+                    "{}-sensors.{}",
+                    self.doc.project().name.replace([' ', '/'], "-"),
+                    format.extension()
+                );
+                if let Some(path) = rfd::FileDialog::new()
+                    .add_filter(format.extension(), &[format.extension()])
+                    .set_file_name(name)
+                    .save_file()
+                {
+                    self.export_to(&path, format);
+                }
+            }
+            AppCommand::Export { path, format } => {
+                self.export_to(&path, format);
+            }
+            AppCommand::ResolveAll => {
+                self.doc.resolve_all();
+                self.status = format!("Re-solved — {}", self.solve_summary());
+            }
+            AppCommand::UseSolvedAsRough(i) => {
+                let solved = self.doc.report(i).map(|r| (r.pose, r.status()));
+                let id = self.doc.project().sensors.get(i).map(|s| s.id.clone()).unwrap_or_default();
+                match solved {
+                    Some((pose, crate::solve::Status::Ok)) => {
+                        self.set_rough(i, pose.wrapped(), format!("use solved pose of {id} as rough pose"));
+                    }
+                    _ => self.status = format!("{id} has no trustworthy solved pose to use"),
+                }
+            }
+            AppCommand::ResetRough(i) => {
+                let Some(id) = self.doc.project().sensors.get(i).map(|s| s.id.clone()) else { return };
+                match self.doc.opened_rough_pose(&id) {
+                    Some(pose) => self.set_rough(i, pose, format!("reset rough pose of {id}")),
+                    None => self.status = format!("{id} was added after opening: nothing to reset to"),
+                }
+            }
+            AppCommand::AddSensor => {
+                let p = self.doc.project();
+                let id = self.unique_id("S", |id| p.sensor_index(id).is_some());
+                let centre = site_centre(p);
+                let sensor = Sensor::new(id.clone(), Pose::new(centre, 0.0, 0.0, 0.0));
+                let index = p.sensors.len();
+                self.edit(
+                    Edit::InsertSensor {
+                        index,
+                        sensor: Box::new(sensor),
+                        samples: Vec::new(),
+                    },
+                    format!("add sensor {id}"),
+                    None,
+                );
+                self.selection = Selection::Sensor(id);
+            }
+            AppCommand::DuplicateSensor(i) => {
+                let p = self.doc.project();
+                let Some(src) = p.sensors.get(i) else { return };
+                let id = self.unique_id(&format!("{}-copy", src.id), |id| p.sensor_index(id).is_some());
+                let mut sensor = src.clone();
+                sensor.id = id.clone();
+                sensor.solved = None;
+                self.edit(
+                    Edit::InsertSensor {
+                        index: i + 1,
+                        sensor: Box::new(sensor),
+                        samples: Vec::new(),
+                    },
+                    format!("duplicate sensor as {id}"),
+                    None,
+                );
+                self.selection = Selection::Sensor(id);
+            }
+            AppCommand::DeleteSensor(i) => {
+                let Some(id) = self.doc.project().sensors.get(i).map(|s| s.id.clone()) else { return };
+                self.edit(Edit::RemoveSensor { index: i }, format!("delete sensor {id}"), None);
+                self.keep_selection_valid();
+            }
+            AppCommand::AddPoint => {
+                let p = self.doc.project();
+                let id = self.unique_id("P", |id| p.point_index(id).is_some());
+                let mut at = site_centre(p);
+                at.z = p.points.last().map_or(0.0, |q| q.point_in_world.z);
+                let point = SurveyPoint {
+                    id: id.clone(),
+                    point_in_world: at,
+                    sigma_m: None,
+                    role: Role::Calibration,
+                };
+                let index = p.points.len();
+                self.edit(
+                    Edit::InsertPoint {
+                        index,
+                        point,
+                        samples: Vec::new(),
+                    },
+                    format!("add point {id}"),
+                    None,
+                );
+                self.selection = Selection::Point(id);
+            }
+            AppCommand::DeletePoint(i) => {
+                let Some(id) = self.doc.project().points.get(i).map(|p| p.id.clone()) else { return };
+                self.edit(Edit::RemovePoint { index: i }, format!("delete point {id}"), None);
+                self.keep_selection_valid();
+            }
+            AppCommand::RestoreRecovery => {
+                self.modal = None;
+                if let Some(r) = self.recovered.take() {
+                    let name = r.project.name.clone();
+                    self.replace_document(ctx, r.project, r.path);
+                    self.doc.mark_unsaved();
+                    self.status = format!("Restored unsaved work on {name}: save it to keep it");
+                }
+            }
+            AppCommand::DiscardRecovery => {
+                self.modal = None;
+                self.recovered = None;
+                if let Some(r) = &self.options.recovery {
+                    r.clear();
+                }
+            }
+            AppCommand::ConfirmSave => {
+                if let Some(Modal::Unsaved(pending)) = self.modal.take() {
+                    let saved = match self.doc.path().map(Path::to_path_buf) {
+                        Some(p) => self.save_to(&p),
+                        None => {
+                            let name = format!("{}.ron", self.doc.project().name.replace([' ', '/'], "-"));
+                            match rfd::FileDialog::new()
+                                .add_filter("Boresight project", &["ron"])
+                                .set_file_name(name)
+                                .save_file()
+                            {
+                                Some(p) => self.save_to(&p),
+                                None => false,
+                            }
+                        }
+                    };
+                    if saved {
+                        self.go_on(ctx, pending);
+                    }
+                }
+            }
+            AppCommand::ConfirmDiscard => {
+                if let Some(Modal::Unsaved(pending)) = self.modal.take() {
+                    self.go_on(ctx, pending);
+                }
+            }
+            AppCommand::ConfirmCancel => self.modal = None,
+            AppCommand::Quit => self.guarded(ctx, Pending::Quit),
+            AppCommand::DismissMessage => self.modal = None,
+        }
+    }
+
+    fn keep_selection_valid(&mut self) {
+        let p = self.doc.project();
+        let valid = match &self.selection {
+            Selection::None => true,
+            Selection::Sensor(id) => p.sensor_index(id).is_some(),
+            Selection::Point(id) => p.point_index(id).is_some(),
+        };
+        if !valid {
+            self.selection = Selection::None;
+        }
+    }
+
+    /// Work before drawing: background results, dropped files, shortcuts, closing, autosave.
+    pub fn logic_pass(&mut self, ctx: &egui::Context) {
+        self.doc.update();
+        if self.doc.live().progress().is_some() {
+            ctx.request_repaint_after(std::time::Duration::from_millis(100));
+        }
+        // Files dropped on the window.
+        let dropped: Vec<PathBuf> = ctx.input(|i| i.raw.dropped_files.iter().map(|f| f.path().to_path_buf()).collect());
+        for path in dropped {
+            self.dropped(path);
+        }
+        // Shortcuts (not while a text field has the keyboard: it has its own undo).
+        if !ctx.egui_wants_keyboard_input() && self.modal.is_none() {
+            let shift = Modifiers::COMMAND | Modifiers::SHIFT;
+            let shortcuts = [
+                (KeyboardShortcut::new(shift, Key::Z), AppCommand::Redo),
+                (KeyboardShortcut::new(Modifiers::COMMAND, Key::Y), AppCommand::Redo),
+                (KeyboardShortcut::new(Modifiers::COMMAND, Key::Z), AppCommand::Undo),
+                (KeyboardShortcut::new(shift, Key::S), AppCommand::SaveAsDialog),
+                (KeyboardShortcut::new(Modifiers::COMMAND, Key::S), AppCommand::Save),
+                (KeyboardShortcut::new(Modifiers::COMMAND, Key::O), AppCommand::OpenDialog),
+                (KeyboardShortcut::new(Modifiers::COMMAND, Key::N), AppCommand::New),
+            ];
+            for (shortcut, command) in shortcuts {
+                if ctx.input_mut(|i| i.consume_shortcut(&shortcut)) {
+                    self.commands.push(command);
+                }
+            }
+        }
+        // A gesture (drag, typing) ends when nothing is held or focused.
+        let idle = !ctx.input(|i| i.pointer.any_down()) && ctx.memory(|m| m.focused().is_none());
+        if idle {
+            self.doc.end_gesture();
+        }
+        // Closing with unsaved changes asks first.
+        if ctx.input(|i| i.viewport().close_requested()) {
+            if self.doc.is_dirty() && !self.allow_close {
+                ctx.send_viewport_cmd(ViewportCommand::CancelClose);
+                self.modal = Some(Modal::Unsaved(Pending::Quit));
+            } else if let Some(r) = &self.options.recovery {
+                r.clear();
+            }
+        }
+        // Autosave.
+        let now = ctx.input(|i| i.time);
+        if now - self.last_autosave_s >= self.options.autosave_interval_s {
+            self.last_autosave_s = now;
+            self.autosave_now();
+        }
+        let title = self.window_title();
+        if title != self.title {
+            ctx.send_viewport_cmd(ViewportCommand::Title(title.clone()));
+            self.title = title;
+        }
+        self.cache.refresh(&self.doc, &self.selection);
+    }
+
+    fn dropped(&mut self, path: PathBuf) {
+        let ext = path
+            .extension()
+            .map(|e| e.to_string_lossy().to_ascii_lowercase())
+            .unwrap_or_default();
+        match ext.as_str() {
+            "ron" => self.commands.push(AppCommand::Open(path)),
+            "csv" => match ImportKind::guess(&path) {
+                Some(kind) => self.commands.push(AppCommand::PreviewImport { kind, path }),
+                None => self.message(
+                    "Unknown CSV file",
+                    format!(
+                        "{}: the header names no known columns (points.csv: point,x,y,z; sensors.csv: sensor,x,y,z,yaw,…; aoa.csv: sensor,point,azimuth,elevation)",
+                        path.display()
+                    ),
+                ),
+            },
+            _ => self.message(
+                "Cannot open this file",
+                format!("{}: drop a project (.ron) or a CSV file", path.display()),
+            ),
+        }
+    }
+
+    /// Draws one frame and carries out the commands it produced.
+    pub fn ui_pass(&mut self, ui: &mut egui::Ui) {
+        self.cache.refresh(&self.doc, &self.selection);
+        views::draw(self, ui);
+        let ctx = ui.ctx().clone();
+        self.apply_pending(&ctx);
+        self.cache.refresh(&self.doc, &self.selection);
+    }
+}
+
+fn site_centre(p: &Project) -> nalgebra::Vector3<f64> {
+    let n = p.points.len().max(1) as f64;
+    let mut c = p
+        .points
+        .iter()
+        .fold(nalgebra::Vector3::zeros(), |acc, q| acc + q.point_in_world)
+        / n;
+    c.z = p.sensors.last().map_or(2.0, |s| s.rough_pose.position_m.z);
+    c
+}
+
+fn format_age(secs: u64) -> String {
+    match secs {
+        0..=119 => format!("{secs} s ago"),
+        120..=7199 => format!("{} min ago", secs / 60),
+        _ => format!("{} h ago", secs / 3600),
+    }
+}
+
+impl eframe::App for BoresightApp {
+    fn logic(&mut self, ctx: &egui::Context, _frame: &mut eframe::Frame) {
+        self.logic_pass(ctx);
+    }
+
+    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
+        self.frame_ms = frame.info().cpu_usage.map(|s| s * 1000.0);
+        self.ui_pass(ui);
+    }
+
+    fn on_exit(&mut self) {
+        // A clean exit with nothing unsaved leaves no recovery file; with unsaved changes
+        // (the user chose to discard them, or the exit was forced) the last autosave stays
+        // only if they were not discarded.
+        if (!self.doc.is_dirty() || self.allow_close)
+            && let Some(r) = &self.options.recovery
+        {
+            r.clear();
+        }
+    }
+}

@@ -1,0 +1,94 @@
+//! Everything a view can ask for. Views push commands; [`super::BoresightApp::apply`] carries
+//! them out in one place, after the frame's drawing.
+
+use std::path::PathBuf;
+
+use crate::session::{Edit, MergeKey};
+
+use super::{ExportFormat, ImportKind, Selection};
+
+/// A user action.
+#[derive(Debug, Clone, PartialEq)]
+pub enum AppCommand {
+    /// Change the project (undoable). `merge` joins the edits of one drag into one step.
+    Edit {
+        /// The change.
+        edit: Edit,
+        /// What Undo will say ("edit S1 yaw").
+        label: String,
+        /// The gesture this edit belongs to.
+        merge: Option<MergeKey>,
+    },
+    /// Undo the last edit.
+    Undo,
+    /// Redo the last undone edit.
+    Redo,
+    /// Select a sensor or point (or nothing).
+    Select(Selection),
+    /// Start an empty project (asks first if there are unsaved changes).
+    New,
+    /// Open the embedded example project (asks first if there are unsaved changes).
+    OpenExample,
+    /// Ask for a project file to open.
+    OpenDialog,
+    /// Open a project file (asks first if there are unsaved changes).
+    Open(PathBuf),
+    /// Save to the project's file, or ask for one.
+    Save,
+    /// Ask for a file to save to.
+    SaveAsDialog,
+    /// Save to this file.
+    SaveAs(PathBuf),
+    /// Show the import window for this kind of CSV file.
+    ImportDialog(ImportKind),
+    /// Read a CSV file and show what importing it would do (nothing changes yet).
+    PreviewImport {
+        /// What the file holds.
+        kind: ImportKind,
+        /// The file.
+        path: PathBuf,
+    },
+    /// Carry out the previewed import (one undoable step).
+    ConfirmImport,
+    /// Close the import window.
+    CancelImport,
+    /// Ask for a file to export the sensor configuration to.
+    ExportDialog(ExportFormat),
+    /// Write the sensor configuration.
+    Export {
+        /// The file.
+        path: PathBuf,
+        /// CSV or JSON.
+        format: ExportFormat,
+    },
+    /// Solve every sensor again from its rough pose.
+    ResolveAll,
+    /// Make the sensor's solved pose its rough pose.
+    UseSolvedAsRough(usize),
+    /// Put the sensor's rough pose back to what it was when the project was opened.
+    ResetRough(usize),
+    /// Add a sensor (at the site's centre, looking along +x).
+    AddSensor,
+    /// Copy a sensor (new id, samples not copied).
+    DuplicateSensor(usize),
+    /// Delete a sensor and its samples.
+    DeleteSensor(usize),
+    /// Add a point.
+    AddPoint,
+    /// Delete a point and its samples.
+    DeletePoint(usize),
+    /// Restore the project from the recovery file.
+    RestoreRecovery,
+    /// Delete the recovery file.
+    DiscardRecovery,
+    /// The unsaved-changes question: save, then go on.
+    ConfirmSave,
+    /// The unsaved-changes question: go on without saving.
+    ConfirmDiscard,
+    /// The unsaved-changes question: do nothing.
+    ConfirmCancel,
+    /// Close the window (asks first if there are unsaved changes).
+    Quit,
+    /// Close the message window.
+    DismissMessage,
+}

@@ -1,0 +1,283 @@
+//! File actions that take paths: import preview and export. No egui here, so the tests call
+//! them directly; the menus only ask a dialog for the path.
+
+use std::path::{Path, PathBuf};
+
+use crate::io::{IoError, read_aoa, read_points, read_sensors, read_visits, solved_csv, solved_json, write_atomic};
+use crate::model::Project;
+use crate::session::Document;
+use crate::solve::{SensorCalibration, SiteCalibration, SiteData};
+
+/// What a CSV file holds (CONVENTIONS "CSV interchange").
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ImportKind {
+    /// `points.csv`.
+    Points,
+    /// `sensors.csv`.
+    Sensors,
+    /// `aoa.csv` (with `visits.csv` when it has no point column).
+    Samples,
+}
+
+impl ImportKind {
+    /// For menus and titles.
+    pub fn title(self) -> &'static str {
+        match self {
+            Self::Points => "surveyed points (points.csv)",
+            Self::Sensors => "sensors (sensors.csv)",
+            Self::Samples => "AOA samples (aoa.csv)",
+        }
+    }
+
+    /// Guesses the kind from the header line of a CSV file.
+    pub fn guess(path: &Path) -> Option<Self> {
+        let text = std::fs::read_to_string(path).ok()?;
+        let header = text.lines().find(|l| !l.trim().is_empty() && !l.starts_with('#'))?;
+        let cols: Vec<String> = header.split(',').map(|c| c.trim().to_ascii_lowercase()).collect();
+        let has = |c: &str| cols.iter().any(|x| x == c);
+        if has("azimuth") || has("azimuth_rad") {
+            Some(Self::Samples)
+        } else if has("yaw") || has("sensor") {
+            Some(Self::Sensors)
+        } else if has("point") && has("x") {
+            Some(Self::Points)
+        } else {
+            None
+        }
+    }
+}
+
+/// Merge into what is there, or replace it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ImportMode {
+    /// Points/sensors: update those with the same id and add the rest; samples: add.
+    #[default]
+    Merge,
+    /// Points/sensors/samples: the file's replace the project's (samples that then refer to
+    /// nothing are dropped, and the preview says how many).
+    Replace,
+}
+
+/// What importing a file would do, shown before anything changes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ImportPreview {
+    /// What the file holds.
+    pub kind: ImportKind,
+    /// The file.
+    pub path: PathBuf,
+    /// `visits.csv` for samples without a point column.
+    pub visits: Option<PathBuf>,
+    /// Merge or replace.
+    pub mode: ImportMode,
+    /// The first lines of the file, as text.
+    pub head: Vec<String>,
+    /// The project after the import, or the error (file:line:column) that stops it.
+    pub outcome: Result<Project, String>,
+    /// What will change, one line each.
+    pub summary: Vec<String>,
+    /// Warnings (unknown columns …) with their line numbers.
+    pub warnings: Vec<String>,
+}
+
+fn head_of(path: &Path) -> Vec<String> {
+    std::fs::read_to_string(path)
+        .map(|t| t.lines().take(8).map(|l| l.chars().take(160).collect()).collect())
+        .unwrap_or_default()
+}
+
+impl ImportPreview {
+    /// Reads `path` as `kind` against `project` and works out the result; nothing changes.
+    pub fn new(project: &Project, kind: ImportKind, path: PathBuf, visits: Option<PathBuf>, mode: ImportMode) -> Self {
+        let mut summary = Vec::new();
+        let mut warnings = Vec::new();
+        let outcome = build(project, kind, &path, visits.as_deref(), mode, &mut summary, &mut warnings)
+            .map_err(|e| e.to_string())
+            .and_then(|p| p.validate().map(|()| p).map_err(|e| format!("{}: {e}", path.display())));
+        Self {
+            kind,
+            head: head_of(&path),
+            path,
+            visits,
+            mode,
+            outcome,
+            summary,
+            warnings,
+        }
+    }
+
+    /// The same file read again with other options.
+    pub fn redo(&self, project: &Project) -> Self {
+        Self::new(project, self.kind, self.path.clone(), self.visits.clone(), self.mode)
+    }
+}
+
+fn build(
+    project: &Project,
+    kind: ImportKind,
+    path: &Path,
+    visits: Option<&Path>,
+    mode: ImportMode,
+    summary: &mut Vec<String>,
+    warnings: &mut Vec<String>,
+) -> Result<Project, IoError> {
+    let mut out = project.clone();
+    match kind {
+        ImportKind::Points => {
+            let (points, w) = read_points(path)?;
+            warnings.extend(w.iter().map(ToString::to_string));
+            match mode {
+                ImportMode::Merge => {
+                    let (mut added, mut updated) = (0, 0);
+                    for p in points {
+                        match out.point_index(&p.id) {
+                            Some(i) => {
+                                out.points[i] = p;
+                                updated += 1;
+                            }
+                            None => {
+                                out.points.push(p);
+                                added += 1;
+                            }
+                        }
+                    }
+                    summary.push(format!("{added} points added, {updated} updated"));
+                }
+                ImportMode::Replace => {
+                    summary.push(format!("{} points replace the {} there", points.len(), out.points.len()));
+                    out.points = points;
+                }
+            }
+        }
+        ImportKind::Sensors => {
+            let (sensors, w) = read_sensors(path)?;
+            warnings.extend(w.iter().map(ToString::to_string));
+            match mode {
+                ImportMode::Merge => {
+                    let (mut added, mut updated) = (0, 0);
+                    for s in sensors {
+                        match out.sensor_index(&s.id) {
+                            Some(i) => {
+                                let label = out.sensors[i].label.take();
+                                out.sensors[i] = s;
+                                if out.sensors[i].label.is_none() {
+                                    out.sensors[i].label = label;
+                                }
+                                updated += 1;
+                            }
+                            None => {
+                                out.sensors.push(s);
+                                added += 1;
+                            }
+                        }
+                    }
+                    summary.push(format!("{added} sensors added, {updated} updated (rough poses as in the file)"));
+                }
+                ImportMode::Replace => {
+                    summary.push(format!("{} sensors replace the {} there", sensors.len(), out.sensors.len()));
+                    out.sensors = sensors;
+                }
+            }
+        }
+        ImportKind::Samples => {
+            let visits = match visits {
+                Some(v) => {
+                    let (visits, w) = read_visits(v, &out.points)?;
+                    warnings.extend(w.iter().map(ToString::to_string));
+                    Some(visits)
+                }
+                None => None,
+            };
+            let (series, w) = read_aoa(path, &out.sensors, &out.points, visits.as_deref())?;
+            warnings.extend(w.iter().map(ToString::to_string));
+            let n: usize = series.iter().map(|s| s.len()).sum();
+            match mode {
+                ImportMode::Merge => {
+                    summary.push(format!(
+                        "{n} samples in {} (sensor, point) pairs added to the {} there",
+                        series.len(),
+                        out.sample_count()
+                    ));
+                    out.samples.extend(series);
+                }
+                ImportMode::Replace => {
+                    summary.push(format!(
+                        "{n} samples in {} (sensor, point) pairs replace the {} there",
+                        series.len(),
+                        out.sample_count()
+                    ));
+                    out.samples = series;
+                }
+            }
+        }
+    }
+    // Samples whose sensor or point is gone (replace mode) are dropped, and said so.
+    let before = out.samples.len();
+    let sensors: std::collections::HashSet<&str> = out.sensors.iter().map(|s| s.id.as_str()).collect();
+    let points: std::collections::HashSet<&str> = out.points.iter().map(|p| p.id.as_str()).collect();
+    let kept: Vec<_> = out
+        .samples
+        .iter()
+        .filter(|s| sensors.contains(s.sensor.as_str()) && points.contains(s.point.as_str()))
+        .cloned()
+        .collect();
+    if kept.len() != before {
+        summary.push(format!(
+            "{} sample series dropped: their sensor or point is not in the file",
+            before - kept.len()
+        ));
+        out.samples = kept;
+    }
+    Ok(out)
+}
+
+/// Sensor configuration formats (CONVENTIONS "Solved poses").
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ExportFormat {
+    /// `solved.csv`.
+    Csv,
+    /// JSON with the full reports.
+    Json,
+}
+
+impl ExportFormat {
+    /// File extension.
+    pub fn extension(self) -> &'static str {
+        match self {
+            Self::Csv => "csv",
+            Self::Json => "json",
+        }
+    }
+}
+
+/// The document's current calibration as a [`SiteCalibration`] (waits for background work).
+pub fn calibration(doc: &mut Document) -> (SiteCalibration, SiteData) {
+    doc.finish();
+    let project = doc.project();
+    let mut sensors = Vec::with_capacity(project.sensors.len());
+    let mut data = Vec::with_capacity(project.sensors.len());
+    for (i, s) in project.sensors.iter().enumerate() {
+        if let (Some(report), Some(d)) = (doc.report(i), doc.live().data(i)) {
+            sensors.push(SensorCalibration {
+                sensor: s.id.clone(),
+                report: report.clone(),
+            });
+            data.push(d.clone());
+        }
+    }
+    (SiteCalibration { sensors }, SiteData { sensors: data })
+}
+
+/// The sensor configuration text.
+pub fn export_text(doc: &mut Document, format: ExportFormat) -> String {
+    let (cal, data) = calibration(doc);
+    match format {
+        ExportFormat::Csv => solved_csv(doc.project(), &cal),
+        ExportFormat::Json => solved_json(doc.project(), &cal, Some(&data)),
+    }
+}
+
+/// Writes the sensor configuration atomically.
+pub fn export(doc: &mut Document, path: &Path, format: ExportFormat) -> Result<(), IoError> {
+    let text = export_text(doc, format);
+    write_atomic(path, text.as_bytes())
+}

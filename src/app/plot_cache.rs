@@ -1,0 +1,371 @@
+//! Geometry the plots draw, computed once per change of the project, the reports or the
+//! selection — never per frame. The plots borrow these vectors (`PlotPoints::Borrowed`).
+//!
+//! * Site views: plan (x, y) and side elevation (x, z) of each sensor's rough (ghost) and solved
+//!   pose — position, a 1 m boresight arrow and the field-of-view wedge (the horizontal FOV in
+//!   plan, the vertical FOV in elevation) — and of the surveyed points.
+//! * Image plane of the selected sensor (thesis Figure 5.13): `u = tan az`, `v = √(1+u²) tan el`
+//!   (CONVENTIONS); raw samples, aggregated measurements, points predicted by the solved pose and
+//!   by the rough pose, the residual vectors and the FOV boundary (`|u| = tan az_max` and
+//!   `v = ±√(1+u²) tan el_max`).
+//! * Residuals: per point (azimuth, elevation) in degrees for the selected sensor; the CDF of
+//!   residual magnitudes `√(Δaz² + Δel²)` over every sensor's used points; the cost history.
+
+use egui_plot::PlotPoint;
+use nalgebra::Vector3;
+
+use crate::geometry::{Aoa, Fov, Pose};
+use crate::model::Role;
+use crate::session::Document;
+use crate::solve::Status;
+
+use super::Selection;
+
+/// One pose as drawn in one view.
+#[derive(Debug, Clone, Default)]
+pub struct PoseShape {
+    /// Position.
+    pub at: [f64; 2],
+    /// Tip of the 1 m boresight arrow.
+    pub tip: [f64; 2],
+    /// FOV wedge outline (closed).
+    pub wedge: Vec<PlotPoint>,
+}
+
+/// One sensor in the site views.
+#[derive(Debug, Clone)]
+pub struct SensorShape {
+    /// Sensor id.
+    pub id: String,
+    /// Index in the project.
+    pub index: usize,
+    /// Rough pose, in plan and elevation.
+    pub rough: [PoseShape; 2],
+    /// Solved pose (only if it is trustworthy), in plan and elevation.
+    pub solved: Option<[PoseShape; 2]>,
+    /// Status of the solve, `None` while it runs.
+    pub status: Option<Status>,
+}
+
+/// One surveyed point in the site views.
+#[derive(Debug, Clone)]
+pub struct PointShape {
+    /// Point id.
+    pub id: String,
+    /// Plan and elevation positions.
+    pub at: [[f64; 2]; 2],
+    /// Calibration or test.
+    pub role: Role,
+}
+
+/// Everything of one site view (plan or elevation) as point lists, for single plot items.
+#[derive(Debug, Clone, Default)]
+pub struct SiteLayer {
+    /// Rough positions and arrow tips.
+    pub rough_at: Vec<PlotPoint>,
+    /// Rough boresight tips.
+    pub rough_tip: Vec<PlotPoint>,
+    /// Trustworthy solved positions.
+    pub solved_at: Vec<PlotPoint>,
+    /// Solved boresight tips.
+    pub solved_tip: Vec<PlotPoint>,
+    /// Calibration points.
+    pub calibration: Vec<PlotPoint>,
+    /// Test points.
+    pub test: Vec<PlotPoint>,
+}
+
+/// The selected sensor's image plane.
+#[derive(Debug, Clone, Default)]
+pub struct ImagePlane {
+    /// Sensor id.
+    pub sensor: String,
+    /// Raw samples (u, v).
+    pub samples: Vec<PlotPoint>,
+    /// Aggregated measurements of calibration points.
+    pub measured: Vec<PlotPoint>,
+    /// Aggregated measurements of test points.
+    pub measured_test: Vec<PlotPoint>,
+    /// Predicted by the solved pose, same order as `measured`.
+    pub predicted: Vec<PlotPoint>,
+    /// Predicted by the rough pose (points in front of it).
+    pub predicted_rough: Vec<PlotPoint>,
+    /// Point ids at the measured positions.
+    pub labels: Vec<(String, PlotPoint)>,
+    /// Measured points not used by the solve (rejected), with why.
+    pub unused: Vec<PlotPoint>,
+    /// The FOV boundary (closed).
+    pub fov: Vec<PlotPoint>,
+}
+
+/// Per-point residuals of the selected sensor.
+#[derive(Debug, Clone, Default)]
+pub struct Residuals {
+    /// Point ids, in bar order.
+    pub points: Vec<String>,
+    /// Azimuth residuals (deg), predicted − measured.
+    pub azimuth_deg: Vec<f64>,
+    /// Elevation residuals (deg).
+    pub elevation_deg: Vec<f64>,
+    /// CDF of residual magnitudes over all sensors: (deg, fraction).
+    pub cdf_all: Vec<PlotPoint>,
+    /// The same for the selected sensor.
+    pub cdf_selected: Vec<PlotPoint>,
+    /// 90 % of residual magnitudes are below this (deg), over all sensors.
+    pub p90_all_deg: Option<f64>,
+    /// Cost per iteration of the selected sensor (log10).
+    pub cost_log10: Vec<PlotPoint>,
+}
+
+/// Everything the plots draw.
+#[derive(Debug, Clone, Default)]
+pub struct PlotCache {
+    key: Option<(u64, u64, Selection)>,
+    /// Sensors in the site views.
+    pub sensors: Vec<SensorShape>,
+    /// Points in the site views.
+    pub points: Vec<PointShape>,
+    /// The selected sensor's image plane.
+    pub image: Option<ImagePlane>,
+    /// Residual plots.
+    pub residuals: Residuals,
+    /// Per point (project order): (samples, sample series).
+    pub point_samples: Vec<(usize, usize)>,
+    /// Plan (0) and elevation (1) layers.
+    pub layers: [SiteLayer; 2],
+}
+
+const WEDGE_RANGE_M: f64 = 2.0;
+
+fn project(v: &Vector3<f64>, view: usize) -> [f64; 2] {
+    if view == 0 { [v.x, v.y] } else { [v.x, v.z] }
+}
+
+fn pose_shape(pose: &Pose, fov: &Fov, view: usize) -> PoseShape {
+    let r = pose.world_from_sensor_rotation();
+    let p = pose.position_m;
+    let tip = p + r * Vector3::new(1.0, 0.0, 0.0);
+    let mut wedge = vec![PlotPoint::from(project(&p, view))];
+    let n = 16;
+    for k in 0..=n {
+        let t = -1.0 + 2.0 * f64::from(k) / f64::from(n);
+        let aoa = if view == 0 {
+            Aoa::new(t * fov.azimuth_rad, 0.0)
+        } else {
+            Aoa::new(0.0, t * fov.elevation_rad)
+        };
+        let q = p + r * aoa.direction_in_sensor() * WEDGE_RANGE_M;
+        wedge.push(PlotPoint::from(project(&q, view)));
+    }
+    wedge.push(PlotPoint::from(project(&p, view)));
+    PoseShape {
+        at: project(&p, view),
+        tip: project(&tip, view),
+        wedge,
+    }
+}
+
+fn fov_outline(fov: &Fov) -> Vec<PlotPoint> {
+    let um = fov.azimuth_rad.tan();
+    let te = fov.elevation_rad.tan();
+    let n = 24;
+    let mut out = Vec::with_capacity(2 * n + 3);
+    for k in 0..=n {
+        let u = -um + 2.0 * um * k as f64 / n as f64;
+        out.push(PlotPoint::new(u, (1.0 + u * u).sqrt() * te));
+    }
+    for k in 0..=n {
+        let u = um - 2.0 * um * k as f64 / n as f64;
+        out.push(PlotPoint::new(u, -(1.0 + u * u).sqrt() * te));
+    }
+    if let Some(first) = out.first().copied() {
+        out.push(first);
+    }
+    out
+}
+
+fn cdf(mut values: Vec<f64>) -> Vec<PlotPoint> {
+    values.retain(|v| v.is_finite());
+    values.sort_by(f64::total_cmp);
+    let n = values.len() as f64;
+    let mut out = Vec::with_capacity(2 * values.len() + 1);
+    out.push(PlotPoint::new(0.0, 0.0));
+    for (i, v) in values.iter().enumerate() {
+        out.push(PlotPoint::new(*v, i as f64 / n));
+        out.push(PlotPoint::new(*v, (i + 1) as f64 / n));
+    }
+    out
+}
+
+fn quantile(values: &mut [f64], q: f64) -> Option<f64> {
+    if values.is_empty() {
+        return None;
+    }
+    values.sort_by(f64::total_cmp);
+    let k = ((q * values.len() as f64).ceil() as usize).clamp(1, values.len()) - 1;
+    Some(values[k])
+}
+
+impl PlotCache {
+    /// Recomputes if the document, its reports or the selection changed since the last call.
+    /// Returns true if it recomputed.
+    pub fn refresh(&mut self, doc: &Document, selection: &Selection) -> bool {
+        let key = (doc.state(), doc.live().version(), selection.clone());
+        if self.key.as_ref() == Some(&key) {
+            return false;
+        }
+        self.rebuild(doc, selection);
+        self.key = Some(key);
+        true
+    }
+
+    fn rebuild(&mut self, doc: &Document, selection: &Selection) {
+        let project = doc.project();
+        self.sensors = project
+            .sensors
+            .iter()
+            .enumerate()
+            .map(|(index, s)| {
+                let report = doc.report(index);
+                let status = report.map(|r| r.status());
+                let solved = report
+                    .filter(|r| r.status() == Status::Ok)
+                    .map(|r| [pose_shape(&r.pose, &s.fov, 0), pose_shape(&r.pose, &s.fov, 1)]);
+                SensorShape {
+                    id: s.id.clone(),
+                    index,
+                    rough: [pose_shape(&s.rough_pose, &s.fov, 0), pose_shape(&s.rough_pose, &s.fov, 1)],
+                    solved,
+                    status,
+                }
+            })
+            .collect();
+        self.points = project
+            .points
+            .iter()
+            .map(|p| PointShape {
+                id: p.id.clone(),
+                at: [project_point(&p.point_in_world, 0), project_point(&p.point_in_world, 1)],
+                role: p.role,
+            })
+            .collect();
+        for (view, layer) in self.layers.iter_mut().enumerate() {
+            let pt = |a: [f64; 2]| PlotPoint::new(a[0], a[1]);
+            *layer = SiteLayer::default();
+            for s in &self.sensors {
+                layer.rough_at.push(pt(s.rough[view].at));
+                layer.rough_tip.push(pt(s.rough[view].tip));
+                if let Some(solved) = &s.solved {
+                    layer.solved_at.push(pt(solved[view].at));
+                    layer.solved_tip.push(pt(solved[view].tip));
+                }
+            }
+            for p in &self.points {
+                match p.role {
+                    Role::Calibration => layer.calibration.push(pt(p.at[view])),
+                    Role::Test => layer.test.push(pt(p.at[view])),
+                }
+            }
+        }
+        let mut counts: std::collections::HashMap<&str, (usize, usize)> = std::collections::HashMap::new();
+        for s in &project.samples {
+            let c = counts.entry(s.point.as_str()).or_default();
+            c.0 += s.len();
+            c.1 += 1;
+        }
+        self.point_samples = project
+            .points
+            .iter()
+            .map(|p| counts.get(p.id.as_str()).copied().unwrap_or_default())
+            .collect();
+        let selected = selection.sensor().and_then(|id| project.sensor_index(id));
+        self.image = selected.map(|i| image_plane(doc, i));
+        self.residuals = residuals(doc, selected);
+    }
+}
+
+fn project_point(v: &Vector3<f64>, view: usize) -> [f64; 2] {
+    project(v, view)
+}
+
+fn image_plane(doc: &Document, index: usize) -> ImagePlane {
+    let project = doc.project();
+    let sensor = &project.sensors[index];
+    let mut out = ImagePlane {
+        sensor: sensor.id.clone(),
+        fov: fov_outline(&sensor.fov),
+        ..ImagePlane::default()
+    };
+    for series in project.samples.iter().filter(|s| s.sensor == sensor.id) {
+        for (az, el) in series.azimuth_rad.iter().zip(&series.elevation_rad) {
+            let aoa = Aoa::new(*az, *el);
+            if aoa.within(&Fov { azimuth_rad: 80f64.to_radians(), elevation_rad: 80f64.to_radians() })
+                && let Ok(p) = aoa.to_image()
+            {
+                out.samples.push(PlotPoint::new(p.u, p.v));
+            }
+        }
+    }
+    if let Some(data) = doc.live().data(index) {
+        for o in &data.test_observations {
+            out.measured_test.push(PlotPoint::new(o.measured_image.u, o.measured_image.v));
+            out.labels.push((o.point.to_string(), PlotPoint::new(o.measured_image.u, o.measured_image.v)));
+        }
+        for o in &data.observations {
+            if let Some(p) = predict_image(&sensor.rough_pose, &o.point_in_world) {
+                out.predicted_rough.push(p);
+            }
+        }
+    }
+    if let Some(report) = doc.report(index) {
+        for r in &report.residuals {
+            let m = PlotPoint::new(r.measured_image.u, r.measured_image.v);
+            if r.used {
+                out.measured.push(m);
+                out.predicted.push(PlotPoint::new(r.predicted_image.u, r.predicted_image.v));
+            } else {
+                out.unused.push(m);
+            }
+            out.labels.push((r.point.to_string(), m));
+        }
+    }
+    out
+}
+
+/// Where `pose` puts a world point on its image plane (`None` behind it).
+fn predict_image(pose: &Pose, point_in_world: &Vector3<f64>) -> Option<PlotPoint> {
+    let p = crate::geometry::ImagePoint::from_point_in_sensor(&pose.point_in_sensor(point_in_world)).ok()?;
+    Some(PlotPoint::new(p.u, p.v))
+}
+
+fn residuals(doc: &Document, selected: Option<usize>) -> Residuals {
+    let mut out = Residuals::default();
+    let magnitude = |r: &crate::solve::PointResidual| {
+        let [a, e] = r.angles_rad();
+        a.hypot(e).to_degrees()
+    };
+    let mut all = Vec::new();
+    for i in 0..doc.project().sensors.len() {
+        if let Some(report) = doc.report(i) {
+            all.extend(report.residuals.iter().filter(|r| r.used).map(magnitude));
+        }
+    }
+    out.p90_all_deg = quantile(&mut all.clone(), 0.9);
+    out.cdf_all = cdf(all);
+    if let Some(report) = selected.and_then(|i| doc.report(i)) {
+        for r in &report.residuals {
+            let [a, e] = r.angles_rad();
+            out.points.push(r.point.to_string());
+            out.azimuth_deg.push(a.to_degrees());
+            out.elevation_deg.push(e.to_degrees());
+        }
+        out.cdf_selected = cdf(report.residuals.iter().filter(|r| r.used).map(magnitude).collect());
+        out.cost_log10 = report
+            .cost_history
+            .iter()
+            .enumerate()
+            .map(|(k, c)| PlotPoint::new(k as f64, c.max(1e-300).log10()))
+            .collect();
+    }
+    out
+}

@@ -1,0 +1,118 @@
+//! The import window: pick a CSV file, see what it holds and what importing it would change —
+//! or the error with its file, line and column — before anything changes.
+
+use std::path::PathBuf;
+
+use super::ViewCtx;
+use crate::app::boresight_app::ImportDialog;
+use crate::app::{AppCommand, ImportKind, ImportMode};
+
+fn browse(title: &str) -> Option<PathBuf> {
+    rfd::FileDialog::new().set_title(title).add_filter("CSV", &["csv"]).pick_file()
+}
+
+/// Shows the window (disabled while a modal is open).
+pub fn window(ctx: &egui::Context, dialog: &mut ImportDialog, v: &mut ViewCtx<'_>, blocked: bool) {
+    let mut open = true;
+    egui::Window::new("Import CSV")
+        .open(&mut open)
+        .collapsible(false)
+        .default_width(560.0)
+        .show(ctx, |ui| {
+            ui.add_enabled_ui(!blocked, |ui| body(ui, dialog, v));
+        });
+    if !open {
+        v.commands.push(AppCommand::CancelImport);
+    }
+}
+
+fn body(ui: &mut egui::Ui, dialog: &mut ImportDialog, v: &mut ViewCtx<'_>) {
+    let mut reread = false;
+    ui.horizontal(|ui| {
+        ui.label("File holds:");
+        for kind in [ImportKind::Points, ImportKind::Sensors, ImportKind::Samples] {
+            reread |= ui.radio_value(&mut dialog.kind, kind, kind.title()).changed();
+        }
+    });
+    ui.horizontal(|ui| {
+        let l = ui.label("CSV file");
+        let r = ui
+            .add(egui::TextEdit::singleline(&mut dialog.path_text).desired_width(330.0))
+            .labelled_by(l.id);
+        reread |= r.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
+        if ui.button("Browse…").clicked()
+            && let Some(p) = browse("CSV file to import")
+        {
+            dialog.path_text = p.display().to_string();
+            reread = true;
+        }
+    });
+    if dialog.kind == ImportKind::Samples {
+        ui.horizontal(|ui| {
+            let l = ui.label("visits.csv (if aoa.csv has no point column)");
+            let r = ui
+                .add(egui::TextEdit::singleline(&mut dialog.visits_text).desired_width(220.0))
+                .labelled_by(l.id);
+            reread |= r.lost_focus();
+            if ui.button("Browse visits…").clicked()
+                && let Some(p) = browse("visits.csv")
+            {
+                dialog.visits_text = p.display().to_string();
+                reread = true;
+            }
+        });
+    }
+    ui.horizontal(|ui| {
+        let merge = match dialog.kind {
+            ImportKind::Samples => "Add to the samples there",
+            _ => "Merge by id (update and add)",
+        };
+        reread |= ui.radio_value(&mut dialog.mode, ImportMode::Merge, merge).changed();
+        reread |= ui.radio_value(&mut dialog.mode, ImportMode::Replace, "Replace all").changed();
+        if ui.button("Preview").clicked() {
+            reread = true;
+        }
+    });
+    ui.separator();
+    if let Some(preview) = &dialog.preview {
+        ui.label(egui::RichText::new(format!("{}:", preview.path.display())).strong());
+        egui::ScrollArea::horizontal().id_salt("import-head").show(ui, |ui| {
+            for line in &preview.head {
+                ui.monospace(line);
+            }
+        });
+        ui.separator();
+        match &preview.outcome {
+            Ok(_) => {
+                for s in &preview.summary {
+                    ui.label(format!("• {s}"));
+                }
+            }
+            Err(e) => {
+                ui.colored_label(ui.visuals().error_fg_color, format!("Cannot import: {e}"));
+                ui.label("Nothing has changed.");
+            }
+        }
+        for w in &preview.warnings {
+            ui.colored_label(ui.visuals().warn_fg_color, format!("warning: {w}"));
+        }
+    } else {
+        ui.weak("Choose a file, then Preview: nothing changes until you press Import.");
+    }
+    ui.separator();
+    ui.horizontal(|ui| {
+        let ok = dialog.preview.as_ref().is_some_and(|p| p.outcome.is_ok());
+        if ui.add_enabled(ok, egui::Button::new("Import")).clicked() {
+            v.commands.push(AppCommand::ConfirmImport);
+        }
+        if ui.button("Cancel").clicked() {
+            v.commands.push(AppCommand::CancelImport);
+        }
+    });
+    if reread && !dialog.path_text.trim().is_empty() {
+        v.commands.push(AppCommand::PreviewImport {
+            kind: dialog.kind,
+            path: PathBuf::from(dialog.path_text.trim()),
+        });
+    }
+}

@@ -1,0 +1,134 @@
+//! The views. Each is a small struct holding only its own view state; it reads the document
+//! and the plot cache and pushes [`AppCommand`]s.
+//!
+//! Layout: menu bar on top, status bar at the bottom, the sensors/points tables above it, the
+//! solver panel on the right, and in the middle the site view and the image plane over the
+//! residual plots.
+
+mod image_plane;
+mod import_dialog;
+mod menu;
+mod modal;
+mod points_table;
+mod residuals;
+mod sensors_table;
+mod site_view;
+mod solver_panel;
+mod status_bar;
+
+use crate::session::Document;
+
+use super::{AppCommand, BoresightApp, PlotCache, Selection};
+
+pub use points_table::PointsTable;
+pub use sensors_table::SensorsTable;
+pub use site_view::SiteView;
+pub use solver_panel::SolverPanel;
+
+/// What every view reads, and where it puts its commands.
+pub struct ViewCtx<'a> {
+    /// The document.
+    pub doc: &'a Document,
+    /// Precomputed plot data.
+    pub cache: &'a PlotCache,
+    /// The selection.
+    pub selection: &'a Selection,
+    /// Commands for the app.
+    pub commands: &'a mut Vec<AppCommand>,
+}
+
+/// Which table the bottom panel shows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum TableTab {
+    /// Sensors.
+    #[default]
+    Sensors,
+    /// Points.
+    Points,
+}
+
+/// View state of every panel.
+#[derive(Debug, Default)]
+pub struct Views {
+    /// Bottom tables: which one.
+    pub tab: TableTab,
+    /// Site view.
+    pub site: SiteView,
+    /// Sensors table.
+    pub sensors: SensorsTable,
+    /// Points table.
+    pub points: PointsTable,
+    /// Solver panel.
+    pub solver: SolverPanel,
+}
+
+/// Draws the whole window.
+pub fn draw(app: &mut BoresightApp, ui: &mut egui::Ui) {
+    let BoresightApp {
+        doc,
+        selection,
+        cache,
+        views,
+        commands,
+        modal,
+        import,
+        status,
+        frame_ms,
+        ..
+    } = app;
+    let blocked = modal.is_some();
+    let mut v = ViewCtx {
+        doc,
+        cache,
+        selection,
+        commands,
+    };
+    egui::Panel::top("menu").show(ui, |ui| menu::menu_bar(ui, &mut v));
+    egui::Panel::bottom("status").show(ui, |ui| status_bar::status_bar(ui, &v, status, *frame_ms));
+    let table_height = (ui.available_height() * 0.34).clamp(160.0, 420.0);
+    egui::Panel::bottom("tables")
+        .resizable(true)
+        .default_size(table_height)
+        .min_size(120.0)
+        .show(ui, |ui| {
+            ui.horizontal(|ui| {
+                ui.selectable_value(&mut views.tab, TableTab::Sensors, "Sensors");
+                ui.selectable_value(&mut views.tab, TableTab::Points, "Points");
+            });
+            ui.separator();
+            match views.tab {
+                TableTab::Sensors => views.sensors.ui(ui, &mut v),
+                TableTab::Points => views.points.ui(ui, &mut v),
+            }
+        });
+    egui::Panel::right("solver")
+        .resizable(true)
+        .default_size(310.0)
+        .min_size(250.0)
+        .show(ui, |ui| {
+            egui::ScrollArea::vertical().show(ui, |ui| views.solver.ui(ui, &mut v));
+        });
+    egui::CentralPanel::default().show(ui, |ui| {
+        let full = ui.available_size();
+        let top_h = (full.y * 0.62).max(160.0);
+        let gap = ui.spacing().item_spacing.x;
+        let half_w = ((full.x - gap) / 2.0).max(100.0);
+        ui.horizontal(|ui| {
+            ui.allocate_ui(egui::vec2(half_w, top_h), |ui| views.site.ui(ui, &mut v));
+            ui.allocate_ui(egui::vec2(half_w, top_h), |ui| image_plane::ui(ui, &mut v));
+        });
+        let bottom_h = ui.available_height().max(80.0);
+        let third_w = ((full.x - 2.0 * gap) / 3.0).max(80.0);
+        ui.horizontal(|ui| {
+            ui.allocate_ui(egui::vec2(third_w, bottom_h), |ui| residuals::per_point(ui, &mut v));
+            ui.allocate_ui(egui::vec2(third_w, bottom_h), |ui| residuals::cdf(ui, &mut v));
+            ui.allocate_ui(egui::vec2(third_w, bottom_h), |ui| residuals::cost_history(ui, &mut v));
+        });
+    });
+    if let Some(dialog) = import.as_mut() {
+        import_dialog::window(ui.ctx(), dialog, &mut v, blocked);
+    }
+    if let Some(m) = modal.as_ref() {
+        modal::show(ui.ctx(), m, &mut v);
+    }
+}

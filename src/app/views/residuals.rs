@@ -1,0 +1,89 @@
+//! Residual plots: per-point azimuth/elevation residuals of the selected sensor (degrees,
+//! predicted − measured), the CDF of residual magnitudes over all sensors (and the selected
+//! one), and the selected sensor's cost per Gauss-Newton iteration.
+
+use egui_plot::{Bar, BarChart, Legend, Line, Plot, PlotPoints, Points, VLine};
+
+use super::ViewCtx;
+use crate::app::style;
+
+/// Bars of azimuth and elevation residual per point.
+pub fn per_point(ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
+    let r = &v.cache.residuals;
+    ui.strong("Residual per point (°)");
+    let names = r.points.clone();
+    let az: Vec<Bar> = r
+        .azimuth_deg
+        .iter()
+        .enumerate()
+        .map(|(k, d)| Bar::new(k as f64 - 0.18, *d).width(0.34).name(&r.points[k]))
+        .collect();
+    let el: Vec<Bar> = r
+        .elevation_deg
+        .iter()
+        .enumerate()
+        .map(|(k, d)| Bar::new(k as f64 + 0.18, *d).width(0.34).name(&r.points[k]))
+        .collect();
+    Plot::new("residual-bars")
+        .legend(Legend::default())
+        .y_axis_label("residual (°)")
+        .x_axis_formatter(move |mark, _| {
+            let k = mark.value.round();
+            if (mark.value - k).abs() < 1e-6 && k >= 0.0 {
+                names.get(k as usize).cloned().unwrap_or_default()
+            } else {
+                String::new()
+            }
+        })
+        .allow_drag(false)
+        .allow_zoom(false)
+        .allow_scroll(false)
+        .show(ui, |plot| {
+            plot.bar_chart(BarChart::new("azimuth", az).color(style::SOLVED));
+            plot.bar_chart(BarChart::new("elevation", el).color(style::CALIBRATION));
+        });
+}
+
+/// CDF of residual magnitudes.
+pub fn cdf(ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
+    let r = &v.cache.residuals;
+    ui.horizontal(|ui| {
+        ui.strong("CDF of |residual| (°)");
+        if let Some(p90) = r.p90_all_deg {
+            ui.weak(format!("90 %: {p90:.2}°"));
+        }
+    });
+    Plot::new("residual-cdf")
+        .legend(Legend::default())
+        .x_axis_label("|residual| (°)")
+        .y_axis_label("fraction")
+        .include_y(0.0)
+        .include_y(1.0)
+        .include_x(0.0)
+        .show(ui, |plot| {
+            plot.line(Line::new("all sensors", PlotPoints::Borrowed(&r.cdf_all)).color(style::SOLVED));
+            if !r.cdf_selected.is_empty() {
+                plot.line(
+                    Line::new("selected sensor", PlotPoints::Borrowed(&r.cdf_selected))
+                        .color(style::SELECTED)
+                        .width(2.0),
+                );
+            }
+            if let Some(p90) = r.p90_all_deg {
+                plot.vline(VLine::new("90 % (all)", p90).color(style::ROUGH));
+            }
+        });
+}
+
+/// Cost (sum of squared residuals) per iteration, log10.
+pub fn cost_history(ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
+    let r = &v.cache.residuals;
+    ui.strong("Cost per iteration (log₁₀)");
+    Plot::new("cost-history")
+        .x_axis_label("iteration")
+        .y_axis_label("log₁₀ cost")
+        .show(ui, |plot| {
+            plot.line(Line::new("cost", PlotPoints::Borrowed(&r.cost_log10)).color(style::PREDICTED));
+            plot.add(Points::new("cost", PlotPoints::Borrowed(&r.cost_log10)).color(style::PREDICTED).radius(3.0));
+        });
+}

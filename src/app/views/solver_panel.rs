@@ -1,0 +1,345 @@
+//! The solver panel: method, aggregator, re-solve; the selected sensor's free parameters,
+//! field of view, id and label, its status explained, and the per-sensor actions.
+
+use egui::{DragValue, RichText};
+
+use super::ViewCtx;
+use super::sensors_table::PARAMS;
+use crate::aggregate::Aggregator;
+use crate::app::style;
+use crate::app::{AppCommand, Selection};
+use crate::session::{Edit, MergeKey};
+use crate::solve::{Method, Status};
+
+/// View state: the id and label being typed (committed on Enter or when focus leaves).
+#[derive(Debug, Default)]
+pub struct SolverPanel {
+    editing: Option<(String, String, String)>,
+}
+
+fn reject_text(reason: &crate::solve::RejectReason) -> &'static str {
+    use crate::solve::RejectReason as R;
+    match reason {
+        R::BehindSensor => "behind the sensor at its rough pose (check the rough yaw/pitch)",
+        R::OutsideFov => "every sample is outside the field of view",
+        R::NoUsableSamples => "no usable samples",
+    }
+}
+
+fn method_name(m: Method) -> &'static str {
+    match m {
+        Method::Flexible => "Flexible (thesis 5.2)",
+        Method::SinglePoint => "Single point (Ubisense)",
+        Method::MultiPointMedian => "Multi-point median (Ubisense)",
+    }
+}
+
+fn aggregator_name(a: Aggregator) -> &'static str {
+    match a {
+        Aggregator::Median => "Median filter (thesis)",
+        Aggregator::Huber => "Huber M-estimate",
+    }
+}
+
+impl SolverPanel {
+    /// Draws the panel.
+    pub fn ui(&mut self, ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
+        ui.heading("Solver");
+        let settings = v.doc.project().settings;
+        let mut method = settings.method;
+        egui::ComboBox::from_label("Method")
+            .selected_text(method_name(method))
+            .show_ui(ui, |ui| {
+                for m in [Method::Flexible, Method::SinglePoint, Method::MultiPointMedian] {
+                    ui.selectable_value(&mut method, m, method_name(m));
+                }
+            });
+        let mut aggregator = settings.aggregation.aggregator;
+        egui::ComboBox::from_label("Aggregator")
+            .selected_text(aggregator_name(aggregator))
+            .show_ui(ui, |ui| {
+                for a in [Aggregator::Huber, Aggregator::Median] {
+                    ui.selectable_value(&mut aggregator, a, aggregator_name(a));
+                }
+            });
+        if method != settings.method || aggregator != settings.aggregation.aggregator {
+            let mut s = settings;
+            s.method = method;
+            s.aggregation.aggregator = aggregator;
+            v.commands.push(AppCommand::Edit {
+                edit: Edit::SetSettings(s),
+                label: "change solver settings".into(),
+                merge: None,
+            });
+        }
+        ui.horizontal(|ui| {
+            if ui.button("⟳ Re-solve all").clicked() {
+                v.commands.push(AppCommand::ResolveAll);
+            }
+            if let Some((done, total)) = v.doc.live().progress() {
+                ui.spinner();
+                ui.label(format!("{done}/{total}"));
+            }
+        });
+        ui.separator();
+        match v.selection.clone() {
+            Selection::Sensor(id) => {
+                if let Some(i) = v.doc.project().sensor_index(&id) {
+                    self.sensor(ui, v, i);
+                }
+            }
+            Selection::Point(id) => {
+                if let Some(i) = v.doc.project().point_index(&id) {
+                    point(ui, v, i);
+                }
+            }
+            Selection::None => {
+                ui.label("Select a sensor or point in the tables or the site view.");
+            }
+        }
+    }
+
+    fn text_field(&mut self, ui: &mut egui::Ui, sensor_id: &str, field: &str, current: &str) -> Option<String> {
+        let editing = matches!(&self.editing, Some((s, f, _)) if s == sensor_id && f == field);
+        let mut text = if editing {
+            self.editing.as_ref().map(|e| e.2.clone()).unwrap_or_default()
+        } else {
+            current.to_owned()
+        };
+        let label = ui.label(format!("{field}:"));
+        let r = ui.add(egui::TextEdit::singleline(&mut text).desired_width(140.0)).labelled_by(label.id);
+        if r.changed() || r.has_focus() {
+            self.editing = Some((sensor_id.to_owned(), field.to_owned(), text.clone()));
+        }
+        if r.lost_focus() {
+            self.editing = None;
+            if text != current {
+                return Some(text);
+            }
+        }
+        None
+    }
+
+    fn sensor(&mut self, ui: &mut egui::Ui, v: &mut ViewCtx<'_>, i: usize) {
+        let sensor = v.doc.project().sensors[i].clone();
+        let report = v.doc.report(i);
+        ui.heading(format!("Sensor {}", sensor.id));
+        ui.horizontal(|ui| {
+            if let Some(new_id) = self.text_field(ui, &sensor.id, "id", &sensor.id) {
+                let mut s = sensor.clone();
+                s.id = new_id.trim().to_owned();
+                v.commands.push(AppCommand::Edit {
+                    edit: Edit::SetSensor { index: i, sensor: Box::new(s.clone()) },
+                    label: format!("rename sensor {} to {}", sensor.id, s.id),
+                    merge: None,
+                });
+                v.commands.push(AppCommand::Select(Selection::Sensor(s.id)));
+            }
+        });
+        ui.horizontal(|ui| {
+            let current = sensor.label.clone().unwrap_or_default();
+            if let Some(label) = self.text_field(ui, &sensor.id, "label", &current) {
+                let mut s = sensor.clone();
+                s.label = Some(label.trim().to_owned()).filter(|l| !l.is_empty());
+                v.commands.push(AppCommand::Edit {
+                    edit: Edit::SetSensor { index: i, sensor: Box::new(s) },
+                    label: format!("label sensor {}", sensor.id),
+                    merge: None,
+                });
+            }
+        });
+        match report {
+            Some(r) => {
+                let status = r.status();
+                ui.label(RichText::new(style::status_badge(status)).color(style::status_color(status)).strong());
+                if status != Status::Ok {
+                    ui.label(
+                        RichText::new(format!("Do not use this pose: {}.", r.termination.explain()))
+                            .color(style::status_color(status)),
+                    );
+                }
+                egui::Grid::new("sensor-facts").num_columns(2).show(ui, |ui| {
+                    ui.label("RMS residual");
+                    ui.label(format!("{:.3}°", r.rms_rad().to_degrees()));
+                    ui.end_row();
+                    if let Some(ratio) = r.residual_to_sample_noise() {
+                        ui.label("residual / sample noise");
+                        let text = format!("{ratio:.1}×");
+                        if ratio > 3.0 {
+                            ui.label(text).on_hover_text(
+                                "The fit is much worse than the samples' own spread: multipath, a wrong point or a wrong fixed value is likely.",
+                            );
+                        } else {
+                            ui.label(text);
+                        }
+                        ui.end_row();
+                    }
+                    ui.label("points used / rejected");
+                    ui.label(format!("{} / {}", r.used_points.len(), r.rejected_points.len()));
+                    ui.end_row();
+                    ui.label("iterations");
+                    ui.label(r.iterations.to_string());
+                    ui.end_row();
+                    ui.label("condition number");
+                    ui.label(format!("{:.1}", r.condition_number));
+                    ui.end_row();
+                    ui.label("degrees of freedom");
+                    ui.label(r.dof.to_string());
+                    ui.end_row();
+                });
+                for rejected in &r.rejected_points {
+                    ui.weak(format!("point {} not used: {}", rejected.point, reject_text(&rejected.reason)));
+                }
+            }
+            None => {
+                ui.horizontal(|ui| {
+                    ui.spinner();
+                    ui.label("solving…");
+                });
+            }
+        }
+        ui.add_space(4.0);
+        ui.label(RichText::new("Free parameters").strong())
+            .on_hover_text("Unticked parameters are held at their rough values (e.g. a surveyed position).");
+        ui.horizontal_wrapped(|ui| {
+            for (param, name, _, _) in PARAMS {
+                let mut free = !sensor.fixed.contains(param);
+                if ui.checkbox(&mut free, name).changed() {
+                    let mut s = sensor.clone();
+                    s.fixed = if free { s.fixed.without(param) } else { s.fixed.with(param) };
+                    v.commands.push(AppCommand::Edit {
+                        edit: Edit::SetSensor { index: i, sensor: Box::new(s) },
+                        label: format!("{} {} {name}", if free { "free" } else { "fix" }, sensor.id),
+                        merge: None,
+                    });
+                }
+            }
+        });
+        ui.label(RichText::new("Field of view (half-widths)").strong());
+        let mut fov = sensor.fov;
+        let mut az = fov.azimuth_rad.to_degrees();
+        let mut el = fov.elevation_rad.to_degrees();
+        let mut fov_changed = None;
+        ui.horizontal(|ui| {
+            let l = ui.label("azimuth ±");
+            if ui
+                .add(DragValue::new(&mut az).speed(0.5).range(1.0..=89.0).suffix("°"))
+                .labelled_by(l.id)
+                .changed()
+            {
+                fov_changed = Some("azimuth");
+            }
+            let l = ui.label("elevation ±");
+            if ui
+                .add(DragValue::new(&mut el).speed(0.5).range(1.0..=89.0).suffix("°"))
+                .labelled_by(l.id)
+                .changed()
+            {
+                fov_changed = Some("elevation");
+            }
+        });
+        fov.azimuth_rad = az.to_radians();
+        fov.elevation_rad = el.to_radians();
+        if let Some(which) = fov_changed {
+            let mut s = sensor.clone();
+            s.fov = fov;
+            v.commands.push(AppCommand::Edit {
+                edit: Edit::SetSensor { index: i, sensor: Box::new(s) },
+                label: format!("edit {} FOV", sensor.id),
+                merge: Some(MergeKey(format!("sensor {} fov {which}", sensor.id))),
+            });
+        }
+        if ui
+            .button("Apply this FOV to all sensors")
+            .on_hover_text("Sets every sensor's field-of-view limits to these (one undo step).")
+            .clicked()
+        {
+            let edits = v
+                .doc
+                .project()
+                .sensors
+                .iter()
+                .enumerate()
+                .filter(|(_, s)| s.fov != fov)
+                .map(|(k, s)| {
+                    let mut s = s.clone();
+                    s.fov = fov;
+                    Edit::SetSensor { index: k, sensor: Box::new(s) }
+                })
+                .collect();
+            v.commands.push(AppCommand::Edit {
+                edit: Edit::Batch(edits),
+                label: "apply FOV to all sensors".into(),
+                merge: None,
+            });
+        }
+        ui.horizontal(|ui| {
+            let l = ui.label("cable offset");
+            let mut has = sensor.cable_offset_m.is_some();
+            let mut c = sensor.cable_offset_m.unwrap_or(0.0);
+            let r1 = ui.checkbox(&mut has, "known").on_hover_text(format!("{} cable offset known", sensor.id));
+            let r2 = ui
+                .add_enabled(has, DragValue::new(&mut c).speed(0.01).suffix(" m"))
+                .labelled_by(l.id);
+            if r1.changed() || r2.changed() {
+                let mut s = sensor.clone();
+                s.cable_offset_m = has.then_some(c);
+                v.commands.push(AppCommand::Edit {
+                    edit: Edit::SetSensor { index: i, sensor: Box::new(s) },
+                    label: format!("edit {} cable offset", sensor.id),
+                    merge: Some(MergeKey(format!("sensor {} cable", sensor.id))),
+                });
+            }
+        });
+        ui.add_space(4.0);
+        let usable = report.is_some_and(|r| r.status() == Status::Ok);
+        if ui
+            .add_enabled(usable, egui::Button::new("Use solved pose as rough pose"))
+            .on_hover_text("Copies the solved pose into the rough pose (undoable).")
+            .clicked()
+        {
+            v.commands.push(AppCommand::UseSolvedAsRough(i));
+        }
+        if ui
+            .add_enabled(v.doc.opened_rough_pose(&sensor.id).is_some(), egui::Button::new("Reset rough pose"))
+            .on_hover_text("Back to the rough pose the project was opened with.")
+            .clicked()
+        {
+            v.commands.push(AppCommand::ResetRough(i));
+        }
+    }
+}
+
+fn point(ui: &mut egui::Ui, v: &mut ViewCtx<'_>, i: usize) {
+    let p = &v.doc.project().points[i];
+    ui.heading(format!("Point {}", p.id));
+    ui.label(format!(
+        "({:.3}, {:.3}, {:.3}) m, {}",
+        p.point_in_world.x,
+        p.point_in_world.y,
+        p.point_in_world.z,
+        super::points_table::role_name(p.role)
+    ));
+    ui.label(RichText::new("Seen by").strong());
+    let mut any = false;
+    for (k, s) in v.doc.project().sensors.iter().enumerate() {
+        let Some(r) = v.doc.report(k) else { continue };
+        if let Some(res) = r.residuals.iter().find(|res| &*res.point == p.id.as_str()) {
+            any = true;
+            let [a, e] = res.angles_rad();
+            let text = format!(
+                "{}: residual az {:+.2}°, el {:+.2}°{}",
+                s.id,
+                a.to_degrees(),
+                e.to_degrees(),
+                if res.used { "" } else { " (not used)" }
+            );
+            if ui.link(text).clicked() {
+                v.commands.push(AppCommand::Select(Selection::Sensor(s.id.clone())));
+            }
+        }
+    }
+    if !any {
+        ui.weak("No sensor has usable samples at this point.");
+    }
+}

@@ -1,0 +1,34 @@
+//! The status bar: last message, solve summary, background progress, frame time.
+
+use super::ViewCtx;
+use crate::solve::Status;
+
+/// One line at the bottom of the window.
+pub fn status_bar(ui: &mut egui::Ui, v: &ViewCtx<'_>, message: &str, frame_ms: Option<f32>) {
+    ui.horizontal(|ui| {
+        let n = v.doc.project().sensors.len();
+        let ok = (0..n)
+            .filter(|&i| v.doc.report(i).is_some_and(|r| r.status() == Status::Ok))
+            .count();
+        let bad = (0..n)
+            .filter(|&i| v.doc.report(i).is_some_and(|r| r.status() != Status::Ok))
+            .count();
+        ui.label(format!("{n} sensors: {ok} ok, {bad} untrustworthy"));
+        if let Some(p90) = v.cache.residuals.p90_all_deg {
+            ui.separator();
+            ui.label(format!("90 % of residuals < {p90:.2}°"));
+        }
+        if let Some((done, total)) = v.doc.live().progress() {
+            ui.separator();
+            ui.spinner();
+            ui.label(format!("aggregating samples: {done}/{total} sensors"));
+        }
+        ui.separator();
+        ui.label(message);
+        if let Some(ms) = frame_ms {
+            ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
+                ui.weak(format!("frame {ms:.1} ms"));
+            });
+        }
+    });
+}

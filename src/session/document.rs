@@ -1,0 +1,167 @@
+//! The open project: its file, undo history, unsaved state and live solve.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use crate::geometry::Pose;
+use crate::io::{IoError, save_project};
+use crate::model::Project;
+use crate::solve::SolveReport;
+
+use super::{Edit, EditError, History, LiveSolve, MergeKey};
+
+/// One open project.
+#[derive(Debug)]
+pub struct Document {
+    project: Project,
+    path: Option<PathBuf>,
+    history: History,
+    /// History state at the last save or open; `None` if never saved.
+    saved_state: Option<u64>,
+    live: LiveSolve,
+    /// Rough poses as they were when the project was opened, for "reset".
+    opened_rough: HashMap<String, Pose>,
+}
+
+impl Document {
+    /// Opens `project` (read from `path`, if any) and solves it. It starts unmodified.
+    pub fn new(project: Project, path: Option<PathBuf>) -> Self {
+        let history = History::default();
+        let saved_state = Some(history.state());
+        let opened_rough = project
+            .sensors
+            .iter()
+            .map(|s| (s.id.clone(), s.rough_pose))
+            .collect();
+        let mut doc = Self {
+            project,
+            path,
+            history,
+            saved_state,
+            live: LiveSolve::new(),
+            opened_rough,
+        };
+        doc.live.restart(&doc.project);
+        doc.live.update(&mut doc.project);
+        doc
+    }
+
+    /// The project as edited.
+    pub fn project(&self) -> &Project {
+        &self.project
+    }
+
+    /// The file it was opened from or last saved to.
+    pub fn path(&self) -> Option<&Path> {
+        self.path.as_deref()
+    }
+
+    /// True if there are changes since the last save (or open).
+    pub fn is_dirty(&self) -> bool {
+        self.saved_state != Some(self.history.state())
+    }
+
+    /// Marks the document as needing a save (e.g. restored from a recovery file).
+    pub fn mark_unsaved(&mut self) {
+        self.saved_state = None;
+    }
+
+    /// The history state id (changes with every edit, undo and redo).
+    pub fn state(&self) -> u64 {
+        self.history.state()
+    }
+
+    /// The live solve (reports, progress).
+    pub fn live(&self) -> &LiveSolve {
+        &self.live
+    }
+
+    /// The live solve, to configure it.
+    pub fn live_mut(&mut self) -> &mut LiveSolve {
+        &mut self.live
+    }
+
+    /// The report of sensor `index`, once solved.
+    pub fn report(&self, index: usize) -> Option<&SolveReport> {
+        self.live.report(index)
+    }
+
+    /// The rough pose a sensor had when the project was opened.
+    pub fn opened_rough_pose(&self, sensor_id: &str) -> Option<Pose> {
+        self.opened_rough.get(sensor_id).copied()
+    }
+
+    /// Applies an edit as one undo step (or part of the open gesture `merge`) and re-solves
+    /// what it touched. A refused edit changes nothing.
+    pub fn apply(&mut self, edit: Edit, label: impl Into<String>, merge: Option<MergeKey>) -> Result<(), EditError> {
+        let (inverse, changes) = edit.apply(&mut self.project)?;
+        self.live.invalidate(&changes, &self.project);
+        self.history.push(inverse, label.into(), merge);
+        self.live.update(&mut self.project);
+        Ok(())
+    }
+
+    /// Ends the open gesture (pointer released).
+    pub fn end_gesture(&mut self) {
+        self.history.end_gesture();
+    }
+
+    /// Undoes the last step; returns its label, or `None` if there was nothing to undo.
+    pub fn undo(&mut self) -> Option<String> {
+        let (edit, label) = self.history.undo_edit()?;
+        let (edit, label) = (edit.clone(), label.to_owned());
+        // An inverse always applies to the state it was made from.
+        let (redo, changes) = edit.apply(&mut self.project).ok()?;
+        self.live.invalidate(&changes, &self.project);
+        self.history.undone(redo);
+        self.live.update(&mut self.project);
+        Some(label)
+    }
+
+    /// Redoes the last undone step; returns its label.
+    pub fn redo(&mut self) -> Option<String> {
+        let (edit, label) = self.history.redo_edit()?;
+        let (edit, label) = (edit.clone(), label.to_owned());
+        let (undo, changes) = edit.apply(&mut self.project).ok()?;
+        self.live.invalidate(&changes, &self.project);
+        self.history.redone(undo);
+        self.live.update(&mut self.project);
+        Some(label)
+    }
+
+    /// What Undo would undo.
+    pub fn undo_label(&self) -> Option<&str> {
+        self.history.undo_label()
+    }
+
+    /// What Redo would redo.
+    pub fn redo_label(&self) -> Option<&str> {
+        self.history.redo_label()
+    }
+
+    /// Picks up finished background work; true if reports changed.
+    pub fn update(&mut self) -> bool {
+        self.live.update(&mut self.project)
+    }
+
+    /// Waits for background work: afterwards every sensor has a report.
+    pub fn finish(&mut self) -> bool {
+        self.live.finish(&mut self.project)
+    }
+
+    /// Solves everything again from the rough poses (the "re-solve" button).
+    pub fn resolve_all(&mut self) {
+        self.live.restart(&self.project);
+        self.live.update(&mut self.project);
+    }
+
+    /// Saves atomically to `path` (with the current solutions) and makes it the document's
+    /// file. On failure the file on disk and the document are unchanged.
+    pub fn save_to(&mut self, path: &Path) -> Result<(), IoError> {
+        self.finish();
+        save_project(path, &self.project)?;
+        self.path = Some(path.to_path_buf());
+        self.saved_state = Some(self.history.state());
+        Ok(())
+    }
+}

@@ -1,0 +1,427 @@
+//! Edits of a project and their inverses.
+//!
+//! Every change a user makes is an [`Edit`]. [`Edit::apply`] checks it, changes the project and
+//! returns the edit that undoes it, so undo/redo is a stack of inverse edits (no project
+//! snapshots: a 200-sensor site with 600 000 samples is never copied for a drag).
+
+use crate::geometry::Pose;
+use crate::model::{Project, SampleSeries, Sensor, SurveyPoint};
+use crate::solve::SolverSettings;
+
+/// One change to a project.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Edit {
+    /// Replace the sensor at `index` (rough pose, label, fixed set, FOV, cable offset or id; a
+    /// new id is carried over to the sensor's samples).
+    SetSensor {
+        /// Position in `Project::sensors`.
+        index: usize,
+        /// The new value.
+        sensor: Box<Sensor>,
+    },
+    /// Insert a sensor (and, when undoing a delete, its samples).
+    InsertSensor {
+        /// Position in `Project::sensors`.
+        index: usize,
+        /// The sensor.
+        sensor: Box<Sensor>,
+        /// Sample series restored with it, with their positions in `Project::samples`.
+        samples: Vec<(usize, SampleSeries)>,
+    },
+    /// Delete the sensor at `index` with its samples.
+    RemoveSensor {
+        /// Position in `Project::sensors`.
+        index: usize,
+    },
+    /// Replace the point at `index` (a new id is carried over to its samples).
+    SetPoint {
+        /// Position in `Project::points`.
+        index: usize,
+        /// The new value.
+        point: SurveyPoint,
+    },
+    /// Insert a point (and, when undoing a delete, its samples).
+    InsertPoint {
+        /// Position in `Project::points`.
+        index: usize,
+        /// The point.
+        point: SurveyPoint,
+        /// Sample series restored with it, with their positions in `Project::samples`.
+        samples: Vec<(usize, SampleSeries)>,
+    },
+    /// Delete the point at `index` with its samples.
+    RemovePoint {
+        /// Position in `Project::points`.
+        index: usize,
+    },
+    /// Replace the solver settings.
+    SetSettings(SolverSettings),
+    /// Rename the project.
+    SetName(String),
+    /// Replace the whole project (import, new).
+    ReplaceProject(Box<Project>),
+    /// Several edits undone as one, applied in order.
+    Batch(Vec<Edit>),
+}
+
+/// An edit that was refused; the project is unchanged.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum EditError {
+    /// No sensor or point at that index.
+    #[error("no {what} at index {index}")]
+    NoSuchIndex {
+        /// "sensor" or "point".
+        what: &'static str,
+        /// The index.
+        index: usize,
+    },
+    /// Ids must be unique and non-empty.
+    #[error("{what} id '{id}' is already used")]
+    DuplicateId {
+        /// "sensor" or "point".
+        what: &'static str,
+        /// The id.
+        id: String,
+    },
+    /// Ids must be non-empty and free of commas and line breaks (they go into CSV files).
+    #[error("'{id}' is not a valid {what} id: use a non-empty id without commas or line breaks")]
+    BadId {
+        /// "sensor" or "point".
+        what: &'static str,
+        /// The id.
+        id: String,
+    },
+    /// A value is NaN or infinite, or out of range.
+    #[error("{0}")]
+    BadValue(String),
+}
+
+/// What an applied edit touched, so the live solve recomputes only that.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Change {
+    /// Only this sensor's pose inputs (rough pose, fixed set): re-solve it.
+    SensorPose(usize),
+    /// This sensor's measurements (FOV, id): re-aggregate and re-solve it.
+    SensorData(usize),
+    /// A sensor was inserted at this index.
+    SensorInserted(usize),
+    /// The sensor at this index was removed.
+    SensorRemoved(usize),
+    /// A point's position or sigma changed: update observations, re-solve who sees it.
+    PointMoved(String),
+    /// Points or samples changed in a way that needs these sensors re-aggregated (by id).
+    SensorsOfPoint(Vec<String>),
+    /// Method or iteration settings changed: re-solve all.
+    SolveSettings,
+    /// Everything (aggregation settings, a new project).
+    All,
+    /// Nothing the solver needs (name, label).
+    Nothing,
+}
+
+fn valid_id(id: &str) -> bool {
+    !id.trim().is_empty() && !id.contains([',', '\n', '\r', '"'])
+}
+
+fn check_pose(pose: &Pose, id: &str) -> Result<(), EditError> {
+    if pose.is_finite() {
+        Ok(())
+    } else {
+        Err(EditError::BadValue(format!("sensor {id}: the rough pose must be finite")))
+    }
+}
+
+fn check_sensor(project: &Project, sensor: &Sensor, skip: Option<usize>) -> Result<(), EditError> {
+    if !valid_id(&sensor.id) {
+        return Err(EditError::BadId { what: "sensor", id: sensor.id.clone() });
+    }
+    if project
+        .sensors
+        .iter()
+        .enumerate()
+        .any(|(i, s)| Some(i) != skip && s.id == sensor.id)
+    {
+        return Err(EditError::DuplicateId { what: "sensor", id: sensor.id.clone() });
+    }
+    check_pose(&sensor.rough_pose, &sensor.id)?;
+    let fov_ok = |a: f64| a.is_finite() && a > 0.0 && a < std::f64::consts::FRAC_PI_2;
+    if !(fov_ok(sensor.fov.azimuth_rad) && fov_ok(sensor.fov.elevation_rad)) {
+        return Err(EditError::BadValue(format!(
+            "sensor {}: field-of-view limits must be between 0° and 90°",
+            sensor.id
+        )));
+    }
+    if sensor.cable_offset_m.is_some_and(|c| !c.is_finite()) {
+        return Err(EditError::BadValue(format!("sensor {}: the cable offset must be finite", sensor.id)));
+    }
+    Ok(())
+}
+
+fn check_point(project: &Project, point: &SurveyPoint, skip: Option<usize>) -> Result<(), EditError> {
+    if !valid_id(&point.id) {
+        return Err(EditError::BadId { what: "point", id: point.id.clone() });
+    }
+    if project
+        .points
+        .iter()
+        .enumerate()
+        .any(|(i, p)| Some(i) != skip && p.id == point.id)
+    {
+        return Err(EditError::DuplicateId { what: "point", id: point.id.clone() });
+    }
+    if !point.point_in_world.iter().all(|c| c.is_finite()) {
+        return Err(EditError::BadValue(format!("point {}: the position must be finite", point.id)));
+    }
+    if point.sigma_m.is_some_and(|s| !(s.is_finite() && s >= 0.0)) {
+        return Err(EditError::BadValue(format!(
+            "point {}: the survey sigma must be a finite, non-negative length",
+            point.id
+        )));
+    }
+    Ok(())
+}
+
+/// Sensors (ids) with samples at `point`.
+fn sensors_seeing(project: &Project, point: &str) -> Vec<String> {
+    let mut ids: Vec<String> = Vec::new();
+    for s in project.samples.iter().filter(|s| s.point == point) {
+        if !ids.contains(&s.sensor) {
+            ids.push(s.sensor.clone());
+        }
+    }
+    ids
+}
+
+/// Removes and returns the series matching `pred` with their positions, keeping the order of
+/// the rest.
+fn take_samples(project: &mut Project, pred: impl Fn(&SampleSeries) -> bool) -> Vec<(usize, SampleSeries)> {
+    let mut taken = Vec::new();
+    let mut kept = Vec::with_capacity(project.samples.len());
+    for (i, s) in std::mem::take(&mut project.samples).into_iter().enumerate() {
+        if pred(&s) {
+            taken.push((i, s));
+        } else {
+            kept.push(s);
+        }
+    }
+    project.samples = kept;
+    taken
+}
+
+/// Puts series back at their positions (ascending), the inverse of [`take_samples`].
+fn restore_samples(project: &mut Project, samples: Vec<(usize, SampleSeries)>) {
+    for (i, s) in samples {
+        let at = i.min(project.samples.len());
+        project.samples.insert(at, s);
+    }
+}
+
+impl Edit {
+    /// Checks the edit against `project`, applies it and returns its inverse with what changed.
+    /// A refused edit leaves the project exactly as it was.
+    pub fn apply(self, project: &mut Project) -> Result<(Edit, Vec<Change>), EditError> {
+        match self {
+            Edit::SetSensor { index, sensor } => {
+                let old = project
+                    .sensors
+                    .get(index)
+                    .ok_or(EditError::NoSuchIndex { what: "sensor", index })?;
+                check_sensor(project, &sensor, Some(index))?;
+                let renamed = old.id != sensor.id;
+                let data_changed = renamed || old.fov != sensor.fov;
+                if renamed {
+                    for s in project.samples.iter_mut().filter(|s| s.sensor == old.id) {
+                        s.sensor = sensor.id.clone();
+                    }
+                }
+                let pose_changed = old.rough_pose != sensor.rough_pose || old.fixed != sensor.fixed;
+                let old = std::mem::replace(&mut project.sensors[index], *sensor);
+                let change = if data_changed {
+                    Change::SensorData(index)
+                } else if pose_changed {
+                    Change::SensorPose(index)
+                } else {
+                    Change::Nothing
+                };
+                Ok((Edit::SetSensor { index, sensor: Box::new(old) }, vec![change]))
+            }
+            Edit::InsertSensor { index, sensor, samples } => {
+                if index > project.sensors.len() {
+                    return Err(EditError::NoSuchIndex { what: "sensor", index });
+                }
+                check_sensor(project, &sensor, None)?;
+                if let Some((_, bad)) = samples.iter().find(|(_, s)| s.sensor != sensor.id || project.point_index(&s.point).is_none()) {
+                    return Err(EditError::BadValue(format!(
+                        "samples of sensor {} at point {} do not belong to the inserted sensor",
+                        bad.sensor, bad.point
+                    )));
+                }
+                project.sensors.insert(index, *sensor);
+                restore_samples(project, samples);
+                Ok((Edit::RemoveSensor { index }, vec![Change::SensorInserted(index)]))
+            }
+            Edit::RemoveSensor { index } => {
+                if index >= project.sensors.len() {
+                    return Err(EditError::NoSuchIndex { what: "sensor", index });
+                }
+                let sensor = project.sensors.remove(index);
+                let samples = take_samples(project, |s| s.sensor == sensor.id);
+                Ok((
+                    Edit::InsertSensor { index, sensor: Box::new(sensor), samples },
+                    vec![Change::SensorRemoved(index)],
+                ))
+            }
+            Edit::SetPoint { index, point } => {
+                let old = project
+                    .points
+                    .get(index)
+                    .ok_or(EditError::NoSuchIndex { what: "point", index })?;
+                check_point(project, &point, Some(index))?;
+                let change = if old.id != point.id || old.role != point.role {
+                    Change::SensorsOfPoint(sensors_seeing(project, &old.id))
+                } else if old.point_in_world != point.point_in_world || old.sigma_m != point.sigma_m {
+                    Change::PointMoved(point.id.clone())
+                } else {
+                    Change::Nothing
+                };
+                if old.id != point.id {
+                    let old_id = old.id.clone();
+                    for s in project.samples.iter_mut().filter(|s| s.point == old_id) {
+                        s.point = point.id.clone();
+                    }
+                }
+                let old = std::mem::replace(&mut project.points[index], point);
+                Ok((Edit::SetPoint { index, point: old }, vec![change]))
+            }
+            Edit::InsertPoint { index, point, samples } => {
+                if index > project.points.len() {
+                    return Err(EditError::NoSuchIndex { what: "point", index });
+                }
+                check_point(project, &point, None)?;
+                if let Some((_, bad)) = samples.iter().find(|(_, s)| s.point != point.id || project.sensor_index(&s.sensor).is_none()) {
+                    return Err(EditError::BadValue(format!(
+                        "samples of sensor {} at point {} do not belong to the inserted point",
+                        bad.sensor, bad.point
+                    )));
+                }
+                let id = point.id.clone();
+                project.points.insert(index, point);
+                restore_samples(project, samples);
+                let change = Change::SensorsOfPoint(sensors_seeing(project, &id));
+                Ok((Edit::RemovePoint { index }, vec![change]))
+            }
+            Edit::RemovePoint { index } => {
+                if index >= project.points.len() {
+                    return Err(EditError::NoSuchIndex { what: "point", index });
+                }
+                let affected = sensors_seeing(project, &project.points[index].id);
+                let point = project.points.remove(index);
+                let samples = take_samples(project, |s| s.point == point.id);
+                Ok((
+                    Edit::InsertPoint { index, point, samples },
+                    vec![Change::SensorsOfPoint(affected)],
+                ))
+            }
+            Edit::SetSettings(settings) => {
+                settings.validate().map_err(EditError::BadValue)?;
+                let old = std::mem::replace(&mut project.settings, settings);
+                let change = if old.aggregation != settings.aggregation {
+                    Change::All
+                } else if old != settings {
+                    Change::SolveSettings
+                } else {
+                    Change::Nothing
+                };
+                Ok((Edit::SetSettings(old), vec![change]))
+            }
+            Edit::SetName(name) => {
+                let old = std::mem::replace(&mut project.name, name);
+                Ok((Edit::SetName(old), vec![Change::Nothing]))
+            }
+            Edit::ReplaceProject(new) => {
+                new.validate().map_err(|e| EditError::BadValue(e.to_string()))?;
+                let old = std::mem::replace(project, *new);
+                Ok((Edit::ReplaceProject(Box::new(old)), vec![Change::All]))
+            }
+            Edit::Batch(edits) => {
+                let mut inverses = Vec::with_capacity(edits.len());
+                let mut changes = Vec::new();
+                for edit in edits {
+                    match edit.apply(project) {
+                        Ok((inverse, c)) => {
+                            inverses.push(inverse);
+                            changes.extend(c);
+                        }
+                        Err(e) => {
+                            // Roll back what was applied so the project is unchanged.
+                            for inverse in inverses.into_iter().rev() {
+                                let _ = inverse.apply(project);
+                            }
+                            return Err(e);
+                        }
+                    }
+                }
+                inverses.reverse();
+                Ok((Edit::Batch(inverses), changes))
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::example_project;
+
+    #[test]
+    fn every_edit_is_undone_by_its_inverse() {
+        let original = example_project().unwrap();
+        let mut sensor = original.sensors[1].clone();
+        sensor.id = "S2-renamed".into();
+        sensor.rough_pose.yaw_rad += 0.2;
+        let mut point = original.points[3].clone();
+        point.id = "P-new".into();
+        point.point_in_world.x += 0.5;
+        let edits = vec![
+            Edit::SetSensor { index: 1, sensor: Box::new(sensor) },
+            Edit::RemoveSensor { index: 0 },
+            Edit::SetPoint { index: 3, point },
+            Edit::RemovePoint { index: 5 },
+            Edit::SetName("other".into()),
+            Edit::Batch(vec![Edit::RemoveSensor { index: 2 }, Edit::RemovePoint { index: 0 }]),
+        ];
+        for edit in edits {
+            let mut project = original.clone();
+            let (inverse, _) = edit.clone().apply(&mut project).unwrap();
+            assert_ne!(project, original, "{edit:?} changed nothing");
+            project.validate().unwrap();
+            inverse.apply(&mut project).unwrap();
+            assert_eq!(project, original, "{edit:?}");
+        }
+    }
+
+    #[test]
+    fn refused_edits_change_nothing() {
+        let original = example_project().unwrap();
+        let mut dup = original.sensors[1].clone();
+        dup.id = original.sensors[0].id.clone();
+        let mut nan = original.sensors[1].clone();
+        nan.rough_pose.pitch_rad = f64::NAN;
+        let mut bad_id = original.points[0].clone();
+        bad_id.id = "a,b".into();
+        let cases = vec![
+            Edit::SetSensor { index: 1, sensor: Box::new(dup) },
+            Edit::SetSensor { index: 1, sensor: Box::new(nan) },
+            Edit::SetSensor { index: 99, sensor: Box::new(original.sensors[0].clone()) },
+            Edit::SetPoint { index: 0, point: bad_id },
+            Edit::RemovePoint { index: 99 },
+            // The second edit fails: the first must be rolled back.
+            Edit::Batch(vec![Edit::RemoveSensor { index: 0 }, Edit::RemoveSensor { index: 99 }]),
+        ];
+        for edit in cases {
+            let mut project = original.clone();
+            assert!(edit.clone().apply(&mut project).is_err(), "{edit:?} was accepted");
+            assert_eq!(project, original, "{edit:?}");
+        }
+    }
+}

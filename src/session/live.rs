@@ -1,0 +1,336 @@
+//! The live solve: every sensor's aggregated data and report, kept current as edits arrive.
+//!
+//! Aggregation touches every raw sample and is the only costly step (a 200-sensor site with
+//! 600 000 samples takes tens of milliseconds); a solve from aggregated data takes ~10 µs. So
+//! an edit marks what it touched ([`Change`]), [`LiveSolve::update`] re-solves at once on the
+//! caller's thread, and re-aggregation runs on the caller's thread when it is small and on a
+//! worker thread otherwise, with progress. Results of a worker that an edit overtook are
+//! discarded (per-sensor generations and a structure epoch), so a stale result never shows.
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, mpsc};
+
+use crate::model::{Project, SolvedPose};
+use crate::solve::{SensorData, SiteData, SolveReport, solve_sensor};
+
+use super::Change;
+
+/// Called from the worker thread when its result is ready (e.g. to request a repaint).
+pub type Notify = Arc<dyn Fn() + Send + Sync>;
+
+/// Default: aggregate on the caller's thread up to this many samples (a few milliseconds).
+pub const DEFAULT_BACKGROUND_SAMPLES: usize = 50_000;
+
+struct Job {
+    epoch: u64,
+    /// (sensor index, data generation) the worker computes.
+    sensors: Vec<(usize, u64)>,
+    done: Arc<AtomicUsize>,
+    result: mpsc::Receiver<Vec<SensorData>>,
+}
+
+/// Aggregated data and reports per sensor, in project order.
+pub struct LiveSolve {
+    data: Vec<Option<Arc<SensorData>>>,
+    reports: Vec<Option<SolveReport>>,
+    generation: Vec<u64>,
+    epoch: u64,
+    job: Option<Job>,
+    version: u64,
+    /// Aggregations above this many samples run on a worker thread.
+    pub background_samples: usize,
+    notify: Option<Notify>,
+}
+
+impl Default for LiveSolve {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl std::fmt::Debug for LiveSolve {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LiveSolve")
+            .field("sensors", &self.data.len())
+            .field("busy", &self.job.is_some())
+            .field("version", &self.version)
+            .finish()
+    }
+}
+
+impl LiveSolve {
+    /// Nothing computed yet.
+    pub fn new() -> Self {
+        Self {
+            data: Vec::new(),
+            reports: Vec::new(),
+            generation: Vec::new(),
+            epoch: 0,
+            job: None,
+            version: 0,
+            background_samples: DEFAULT_BACKGROUND_SAMPLES,
+            notify: None,
+        }
+    }
+
+    /// Sets what the worker calls when it is done.
+    pub fn set_notify(&mut self, notify: Notify) {
+        self.notify = Some(notify);
+    }
+
+    /// Increases whenever any report changes (for views that cache what they draw).
+    pub fn version(&self) -> u64 {
+        self.version
+    }
+
+    /// The report of sensor `index`, once solved.
+    pub fn report(&self, index: usize) -> Option<&SolveReport> {
+        self.reports.get(index).and_then(Option::as_ref)
+    }
+
+    /// The aggregated data of sensor `index`, once aggregated.
+    pub fn data(&self, index: usize) -> Option<&SensorData> {
+        self.data.get(index).and_then(|d| d.as_deref())
+    }
+
+    /// `(sensors done, sensors in the job)` while a worker aggregates.
+    pub fn progress(&self) -> Option<(usize, usize)> {
+        self.job
+            .as_ref()
+            .map(|j| (j.done.load(Ordering::Relaxed), j.sensors.len()))
+    }
+
+    /// True when every sensor has a report.
+    pub fn is_current(&self) -> bool {
+        self.job.is_none() && self.reports.iter().all(Option::is_some)
+    }
+
+    fn invalidate_data(&mut self, i: usize) {
+        if let Some(d) = self.data.get_mut(i) {
+            *d = None;
+            self.generation[i] += 1;
+            self.reports[i] = None;
+        }
+    }
+
+    fn reset(&mut self, n: usize) {
+        self.epoch += 1;
+        self.data = vec![None; n];
+        self.reports = vec![None; n];
+        self.generation = vec![0; n];
+    }
+
+    /// Marks what `changes` (already applied to `project`) invalidated.
+    pub fn invalidate(&mut self, changes: &[Change], project: &Project) {
+        if self.data.len() != project.sensors.len()
+            && !changes
+                .iter()
+                .any(|c| matches!(c, Change::SensorInserted(_) | Change::SensorRemoved(_)))
+        {
+            self.reset(project.sensors.len());
+            return;
+        }
+        for change in changes {
+            match change {
+                Change::SensorPose(i) => {
+                    if let Some(r) = self.reports.get_mut(*i) {
+                        *r = None;
+                    }
+                }
+                Change::SensorData(i) => self.invalidate_data(*i),
+                Change::SensorInserted(i) => {
+                    let i = (*i).min(self.data.len());
+                    self.epoch += 1;
+                    self.data.insert(i, None);
+                    self.reports.insert(i, None);
+                    self.generation.insert(i, 0);
+                }
+                Change::SensorRemoved(i) => {
+                    if *i < self.data.len() {
+                        self.epoch += 1;
+                        self.data.remove(*i);
+                        self.reports.remove(*i);
+                        self.generation.remove(*i);
+                        self.version += 1;
+                    }
+                }
+                Change::PointMoved(id) => {
+                    let Some(point) = project.points.iter().find(|p| &p.id == id) else {
+                        continue;
+                    };
+                    for (d, r) in self.data.iter_mut().zip(self.reports.iter_mut()) {
+                        let Some(d) = d else { continue };
+                        let sees = d
+                            .observations
+                            .iter()
+                            .chain(&d.test_observations)
+                            .any(|o| &*o.point == id.as_str());
+                        if sees {
+                            let d = Arc::make_mut(d);
+                            for o in d.observations.iter_mut().chain(d.test_observations.iter_mut()) {
+                                if &*o.point == id.as_str() {
+                                    o.point_in_world = point.point_in_world;
+                                }
+                            }
+                            *r = None;
+                        }
+                    }
+                }
+                Change::SensorsOfPoint(ids) => {
+                    for id in ids {
+                        if let Some(i) = project.sensor_index(id) {
+                            self.invalidate_data(i);
+                        }
+                    }
+                }
+                Change::SolveSettings => self.reports.iter_mut().for_each(|r| *r = None),
+                Change::All => self.reset(project.sensors.len()),
+                Change::Nothing => {}
+            }
+        }
+    }
+
+    /// Forgets everything (another project was opened).
+    pub fn restart(&mut self, project: &Project) {
+        self.job = None;
+        self.reset(project.sensors.len());
+    }
+
+    fn take_job_result(&mut self, wait: bool) {
+        let Some(job) = &self.job else { return };
+        let result = if wait {
+            job.result.recv().ok()
+        } else {
+            match job.result.try_recv() {
+                Ok(r) => Some(r),
+                Err(mpsc::TryRecvError::Empty) => return,
+                Err(mpsc::TryRecvError::Disconnected) => None,
+            }
+        };
+        let Some(job) = self.job.take() else { return };
+        if let Some(result) = result
+            && job.epoch == self.epoch
+        {
+            for ((i, generation), data) in job.sensors.into_iter().zip(result) {
+                if self.generation.get(i) == Some(&generation) {
+                    self.data[i] = Some(Arc::new(data));
+                    self.reports[i] = None;
+                }
+            }
+        }
+    }
+
+    /// Brings data and reports up to date and copies each new solution into `project`'s
+    /// sensors. Returns true if any report changed. Never blocks on a worker.
+    pub fn update(&mut self, project: &mut Project) -> bool {
+        self.step(project, false)
+    }
+
+    /// Like [`LiveSolve::update`], but waits for any worker: afterwards every sensor has a
+    /// report.
+    pub fn finish(&mut self, project: &mut Project) -> bool {
+        let mut changed = false;
+        loop {
+            changed |= self.step(project, true);
+            if self.is_current() {
+                return changed;
+            }
+        }
+    }
+
+    fn step(&mut self, project: &mut Project, wait: bool) -> bool {
+        if self.data.len() != project.sensors.len() {
+            self.reset(project.sensors.len());
+            self.job = None;
+        }
+        self.take_job_result(wait);
+        if self.job.as_ref().is_some_and(|j| j.epoch != self.epoch) {
+            self.job = None; // overtaken by an edit: its result would be discarded anyway
+        }
+        if self.job.is_none() {
+            let missing: Vec<usize> = (0..self.data.len()).filter(|&i| self.data[i].is_none()).collect();
+            if !missing.is_empty() {
+                self.aggregate(project, missing);
+            }
+        }
+        let mut changed = false;
+        for i in 0..self.data.len() {
+            if self.reports[i].is_some() {
+                continue;
+            }
+            let Some(data) = &self.data[i] else { continue };
+            let sensor = &mut project.sensors[i];
+            let report = solve_sensor(sensor, data, &project.settings);
+            sensor.solved = Some(SolvedPose {
+                pose: report.pose,
+                status: report.status(),
+                method: report.method,
+                sigma: report.sigma(),
+                rms_rad: report.rms_rad(),
+                iterations: report.iterations,
+            });
+            self.reports[i] = Some(report);
+            changed = true;
+        }
+        if changed {
+            self.version += 1;
+        }
+        changed
+    }
+
+    fn aggregate(&mut self, project: &Project, missing: Vec<usize>) {
+        let ids: std::collections::HashSet<&str> = missing.iter().map(|&i| project.sensors[i].id.as_str()).collect();
+        let samples: usize = project
+            .samples
+            .iter()
+            .filter(|s| ids.contains(s.sensor.as_str()))
+            .map(|s| s.len())
+            .sum();
+        if samples <= self.background_samples {
+            for (i, d) in missing.iter().zip(SiteData::aggregate_sensors(project, &missing)) {
+                self.data[*i] = Some(Arc::new(d));
+                self.reports[*i] = None;
+            }
+            return;
+        }
+        // A copy with only what the worker reads: the sensors, points, settings and the
+        // samples of the sensors it aggregates.
+        let subset = Project {
+            name: String::new(),
+            sensors: project.sensors.clone(),
+            points: project.points.clone(),
+            samples: project
+                .samples
+                .iter()
+                .filter(|s| ids.contains(s.sensor.as_str()))
+                .cloned()
+                .collect(),
+            settings: project.settings,
+        };
+        let (tx, rx) = mpsc::channel();
+        let done = Arc::new(AtomicUsize::new(0));
+        let job = Job {
+            epoch: self.epoch,
+            sensors: missing.iter().map(|&i| (i, self.generation[i])).collect(),
+            done: Arc::clone(&done),
+            result: rx,
+        };
+        let notify = self.notify.clone();
+        std::thread::spawn(move || {
+            let mut out = Vec::with_capacity(missing.len());
+            for chunk in missing.chunks(8) {
+                out.extend(SiteData::aggregate_sensors(&subset, chunk));
+                done.fetch_add(chunk.len(), Ordering::Relaxed);
+                if let Some(n) = &notify {
+                    n();
+                }
+            }
+            // The receiver is gone if the document was closed; nothing to do then.
+            let _ = tx.send(out);
+            if let Some(n) = &notify {
+                n();
+            }
+        });
+        self.job = Some(job);
+    }
+}

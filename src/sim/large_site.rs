@@ -1,0 +1,63 @@
+//! The large synthetic site of the benchmarks and the app's load test.
+
+use nalgebra::Vector3;
+
+use crate::geometry::{Aoa, Fov, Pose};
+use crate::model::{Project, SampleSeries, Sensor, SurveyPoint};
+
+use super::{Rng, simulate_samples};
+
+/// A large synthetic site (the benchmark site): `sensors` sensors on a grid 20 wide, 6 m apart
+/// at 3 m height, pitched 25° down, each seeing `points` points of its own at 2–10 m with
+/// `samples` samples of 0.01 rad noise; rough poses off by 0.2 m in x and 0.1 rad in yaw and
+/// pitch. `large_site(200, 30, 100, 2)` is the site of the benchmarks and the app's load test.
+pub fn large_site(sensors: usize, points: usize, samples: usize, seed: u64) -> Project {
+    let mut rng = Rng::new(seed);
+    let mut project = Project {
+        name: format!("synthetic site {sensors}x{points}x{samples}"),
+        ..Project::default()
+    };
+    for k in 0..sensors {
+        let truth = Pose::from_deg(
+            [(k % 20) as f64 * 6.0, (k / 20) as f64 * 6.0, 3.0],
+            (k * 37 % 360) as f64 - 180.0,
+            -25.0,
+            0.0,
+        );
+        let rough = Pose::from_array({
+            let mut a = truth.to_array();
+            a[0] += 0.2;
+            a[3] += 0.1;
+            a[4] -= 0.1;
+            a
+        });
+        let id = format!("S{k:03}");
+        project.sensors.push(Sensor::new(id.clone(), rough));
+        let r = truth.world_from_sensor_rotation();
+        for p in 0..points {
+            let dir =
+                Aoa::from_deg(rng.range(-55.0, 55.0), rng.range(-40.0, 10.0)).direction_in_sensor();
+            let q: Vector3<f64> = truth.position_m + r * (dir * rng.range(2.0, 10.0));
+            let pid = format!("{id}-P{p:02}");
+            project.points.push(SurveyPoint {
+                id: pid.clone(),
+                point_in_world: q,
+                sigma_m: None,
+                role: Default::default(),
+            });
+            let (az, el) = match simulate_samples(&mut rng, &truth, &q, samples, 0.01, 0.01, &Fov::default()) {
+                    Some(s) => s,
+                    None => continue,
+                };
+            project.samples.push(SampleSeries {
+                sensor: id.clone(),
+                point: pid,
+                azimuth_rad: az,
+                elevation_rad: el,
+                time_s: Vec::new(),
+            });
+        }
+    }
+    project
+}
+
