@@ -112,7 +112,10 @@ fn no_arguments_prints_help_without_the_app() {
 #[test]
 fn opening_a_bad_project_names_the_file_and_exits_2() {
     let dir = TempDir::new("bad-open");
-    let bad = dir.file_arg("bad.ron", "(format_version: 1, name: \"x\", sensors: [oops])");
+    let bad = dir.file_arg(
+        "bad.ron",
+        "(format_version: 1, name: \"x\", sensors: [oops])",
+    );
     let o = boresight(&[&bad]);
     assert_eq!(code(&o), 2, "{}", stderr(&o));
     assert!(stderr(&o).contains("bad.ron"), "{}", stderr(&o));

@@ -1,5 +1,6 @@
 //! The editing model behind the app (UI-free): edits, undo/redo, unsaved state, live solve.
 //! Poses follow CONVENTIONS.md (yaw about +z, radians inside).
+#![allow(clippy::unwrap_used)] // test helpers fail loudly
 
 mod common;
 
@@ -15,7 +16,10 @@ fn example() -> Document {
 fn yaw_edit(doc: &Document, sensor: usize, yaw_rad: f64) -> Edit {
     let mut s = doc.project().sensors[sensor].clone();
     s.rough_pose.yaw_rad = yaw_rad;
-    Edit::SetSensor { index: sensor, sensor: Box::new(s) }
+    Edit::SetSensor {
+        index: sensor,
+        sensor: Box::new(s),
+    }
 }
 
 #[test]
@@ -36,8 +40,10 @@ fn live_reports_equal_a_fresh_batch_solve_after_edits() {
     doc.apply(yaw_edit(&doc, 2, yaw), "yaw", None).unwrap();
     let mut p = doc.project().points[4].clone();
     p.point_in_world.y += 0.3;
-    doc.apply(Edit::SetPoint { index: 4, point: p }, "move point", None).unwrap();
-    doc.apply(Edit::RemovePoint { index: 0 }, "delete point", None).unwrap();
+    doc.apply(Edit::SetPoint { index: 4, point: p }, "move point", None)
+        .unwrap();
+    doc.apply(Edit::RemovePoint { index: 0 }, "delete point", None)
+        .unwrap();
     let batch = SiteCalibration::run(doc.project());
     for (i, cal) in batch.sensors.iter().enumerate() {
         let live = doc.report(i).unwrap();
@@ -66,7 +72,10 @@ fn a_drag_is_one_undo_step_and_undo_restores_the_saved_state() {
     assert!((doc.project().sensors[0].rough_pose.yaw_rad - (yaw0 + 0.1)).abs() < 1e-12);
     assert_eq!(doc.report(0).unwrap().rms_rad(), rms_dragged);
     doc.undo().unwrap();
-    assert_eq!(doc.project().sensors[0].rough_pose, before.sensors[0].rough_pose);
+    assert_eq!(
+        doc.project().sensors[0].rough_pose,
+        before.sensors[0].rough_pose
+    );
     assert!(!doc.is_dirty(), "back at the opened state");
     assert!(doc.undo().is_none());
     doc.redo().unwrap();
@@ -78,9 +87,15 @@ fn a_drag_is_one_undo_step_and_undo_restores_the_saved_state() {
 fn delete_and_undo_restore_sensor_samples_exactly() {
     let mut doc = example();
     let before = doc.project().clone();
-    doc.apply(Edit::RemoveSensor { index: 1 }, "delete S2", None).unwrap();
+    doc.apply(Edit::RemoveSensor { index: 1 }, "delete S2", None)
+        .unwrap();
     assert_eq!(doc.project().sensors.len(), 3);
-    assert!(doc.project().samples.iter().all(|s| s.sensor != before.sensors[1].id));
+    assert!(
+        doc.project()
+            .samples
+            .iter()
+            .all(|s| s.sensor != before.sensors[1].id)
+    );
     doc.undo().unwrap();
     let mut restored = doc.project().clone();
     // `solved` is recomputed; compare inputs.
@@ -97,7 +112,14 @@ fn refused_edits_are_errors_and_leave_no_undo_step() {
     let mut dup = doc.project().sensors[1].clone();
     dup.id = doc.project().sensors[0].id.clone();
     let err = doc
-        .apply(Edit::SetSensor { index: 1, sensor: Box::new(dup) }, "rename", None)
+        .apply(
+            Edit::SetSensor {
+                index: 1,
+                sensor: Box::new(dup),
+            },
+            "rename",
+            None,
+        )
         .unwrap_err();
     assert!(err.to_string().contains("already used"), "{err}");
     assert!(!doc.is_dirty());
@@ -109,21 +131,43 @@ fn background_aggregation_gives_the_same_reports_and_drops_stale_results() {
     let mut sync = example();
     let mut settings = sync.project().settings;
     settings.aggregation.aggregator = boresight::aggregate::Aggregator::Median;
-    sync.apply(Edit::SetSettings(settings), "median", None).unwrap();
+    sync.apply(Edit::SetSettings(settings), "median", None)
+        .unwrap();
     assert!(sync.live().is_current());
 
     let mut bg = example();
     bg.live_mut().background_samples = 0; // every aggregation goes to the worker
-    bg.apply(Edit::SetSettings(settings), "median", None).unwrap();
+    bg.apply(Edit::SetSettings(settings), "median", None)
+        .unwrap();
     // While the worker runs, an edit that needs this sensor re-aggregated overtakes it.
     let mut s = bg.project().sensors[3].clone();
     s.fov.azimuth_rad = 60f64.to_radians();
-    bg.apply(Edit::SetSensor { index: 3, sensor: Box::new(s.clone()) }, "fov", None).unwrap();
-    sync.apply(Edit::SetSensor { index: 3, sensor: Box::new(s) }, "fov", None).unwrap();
+    bg.apply(
+        Edit::SetSensor {
+            index: 3,
+            sensor: Box::new(s.clone()),
+        },
+        "fov",
+        None,
+    )
+    .unwrap();
+    sync.apply(
+        Edit::SetSensor {
+            index: 3,
+            sensor: Box::new(s),
+        },
+        "fov",
+        None,
+    )
+    .unwrap();
     bg.finish();
     assert!(bg.live().is_current());
     for i in 0..4 {
-        assert_eq!(bg.report(i).unwrap().pose, sync.report(i).unwrap().pose, "sensor {i}");
+        assert_eq!(
+            bg.report(i).unwrap().pose,
+            sync.report(i).unwrap().pose,
+            "sensor {i}"
+        );
         assert_eq!(bg.live().data(i), sync.live().data(i), "sensor {i}");
     }
 }
@@ -140,7 +184,8 @@ fn saving_is_atomic_and_clears_the_unsaved_marker() {
     let loaded = boresight::io::load_project(&path).unwrap();
     assert!((loaded.sensors[0].rough_pose.yaw_rad - yaw).abs() < 1e-9);
     // A save into a missing directory fails and changes nothing.
-    doc.apply(yaw_edit(&doc, 0, yaw + 0.1), "yaw", None).unwrap();
+    doc.apply(yaw_edit(&doc, 0, yaw + 0.1), "yaw", None)
+        .unwrap();
     let bad = dir.path("missing/site.ron");
     assert!(doc.save_to(&bad).is_err());
     assert!(doc.is_dirty());

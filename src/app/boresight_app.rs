@@ -117,7 +117,8 @@ impl BoresightApp {
     /// The app on `doc`; offers the recovery file if the last session left one.
     pub fn new(ctx: &egui::Context, mut doc: Document, options: AppOptions) -> Self {
         let repaint = ctx.clone();
-        doc.live_mut().set_notify(Arc::new(move || repaint.request_repaint()));
+        doc.live_mut()
+            .set_notify(Arc::new(move || repaint.request_repaint()));
         let selection = doc
             .project()
             .sensors
@@ -160,7 +161,10 @@ impl BoresightApp {
                 Some(Err(e)) => {
                     app.modal = Some(Modal::Message {
                         title: "Recovery file unreadable".into(),
-                        text: format!("{e}\nIt was left in place: {}", recovery.project_file().display()),
+                        text: format!(
+                            "{e}\nIt was left in place: {}",
+                            recovery.project_file().display()
+                        ),
                     });
                 }
                 None => {}
@@ -202,7 +206,11 @@ impl BoresightApp {
     /// The window title: project name, unsaved marker, file name.
     pub fn window_title(&self) -> String {
         let p = self.doc.project();
-        let name = if p.name.is_empty() { "untitled" } else { &p.name };
+        let name = if p.name.is_empty() {
+            "untitled"
+        } else {
+            &p.name
+        };
         let marker = if self.doc.is_dirty() { "*" } else { "" };
         match self.doc.path().and_then(Path::file_name) {
             Some(f) => format!("{marker}{name} ({}) — Boresight", f.to_string_lossy()),
@@ -226,7 +234,11 @@ impl BoresightApp {
     fn solve_summary(&self) -> String {
         let n = self.doc.project().sensors.len();
         let ok = (0..n)
-            .filter(|&i| self.doc.report(i).is_some_and(|r| r.status() == crate::solve::Status::Ok))
+            .filter(|&i| {
+                self.doc
+                    .report(i)
+                    .is_some_and(|r| r.status() == crate::solve::Status::Ok)
+            })
             .count();
         format!("{n} sensors, {ok} solved ok")
     }
@@ -243,7 +255,8 @@ impl BoresightApp {
         let mut doc = Document::new(project, path);
         doc.live_mut().background_samples = background;
         let repaint = ctx.clone();
-        doc.live_mut().set_notify(Arc::new(move || repaint.request_repaint()));
+        doc.live_mut()
+            .set_notify(Arc::new(move || repaint.request_repaint()));
         self.doc = doc;
         self.selection = self
             .doc
@@ -268,7 +281,10 @@ impl BoresightApp {
                 true
             }
             Err(e) => {
-                self.message("Cannot open the project", format!("{e}\n\nThe open project is unchanged."));
+                self.message(
+                    "Cannot open the project",
+                    format!("{e}\n\nThe open project is unchanged."),
+                );
                 false
             }
         }
@@ -288,7 +304,9 @@ impl BoresightApp {
             Err(e) => {
                 self.message(
                     "Cannot save",
-                    format!("{e}\n\nNothing was written; the project still has its unsaved changes."),
+                    format!(
+                        "{e}\n\nNothing was written; the project still has its unsaved changes."
+                    ),
                 );
                 false
             }
@@ -303,8 +321,11 @@ impl BoresightApp {
             .filter(|d| d.kind == kind)
             .map(|d| (d.visits_text.clone(), d.mode))
             .unwrap_or_default();
-        let visits = Some(visits_text.trim()).filter(|v| !v.is_empty()).map(PathBuf::from);
-        let preview = ImportPreview::new(self.doc.project(), kind, path.to_path_buf(), visits, mode);
+        let visits = Some(visits_text.trim())
+            .filter(|v| !v.is_empty())
+            .map(PathBuf::from);
+        let preview =
+            ImportPreview::new(self.doc.project(), kind, path.to_path_buf(), visits, mode);
         self.import = Some(ImportDialog {
             kind,
             path_text: path.display().to_string(),
@@ -330,7 +351,9 @@ impl BoresightApp {
 
     /// Writes the recovery file now if there are unsaved changes not yet written.
     pub fn autosave_now(&mut self) {
-        let Some(r) = &self.options.recovery else { return };
+        let Some(r) = &self.options.recovery else {
+            return;
+        };
         if !self.doc.is_dirty() || self.autosaved_state == Some(self.doc.state()) {
             return;
         }
@@ -356,7 +379,8 @@ impl BoresightApp {
                     ..Project::default()
                 };
                 self.replace_document(ctx, project, None);
-                self.status = "New project: import points, sensors and samples from the File menu".into();
+                self.status =
+                    "New project: import points, sensors and samples from the File menu".into();
             }
             Pending::OpenExample => match example_project() {
                 Ok(p) => {
@@ -389,7 +413,14 @@ impl BoresightApp {
         if let Some(s) = self.doc.project().sensors.get(index) {
             let mut s = s.clone();
             s.rough_pose = pose;
-            self.edit(Edit::SetSensor { index, sensor: Box::new(s) }, label, None);
+            self.edit(
+                Edit::SetSensor {
+                    index,
+                    sensor: Box::new(s),
+                },
+                label,
+                None,
+            );
         }
     }
 
@@ -460,7 +491,9 @@ impl BoresightApp {
             }
             AppCommand::PreviewImport { kind, path } => self.preview_import(kind, &path),
             AppCommand::ConfirmImport => {
-                let Some(dialog) = self.import.take() else { return };
+                let Some(dialog) = self.import.take() else {
+                    return;
+                };
                 let Some(preview) = &dialog.preview else {
                     self.import = Some(dialog);
                     return;
@@ -474,7 +507,9 @@ impl BoresightApp {
                             .unwrap_or_default();
                         let label = format!("import {file}");
                         self.edit(Edit::ReplaceProject(Box::new(project.clone())), label, None);
-                        if self.doc.project().sensors.len() == 1 || self.selection == Selection::None {
+                        if self.doc.project().sensors.len() == 1
+                            || self.selection == Selection::None
+                        {
                             self.selection = self
                                 .doc
                                 .project()
@@ -512,19 +547,33 @@ impl BoresightApp {
             }
             AppCommand::UseSolvedAsRough(i) => {
                 let solved = self.doc.report(i).map(|r| (r.pose, r.status()));
-                let id = self.doc.project().sensors.get(i).map(|s| s.id.clone()).unwrap_or_default();
+                let id = self
+                    .doc
+                    .project()
+                    .sensors
+                    .get(i)
+                    .map(|s| s.id.clone())
+                    .unwrap_or_default();
                 match solved {
                     Some((pose, crate::solve::Status::Ok)) => {
-                        self.set_rough(i, pose.wrapped(), format!("use solved pose of {id} as rough pose"));
+                        self.set_rough(
+                            i,
+                            pose.wrapped(),
+                            format!("use solved pose of {id} as rough pose"),
+                        );
                     }
                     _ => self.status = format!("{id} has no trustworthy solved pose to use"),
                 }
             }
             AppCommand::ResetRough(i) => {
-                let Some(id) = self.doc.project().sensors.get(i).map(|s| s.id.clone()) else { return };
+                let Some(id) = self.doc.project().sensors.get(i).map(|s| s.id.clone()) else {
+                    return;
+                };
                 match self.doc.opened_rough_pose(&id) {
                     Some(pose) => self.set_rough(i, pose, format!("reset rough pose of {id}")),
-                    None => self.status = format!("{id} was added after opening: nothing to reset to"),
+                    None => {
+                        self.status = format!("{id} was added after opening: nothing to reset to")
+                    }
                 }
             }
             AppCommand::AddSensor => {
@@ -547,7 +596,9 @@ impl BoresightApp {
             AppCommand::DuplicateSensor(i) => {
                 let p = self.doc.project();
                 let Some(src) = p.sensors.get(i) else { return };
-                let id = self.unique_id(&format!("{}-copy", src.id), |id| p.sensor_index(id).is_some());
+                let id = self.unique_id(&format!("{}-copy", src.id), |id| {
+                    p.sensor_index(id).is_some()
+                });
                 let mut sensor = src.clone();
                 sensor.id = id.clone();
                 sensor.solved = None;
@@ -563,8 +614,14 @@ impl BoresightApp {
                 self.selection = Selection::Sensor(id);
             }
             AppCommand::DeleteSensor(i) => {
-                let Some(id) = self.doc.project().sensors.get(i).map(|s| s.id.clone()) else { return };
-                self.edit(Edit::RemoveSensor { index: i }, format!("delete sensor {id}"), None);
+                let Some(id) = self.doc.project().sensors.get(i).map(|s| s.id.clone()) else {
+                    return;
+                };
+                self.edit(
+                    Edit::RemoveSensor { index: i },
+                    format!("delete sensor {id}"),
+                    None,
+                );
                 self.keep_selection_valid();
             }
             AppCommand::AddPoint => {
@@ -591,8 +648,14 @@ impl BoresightApp {
                 self.selection = Selection::Point(id);
             }
             AppCommand::DeletePoint(i) => {
-                let Some(id) = self.doc.project().points.get(i).map(|p| p.id.clone()) else { return };
-                self.edit(Edit::RemovePoint { index: i }, format!("delete point {id}"), None);
+                let Some(id) = self.doc.project().points.get(i).map(|p| p.id.clone()) else {
+                    return;
+                };
+                self.edit(
+                    Edit::RemovePoint { index: i },
+                    format!("delete point {id}"),
+                    None,
+                );
                 self.keep_selection_valid();
             }
             AppCommand::RestoreRecovery => {
@@ -616,7 +679,8 @@ impl BoresightApp {
                     let saved = match self.doc.path().map(Path::to_path_buf) {
                         Some(p) => self.save_to(&p),
                         None => {
-                            let name = format!("{}.ron", self.doc.project().name.replace([' ', '/'], "-"));
+                            let name =
+                                format!("{}.ron", self.doc.project().name.replace([' ', '/'], "-"));
                             match rfd::FileDialog::new()
                                 .add_filter("Boresight project", &["ron"])
                                 .set_file_name(name)
@@ -662,7 +726,13 @@ impl BoresightApp {
             ctx.request_repaint_after(std::time::Duration::from_millis(100));
         }
         // Files dropped on the window.
-        let dropped: Vec<PathBuf> = ctx.input(|i| i.raw.dropped_files.iter().map(|f| f.path().to_path_buf()).collect());
+        let dropped: Vec<PathBuf> = ctx.input(|i| {
+            i.raw
+                .dropped_files
+                .iter()
+                .map(|f| f.path().to_path_buf())
+                .collect()
+        });
         for path in dropped {
             self.dropped(path);
         }
@@ -671,12 +741,30 @@ impl BoresightApp {
             let shift = Modifiers::COMMAND | Modifiers::SHIFT;
             let shortcuts = [
                 (KeyboardShortcut::new(shift, Key::Z), AppCommand::Redo),
-                (KeyboardShortcut::new(Modifiers::COMMAND, Key::Y), AppCommand::Redo),
-                (KeyboardShortcut::new(Modifiers::COMMAND, Key::Z), AppCommand::Undo),
-                (KeyboardShortcut::new(shift, Key::S), AppCommand::SaveAsDialog),
-                (KeyboardShortcut::new(Modifiers::COMMAND, Key::S), AppCommand::Save),
-                (KeyboardShortcut::new(Modifiers::COMMAND, Key::O), AppCommand::OpenDialog),
-                (KeyboardShortcut::new(Modifiers::COMMAND, Key::N), AppCommand::New),
+                (
+                    KeyboardShortcut::new(Modifiers::COMMAND, Key::Y),
+                    AppCommand::Redo,
+                ),
+                (
+                    KeyboardShortcut::new(Modifiers::COMMAND, Key::Z),
+                    AppCommand::Undo,
+                ),
+                (
+                    KeyboardShortcut::new(shift, Key::S),
+                    AppCommand::SaveAsDialog,
+                ),
+                (
+                    KeyboardShortcut::new(Modifiers::COMMAND, Key::S),
+                    AppCommand::Save,
+                ),
+                (
+                    KeyboardShortcut::new(Modifiers::COMMAND, Key::O),
+                    AppCommand::OpenDialog,
+                ),
+                (
+                    KeyboardShortcut::new(Modifiers::COMMAND, Key::N),
+                    AppCommand::New,
+                ),
             ];
             for (shortcut, command) in shortcuts {
                 if ctx.input_mut(|i| i.consume_shortcut(&shortcut)) {

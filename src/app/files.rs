@@ -3,7 +3,10 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::io::{IoError, read_aoa, read_points, read_sensors, read_visits, solved_csv, solved_json, write_atomic};
+use crate::io::{
+    IoError, read_aoa, read_points, read_sensors, read_visits, solved_csv, solved_json,
+    write_atomic,
+};
 use crate::model::Project;
 use crate::session::Document;
 use crate::solve::{SensorCalibration, SiteCalibration, SiteData};
@@ -32,8 +35,13 @@ impl ImportKind {
     /// Guesses the kind from the header line of a CSV file.
     pub fn guess(path: &Path) -> Option<Self> {
         let text = std::fs::read_to_string(path).ok()?;
-        let header = text.lines().find(|l| !l.trim().is_empty() && !l.starts_with('#'))?;
-        let cols: Vec<String> = header.split(',').map(|c| c.trim().to_ascii_lowercase()).collect();
+        let header = text
+            .lines()
+            .find(|l| !l.trim().is_empty() && !l.starts_with('#'))?;
+        let cols: Vec<String> = header
+            .split(',')
+            .map(|c| c.trim().to_ascii_lowercase())
+            .collect();
         let has = |c: &str| cols.iter().any(|x| x == c);
         if has("azimuth") || has("azimuth_rad") {
             Some(Self::Samples)
@@ -81,18 +89,41 @@ pub struct ImportPreview {
 
 fn head_of(path: &Path) -> Vec<String> {
     std::fs::read_to_string(path)
-        .map(|t| t.lines().take(8).map(|l| l.chars().take(160).collect()).collect())
+        .map(|t| {
+            t.lines()
+                .take(8)
+                .map(|l| l.chars().take(160).collect())
+                .collect()
+        })
         .unwrap_or_default()
 }
 
 impl ImportPreview {
     /// Reads `path` as `kind` against `project` and works out the result; nothing changes.
-    pub fn new(project: &Project, kind: ImportKind, path: PathBuf, visits: Option<PathBuf>, mode: ImportMode) -> Self {
+    pub fn new(
+        project: &Project,
+        kind: ImportKind,
+        path: PathBuf,
+        visits: Option<PathBuf>,
+        mode: ImportMode,
+    ) -> Self {
         let mut summary = Vec::new();
         let mut warnings = Vec::new();
-        let outcome = build(project, kind, &path, visits.as_deref(), mode, &mut summary, &mut warnings)
-            .map_err(|e| e.to_string())
-            .and_then(|p| p.validate().map(|()| p).map_err(|e| format!("{}: {e}", path.display())));
+        let outcome = build(
+            project,
+            kind,
+            &path,
+            visits.as_deref(),
+            mode,
+            &mut summary,
+            &mut warnings,
+        )
+        .map_err(|e| e.to_string())
+        .and_then(|p| {
+            p.validate()
+                .map(|()| p)
+                .map_err(|e| format!("{}: {e}", path.display()))
+        });
         Self {
             kind,
             head: head_of(&path),
@@ -107,7 +138,13 @@ impl ImportPreview {
 
     /// The same file read again with other options.
     pub fn redo(&self, project: &Project) -> Self {
-        Self::new(project, self.kind, self.path.clone(), self.visits.clone(), self.mode)
+        Self::new(
+            project,
+            self.kind,
+            self.path.clone(),
+            self.visits.clone(),
+            self.mode,
+        )
     }
 }
 
@@ -143,7 +180,11 @@ fn build(
                     summary.push(format!("{added} points added, {updated} updated"));
                 }
                 ImportMode::Replace => {
-                    summary.push(format!("{} points replace the {} there", points.len(), out.points.len()));
+                    summary.push(format!(
+                        "{} points replace the {} there",
+                        points.len(),
+                        out.points.len()
+                    ));
                     out.points = points;
                 }
             }
@@ -170,10 +211,16 @@ fn build(
                             }
                         }
                     }
-                    summary.push(format!("{added} sensors added, {updated} updated (rough poses as in the file)"));
+                    summary.push(format!(
+                        "{added} sensors added, {updated} updated (rough poses as in the file)"
+                    ));
                 }
                 ImportMode::Replace => {
-                    summary.push(format!("{} sensors replace the {} there", sensors.len(), out.sensors.len()));
+                    summary.push(format!(
+                        "{} sensors replace the {} there",
+                        sensors.len(),
+                        out.sensors.len()
+                    ));
                     out.sensors = sensors;
                 }
             }
@@ -212,8 +259,10 @@ fn build(
     }
     // Samples whose sensor or point is gone (replace mode) are dropped, and said so.
     let before = out.samples.len();
-    let sensors: std::collections::HashSet<&str> = out.sensors.iter().map(|s| s.id.as_str()).collect();
-    let points: std::collections::HashSet<&str> = out.points.iter().map(|p| p.id.as_str()).collect();
+    let sensors: std::collections::HashSet<&str> =
+        out.sensors.iter().map(|s| s.id.as_str()).collect();
+    let points: std::collections::HashSet<&str> =
+        out.points.iter().map(|p| p.id.as_str()).collect();
     let kept: Vec<_> = out
         .samples
         .iter()

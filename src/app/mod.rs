@@ -62,7 +62,13 @@ pub fn run(path: Option<PathBuf>) -> u8 {
     let result = eframe::run_native(
         "Boresight",
         options,
-        Box::new(move |cc| Ok(Box::new(BoresightApp::new(&cc.egui_ctx, document, app_options)))),
+        Box::new(move |cc| {
+            Ok(Box::new(BoresightApp::new(
+                &cc.egui_ctx,
+                document,
+                app_options,
+            )))
+        }),
     );
     match result {
         Ok(()) => 0,

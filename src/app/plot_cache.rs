@@ -228,13 +228,19 @@ impl PlotCache {
             .map(|(index, s)| {
                 let report = doc.report(index);
                 let status = report.map(|r| r.status());
-                let solved = report
-                    .filter(|r| r.status() == Status::Ok)
-                    .map(|r| [pose_shape(&r.pose, &s.fov, 0), pose_shape(&r.pose, &s.fov, 1)]);
+                let solved = report.filter(|r| r.status() == Status::Ok).map(|r| {
+                    [
+                        pose_shape(&r.pose, &s.fov, 0),
+                        pose_shape(&r.pose, &s.fov, 1),
+                    ]
+                });
                 SensorShape {
                     id: s.id.clone(),
                     index,
-                    rough: [pose_shape(&s.rough_pose, &s.fov, 0), pose_shape(&s.rough_pose, &s.fov, 1)],
+                    rough: [
+                        pose_shape(&s.rough_pose, &s.fov, 0),
+                        pose_shape(&s.rough_pose, &s.fov, 1),
+                    ],
                     solved,
                     status,
                 }
@@ -245,7 +251,10 @@ impl PlotCache {
             .iter()
             .map(|p| PointShape {
                 id: p.id.clone(),
-                at: [project_point(&p.point_in_world, 0), project_point(&p.point_in_world, 1)],
+                at: [
+                    project_point(&p.point_in_world, 0),
+                    project_point(&p.point_in_world, 1),
+                ],
                 role: p.role,
             })
             .collect();
@@ -267,7 +276,8 @@ impl PlotCache {
                 }
             }
         }
-        let mut counts: std::collections::HashMap<&str, (usize, usize)> = std::collections::HashMap::new();
+        let mut counts: std::collections::HashMap<&str, (usize, usize)> =
+            std::collections::HashMap::new();
         for s in &project.samples {
             let c = counts.entry(s.point.as_str()).or_default();
             c.0 += s.len();
@@ -299,8 +309,10 @@ fn image_plane(doc: &Document, index: usize) -> ImagePlane {
     for series in project.samples.iter().filter(|s| s.sensor == sensor.id) {
         for (az, el) in series.azimuth_rad.iter().zip(&series.elevation_rad) {
             let aoa = Aoa::new(*az, *el);
-            if aoa.within(&Fov { azimuth_rad: 80f64.to_radians(), elevation_rad: 80f64.to_radians() })
-                && let Ok(p) = aoa.to_image()
+            if aoa.within(&Fov {
+                azimuth_rad: 80f64.to_radians(),
+                elevation_rad: 80f64.to_radians(),
+            }) && let Ok(p) = aoa.to_image()
             {
                 out.samples.push(PlotPoint::new(p.u, p.v));
             }
@@ -308,8 +320,12 @@ fn image_plane(doc: &Document, index: usize) -> ImagePlane {
     }
     if let Some(data) = doc.live().data(index) {
         for o in &data.test_observations {
-            out.measured_test.push(PlotPoint::new(o.measured_image.u, o.measured_image.v));
-            out.labels.push((o.point.to_string(), PlotPoint::new(o.measured_image.u, o.measured_image.v)));
+            out.measured_test
+                .push(PlotPoint::new(o.measured_image.u, o.measured_image.v));
+            out.labels.push((
+                o.point.to_string(),
+                PlotPoint::new(o.measured_image.u, o.measured_image.v),
+            ));
         }
         for o in &data.observations {
             if let Some(p) = predict_image(&sensor.rough_pose, &o.point_in_world) {
@@ -322,7 +338,8 @@ fn image_plane(doc: &Document, index: usize) -> ImagePlane {
             let m = PlotPoint::new(r.measured_image.u, r.measured_image.v);
             if r.used {
                 out.measured.push(m);
-                out.predicted.push(PlotPoint::new(r.predicted_image.u, r.predicted_image.v));
+                out.predicted
+                    .push(PlotPoint::new(r.predicted_image.u, r.predicted_image.v));
             } else {
                 out.unused.push(m);
             }
@@ -334,7 +351,9 @@ fn image_plane(doc: &Document, index: usize) -> ImagePlane {
 
 /// Where `pose` puts a world point on its image plane (`None` behind it).
 fn predict_image(pose: &Pose, point_in_world: &Vector3<f64>) -> Option<PlotPoint> {
-    let p = crate::geometry::ImagePoint::from_point_in_sensor(&pose.point_in_sensor(point_in_world)).ok()?;
+    let p =
+        crate::geometry::ImagePoint::from_point_in_sensor(&pose.point_in_sensor(point_in_world))
+            .ok()?;
     Some(PlotPoint::new(p.u, p.v))
 }
 
@@ -359,7 +378,12 @@ fn residuals(doc: &Document, selected: Option<usize>) -> Residuals {
             out.azimuth_deg.push(a.to_degrees());
             out.elevation_deg.push(e.to_degrees());
         }
-        out.cdf_selected = cdf(report.residuals.iter().filter(|r| r.used).map(magnitude).collect());
+        out.cdf_selected = cdf(report
+            .residuals
+            .iter()
+            .filter(|r| r.used)
+            .map(magnitude)
+            .collect());
         out.cost_log10 = report
             .cost_history
             .iter()

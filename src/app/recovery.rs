@@ -36,7 +36,11 @@ impl Recovery {
     /// `$BORESIGHT_RECOVERY_DIR`, else `$XDG_STATE_HOME/boresight`, else
     /// `~/.local/state/boresight`; `None` if none of them can be found.
     pub fn default_location() -> Option<Self> {
-        let var = |name: &str| std::env::var_os(name).filter(|v| !v.is_empty()).map(PathBuf::from);
+        let var = |name: &str| {
+            std::env::var_os(name)
+                .filter(|v| !v.is_empty())
+                .map(PathBuf::from)
+        };
         var("BORESIGHT_RECOVERY_DIR")
             .or_else(|| var("XDG_STATE_HOME").map(|p| p.join("boresight")))
             .or_else(|| var("HOME").map(|p| p.join(".local/state/boresight")))
@@ -73,7 +77,11 @@ impl Recovery {
             .map(|s| s.trim().to_owned())
             .filter(|s| !s.is_empty())
             .map(PathBuf::from);
-        Some(load_project(&file).map(|project| Recovered { project, path, written }))
+        Some(load_project(&file).map(|project| Recovered {
+            project,
+            path,
+            written,
+        }))
     }
 
     /// Deletes the recovery state (after a save, a clean exit or "discard").

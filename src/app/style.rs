@@ -30,7 +30,7 @@ pub fn status_color(status: Status) -> Color32 {
 /// Badge text of a status (the CONVENTIONS word).
 pub fn status_badge(status: Status) -> String {
     match status {
-        Status::Ok => "✔ ok".into(),
-        other => format!("⚠ {}", other.name()),
+        Status::Ok => "ok".into(),
+        other => format!("NOT OK: {}", other.name()),
     }
 }

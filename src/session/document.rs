@@ -93,7 +93,12 @@ impl Document {
 
     /// Applies an edit as one undo step (or part of the open gesture `merge`) and re-solves
     /// what it touched. A refused edit changes nothing.
-    pub fn apply(&mut self, edit: Edit, label: impl Into<String>, merge: Option<MergeKey>) -> Result<(), EditError> {
+    pub fn apply(
+        &mut self,
+        edit: Edit,
+        label: impl Into<String>,
+        merge: Option<MergeKey>,
+    ) -> Result<(), EditError> {
         let (inverse, changes) = edit.apply(&mut self.project)?;
         self.live.invalidate(&changes, &self.project);
         self.history.push(inverse, label.into(), merge);

@@ -127,13 +127,18 @@ fn check_pose(pose: &Pose, id: &str) -> Result<(), EditError> {
     if pose.is_finite() {
         Ok(())
     } else {
-        Err(EditError::BadValue(format!("sensor {id}: the rough pose must be finite")))
+        Err(EditError::BadValue(format!(
+            "sensor {id}: the rough pose must be finite"
+        )))
     }
 }
 
 fn check_sensor(project: &Project, sensor: &Sensor, skip: Option<usize>) -> Result<(), EditError> {
     if !valid_id(&sensor.id) {
-        return Err(EditError::BadId { what: "sensor", id: sensor.id.clone() });
+        return Err(EditError::BadId {
+            what: "sensor",
+            id: sensor.id.clone(),
+        });
     }
     if project
         .sensors
@@ -141,7 +146,10 @@ fn check_sensor(project: &Project, sensor: &Sensor, skip: Option<usize>) -> Resu
         .enumerate()
         .any(|(i, s)| Some(i) != skip && s.id == sensor.id)
     {
-        return Err(EditError::DuplicateId { what: "sensor", id: sensor.id.clone() });
+        return Err(EditError::DuplicateId {
+            what: "sensor",
+            id: sensor.id.clone(),
+        });
     }
     check_pose(&sensor.rough_pose, &sensor.id)?;
     let fov_ok = |a: f64| a.is_finite() && a > 0.0 && a < std::f64::consts::FRAC_PI_2;
@@ -152,14 +160,24 @@ fn check_sensor(project: &Project, sensor: &Sensor, skip: Option<usize>) -> Resu
         )));
     }
     if sensor.cable_offset_m.is_some_and(|c| !c.is_finite()) {
-        return Err(EditError::BadValue(format!("sensor {}: the cable offset must be finite", sensor.id)));
+        return Err(EditError::BadValue(format!(
+            "sensor {}: the cable offset must be finite",
+            sensor.id
+        )));
     }
     Ok(())
 }
 
-fn check_point(project: &Project, point: &SurveyPoint, skip: Option<usize>) -> Result<(), EditError> {
+fn check_point(
+    project: &Project,
+    point: &SurveyPoint,
+    skip: Option<usize>,
+) -> Result<(), EditError> {
     if !valid_id(&point.id) {
-        return Err(EditError::BadId { what: "point", id: point.id.clone() });
+        return Err(EditError::BadId {
+            what: "point",
+            id: point.id.clone(),
+        });
     }
     if project
         .points
@@ -167,10 +185,16 @@ fn check_point(project: &Project, point: &SurveyPoint, skip: Option<usize>) -> R
         .enumerate()
         .any(|(i, p)| Some(i) != skip && p.id == point.id)
     {
-        return Err(EditError::DuplicateId { what: "point", id: point.id.clone() });
+        return Err(EditError::DuplicateId {
+            what: "point",
+            id: point.id.clone(),
+        });
     }
     if !point.point_in_world.iter().all(|c| c.is_finite()) {
-        return Err(EditError::BadValue(format!("point {}: the position must be finite", point.id)));
+        return Err(EditError::BadValue(format!(
+            "point {}: the position must be finite",
+            point.id
+        )));
     }
     if point.sigma_m.is_some_and(|s| !(s.is_finite() && s >= 0.0)) {
         return Err(EditError::BadValue(format!(
@@ -194,7 +218,10 @@ fn sensors_seeing(project: &Project, point: &str) -> Vec<String> {
 
 /// Removes and returns the series matching `pred` with their positions, keeping the order of
 /// the rest.
-fn take_samples(project: &mut Project, pred: impl Fn(&SampleSeries) -> bool) -> Vec<(usize, SampleSeries)> {
+fn take_samples(
+    project: &mut Project,
+    pred: impl Fn(&SampleSeries) -> bool,
+) -> Vec<(usize, SampleSeries)> {
     let mut taken = Vec::new();
     let mut kept = Vec::with_capacity(project.samples.len());
     for (i, s) in std::mem::take(&mut project.samples).into_iter().enumerate() {
@@ -222,10 +249,10 @@ impl Edit {
     pub fn apply(self, project: &mut Project) -> Result<(Edit, Vec<Change>), EditError> {
         match self {
             Edit::SetSensor { index, sensor } => {
-                let old = project
-                    .sensors
-                    .get(index)
-                    .ok_or(EditError::NoSuchIndex { what: "sensor", index })?;
+                let old = project.sensors.get(index).ok_or(EditError::NoSuchIndex {
+                    what: "sensor",
+                    index,
+                })?;
                 check_sensor(project, &sensor, Some(index))?;
                 let renamed = old.id != sensor.id;
                 let data_changed = renamed || old.fov != sensor.fov;
@@ -243,14 +270,30 @@ impl Edit {
                 } else {
                     Change::Nothing
                 };
-                Ok((Edit::SetSensor { index, sensor: Box::new(old) }, vec![change]))
+                Ok((
+                    Edit::SetSensor {
+                        index,
+                        sensor: Box::new(old),
+                    },
+                    vec![change],
+                ))
             }
-            Edit::InsertSensor { index, sensor, samples } => {
+            Edit::InsertSensor {
+                index,
+                sensor,
+                samples,
+            } => {
                 if index > project.sensors.len() {
-                    return Err(EditError::NoSuchIndex { what: "sensor", index });
+                    return Err(EditError::NoSuchIndex {
+                        what: "sensor",
+                        index,
+                    });
                 }
                 check_sensor(project, &sensor, None)?;
-                if let Some((_, bad)) = samples.iter().find(|(_, s)| s.sensor != sensor.id || project.point_index(&s.point).is_none()) {
+                if let Some((_, bad)) = samples
+                    .iter()
+                    .find(|(_, s)| s.sensor != sensor.id || project.point_index(&s.point).is_none())
+                {
                     return Err(EditError::BadValue(format!(
                         "samples of sensor {} at point {} do not belong to the inserted sensor",
                         bad.sensor, bad.point
@@ -258,28 +301,39 @@ impl Edit {
                 }
                 project.sensors.insert(index, *sensor);
                 restore_samples(project, samples);
-                Ok((Edit::RemoveSensor { index }, vec![Change::SensorInserted(index)]))
+                Ok((
+                    Edit::RemoveSensor { index },
+                    vec![Change::SensorInserted(index)],
+                ))
             }
             Edit::RemoveSensor { index } => {
                 if index >= project.sensors.len() {
-                    return Err(EditError::NoSuchIndex { what: "sensor", index });
+                    return Err(EditError::NoSuchIndex {
+                        what: "sensor",
+                        index,
+                    });
                 }
                 let sensor = project.sensors.remove(index);
                 let samples = take_samples(project, |s| s.sensor == sensor.id);
                 Ok((
-                    Edit::InsertSensor { index, sensor: Box::new(sensor), samples },
+                    Edit::InsertSensor {
+                        index,
+                        sensor: Box::new(sensor),
+                        samples,
+                    },
                     vec![Change::SensorRemoved(index)],
                 ))
             }
             Edit::SetPoint { index, point } => {
-                let old = project
-                    .points
-                    .get(index)
-                    .ok_or(EditError::NoSuchIndex { what: "point", index })?;
+                let old = project.points.get(index).ok_or(EditError::NoSuchIndex {
+                    what: "point",
+                    index,
+                })?;
                 check_point(project, &point, Some(index))?;
                 let change = if old.id != point.id || old.role != point.role {
                     Change::SensorsOfPoint(sensors_seeing(project, &old.id))
-                } else if old.point_in_world != point.point_in_world || old.sigma_m != point.sigma_m {
+                } else if old.point_in_world != point.point_in_world || old.sigma_m != point.sigma_m
+                {
                     Change::PointMoved(point.id.clone())
                 } else {
                     Change::Nothing
@@ -293,12 +347,22 @@ impl Edit {
                 let old = std::mem::replace(&mut project.points[index], point);
                 Ok((Edit::SetPoint { index, point: old }, vec![change]))
             }
-            Edit::InsertPoint { index, point, samples } => {
+            Edit::InsertPoint {
+                index,
+                point,
+                samples,
+            } => {
                 if index > project.points.len() {
-                    return Err(EditError::NoSuchIndex { what: "point", index });
+                    return Err(EditError::NoSuchIndex {
+                        what: "point",
+                        index,
+                    });
                 }
                 check_point(project, &point, None)?;
-                if let Some((_, bad)) = samples.iter().find(|(_, s)| s.point != point.id || project.sensor_index(&s.sensor).is_none()) {
+                if let Some((_, bad)) = samples
+                    .iter()
+                    .find(|(_, s)| s.point != point.id || project.sensor_index(&s.sensor).is_none())
+                {
                     return Err(EditError::BadValue(format!(
                         "samples of sensor {} at point {} do not belong to the inserted point",
                         bad.sensor, bad.point
@@ -312,13 +376,20 @@ impl Edit {
             }
             Edit::RemovePoint { index } => {
                 if index >= project.points.len() {
-                    return Err(EditError::NoSuchIndex { what: "point", index });
+                    return Err(EditError::NoSuchIndex {
+                        what: "point",
+                        index,
+                    });
                 }
                 let affected = sensors_seeing(project, &project.points[index].id);
                 let point = project.points.remove(index);
                 let samples = take_samples(project, |s| s.point == point.id);
                 Ok((
-                    Edit::InsertPoint { index, point, samples },
+                    Edit::InsertPoint {
+                        index,
+                        point,
+                        samples,
+                    },
                     vec![Change::SensorsOfPoint(affected)],
                 ))
             }
@@ -339,7 +410,8 @@ impl Edit {
                 Ok((Edit::SetName(old), vec![Change::Nothing]))
             }
             Edit::ReplaceProject(new) => {
-                new.validate().map_err(|e| EditError::BadValue(e.to_string()))?;
+                new.validate()
+                    .map_err(|e| EditError::BadValue(e.to_string()))?;
                 let old = std::mem::replace(project, *new);
                 Ok((Edit::ReplaceProject(Box::new(old)), vec![Change::All]))
             }
@@ -383,12 +455,18 @@ mod tests {
         point.id = "P-new".into();
         point.point_in_world.x += 0.5;
         let edits = vec![
-            Edit::SetSensor { index: 1, sensor: Box::new(sensor) },
+            Edit::SetSensor {
+                index: 1,
+                sensor: Box::new(sensor),
+            },
             Edit::RemoveSensor { index: 0 },
             Edit::SetPoint { index: 3, point },
             Edit::RemovePoint { index: 5 },
             Edit::SetName("other".into()),
-            Edit::Batch(vec![Edit::RemoveSensor { index: 2 }, Edit::RemovePoint { index: 0 }]),
+            Edit::Batch(vec![
+                Edit::RemoveSensor { index: 2 },
+                Edit::RemovePoint { index: 0 },
+            ]),
         ];
         for edit in edits {
             let mut project = original.clone();
@@ -410,17 +488,35 @@ mod tests {
         let mut bad_id = original.points[0].clone();
         bad_id.id = "a,b".into();
         let cases = vec![
-            Edit::SetSensor { index: 1, sensor: Box::new(dup) },
-            Edit::SetSensor { index: 1, sensor: Box::new(nan) },
-            Edit::SetSensor { index: 99, sensor: Box::new(original.sensors[0].clone()) },
-            Edit::SetPoint { index: 0, point: bad_id },
+            Edit::SetSensor {
+                index: 1,
+                sensor: Box::new(dup),
+            },
+            Edit::SetSensor {
+                index: 1,
+                sensor: Box::new(nan),
+            },
+            Edit::SetSensor {
+                index: 99,
+                sensor: Box::new(original.sensors[0].clone()),
+            },
+            Edit::SetPoint {
+                index: 0,
+                point: bad_id,
+            },
             Edit::RemovePoint { index: 99 },
             // The second edit fails: the first must be rolled back.
-            Edit::Batch(vec![Edit::RemoveSensor { index: 0 }, Edit::RemoveSensor { index: 99 }]),
+            Edit::Batch(vec![
+                Edit::RemoveSensor { index: 0 },
+                Edit::RemoveSensor { index: 99 },
+            ]),
         ];
         for edit in cases {
             let mut project = original.clone();
-            assert!(edit.clone().apply(&mut project).is_err(), "{edit:?} was accepted");
+            assert!(
+                edit.clone().apply(&mut project).is_err(),
+                "{edit:?} was accepted"
+            );
             assert_eq!(project, original, "{edit:?}");
         }
     }

@@ -54,7 +54,13 @@ impl History {
             self.state = after;
             return;
         }
-        self.undo.push(Entry { inverse, label, before: self.state, after, merge });
+        self.undo.push(Entry {
+            inverse,
+            label,
+            before: self.state,
+            after,
+            merge,
+        });
         self.state = after;
     }
 

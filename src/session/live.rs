@@ -167,7 +167,11 @@ impl LiveSolve {
                             .any(|o| &*o.point == id.as_str());
                         if sees {
                             let d = Arc::make_mut(d);
-                            for o in d.observations.iter_mut().chain(d.test_observations.iter_mut()) {
+                            for o in d
+                                .observations
+                                .iter_mut()
+                                .chain(d.test_observations.iter_mut())
+                            {
                                 if &*o.point == id.as_str() {
                                     o.point_in_world = point.point_in_world;
                                 }
@@ -248,7 +252,9 @@ impl LiveSolve {
             self.job = None; // overtaken by an edit: its result would be discarded anyway
         }
         if self.job.is_none() {
-            let missing: Vec<usize> = (0..self.data.len()).filter(|&i| self.data[i].is_none()).collect();
+            let missing: Vec<usize> = (0..self.data.len())
+                .filter(|&i| self.data[i].is_none())
+                .collect();
             if !missing.is_empty() {
                 self.aggregate(project, missing);
             }
@@ -279,7 +285,10 @@ impl LiveSolve {
     }
 
     fn aggregate(&mut self, project: &Project, missing: Vec<usize>) {
-        let ids: std::collections::HashSet<&str> = missing.iter().map(|&i| project.sensors[i].id.as_str()).collect();
+        let ids: std::collections::HashSet<&str> = missing
+            .iter()
+            .map(|&i| project.sensors[i].id.as_str())
+            .collect();
         let samples: usize = project
             .samples
             .iter()
@@ -287,7 +296,10 @@ impl LiveSolve {
             .map(|s| s.len())
             .sum();
         if samples <= self.background_samples {
-            for (i, d) in missing.iter().zip(SiteData::aggregate_sensors(project, &missing)) {
+            for (i, d) in missing
+                .iter()
+                .zip(SiteData::aggregate_sensors(project, &missing))
+            {
                 self.data[*i] = Some(Arc::new(d));
                 self.reports[*i] = None;
             }

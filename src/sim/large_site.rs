@@ -45,10 +45,18 @@ pub fn large_site(sensors: usize, points: usize, samples: usize, seed: u64) -> P
                 sigma_m: None,
                 role: Default::default(),
             });
-            let (az, el) = match simulate_samples(&mut rng, &truth, &q, samples, 0.01, 0.01, &Fov::default()) {
-                    Some(s) => s,
-                    None => continue,
-                };
+            let (az, el) = match simulate_samples(
+                &mut rng,
+                &truth,
+                &q,
+                samples,
+                0.01,
+                0.01,
+                &Fov::default(),
+            ) {
+                Some(s) => s,
+                None => continue,
+            };
             project.samples.push(SampleSeries {
                 sensor: id.clone(),
                 point: pid,
@@ -60,4 +68,3 @@ pub fn large_site(sensors: usize, points: usize, samples: usize, seed: u64) -> P
     }
     project
 }
-

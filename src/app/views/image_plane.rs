@@ -2,7 +2,7 @@
 //! measurements, the points predicted by the solved pose with residual vectors, the points
 //! predicted by the rough pose, and the field-of-view boundary. `u` grows to the left
 //! (CONVENTIONS: positive azimuth = left), so the axis is drawn inverted: the plot looks out of
-//! the sensor, as a camera image does.
+//! the sensor, as a camera image does. `u = tan az`, `v = √(1+u²)·tan el`.
 
 use egui_plot::{Arrows, Legend, Line, MarkerShape, Plot, PlotPoints, Points, Text};
 
@@ -11,76 +11,134 @@ use crate::app::style;
 
 const MAX_LABELS: usize = 60;
 
-/// Draws the view.
-pub fn ui(ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
-    let Some(image) = &v.cache.image else {
-        ui.strong("Image plane");
-        ui.label("Select a sensor to see its image plane.");
-        return;
-    };
-    ui.horizontal(|ui| {
-        ui.strong(format!("Image plane of {}", image.sensor));
-        ui.weak("u = tan az (left +), v = √(1+u²)·tan el");
-    });
-    let weak = ui.visuals().weak_text_color();
-    Plot::new("image-plane")
-        .data_aspect(1.0)
-        .invert_x(true)
-        .x_axis_label("u (left +)")
-        .y_axis_label("v (up +)")
-        .legend(Legend::default())
-        .show(ui, |plot| {
-            plot.line(
-                Line::new("field of view", PlotPoints::Borrowed(&image.fov))
-                    .color(weak)
-                    .width(1.0),
-            );
-            plot.add(
-                Points::new("raw samples", PlotPoints::Borrowed(&image.samples))
-                    .color(style::SAMPLES)
-                    .radius(1.0)
-                    .filled(true),
-            );
-            plot.add(
-                Points::new("predicted by rough pose", PlotPoints::Borrowed(&image.predicted_rough))
+/// View state: how much the residual vectors are magnified.
+#[derive(Debug)]
+pub struct ImagePlaneView {
+    /// Residual vectors are drawn this many times their length (1, 10, 100).
+    pub residual_scale: f64,
+}
+
+impl Default for ImagePlaneView {
+    fn default() -> Self {
+        Self {
+            residual_scale: 1.0,
+        }
+    }
+}
+
+impl ImagePlaneView {
+    /// Draws the view.
+    pub fn ui(&mut self, ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
+        let Some(image) = &v.cache.image else {
+            ui.strong("Image plane");
+            ui.label("Select a sensor to see its image plane.");
+            return;
+        };
+        ui.horizontal(|ui| {
+            ui.strong(format!("Image plane of {}", image.sensor));
+            ui.weak("residuals ×");
+            for k in [1.0, 10.0, 100.0] {
+                ui.selectable_value(&mut self.residual_scale, k, format!("{k}"))
+                    .on_hover_text(format!("draw residual vectors {k} times their length"));
+            }
+        });
+        let weak = ui.visuals().weak_text_color();
+        Plot::new("image-plane")
+            .data_aspect(1.0)
+            .invert_x(true)
+            .x_axis_label("u (left +)")
+            .y_axis_label("v (up +)")
+            .legend(
+                Legend::default()
+                    .text_style(egui::TextStyle::Small)
+                    .background_alpha(0.55)
+                    .position(egui_plot::Corner::LeftTop),
+            )
+            .width(ui.available_width())
+            .height(ui.available_height())
+            .show(ui, |plot| {
+                plot.line(
+                    Line::new("field of view", PlotPoints::Borrowed(&image.fov))
+                        .color(weak)
+                        .width(1.0),
+                );
+                plot.add(
+                    Points::new("raw samples", PlotPoints::Borrowed(&image.samples))
+                        .color(style::SAMPLES)
+                        .radius(1.0)
+                        .filled(true),
+                );
+                plot.add(
+                    Points::new(
+                        "predicted by rough pose",
+                        PlotPoints::Borrowed(&image.predicted_rough),
+                    )
                     .color(style::ROUGH)
                     .shape(MarkerShape::Cross)
                     .radius(4.0),
-            );
-            plot.add(
-                Arrows::new("residual", PlotPoints::Borrowed(&image.measured), PlotPoints::Borrowed(&image.predicted))
+                );
+                plot.add(
+                    Arrows::new(
+                        "residual",
+                        PlotPoints::Borrowed(&image.measured),
+                        PlotPoints::Borrowed(&image.predicted),
+                    )
                     .color(style::PREDICTED)
                     .tip_length(6.0),
-            );
-            plot.add(
-                Points::new("predicted by solved pose", PlotPoints::Borrowed(&image.predicted))
+                );
+                plot.add(
+                    Points::new(
+                        "predicted by solved pose",
+                        PlotPoints::Borrowed(&image.predicted),
+                    )
                     .color(style::PREDICTED)
                     .shape(MarkerShape::Plus)
                     .radius(5.0),
-            );
-            plot.add(
-                Points::new("measured (aggregated)", PlotPoints::Borrowed(&image.measured))
+                );
+                plot.add(
+                    Points::new(
+                        "measured (aggregated)",
+                        PlotPoints::Borrowed(&image.measured),
+                    )
                     .color(style::CALIBRATION)
                     .filled(true)
                     .radius(3.0),
-            );
-            plot.add(
-                Points::new("test points", PlotPoints::Borrowed(&image.measured_test))
+                );
+                plot.add(
+                    Points::new(
+                        if image.measured_test.is_empty() {
+                            ""
+                        } else {
+                            "test points"
+                        },
+                        PlotPoints::Borrowed(&image.measured_test),
+                    )
                     .color(style::TEST)
                     .shape(MarkerShape::Diamond)
                     .filled(true)
                     .radius(3.5),
-            );
-            plot.add(
-                Points::new("not used", PlotPoints::Borrowed(&image.unused))
+                );
+                plot.add(
+                    Points::new(
+                        if image.unused.is_empty() {
+                            ""
+                        } else {
+                            "not used"
+                        },
+                        PlotPoints::Borrowed(&image.unused),
+                    )
                     .color(style::status_color(crate::solve::Status::NotConverged))
                     .shape(MarkerShape::Asterisk)
                     .radius(5.0),
-            );
-            if image.labels.len() <= MAX_LABELS {
-                for (id, at) in &image.labels {
-                    plot.text(Text::new("point ids", *at, egui::RichText::new(id).small()).anchor(egui::Align2::LEFT_BOTTOM));
+                );
+                if image.labels.len() <= MAX_LABELS {
+                    for (id, at) in &image.labels {
+                        plot.text(
+                            Text::new("", *at, egui::RichText::new(id).small())
+                                .anchor(egui::Align2::LEFT_BOTTOM),
+                        );
+                    }
                 }
-            }
-        });
+            });
+    }
 }

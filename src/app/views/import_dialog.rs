@@ -8,7 +8,10 @@ use crate::app::boresight_app::ImportDialog;
 use crate::app::{AppCommand, ImportKind, ImportMode};
 
 fn browse(title: &str) -> Option<PathBuf> {
-    rfd::FileDialog::new().set_title(title).add_filter("CSV", &["csv"]).pick_file()
+    rfd::FileDialog::new()
+        .set_title(title)
+        .add_filter("CSV", &["csv"])
+        .pick_file()
 }
 
 /// Shows the window (disabled while a modal is open).
@@ -31,7 +34,9 @@ fn body(ui: &mut egui::Ui, dialog: &mut ImportDialog, v: &mut ViewCtx<'_>) {
     ui.horizontal(|ui| {
         ui.label("File holds:");
         for kind in [ImportKind::Points, ImportKind::Sensors, ImportKind::Samples] {
-            reread |= ui.radio_value(&mut dialog.kind, kind, kind.title()).changed();
+            reread |= ui
+                .radio_value(&mut dialog.kind, kind, kind.title())
+                .changed();
         }
     });
     ui.horizontal(|ui| {
@@ -67,8 +72,12 @@ fn body(ui: &mut egui::Ui, dialog: &mut ImportDialog, v: &mut ViewCtx<'_>) {
             ImportKind::Samples => "Add to the samples there",
             _ => "Merge by id (update and add)",
         };
-        reread |= ui.radio_value(&mut dialog.mode, ImportMode::Merge, merge).changed();
-        reread |= ui.radio_value(&mut dialog.mode, ImportMode::Replace, "Replace all").changed();
+        reread |= ui
+            .radio_value(&mut dialog.mode, ImportMode::Merge, merge)
+            .changed();
+        reread |= ui
+            .radio_value(&mut dialog.mode, ImportMode::Replace, "Replace all")
+            .changed();
         if ui.button("Preview").clicked() {
             reread = true;
         }
@@ -76,11 +85,13 @@ fn body(ui: &mut egui::Ui, dialog: &mut ImportDialog, v: &mut ViewCtx<'_>) {
     ui.separator();
     if let Some(preview) = &dialog.preview {
         ui.label(egui::RichText::new(format!("{}:", preview.path.display())).strong());
-        egui::ScrollArea::horizontal().id_salt("import-head").show(ui, |ui| {
-            for line in &preview.head {
-                ui.monospace(line);
-            }
-        });
+        egui::ScrollArea::horizontal()
+            .id_salt("import-head")
+            .show(ui, |ui| {
+                for line in &preview.head {
+                    ui.monospace(line);
+                }
+            });
         ui.separator();
         match &preview.outcome {
             Ok(_) => {

@@ -46,7 +46,10 @@ pub fn menu_bar(ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
         ui.menu_button("Edit", |ui| {
             let undo = v.doc.undo_label().map(|l| format!("Undo {l}"));
             if ui
-                .add_enabled(undo.is_some(), egui::Button::new(undo.as_deref().unwrap_or("Undo")).shortcut_text("Ctrl+Z"))
+                .add_enabled(
+                    undo.is_some(),
+                    egui::Button::new(undo.as_deref().unwrap_or("Undo")).shortcut_text("Ctrl+Z"),
+                )
                 .clicked()
             {
                 v.commands.push(AppCommand::Undo);
@@ -54,7 +57,11 @@ pub fn menu_bar(ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
             }
             let redo = v.doc.redo_label().map(|l| format!("Redo {l}"));
             if ui
-                .add_enabled(redo.is_some(), egui::Button::new(redo.as_deref().unwrap_or("Redo")).shortcut_text("Ctrl+Shift+Z"))
+                .add_enabled(
+                    redo.is_some(),
+                    egui::Button::new(redo.as_deref().unwrap_or("Redo"))
+                        .shortcut_text("Ctrl+Shift+Z"),
+                )
                 .clicked()
             {
                 v.commands.push(AppCommand::Redo);
@@ -78,15 +85,18 @@ pub fn menu_bar(ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
         ui.separator();
         let undo_tip = v.doc.undo_label().map(|l| format!("Undo {l} (Ctrl+Z)"));
         if ui
-            .add_enabled(v.doc.undo_label().is_some(), egui::Button::new("⟲ Undo"))
+            .add_enabled(v.doc.undo_label().is_some(), egui::Button::new("Undo"))
             .on_hover_text(undo_tip.as_deref().unwrap_or("Nothing to undo"))
             .clicked()
         {
             v.commands.push(AppCommand::Undo);
         }
-        let redo_tip = v.doc.redo_label().map(|l| format!("Redo {l} (Ctrl+Shift+Z)"));
+        let redo_tip = v
+            .doc
+            .redo_label()
+            .map(|l| format!("Redo {l} (Ctrl+Shift+Z)"));
         if ui
-            .add_enabled(v.doc.redo_label().is_some(), egui::Button::new("⟳ Redo"))
+            .add_enabled(v.doc.redo_label().is_some(), egui::Button::new("Redo"))
             .on_hover_text(redo_tip.as_deref().unwrap_or("Nothing to redo"))
             .clicked()
         {
@@ -94,7 +104,14 @@ pub fn menu_bar(ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
         }
         ui.separator();
         let p = v.doc.project();
-        ui.label(egui::RichText::new(if p.name.is_empty() { "untitled" } else { &p.name }).strong());
+        ui.label(
+            egui::RichText::new(if p.name.is_empty() {
+                "untitled"
+            } else {
+                &p.name
+            })
+            .strong(),
+        );
         if v.doc.is_dirty() {
             ui.label("(unsaved changes)");
         }

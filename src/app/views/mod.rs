@@ -20,6 +20,7 @@ use crate::session::Document;
 
 use super::{AppCommand, BoresightApp, PlotCache, Selection};
 
+pub use image_plane::ImagePlaneView;
 pub use points_table::PointsTable;
 pub use sensors_table::SensorsTable;
 pub use site_view::SiteView;
@@ -60,6 +61,8 @@ pub struct Views {
     pub points: PointsTable,
     /// Solver panel.
     pub solver: SolverPanel,
+    /// Image plane.
+    pub image: ImagePlaneView,
 }
 
 /// Draws the whole window.
@@ -113,16 +116,33 @@ pub fn draw(app: &mut BoresightApp, ui: &mut egui::Ui) {
         let top_h = (full.y * 0.62).max(160.0);
         let gap = ui.spacing().item_spacing.x;
         let half_w = ((full.x - gap) / 2.0).max(100.0);
+        let column = |ui: &mut egui::Ui, size: egui::Vec2, add: &mut dyn FnMut(&mut egui::Ui)| {
+            ui.allocate_ui_with_layout(size, egui::Layout::top_down(egui::Align::Min), |ui| {
+                ui.set_min_size(size);
+                ui.set_max_size(size);
+                add(ui);
+            });
+        };
         ui.horizontal(|ui| {
-            ui.allocate_ui(egui::vec2(half_w, top_h), |ui| views.site.ui(ui, &mut v));
-            ui.allocate_ui(egui::vec2(half_w, top_h), |ui| image_plane::ui(ui, &mut v));
+            column(ui, egui::vec2(half_w, top_h), &mut |ui| {
+                views.site.ui(ui, &mut v)
+            });
+            column(ui, egui::vec2(half_w, top_h), &mut |ui| {
+                views.image.ui(ui, &mut v)
+            });
         });
         let bottom_h = ui.available_height().max(80.0);
         let third_w = ((full.x - 2.0 * gap) / 3.0).max(80.0);
         ui.horizontal(|ui| {
-            ui.allocate_ui(egui::vec2(third_w, bottom_h), |ui| residuals::per_point(ui, &mut v));
-            ui.allocate_ui(egui::vec2(third_w, bottom_h), |ui| residuals::cdf(ui, &mut v));
-            ui.allocate_ui(egui::vec2(third_w, bottom_h), |ui| residuals::cost_history(ui, &mut v));
+            column(ui, egui::vec2(third_w, bottom_h), &mut |ui| {
+                residuals::per_point(ui, &mut v)
+            });
+            column(ui, egui::vec2(third_w, bottom_h), &mut |ui| {
+                residuals::cdf(ui, &mut v)
+            });
+            column(ui, egui::vec2(third_w, bottom_h), &mut |ui| {
+                residuals::cost_history(ui, &mut v)
+            });
         });
     });
     if let Some(dialog) = import.as_mut() {

@@ -25,12 +25,15 @@ impl PointsTable {
     /// Draws the table.
     pub fn ui(&mut self, ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
         ui.horizontal(|ui| {
-            if ui.button("➕ Add point").clicked() {
+            if ui.button("Add point").clicked() {
                 v.commands.push(AppCommand::AddPoint);
             }
-            let selected = v.selection.point().and_then(|id| v.doc.project().point_index(id));
+            let selected = v
+                .selection
+                .point()
+                .and_then(|id| v.doc.project().point_index(id));
             if ui
-                .add_enabled(selected.is_some(), egui::Button::new("🗑 Delete point"))
+                .add_enabled(selected.is_some(), egui::Button::new("Delete point"))
                 .clicked()
                 && let Some(i) = selected
             {
@@ -39,49 +42,60 @@ impl PointsTable {
             ui.weak("Deleting a point deletes its samples too (undo brings them back).");
         });
         let n = v.doc.project().points.len();
-        egui::ScrollArea::horizontal().id_salt("points-h").show(ui, |ui| {
-            ui.horizontal(|ui| {
-                for (w, h) in [
-                    (W_ID, "id"),
-                    (W_NUM, "x (m)"),
-                    (W_NUM, "y (m)"),
-                    (W_NUM, "z (m)"),
-                    (W_NUM, "σ survey (m)"),
-                    (W_ROLE, "role"),
-                    (W_COUNT, "samples (sensors)"),
-                ] {
-                    cell(ui, w, RichText::new(h).strong());
-                }
-            });
-            ui.separator();
-            egui::ScrollArea::vertical()
-                .id_salt("points-v")
-                .auto_shrink([false, false])
-                .show_rows(ui, ROW_H, n, |ui, rows| {
-                    for i in rows {
-                        row(ui, v, i);
+        egui::ScrollArea::horizontal()
+            .id_salt("points-h")
+            .show(ui, |ui| {
+                ui.horizontal(|ui| {
+                    for (w, h) in [
+                        (W_ID, "id"),
+                        (W_NUM, "x (m)"),
+                        (W_NUM, "y (m)"),
+                        (W_NUM, "z (m)"),
+                        (W_NUM, "σ survey (m)"),
+                        (W_ROLE, "role"),
+                        (W_COUNT, "samples (sensors)"),
+                    ] {
+                        cell(ui, w, RichText::new(h).strong());
                     }
                 });
-        });
+                ui.separator();
+                egui::ScrollArea::vertical()
+                    .id_salt("points-v")
+                    .auto_shrink([false, false])
+                    .show_rows(ui, ROW_H, n, |ui, rows| {
+                        for i in rows {
+                            row(ui, v, i);
+                        }
+                    });
+            });
     }
 }
 
 fn row(ui: &mut egui::Ui, v: &mut ViewCtx<'_>, i: usize) {
-    let Some(point) = v.doc.project().points.get(i) else { return };
+    let Some(point) = v.doc.project().points.get(i) else {
+        return;
+    };
     let selected = v.selection.point() == Some(point.id.as_str());
     ui.horizontal(|ui| {
         if ui
-            .add_sized([W_ID, ROW_H], egui::Button::selectable(selected, point.id.as_str()))
+            .add_sized(
+                [W_ID, ROW_H],
+                egui::Button::selectable(selected, point.id.as_str()),
+            )
             .clicked()
         {
-            v.commands.push(AppCommand::Select(Selection::Point(point.id.clone())));
+            v.commands
+                .push(AppCommand::Select(Selection::Point(point.id.clone())));
         }
         let mut edited = point.clone();
         let mut changed = None;
         for (k, axis) in ["x", "y", "z"].into_iter().enumerate() {
             let mut value = point.point_in_world[k];
             let r = ui
-                .add_sized([W_NUM, ROW_H], DragValue::new(&mut value).speed(0.01).fixed_decimals(3))
+                .add_sized(
+                    [W_NUM, ROW_H],
+                    DragValue::new(&mut value).speed(0.01).fixed_decimals(3),
+                )
                 .on_hover_text(format!("{} {axis} (m)", point.id));
             if r.changed() && value.is_finite() {
                 edited.point_in_world[k] = value;
@@ -92,7 +106,10 @@ fn row(ui: &mut egui::Ui, v: &mut ViewCtx<'_>, i: usize) {
         let r = ui
             .add_sized(
                 [W_NUM, ROW_H],
-                DragValue::new(&mut sigma).speed(0.001).range(0.0..=10.0).fixed_decimals(3),
+                DragValue::new(&mut sigma)
+                    .speed(0.001)
+                    .range(0.0..=10.0)
+                    .fixed_decimals(3),
             )
             .on_hover_text(format!("{} survey sigma (m), 0 = not given", point.id));
         if r.changed() {
@@ -119,7 +136,10 @@ fn row(ui: &mut egui::Ui, v: &mut ViewCtx<'_>, i: usize) {
         cell(ui, W_COUNT, format!("{samples} ({sensors})"));
         if let Some(field) = changed {
             v.commands.push(AppCommand::Edit {
-                edit: Edit::SetPoint { index: i, point: edited },
+                edit: Edit::SetPoint {
+                    index: i,
+                    point: edited,
+                },
                 label: format!("edit point {} {field}", point.id),
                 merge: Some(MergeKey(format!("point {} {field}", point.id))),
             });

@@ -25,7 +25,14 @@ pub fn per_point(ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
         .map(|(k, d)| Bar::new(k as f64 + 0.18, *d).width(0.34).name(&r.points[k]))
         .collect();
     Plot::new("residual-bars")
-        .legend(Legend::default())
+        .legend(
+            Legend::default()
+                .text_style(egui::TextStyle::Small)
+                .background_alpha(0.55)
+                .position(egui_plot::Corner::LeftTop),
+        )
+        .width(ui.available_width())
+        .height(ui.available_height())
         .y_axis_label("residual (°)")
         .x_axis_formatter(move |mark, _| {
             let k = mark.value.round();
@@ -54,14 +61,23 @@ pub fn cdf(ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
         }
     });
     Plot::new("residual-cdf")
-        .legend(Legend::default())
+        .legend(
+            Legend::default()
+                .text_style(egui::TextStyle::Small)
+                .background_alpha(0.55)
+                .position(egui_plot::Corner::RightBottom),
+        )
+        .width(ui.available_width())
+        .height(ui.available_height())
         .x_axis_label("|residual| (°)")
         .y_axis_label("fraction")
         .include_y(0.0)
         .include_y(1.0)
         .include_x(0.0)
         .show(ui, |plot| {
-            plot.line(Line::new("all sensors", PlotPoints::Borrowed(&r.cdf_all)).color(style::SOLVED));
+            plot.line(
+                Line::new("all sensors", PlotPoints::Borrowed(&r.cdf_all)).color(style::SOLVED),
+            );
             if !r.cdf_selected.is_empty() {
                 plot.line(
                     Line::new("selected sensor", PlotPoints::Borrowed(&r.cdf_selected))
@@ -78,12 +94,20 @@ pub fn cdf(ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
 /// Cost (sum of squared residuals) per iteration, log10.
 pub fn cost_history(ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
     let r = &v.cache.residuals;
-    ui.strong("Cost per iteration (log₁₀)");
+    ui.strong("Cost per iteration (log10)");
     Plot::new("cost-history")
+        .width(ui.available_width())
+        .height(ui.available_height())
         .x_axis_label("iteration")
-        .y_axis_label("log₁₀ cost")
+        .y_axis_label("log10 cost")
         .show(ui, |plot| {
-            plot.line(Line::new("cost", PlotPoints::Borrowed(&r.cost_log10)).color(style::PREDICTED));
-            plot.add(Points::new("cost", PlotPoints::Borrowed(&r.cost_log10)).color(style::PREDICTED).radius(3.0));
+            plot.line(
+                Line::new("cost", PlotPoints::Borrowed(&r.cost_log10)).color(style::PREDICTED),
+            );
+            plot.add(
+                Points::new("cost", PlotPoints::Borrowed(&r.cost_log10))
+                    .color(style::PREDICTED)
+                    .radius(3.0),
+            );
         });
 }

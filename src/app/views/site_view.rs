@@ -4,7 +4,9 @@
 //! Click selects the nearest sensor or point; dragging the selected sensor's rough position
 //! moves it (one undo step per drag).
 
-use egui_plot::{Arrows, Legend, Line, MarkerShape, Plot, PlotPoint, PlotPoints, PlotTransform, Points, Text};
+use egui_plot::{
+    Arrows, Legend, Line, MarkerShape, Plot, PlotPoint, PlotPoints, PlotTransform, Points, Text,
+};
 
 use super::ViewCtx;
 use crate::app::style;
@@ -45,16 +47,29 @@ impl SiteView {
         ui.horizontal(|ui| {
             ui.strong("Site");
             ui.selectable_value(&mut self.projection, SiteProjection::Plan, "Plan (x, y)");
-            ui.selectable_value(&mut self.projection, SiteProjection::Elevation, "Elevation (x, z)");
+            ui.selectable_value(
+                &mut self.projection,
+                SiteProjection::Elevation,
+                "Elevation (x, z)",
+            );
             ui.weak("grey: rough · colour: solved");
         });
         let view = match self.projection {
             SiteProjection::Plan => 0,
             SiteProjection::Elevation => 1,
         };
-        let selected_sensor = v.selection.sensor().and_then(|id| v.cache.sensors.iter().find(|s| s.id == id));
+        let selected_sensor = v
+            .selection
+            .sensor()
+            .and_then(|id| v.cache.sensors.iter().find(|s| s.id == id));
         // Start a drag if the press lands on the selected sensor's rough position.
-        let press = ui.input(|i| if i.pointer.primary_pressed() { i.pointer.press_origin() } else { None });
+        let press = ui.input(|i| {
+            if i.pointer.primary_pressed() {
+                i.pointer.press_origin()
+            } else {
+                None
+            }
+        });
         if let (Some(press), Some(t), Some(s)) = (press, &self.last_transform, selected_sensor) {
             let at = t.position_from_point(&pp(s.rough[view].at));
             if t.frame().contains(press) && at.distance(press) < PICK_PX {
@@ -66,14 +81,25 @@ impl SiteView {
         }
         let cache = v.cache;
         let layer = &cache.layers[view];
-        let (x_label, y_label) = if view == 0 { ("x (m)", "y (m)") } else { ("x (m)", "z (m)") };
+        let (x_label, y_label) = if view == 0 {
+            ("x (m)", "y (m)")
+        } else {
+            ("x (m)", "z (m)")
+        };
         let selected_id = v.selection.clone();
         let weak = ui.visuals().weak_text_color();
         let response = Plot::new(("site", view))
             .data_aspect(1.0)
             .x_axis_label(x_label)
             .y_axis_label(y_label)
-            .legend(Legend::default())
+            .legend(
+                Legend::default()
+                    .text_style(egui::TextStyle::Small)
+                    .background_alpha(0.55)
+                    .position(egui_plot::Corner::LeftTop),
+            )
+            .width(ui.available_width())
+            .height(ui.available_height())
             .allow_drag(self.dragging.is_none())
             .allow_boxed_zoom(false)
             .show(ui, |plot| {
@@ -87,7 +113,11 @@ impl SiteView {
                             .style(egui_plot::LineStyle::dashed_loose()),
                     );
                     if let Some(solved) = &s.solved {
-                        let color = if selected { style::SELECTED } else { style::SOLVED };
+                        let color = if selected {
+                            style::SELECTED
+                        } else {
+                            style::SOLVED
+                        };
                         plot.line(
                             Line::new("solved pose", PlotPoints::Borrowed(&solved[view].wedge))
                                 .color(color)
@@ -101,17 +131,29 @@ impl SiteView {
                         None => style::ROUGH,
                     };
                     plot.text(
-                        Text::new("sensor ids", PlotPoint::new(at[0], at[1]), egui::RichText::new(&s.id).color(color).strong())
-                            .anchor(egui::Align2::LEFT_BOTTOM),
+                        Text::new(
+                            "",
+                            PlotPoint::new(at[0], at[1]),
+                            egui::RichText::new(&s.id).color(color).strong(),
+                        )
+                        .anchor(egui::Align2::LEFT_BOTTOM),
                     );
                 }
                 plot.add(
-                    Arrows::new("rough pose", PlotPoints::Borrowed(&layer.rough_at), PlotPoints::Borrowed(&layer.rough_tip))
-                        .color(style::ROUGH),
+                    Arrows::new(
+                        "rough pose",
+                        PlotPoints::Borrowed(&layer.rough_at),
+                        PlotPoints::Borrowed(&layer.rough_tip),
+                    )
+                    .color(style::ROUGH),
                 );
                 plot.add(
-                    Arrows::new("solved pose", PlotPoints::Borrowed(&layer.solved_at), PlotPoints::Borrowed(&layer.solved_tip))
-                        .color(style::SOLVED),
+                    Arrows::new(
+                        "solved pose",
+                        PlotPoints::Borrowed(&layer.solved_at),
+                        PlotPoints::Borrowed(&layer.solved_tip),
+                    )
+                    .color(style::SOLVED),
                 );
                 plot.add(
                     Points::new("sensors (solved)", PlotPoints::Borrowed(&layer.solved_at))
@@ -120,11 +162,14 @@ impl SiteView {
                         .radius(4.0),
                 );
                 plot.add(
-                    Points::new("calibration points", PlotPoints::Borrowed(&layer.calibration))
-                        .color(style::CALIBRATION)
-                        .shape(MarkerShape::Circle)
-                        .filled(true)
-                        .radius(3.0),
+                    Points::new(
+                        "calibration points",
+                        PlotPoints::Borrowed(&layer.calibration),
+                    )
+                    .color(style::CALIBRATION)
+                    .shape(MarkerShape::Circle)
+                    .filled(true)
+                    .radius(3.0),
                 );
                 plot.add(
                     Points::new("test points", PlotPoints::Borrowed(&layer.test))
@@ -139,8 +184,12 @@ impl SiteView {
                     if label_all || selected {
                         let color = if selected { style::SELECTED } else { weak };
                         plot.text(
-                            Text::new("point ids", pp(p.at[view]), egui::RichText::new(&p.id).small().color(color))
-                                .anchor(egui::Align2::LEFT_TOP),
+                            Text::new(
+                                "",
+                                pp(p.at[view]),
+                                egui::RichText::new(&p.id).small().color(color),
+                            )
+                            .anchor(egui::Align2::LEFT_TOP),
                         );
                     }
                 }
@@ -148,7 +197,7 @@ impl SiteView {
                     && let Some(p) = cache.points.iter().find(|p| p.id == id)
                 {
                     plot.add(
-                        Points::new("selected", PlotPoints::Owned(vec![pp(p.at[view])]))
+                        Points::new("", PlotPoints::Owned(vec![pp(p.at[view])]))
                             .color(style::SELECTED)
                             .shape(MarkerShape::Circle)
                             .radius(6.0),
@@ -174,7 +223,10 @@ impl SiteView {
                     p.z = pointer.y;
                 }
                 v.commands.push(AppCommand::Edit {
-                    edit: Edit::SetSensor { index: i, sensor: Box::new(s) },
+                    edit: Edit::SetSensor {
+                        index: i,
+                        sensor: Box::new(s),
+                    },
                     label: format!("move {}", sensor.id),
                     merge: Some(MergeKey(format!("sensor {} drag", sensor.id))),
                 });
@@ -200,7 +252,8 @@ impl SiteView {
             for p in &cache.points {
                 consider(p.at[view], Selection::Point(p.id.clone()));
             }
-            v.commands.push(AppCommand::Select(best.map(|(_, s)| s).unwrap_or_default()));
+            v.commands
+                .push(AppCommand::Select(best.map(|(_, s)| s).unwrap_or_default()));
         }
     }
 }

@@ -50,7 +50,11 @@ impl SolverPanel {
         egui::ComboBox::from_label("Method")
             .selected_text(method_name(method))
             .show_ui(ui, |ui| {
-                for m in [Method::Flexible, Method::SinglePoint, Method::MultiPointMedian] {
+                for m in [
+                    Method::Flexible,
+                    Method::SinglePoint,
+                    Method::MultiPointMedian,
+                ] {
                     ui.selectable_value(&mut method, m, method_name(m));
                 }
             });
@@ -73,7 +77,7 @@ impl SolverPanel {
             });
         }
         ui.horizontal(|ui| {
-            if ui.button("⟳ Re-solve all").clicked() {
+            if ui.button("Re-solve all").clicked() {
                 v.commands.push(AppCommand::ResolveAll);
             }
             if let Some((done, total)) = v.doc.live().progress() {
@@ -99,15 +103,26 @@ impl SolverPanel {
         }
     }
 
-    fn text_field(&mut self, ui: &mut egui::Ui, sensor_id: &str, field: &str, current: &str) -> Option<String> {
+    fn text_field(
+        &mut self,
+        ui: &mut egui::Ui,
+        sensor_id: &str,
+        field: &str,
+        current: &str,
+    ) -> Option<String> {
         let editing = matches!(&self.editing, Some((s, f, _)) if s == sensor_id && f == field);
         let mut text = if editing {
-            self.editing.as_ref().map(|e| e.2.clone()).unwrap_or_default()
+            self.editing
+                .as_ref()
+                .map(|e| e.2.clone())
+                .unwrap_or_default()
         } else {
             current.to_owned()
         };
         let label = ui.label(format!("{field}:"));
-        let r = ui.add(egui::TextEdit::singleline(&mut text).desired_width(140.0)).labelled_by(label.id);
+        let r = ui
+            .add(egui::TextEdit::singleline(&mut text).desired_width(140.0))
+            .labelled_by(label.id);
         if r.changed() || r.has_focus() {
             self.editing = Some((sensor_id.to_owned(), field.to_owned(), text.clone()));
         }
@@ -124,38 +139,21 @@ impl SolverPanel {
         let sensor = v.doc.project().sensors[i].clone();
         let report = v.doc.report(i);
         ui.heading(format!("Sensor {}", sensor.id));
-        ui.horizontal(|ui| {
-            if let Some(new_id) = self.text_field(ui, &sensor.id, "id", &sensor.id) {
-                let mut s = sensor.clone();
-                s.id = new_id.trim().to_owned();
-                v.commands.push(AppCommand::Edit {
-                    edit: Edit::SetSensor { index: i, sensor: Box::new(s.clone()) },
-                    label: format!("rename sensor {} to {}", sensor.id, s.id),
-                    merge: None,
-                });
-                v.commands.push(AppCommand::Select(Selection::Sensor(s.id)));
-            }
-        });
-        ui.horizontal(|ui| {
-            let current = sensor.label.clone().unwrap_or_default();
-            if let Some(label) = self.text_field(ui, &sensor.id, "label", &current) {
-                let mut s = sensor.clone();
-                s.label = Some(label.trim().to_owned()).filter(|l| !l.is_empty());
-                v.commands.push(AppCommand::Edit {
-                    edit: Edit::SetSensor { index: i, sensor: Box::new(s) },
-                    label: format!("label sensor {}", sensor.id),
-                    merge: None,
-                });
-            }
-        });
         match report {
             Some(r) => {
                 let status = r.status();
-                ui.label(RichText::new(style::status_badge(status)).color(style::status_color(status)).strong());
+                ui.label(
+                    RichText::new(style::status_badge(status))
+                        .color(style::status_color(status))
+                        .strong(),
+                );
                 if status != Status::Ok {
                     ui.label(
-                        RichText::new(format!("Do not use this pose: {}.", r.termination.explain()))
-                            .color(style::status_color(status)),
+                        RichText::new(format!(
+                            "Do not use this pose: {}.",
+                            r.termination.explain()
+                        ))
+                        .color(style::status_color(status)),
                     );
                 }
                 egui::Grid::new("sensor-facts").num_columns(2).show(ui, |ui| {
@@ -188,7 +186,11 @@ impl SolverPanel {
                     ui.end_row();
                 });
                 for rejected in &r.rejected_points {
-                    ui.weak(format!("point {} not used: {}", rejected.point, reject_text(&rejected.reason)));
+                    ui.weak(format!(
+                        "point {} not used: {}",
+                        rejected.point,
+                        reject_text(&rejected.reason)
+                    ));
                 }
             }
             None => {
@@ -198,18 +200,51 @@ impl SolverPanel {
                 });
             }
         }
+        let usable = report.is_some_and(|r| r.status() == Status::Ok);
+        ui.horizontal_wrapped(|ui| {
+            if ui
+                .add_enabled(usable, egui::Button::new("Use solved pose as rough pose"))
+                .on_hover_text("Copies the solved pose into the rough pose (undoable).")
+                .clicked()
+            {
+                v.commands.push(AppCommand::UseSolvedAsRough(i));
+            }
+            if ui
+                .add_enabled(
+                    v.doc.opened_rough_pose(&sensor.id).is_some(),
+                    egui::Button::new("Reset rough pose"),
+                )
+                .on_hover_text("Back to the rough pose the project was opened with.")
+                .clicked()
+            {
+                v.commands.push(AppCommand::ResetRough(i));
+            }
+        });
         ui.add_space(4.0);
         ui.label(RichText::new("Free parameters").strong())
-            .on_hover_text("Unticked parameters are held at their rough values (e.g. a surveyed position).");
+            .on_hover_text(
+                "Unticked parameters are held at their rough values (e.g. a surveyed position).",
+            );
         ui.horizontal_wrapped(|ui| {
             for (param, name, _, _) in PARAMS {
                 let mut free = !sensor.fixed.contains(param);
                 if ui.checkbox(&mut free, name).changed() {
                     let mut s = sensor.clone();
-                    s.fixed = if free { s.fixed.without(param) } else { s.fixed.with(param) };
+                    s.fixed = if free {
+                        s.fixed.without(param)
+                    } else {
+                        s.fixed.with(param)
+                    };
                     v.commands.push(AppCommand::Edit {
-                        edit: Edit::SetSensor { index: i, sensor: Box::new(s) },
-                        label: format!("{} {} {name}", if free { "free" } else { "fix" }, sensor.id),
+                        edit: Edit::SetSensor {
+                            index: i,
+                            sensor: Box::new(s),
+                        },
+                        label: format!(
+                            "{} {} {name}",
+                            if free { "free" } else { "fix" },
+                            sensor.id
+                        ),
                         merge: None,
                     });
                 }
@@ -223,7 +258,12 @@ impl SolverPanel {
         ui.horizontal(|ui| {
             let l = ui.label("azimuth ±");
             if ui
-                .add(DragValue::new(&mut az).speed(0.5).range(1.0..=89.0).suffix("°"))
+                .add(
+                    DragValue::new(&mut az)
+                        .speed(0.5)
+                        .range(1.0..=89.0)
+                        .suffix("°"),
+                )
                 .labelled_by(l.id)
                 .changed()
             {
@@ -231,7 +271,12 @@ impl SolverPanel {
             }
             let l = ui.label("elevation ±");
             if ui
-                .add(DragValue::new(&mut el).speed(0.5).range(1.0..=89.0).suffix("°"))
+                .add(
+                    DragValue::new(&mut el)
+                        .speed(0.5)
+                        .range(1.0..=89.0)
+                        .suffix("°"),
+                )
                 .labelled_by(l.id)
                 .changed()
             {
@@ -244,7 +289,10 @@ impl SolverPanel {
             let mut s = sensor.clone();
             s.fov = fov;
             v.commands.push(AppCommand::Edit {
-                edit: Edit::SetSensor { index: i, sensor: Box::new(s) },
+                edit: Edit::SetSensor {
+                    index: i,
+                    sensor: Box::new(s),
+                },
                 label: format!("edit {} FOV", sensor.id),
                 merge: Some(MergeKey(format!("sensor {} fov {which}", sensor.id))),
             });
@@ -264,7 +312,10 @@ impl SolverPanel {
                 .map(|(k, s)| {
                     let mut s = s.clone();
                     s.fov = fov;
-                    Edit::SetSensor { index: k, sensor: Box::new(s) }
+                    Edit::SetSensor {
+                        index: k,
+                        sensor: Box::new(s),
+                    }
                 })
                 .collect();
             v.commands.push(AppCommand::Edit {
@@ -277,7 +328,9 @@ impl SolverPanel {
             let l = ui.label("cable offset");
             let mut has = sensor.cable_offset_m.is_some();
             let mut c = sensor.cable_offset_m.unwrap_or(0.0);
-            let r1 = ui.checkbox(&mut has, "known").on_hover_text(format!("{} cable offset known", sensor.id));
+            let r1 = ui
+                .checkbox(&mut has, "known")
+                .on_hover_text(format!("{} cable offset known", sensor.id));
             let r2 = ui
                 .add_enabled(has, DragValue::new(&mut c).speed(0.01).suffix(" m"))
                 .labelled_by(l.id);
@@ -285,28 +338,45 @@ impl SolverPanel {
                 let mut s = sensor.clone();
                 s.cable_offset_m = has.then_some(c);
                 v.commands.push(AppCommand::Edit {
-                    edit: Edit::SetSensor { index: i, sensor: Box::new(s) },
+                    edit: Edit::SetSensor {
+                        index: i,
+                        sensor: Box::new(s),
+                    },
                     label: format!("edit {} cable offset", sensor.id),
                     merge: Some(MergeKey(format!("sensor {} cable", sensor.id))),
                 });
             }
         });
-        ui.add_space(4.0);
-        let usable = report.is_some_and(|r| r.status() == Status::Ok);
-        if ui
-            .add_enabled(usable, egui::Button::new("Use solved pose as rough pose"))
-            .on_hover_text("Copies the solved pose into the rough pose (undoable).")
-            .clicked()
-        {
-            v.commands.push(AppCommand::UseSolvedAsRough(i));
-        }
-        if ui
-            .add_enabled(v.doc.opened_rough_pose(&sensor.id).is_some(), egui::Button::new("Reset rough pose"))
-            .on_hover_text("Back to the rough pose the project was opened with.")
-            .clicked()
-        {
-            v.commands.push(AppCommand::ResetRough(i));
-        }
+        ui.horizontal(|ui| {
+            if let Some(new_id) = self.text_field(ui, &sensor.id, "id", &sensor.id) {
+                let mut s = sensor.clone();
+                s.id = new_id.trim().to_owned();
+                v.commands.push(AppCommand::Edit {
+                    edit: Edit::SetSensor {
+                        index: i,
+                        sensor: Box::new(s.clone()),
+                    },
+                    label: format!("rename sensor {} to {}", sensor.id, s.id),
+                    merge: None,
+                });
+                v.commands.push(AppCommand::Select(Selection::Sensor(s.id)));
+            }
+        });
+        ui.horizontal(|ui| {
+            let current = sensor.label.clone().unwrap_or_default();
+            if let Some(label) = self.text_field(ui, &sensor.id, "label", &current) {
+                let mut s = sensor.clone();
+                s.label = Some(label.trim().to_owned()).filter(|l| !l.is_empty());
+                v.commands.push(AppCommand::Edit {
+                    edit: Edit::SetSensor {
+                        index: i,
+                        sensor: Box::new(s),
+                    },
+                    label: format!("label sensor {}", sensor.id),
+                    merge: None,
+                });
+            }
+        });
     }
 }
 
@@ -335,7 +405,8 @@ fn point(ui: &mut egui::Ui, v: &mut ViewCtx<'_>, i: usize) {
                 if res.used { "" } else { " (not used)" }
             );
             if ui.link(text).clicked() {
-                v.commands.push(AppCommand::Select(Selection::Sensor(s.id.clone())));
+                v.commands
+                    .push(AppCommand::Select(Selection::Sensor(s.id.clone())));
             }
         }
     }

@@ -1,0 +1,491 @@
+//! The desktop app driven headless with egui_kittest, as a user would: by widget labels,
+//! clicks, typed values and keyboard shortcuts. File dialogs are never opened: the tests call
+//! the path-taking functions the menu items call after their dialog.
+//! The harness also checks that every input widget has an accessible label.
+#![cfg(feature = "gui")]
+#![allow(clippy::unwrap_used)] // test helpers fail loudly
+
+mod common;
+
+use std::path::Path;
+
+use boresight::app::{AppCommand, AppOptions, BoresightApp, ImportKind, Modal, Selection};
+use boresight::io::load_project;
+use boresight::session::Document;
+use boresight::sim::example_project;
+use boresight::solve::Status;
+use common::TempDir;
+use egui_kittest::Harness;
+use egui_kittest::kittest::{NodeT, Queryable};
+
+fn harness_with(doc: Document, recovery: &Path) -> Harness<'static, BoresightApp> {
+    let options = AppOptions::with_recovery_dir(recovery);
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(1366.0, 768.0))
+        .build_eframe(move |cc| BoresightApp::new(&cc.egui_ctx, doc, options));
+    h.run();
+    h
+}
+
+fn example_harness(recovery: &Path) -> Harness<'static, BoresightApp> {
+    harness_with(Document::new(example_project().unwrap(), None), recovery)
+}
+
+fn command(h: &mut Harness<'_, BoresightApp>, c: AppCommand) {
+    let ctx = h.ctx.clone();
+    h.state_mut().apply(&ctx, c);
+    h.run();
+}
+
+/// Like [`command`], for work that keeps repainting (a spinner) until the worker is done.
+fn command_busy(h: &mut Harness<'_, BoresightApp>, c: AppCommand) {
+    let ctx = h.ctx.clone();
+    h.state_mut().apply(&ctx, c);
+    h.step();
+    assert!(
+        h.state().document().live().progress().is_some(),
+        "the work went to the worker"
+    );
+    h.state_mut().document_mut().finish();
+    h.run();
+}
+
+/// Scrolls a widget into view and clicks it, as a user would.
+fn click(h: &mut Harness<'_, BoresightApp>, label: &str) {
+    h.get_by_label(label).scroll_to_me();
+    h.run();
+    h.get_by_label(label).click();
+    h.run();
+}
+
+fn rms(h: &Harness<'_, BoresightApp>, sensor: usize) -> f64 {
+    h.state().document().report(sensor).unwrap().rms_rad()
+}
+
+#[test]
+fn the_example_opens_solved() {
+    let dir = TempDir::new("ui-open");
+    let h = example_harness(&dir.path("recovery"));
+    let app = h.state();
+    assert_eq!(app.document().project().sensors.len(), 4);
+    for i in 0..4 {
+        assert_eq!(app.document().report(i).unwrap().status(), Status::Ok);
+    }
+    assert_eq!(
+        app.window_title(),
+        "Thesis external experiment (simulated) — Boresight"
+    );
+    // Each sensor's status badge is shown in the table.
+    assert_eq!(
+        h.get_all_by_role_and_label(egui::accesskit::Role::Button, "ok")
+            .count(),
+        4
+    );
+    h.get_by_label("Image plane of S1");
+}
+
+/// Select a sensor, drag its yaw, see the fit change, undo with Ctrl+Z.
+#[test]
+fn select_drag_yaw_and_undo() {
+    let dir = TempDir::new("ui-yaw");
+    let mut h = example_harness(&dir.path("recovery"));
+    h.get_by_label("S3").click();
+    h.run();
+    assert_eq!(h.state().selection(), &Selection::Sensor("S3".into()));
+    h.get_by_label("Image plane of S3");
+    let yaw0 = h.state().document().project().sensors[2].rough_pose.yaw_rad;
+    let rms0 = rms(&h, 2);
+    let bars0 = h.state().document().report(2).unwrap().residuals.clone();
+
+    // Dragging: several value changes while the pointer is held are one gesture.
+    let yaw_field = h.get_by_label("S3 rough yaw (°)");
+    let centre = yaw_field.rect().center();
+    h.drag_at(centre);
+    h.step();
+    for dx in [10.0, 20.0, 30.0, 40.0] {
+        h.hover_at(centre + egui::vec2(dx, 0.0));
+        h.step();
+    }
+    h.drop_at(centre + egui::vec2(40.0, 0.0));
+    h.run();
+    let yaw1 = h.state().document().project().sensors[2].rough_pose.yaw_rad;
+    assert!(
+        (yaw1 - yaw0).to_degrees() > 5.0,
+        "the drag moved yaw by {}°",
+        (yaw1 - yaw0).to_degrees()
+    );
+    let rms1 = rms(&h, 2);
+    assert_ne!(rms1, rms0, "the solve followed the drag");
+    // A rough yaw ~10° off still converges to the same solved pose: the residuals barely move,
+    // but the report is a fresh solve from the new rough pose.
+    assert_eq!(
+        h.state().document().report(2).unwrap().initial_pose.yaw_rad,
+        yaw1
+    );
+    assert_ne!(h.state().document().report(2).unwrap().residuals, bars0);
+    assert!(
+        h.state().window_title().starts_with('*'),
+        "{}",
+        h.state().window_title()
+    );
+
+    // One Ctrl+Z undoes the whole drag.
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.run();
+    let app = h.state();
+    assert_eq!(app.document().project().sensors[2].rough_pose.yaw_rad, yaw0);
+    assert_eq!(rms(&h, 2), rms0);
+    assert!(!h.state().document().is_dirty());
+    assert!(!h.state().window_title().starts_with('*'));
+
+    // Redo with Ctrl+Shift+Z.
+    h.key_press_modifiers(
+        egui::Modifiers::COMMAND | egui::Modifiers::SHIFT,
+        egui::Key::Z,
+    );
+    h.run();
+    assert_eq!(
+        h.state().document().project().sensors[2].rough_pose.yaw_rad,
+        yaw1
+    );
+}
+
+/// A typed yaw far off makes the fit untrustworthy, and the panel says why.
+#[test]
+fn typing_a_bad_rough_pose_shows_why_the_solve_is_untrustworthy() {
+    let dir = TempDir::new("ui-bad-yaw");
+    let mut h = example_harness(&dir.path("recovery"));
+    h.get_by_label("S1").click();
+    h.run();
+    // Turn the sensor to face away from every point.
+    h.get_by_label("S1 rough yaw (°)")
+        .set_value_accesskit(-150.0);
+    h.run();
+    let report = h.state().document().report(0).unwrap();
+    assert_ne!(report.status(), Status::Ok);
+    h.get_by_label_contains("Do not use this pose");
+    h.get_by_role_and_label(egui::accesskit::Role::Button, "NOT OK: too_few_points");
+    // "Reset rough pose" puts back the pose the project was opened with.
+    click(&mut h, "Reset rough pose");
+    assert_eq!(h.state().document().report(0).unwrap().status(), Status::Ok);
+}
+
+#[test]
+fn use_solved_as_rough_then_undo() {
+    let dir = TempDir::new("ui-use-solved");
+    let mut h = example_harness(&dir.path("recovery"));
+    let solved = h.state().document().report(0).unwrap().pose;
+    h.get_by_label("Use solved pose as rough pose").click();
+    h.run();
+    let rough = h.state().document().project().sensors[0].rough_pose;
+    assert!((rough.position_m - solved.position_m).norm() < 1e-12);
+    h.get_by_label("Undo").click();
+    h.run();
+    assert!(!h.state().document().is_dirty());
+}
+
+#[test]
+fn fixing_parameters_changes_the_degrees_of_freedom() {
+    let dir = TempDir::new("ui-fix");
+    let mut h = example_harness(&dir.path("recovery"));
+    let dof = h.state().document().report(0).unwrap().dof;
+    h.get_by_label("z").click();
+    h.run();
+    assert!(
+        h.state().document().project().sensors[0]
+            .fixed
+            .contains(boresight::geometry::PoseParam::Z)
+    );
+    assert_eq!(h.state().document().report(0).unwrap().dof, dof + 1);
+}
+
+/// A bad CSV shows its error with file and line before anything changes; Import stays off.
+#[test]
+fn importing_a_bad_csv_shows_the_error_and_changes_nothing() {
+    let dir = TempDir::new("ui-bad-csv");
+    let bad = dir.file(
+        "points.csv",
+        "point,x,y,z\nP01,1.0,2.0,0.9\nP02,1.0,oops,0.9\n",
+    );
+    let mut h = example_harness(&dir.path("recovery"));
+    let before = h.state().document().project().clone();
+    command(
+        &mut h,
+        AppCommand::PreviewImport {
+            kind: ImportKind::Points,
+            path: bad.clone(),
+        },
+    );
+    let error = h
+        .get_by_label_contains("Cannot import")
+        .accesskit_node()
+        .label()
+        .unwrap_or_default()
+        .to_string();
+    assert!(
+        error.contains("points.csv:3:"),
+        "the error names file and line: {error}"
+    );
+    assert!(h.get_by_label("Import").accesskit_node().is_disabled());
+    h.get_by_label("Cancel").click();
+    h.run();
+    assert!(h.state().import_dialog().is_none());
+    assert_eq!(h.state().document().project(), &before);
+    assert!(!h.state().document().is_dirty());
+}
+
+/// A good CSV merges by id after the preview, as one undoable step.
+#[test]
+fn importing_points_merges_and_undoes() {
+    let dir = TempDir::new("ui-good-csv");
+    let good = dir.file(
+        "points.csv",
+        "point,x,y,z,role\nP01,1.5,1.0,0.91,calibration\nQ1,5.0,2.5,0.91,test\n",
+    );
+    let mut h = example_harness(&dir.path("recovery"));
+    let n = h.state().document().project().points.len();
+    command(
+        &mut h,
+        AppCommand::PreviewImport {
+            kind: ImportKind::Points,
+            path: good,
+        },
+    );
+    h.get_by_label_contains("1 points added, 1 updated");
+    h.get_by_label("Import").click();
+    h.run();
+    let p = h.state().document().project();
+    assert_eq!(p.points.len(), n + 1);
+    assert_eq!(p.points[0].point_in_world.x, 1.5);
+    assert_eq!(h.state().document().undo_label(), Some("import points.csv"));
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.run();
+    assert_eq!(h.state().document().project().points.len(), n);
+}
+
+/// Save, reload in a fresh app, and get the same project.
+#[test]
+fn save_and_reload_give_the_same_project() {
+    let dir = TempDir::new("ui-save");
+    let mut h = example_harness(&dir.path("recovery"));
+    h.get_by_label("S2 rough z (m)").set_value_accesskit(2.5);
+    h.run();
+    let path = dir.path("site.ron");
+    command(&mut h, AppCommand::SaveAs(path.clone()));
+    assert!(!h.state().document().is_dirty());
+    assert!(
+        h.state().window_title().contains("(site.ron)"),
+        "{}",
+        h.state().window_title()
+    );
+    let saved = h.state().document().project().clone();
+    assert_eq!(saved.sensors[1].rough_pose.position_m.z, 2.5);
+    let loaded = load_project(&path).unwrap();
+    let mut h2 = harness_with(
+        Document::new(loaded, Some(path.clone())),
+        &dir.path("recovery"),
+    );
+    h2.run();
+    let reloaded = h2.state().document().project();
+    assert_eq!(reloaded.sensors.len(), saved.sensors.len());
+    for (a, b) in reloaded.sensors.iter().zip(&saved.sensors) {
+        assert_eq!(a.id, b.id);
+        assert!((a.rough_pose.position_m - b.rough_pose.position_m).norm() < 1e-9);
+        assert!((a.rough_pose.yaw_rad - b.rough_pose.yaw_rad).abs() < 1e-9);
+        let (sa, sb) = (a.solved.as_ref().unwrap(), b.solved.as_ref().unwrap());
+        assert!((sa.pose.position_m - sb.pose.position_m).norm() < 1e-6);
+    }
+    assert_eq!(reloaded.points, saved.points);
+    assert_eq!(reloaded.samples, saved.samples);
+    assert_eq!(reloaded.settings, saved.settings);
+}
+
+/// A failed save says why and keeps the unsaved state.
+#[test]
+fn a_failed_save_keeps_the_changes_and_says_why() {
+    let dir = TempDir::new("ui-save-fail");
+    let mut h = example_harness(&dir.path("recovery"));
+    h.get_by_label("S2 rough z (m)").set_value_accesskit(2.6);
+    h.run();
+    command(&mut h, AppCommand::SaveAs(dir.path("no/such/dir/site.ron")));
+    assert!(matches!(h.state().modal(), Some(Modal::Message { .. })));
+    h.get_by_label_contains("Nothing was written");
+    assert!(h.state().document().is_dirty());
+    h.get_by_label("OK").click();
+    h.run();
+    assert!(h.state().modal().is_none());
+}
+
+/// Opening over unsaved changes asks first; Cancel keeps everything.
+#[test]
+fn opening_over_unsaved_changes_asks_first() {
+    let dir = TempDir::new("ui-guard");
+    let mut h = example_harness(&dir.path("recovery"));
+    h.get_by_label("S4 rough x (m)").set_value_accesskit(9.9);
+    h.run();
+    command(&mut h, AppCommand::New);
+    h.get_by_label_contains("has unsaved changes");
+    h.get_by_label("Cancel").click();
+    h.run();
+    assert_eq!(h.state().document().project().sensors.len(), 4);
+    assert!(h.state().document().is_dirty());
+    command(&mut h, AppCommand::New);
+    h.get_by_label("Discard changes").click();
+    h.run();
+    assert!(h.state().document().project().sensors.is_empty());
+    assert!(!h.state().document().is_dirty());
+}
+
+/// A file that does not open leaves the open project untouched.
+#[test]
+fn a_bad_project_file_leaves_the_open_project_as_it_was() {
+    let dir = TempDir::new("ui-bad-open");
+    let bad = dir.file(
+        "bad.ron",
+        "(format_version: 1, name: \"x\", sensors: [nope])",
+    );
+    let mut h = example_harness(&dir.path("recovery"));
+    let before = h.state().document().project().clone();
+    command(&mut h, AppCommand::Open(bad));
+    h.get_by_label_contains("bad.ron");
+    h.get_by_label_contains("The open project is unchanged");
+    assert_eq!(h.state().document().project(), &before);
+}
+
+/// Unsaved work is written to the recovery file and offered at the next start.
+#[test]
+fn recovery_after_a_crash() {
+    let dir = TempDir::new("ui-recovery");
+    let recovery = dir.path("recovery");
+    let edited = {
+        let mut h = example_harness(&recovery);
+        h.get_by_label("S1 rough pitch (°)")
+            .set_value_accesskit(-20.0);
+        h.run();
+        h.state_mut().autosave_now();
+        h.state().document().project().clone()
+        // The harness is dropped without a clean exit: as a crash would.
+    };
+    let mut h = example_harness(&recovery);
+    assert!(matches!(h.state().modal(), Some(Modal::Recovery { .. })));
+    h.get_by_label_contains("Recover unsaved work");
+    h.get_by_label("Restore").click();
+    h.run();
+    let p = h.state().document().project();
+    assert!((p.sensors[0].rough_pose.pitch_rad.to_degrees() - (-20.0)).abs() < 1e-9);
+    assert_eq!(p.points, edited.points);
+    assert!(
+        h.state().document().is_dirty(),
+        "restored work is unsaved until saved"
+    );
+    // Saving clears the recovery file: the next start offers nothing.
+    command(&mut h, AppCommand::SaveAs(dir.path("site.ron")));
+    let h3 = example_harness(&recovery);
+    assert!(h3.state().modal().is_none());
+}
+
+#[test]
+fn add_duplicate_and_delete_sensors_and_points() {
+    let dir = TempDir::new("ui-add");
+    let mut h = example_harness(&dir.path("recovery"));
+    h.get_by_label("Add sensor").click();
+    h.run();
+    assert_eq!(h.state().document().project().sensors.len(), 5);
+    assert_eq!(h.state().selection(), &Selection::Sensor("S5".into()));
+    // The new sensor has no samples: it is reported, not solved into nonsense.
+    assert_eq!(
+        h.state().document().report(4).unwrap().status(),
+        Status::TooFewPoints
+    );
+    h.get_by_label("Duplicate sensor").click();
+    h.run();
+    assert_eq!(h.state().document().project().sensors[5].id, "S5-copy1");
+    h.get_by_label("Delete sensor").click();
+    h.run();
+    assert_eq!(h.state().document().project().sensors.len(), 5);
+    h.get_by_label("Points").click();
+    h.run();
+    click(&mut h, "P07");
+    assert_eq!(h.state().selection(), &Selection::Point("P07".into()));
+    h.get_by_label("Delete point").click();
+    h.run();
+    assert!(h.state().document().project().point_index("P07").is_none());
+    assert!(
+        h.state()
+            .document()
+            .project()
+            .samples
+            .iter()
+            .all(|s| s.point != "P07")
+    );
+    h.get_by_label("Undo").click();
+    h.run();
+    assert!(h.state().document().project().point_index("P07").is_some());
+}
+
+#[test]
+fn exports_the_sensor_configuration() {
+    let dir = TempDir::new("ui-export");
+    let mut h = example_harness(&dir.path("recovery"));
+    let csv = dir.path("solved.csv");
+    command(
+        &mut h,
+        AppCommand::Export {
+            path: csv.clone(),
+            format: boresight::app::ExportFormat::Csv,
+        },
+    );
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert!(text.starts_with("sensor,x,y,z,yaw,pitch,roll,"), "{text}");
+    assert_eq!(text.lines().count(), 5);
+    let json = dir.path("solved.json");
+    command(
+        &mut h,
+        AppCommand::Export {
+            path: json.clone(),
+            format: boresight::app::ExportFormat::Json,
+        },
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["sensors"].as_array().unwrap().len(), 4);
+}
+
+/// The method switch re-solves with the Ubisense baseline.
+#[test]
+fn switching_the_method_re_solves() {
+    let dir = TempDir::new("ui-method");
+    let mut h = example_harness(&dir.path("recovery"));
+    h.get_by_label("Method").click();
+    h.run();
+    h.get_by_label("Multi-point median (Ubisense)").click();
+    h.run();
+    let r = h.state().document().report(0).unwrap();
+    assert_eq!(r.method, boresight::solve::Method::MultiPointMedian);
+}
+
+/// The 200-sensor benchmark site opens; its aggregation runs off the UI thread.
+#[test]
+fn the_large_site_aggregates_in_the_background() {
+    let dir = TempDir::new("ui-large");
+    let mut h = example_harness(&dir.path("recovery"));
+    let big = dir.path("big.ron");
+    boresight::io::save_project(&big, &boresight::sim::large_site(200, 30, 100, 2)).unwrap();
+    command_busy(&mut h, AppCommand::Open(big));
+    let doc = h.state().document();
+    assert_eq!(doc.project().sensors.len(), 200);
+    assert!((0..200).all(|i| doc.report(i).is_some_and(|r| r.status() == Status::Ok)));
+    // The aggregator switch re-aggregates 600 000 samples: on the worker, with progress.
+    let mut settings = doc.project().settings;
+    settings.aggregation.aggregator = boresight::aggregate::Aggregator::Median;
+    command_busy(
+        &mut h,
+        AppCommand::Edit {
+            edit: boresight::session::Edit::SetSettings(settings),
+            label: "median".into(),
+            merge: None,
+        },
+    );
+    let doc = h.state().document();
+    assert!((0..200).all(|i| doc.report(i).is_some_and(|r| r.status() == Status::Ok)));
+}
