@@ -216,16 +216,9 @@ fn importing_a_bad_csv_shows_the_error_and_changes_nothing() {
             path: bad.clone(),
         },
     );
-    let error = h
-        .get_by_label_contains("Cannot import")
-        .accesskit_node()
-        .label()
-        .unwrap_or_default()
-        .to_string();
-    assert!(
-        error.contains("points.csv:3:"),
-        "the error names file and line: {error}"
-    );
+    // The error names the file and the line.
+    h.get_by_label_contains("Cannot import: ");
+    h.get_by_label_contains("points.csv:3:");
     assert!(h.get_by_label("Import").accesskit_node().is_disabled());
     h.get_by_label("Cancel").click();
     h.run();
