@@ -482,3 +482,76 @@ fn the_large_site_aggregates_in_the_background() {
     let doc = h.state().document();
     assert!((0..200).all(|i| doc.report(i).is_some_and(|r| r.status() == Status::Ok)));
 }
+
+#[derive(Debug)]
+struct Dropped(std::path::PathBuf);
+
+impl egui::DroppedFile for Dropped {
+    fn path(&self) -> &Path {
+        &self.0
+    }
+    fn bytes(&self) -> Result<Vec<u8>, String> {
+        std::fs::read(&self.0).map_err(|e| e.to_string())
+    }
+}
+
+/// Dropping a CSV file on the window previews its import; dropping a project opens it.
+#[test]
+fn dropped_files_are_previewed_or_opened() {
+    let dir = TempDir::new("ui-drop");
+    let csv = dir.file("more-points.csv", "point,x,y,z\nQ9,2.0,2.0,0.91\n");
+    let mut h = example_harness(&dir.path("recovery"));
+    h.input_mut()
+        .dropped_files
+        .push(std::sync::Arc::new(Dropped(csv)));
+    h.run();
+    h.get_by_label_contains("1 points added, 0 updated");
+    assert_eq!(
+        h.state().import_dialog().map(|d| d.kind),
+        Some(ImportKind::Points),
+        "the kind was guessed from the header"
+    );
+    click(&mut h, "Cancel");
+    let ron = dir.path("other.ron");
+    let mut other = example_project().unwrap();
+    other.name = "Dropped site".into();
+    boresight::io::save_project(&ron, &other).unwrap();
+    h.input_mut()
+        .dropped_files
+        .push(std::sync::Arc::new(Dropped(ron)));
+    h.run();
+    assert_eq!(h.state().document().project().name, "Dropped site");
+}
+
+/// Closing the window with unsaved changes asks; the window stays until answered.
+#[test]
+fn closing_with_unsaved_changes_asks_first() {
+    let dir = TempDir::new("ui-close");
+    let mut h = example_harness(&dir.path("recovery"));
+    h.get_by_label("S1 rough x (m)").set_value_accesskit(0.7);
+    h.run();
+    h.input_mut()
+        .viewports
+        .entry(egui::ViewportId::ROOT)
+        .or_default()
+        .events
+        .push(egui::ViewportEvent::Close);
+    h.step();
+    assert_eq!(
+        h.state().modal(),
+        Some(&Modal::Unsaved(boresight::app::Pending::Quit))
+    );
+    let cancel_close = h
+        .output()
+        .viewport_output
+        .get(&egui::ViewportId::ROOT)
+        .is_some_and(|v| v.commands.contains(&egui::ViewportCommand::CancelClose));
+    assert!(
+        cancel_close,
+        "the close was cancelled while the question is open"
+    );
+    h.run();
+    click(&mut h, "Cancel");
+    assert!(h.state().modal().is_none());
+    assert!(h.state().document().is_dirty(), "nothing was lost");
+}

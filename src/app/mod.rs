@@ -21,7 +21,7 @@ mod views;
 
 use std::path::PathBuf;
 
-pub use boresight_app::{AppOptions, BoresightApp, Modal};
+pub use boresight_app::{AppOptions, BoresightApp, ImportDialog, Modal, Pending};
 pub use command::AppCommand;
 pub use files::{ExportFormat, ImportKind, ImportMode, ImportPreview};
 pub use plot_cache::PlotCache;

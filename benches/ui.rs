@@ -1,0 +1,88 @@
+//! `cargo bench --bench ui`: the app's CPU cost per frame (egui pass + tessellation; the GPU
+//! draw is not included), headless through egui_kittest at 1366 × 768.
+#![allow(clippy::unwrap_used)] // a benchmark that cannot set up should stop loudly
+//!
+//! * `frame/baseline_one_label` — a frame that draws one label: egui's own floor, the
+//!   yardstick for the ratios.
+//! * `frame/example_idle` — the embedded example, nothing changing.
+//! * `frame/site_200_idle` — the 200-sensor benchmark site (200 × 30 points × 100 samples).
+//! * `frame/site_200_drag_yaw` — the same while the user drags a sensor's yaw: each frame
+//!   applies one edit (re-solve of that sensor, plot cache rebuild) and redraws.
+//! The budget is 16 ms per frame (60 Hz).
+
+use std::hint::black_box;
+
+use boresight::app::{AppCommand, AppOptions, BoresightApp};
+use boresight::session::{Document, Edit, MergeKey};
+use boresight::sim::{example_project, large_site};
+use criterion::{Criterion, criterion_group, criterion_main};
+use egui_kittest::Harness;
+
+fn app_harness(doc: Document) -> Harness<'static, BoresightApp> {
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(1366.0, 768.0))
+        .build_eframe(move |cc| {
+            BoresightApp::new(
+                &cc.egui_ctx,
+                doc,
+                AppOptions {
+                    recovery: None,
+                    autosave_interval_s: 1e9,
+                },
+            )
+        });
+    h.state_mut().document_mut().finish();
+    h.run_steps(4);
+    h
+}
+
+/// One frame: the egui pass and tessellating what it drew.
+fn frame<S>(h: &mut Harness<'_, S>) {
+    h.step();
+    let out = h.output();
+    let prims = h.ctx.tessellate(out.shapes.clone(), out.pixels_per_point);
+    black_box(prims);
+}
+
+fn frames(c: &mut Criterion) {
+    let mut g = c.benchmark_group("frame");
+    g.sample_size(30);
+    let mut baseline = Harness::builder()
+        .with_size(egui::vec2(1366.0, 768.0))
+        .build_ui(|ui| {
+            ui.label("Boresight");
+        });
+    g.bench_function("baseline_one_label", |b| b.iter(|| frame(&mut baseline)));
+
+    let mut example = app_harness(Document::new(example_project().unwrap(), None));
+    g.bench_function("example_idle", |b| b.iter(|| frame(&mut example)));
+
+    let mut site = app_harness(Document::new(large_site(200, 30, 100, 2), None));
+    g.bench_function("site_200_idle", |b| b.iter(|| frame(&mut site)));
+
+    let mut k = 0u64;
+    g.bench_function("site_200_drag_yaw", |b| {
+        b.iter(|| {
+            k += 1;
+            let mut s = site.state().document().project().sensors[17].clone();
+            s.rough_pose.yaw_rad += if k % 2 == 0 { 0.002 } else { -0.002 };
+            let ctx = site.ctx.clone();
+            site.state_mut().apply(
+                &ctx,
+                AppCommand::Edit {
+                    edit: Edit::SetSensor {
+                        index: 17,
+                        sensor: Box::new(s),
+                    },
+                    label: "drag".into(),
+                    merge: Some(MergeKey("drag".into())),
+                },
+            );
+            frame(&mut site);
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, frames);
+criterion_main!(benches);
