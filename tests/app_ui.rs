@@ -555,3 +555,46 @@ fn closing_with_unsaved_changes_asks_first() {
     assert!(h.state().modal().is_none());
     assert!(h.state().document().is_dirty(), "nothing was lost");
 }
+
+/// In the site view, a click selects a sensor and dragging it moves its rough position.
+#[test]
+fn click_and_drag_a_sensor_in_the_site_view() {
+    let dir = TempDir::new("ui-site-drag");
+    let mut h = example_harness(&dir.path("recovery"));
+    let at = h.state().site_view_position_of_sensor("S2").unwrap();
+    // A click: press and release on the spot.
+    h.drag_at(at);
+    h.step();
+    h.drop_at(at);
+    h.run();
+    assert_eq!(h.state().selection(), &Selection::Sensor("S2".into()));
+    let before = h.state().document().project().sensors[1]
+        .rough_pose
+        .position_m;
+    h.drag_at(at);
+    h.step();
+    for k in 1..=5 {
+        h.hover_at(at + egui::vec2(8.0 * k as f32, 0.0));
+        h.step();
+    }
+    h.drop_at(at + egui::vec2(40.0, 0.0));
+    h.run();
+    let after = h.state().document().project().sensors[1]
+        .rough_pose
+        .position_m;
+    assert!(
+        after.x - before.x > 0.1,
+        "moved right in metres: {}",
+        after.x - before.x
+    );
+    assert!((after.z - before.z).abs() < 1e-12, "plan view keeps z");
+    assert_eq!(h.state().document().undo_label(), Some("move S2"));
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.run();
+    assert_eq!(
+        h.state().document().project().sensors[1]
+            .rough_pose
+            .position_m,
+        before
+    );
+}

@@ -198,6 +198,14 @@ impl BoresightApp {
         self.import.as_ref()
     }
 
+    /// Where the site view drew a sensor's rough position in the last frame (for tests and
+    /// scripted demos that click or drag it).
+    pub fn site_view_position_of_sensor(&self, id: &str) -> Option<egui::Pos2> {
+        let view = self.views.site.view_index();
+        let s = self.cache.sensors.iter().find(|s| s.id == id)?;
+        self.views.site.screen_position(s.rough[view].at)
+    }
+
     /// The status-bar message.
     pub fn status(&self) -> &str {
         &self.status

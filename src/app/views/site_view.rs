@@ -42,6 +42,22 @@ fn pp(a: [f64; 2]) -> PlotPoint {
 }
 
 impl SiteView {
+    /// Where a site position (plan or elevation coordinates, as drawn) was on screen in the
+    /// last frame; `None` before the first frame.
+    pub fn screen_position(&self, at: [f64; 2]) -> Option<egui::Pos2> {
+        self.last_transform
+            .as_ref()
+            .map(|t| t.position_from_point(&pp(at)))
+    }
+
+    /// Which view is shown: 0 plan, 1 elevation.
+    pub fn view_index(&self) -> usize {
+        match self.projection {
+            SiteProjection::Plan => 0,
+            SiteProjection::Elevation => 1,
+        }
+    }
+
     /// Draws the view.
     pub fn ui(&mut self, ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
         ui.horizontal(|ui| {
