@@ -94,7 +94,7 @@ impl SolverPanel {
             }
             Selection::Point(id) => {
                 if let Some(i) = v.doc.project().point_index(&id) {
-                    point(ui, v, i);
+                    self.point(ui, v, i);
                 }
             }
             Selection::None => {
@@ -380,37 +380,54 @@ impl SolverPanel {
     }
 }
 
-fn point(ui: &mut egui::Ui, v: &mut ViewCtx<'_>, i: usize) {
-    let p = &v.doc.project().points[i];
-    ui.heading(format!("Point {}", p.id));
-    ui.label(format!(
-        "({:.3}, {:.3}, {:.3}) m, {}",
-        p.point_in_world.x,
-        p.point_in_world.y,
-        p.point_in_world.z,
-        super::points_table::role_name(p.role)
-    ));
-    ui.label(RichText::new("Seen by").strong());
-    let mut any = false;
-    for (k, s) in v.doc.project().sensors.iter().enumerate() {
-        let Some(r) = v.doc.report(k) else { continue };
-        if let Some(res) = r.residuals.iter().find(|res| &*res.point == p.id.as_str()) {
-            any = true;
-            let [a, e] = res.angles_rad();
-            let text = format!(
-                "{}: residual az {:+.2}°, el {:+.2}°{}",
-                s.id,
-                a.to_degrees(),
-                e.to_degrees(),
-                if res.used { "" } else { " (not used)" }
-            );
-            if ui.link(text).clicked() {
-                v.commands
-                    .push(AppCommand::Select(Selection::Sensor(s.id.clone())));
+impl SolverPanel {
+    fn point(&mut self, ui: &mut egui::Ui, v: &mut ViewCtx<'_>, i: usize) {
+        let p = &v.doc.project().points[i];
+        ui.heading(format!("Point {}", p.id));
+        ui.horizontal(|ui| {
+            if let Some(new_id) = self.text_field(ui, &format!("point {}", p.id), "id", &p.id) {
+                let mut q = p.clone();
+                q.id = new_id.trim().to_owned();
+                v.commands.push(AppCommand::Edit {
+                    edit: Edit::SetPoint {
+                        index: i,
+                        point: q.clone(),
+                    },
+                    label: format!("rename point {} to {}", p.id, q.id),
+                    merge: None,
+                });
+                v.commands.push(AppCommand::Select(Selection::Point(q.id)));
+            }
+        });
+        ui.label(format!(
+            "({:.3}, {:.3}, {:.3}) m, {}",
+            p.point_in_world.x,
+            p.point_in_world.y,
+            p.point_in_world.z,
+            super::points_table::role_name(p.role)
+        ));
+        ui.label(RichText::new("Seen by").strong());
+        let mut any = false;
+        for (k, s) in v.doc.project().sensors.iter().enumerate() {
+            let Some(r) = v.doc.report(k) else { continue };
+            if let Some(res) = r.residuals.iter().find(|res| &*res.point == p.id.as_str()) {
+                any = true;
+                let [a, e] = res.angles_rad();
+                let text = format!(
+                    "{}: residual az {:+.2}°, el {:+.2}°{}",
+                    s.id,
+                    a.to_degrees(),
+                    e.to_degrees(),
+                    if res.used { "" } else { " (not used)" }
+                );
+                if ui.link(text).clicked() {
+                    v.commands
+                        .push(AppCommand::Select(Selection::Sensor(s.id.clone())));
+                }
             }
         }
-    }
-    if !any {
-        ui.weak("No sensor has usable samples at this point.");
+        if !any {
+            ui.weak("No sensor has usable samples at this point.");
+        }
     }
 }
