@@ -8,6 +8,7 @@
 //! * `frame/site_200_idle` — the 200-sensor benchmark site (200 × 30 points × 100 samples).
 //! * `frame/site_200_drag_yaw` — the same while the user drags a sensor's yaw: each frame
 //!   applies one edit (re-solve of that sensor, plot cache rebuild) and redraws.
+//!
 //! The budget is 16 ms per frame (60 Hz).
 
 use std::hint::black_box;
@@ -65,7 +66,7 @@ fn frames(c: &mut Criterion) {
         b.iter(|| {
             k += 1;
             let mut s = site.state().document().project().sensors[17].clone();
-            s.rough_pose.yaw_rad += if k % 2 == 0 { 0.002 } else { -0.002 };
+            s.rough_pose.yaw_rad += if k.is_multiple_of(2) { 0.002 } else { -0.002 };
             let ctx = site.ctx.clone();
             site.state_mut().apply(
                 &ctx,

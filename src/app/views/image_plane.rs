@@ -11,19 +11,46 @@ use crate::app::style;
 
 const MAX_LABELS: usize = 60;
 
-/// View state: how much the residual vectors are magnified.
+/// View state: residual magnification, and which sensor the view was last fitted to.
 #[derive(Debug)]
 pub struct ImagePlaneView {
     /// Residual vectors are drawn this many times their length (1, 10, 100).
     pub residual_scale: f64,
+    fitted_to: Option<String>,
 }
 
 impl Default for ImagePlaneView {
     fn default() -> Self {
         Self {
             residual_scale: 1.0,
+            fitted_to: None,
         }
     }
+}
+
+/// The measured and predicted points with a margin (at least ±0.25 around them), so a
+/// newly selected sensor opens zoomed to its points (double-click returns there).
+fn fit_bounds(image: &crate::app::plot_cache::ImagePlane) -> Option<egui_plot::PlotBounds> {
+    let pts = image
+        .measured
+        .iter()
+        .chain(&image.predicted)
+        .chain(&image.measured_test)
+        .chain(&image.unused);
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for p in pts {
+        lo = [lo[0].min(p.x), lo[1].min(p.y)];
+        hi = [hi[0].max(p.x), hi[1].max(p.y)];
+    }
+    if !(lo[0].is_finite() && hi[0].is_finite()) {
+        return None;
+    }
+    let margin = |a: f64, b: f64| (0.15 * (b - a)).max(0.25);
+    let (mx, my) = (margin(lo[0], hi[0]), margin(lo[1], hi[1]));
+    Some(egui_plot::PlotBounds::from_min_max(
+        [lo[0] - mx, lo[1] - my],
+        [hi[0] + mx, hi[1] + my],
+    ))
 }
 
 impl ImagePlaneView {
@@ -43,8 +70,17 @@ impl ImagePlaneView {
             }
         });
         let weak = ui.visuals().weak_text_color();
-        Plot::new("image-plane")
-            .data_aspect(1.0)
+        let mut plot = Plot::new("image-plane");
+        if let Some(b) = fit_bounds(image) {
+            plot = plot
+                .default_x_bounds(b.min()[0], b.max()[0])
+                .default_y_bounds(b.min()[1], b.max()[1]);
+        }
+        if self.fitted_to.as_deref() != Some(image.sensor.as_str()) {
+            plot = plot.reset();
+            self.fitted_to = Some(image.sensor.clone());
+        }
+        plot.data_aspect(1.0)
             .invert_x(true)
             .x_axis_label("u (left +)")
             .y_axis_label("v (up +)")

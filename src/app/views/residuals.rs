@@ -76,11 +76,14 @@ pub fn cdf(ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
         .include_x(0.0)
         .show(ui, |plot| {
             plot.line(
-                Line::new("all sensors", PlotPoints::Borrowed(&r.cdf_all)).color(style::SOLVED),
+                Line::new("all sensors", PlotPoints::Borrowed(&r.cdf_all))
+                    .allow_band(false)
+                    .color(style::SOLVED),
             );
             if !r.cdf_selected.is_empty() {
                 plot.line(
                     Line::new("selected sensor", PlotPoints::Borrowed(&r.cdf_selected))
+                        .allow_band(false)
                         .color(style::SELECTED)
                         .width(2.0),
                 );
