@@ -800,6 +800,11 @@ impl BoresightApp {
             self.last_autosave_s = now;
             self.autosave_now();
         }
+        if self.doc.is_dirty() && self.autosaved_state != Some(self.doc.state()) {
+            // Wake up for the autosave even if the user does nothing more.
+            let wait = self.options.autosave_interval_s - (now - self.last_autosave_s);
+            ctx.request_repaint_after(std::time::Duration::from_secs_f64(wait.clamp(0.1, 3600.0)));
+        }
         let title = self.window_title();
         if title != self.title {
             ctx.send_viewport_cmd(ViewportCommand::Title(title.clone()));

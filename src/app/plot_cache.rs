@@ -22,7 +22,7 @@ use crate::solve::Status;
 use super::Selection;
 
 /// One pose as drawn in one view.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct PoseShape {
     /// Position.
     pub at: [f64; 2],
@@ -33,7 +33,7 @@ pub struct PoseShape {
 }
 
 /// One sensor in the site views.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct SensorShape {
     /// Sensor id.
     pub id: String,
@@ -45,10 +45,12 @@ pub struct SensorShape {
     pub solved: Option<[PoseShape; 2]>,
     /// Status of the solve, `None` while it runs.
     pub status: Option<Status>,
+    /// What the shapes were computed from (rough pose, FOV, trustworthy solved pose).
+    inputs: (Pose, Fov, Option<Pose>),
 }
 
 /// One surveyed point in the site views.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct PointShape {
     /// Point id.
     pub id: String,
@@ -59,7 +61,7 @@ pub struct PointShape {
 }
 
 /// Everything of one site view (plan or elevation) as point lists, for single plot items.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct SiteLayer {
     /// Rough positions and arrow tips.
     pub rough_at: Vec<PlotPoint>,
@@ -76,7 +78,7 @@ pub struct SiteLayer {
 }
 
 /// The selected sensor's image plane.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct ImagePlane {
     /// Sensor id.
     pub sensor: String,
@@ -99,7 +101,7 @@ pub struct ImagePlane {
 }
 
 /// Per-point residuals of the selected sensor.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct Residuals {
     /// Point ids, in bar order.
     pub points: Vec<String>,
@@ -133,6 +135,8 @@ pub struct PlotCache {
     pub point_samples: Vec<(usize, usize)>,
     /// Plan (0) and elevation (1) layers.
     pub layers: [SiteLayer; 2],
+    points_source: Vec<crate::model::SurveyPoint>,
+    points_key: Option<(usize, usize)>,
 }
 
 const WEDGE_RANGE_M: f64 = 2.0;
@@ -184,7 +188,8 @@ fn fov_outline(fov: &Fov) -> Vec<PlotPoint> {
     out
 }
 
-fn cdf(mut values: Vec<f64>) -> Vec<PlotPoint> {
+/// The empirical CDF as steps; sorts `values` in place (finite values only).
+fn cdf(values: &mut Vec<f64>) -> Vec<PlotPoint> {
     values.retain(|v| v.is_finite());
     values.sort_by(f64::total_cmp);
     let n = values.len() as f64;
@@ -197,11 +202,11 @@ fn cdf(mut values: Vec<f64>) -> Vec<PlotPoint> {
     out
 }
 
-fn quantile(values: &mut [f64], q: f64) -> Option<f64> {
+/// The `q` quantile of sorted values (the smallest value with at least `q` of them at or below).
+fn quantile(values: &[f64], q: f64) -> Option<f64> {
     if values.is_empty() {
         return None;
     }
-    values.sort_by(f64::total_cmp);
     let k = ((q * values.len() as f64).ceil() as usize).clamp(1, values.len()) - 1;
     Some(values[k])
 }
@@ -221,19 +226,27 @@ impl PlotCache {
 
     fn rebuild(&mut self, doc: &Document, selection: &Selection) {
         let project = doc.project();
-        self.sensors = project
+        // Sensor shapes: recomputed only for sensors whose rough pose, FOV or solution changed
+        // (a drag changes one of 200).
+        let old: std::collections::HashMap<&str, &SensorShape> =
+            self.sensors.iter().map(|s| (s.id.as_str(), s)).collect();
+        let sensors: Vec<SensorShape> = project
             .sensors
             .iter()
             .enumerate()
             .map(|(index, s)| {
                 let report = doc.report(index);
                 let status = report.map(|r| r.status());
-                let solved = report.filter(|r| r.status() == Status::Ok).map(|r| {
-                    [
-                        pose_shape(&r.pose, &s.fov, 0),
-                        pose_shape(&r.pose, &s.fov, 1),
-                    ]
-                });
+                let solved_pose = report.filter(|r| r.status() == Status::Ok).map(|r| r.pose);
+                let inputs = (s.rough_pose, s.fov, solved_pose);
+                if let Some(prev) = old.get(s.id.as_str())
+                    && prev.inputs == inputs
+                {
+                    let mut shape = (*prev).clone();
+                    shape.index = index;
+                    shape.status = status;
+                    return shape;
+                }
                 SensorShape {
                     id: s.id.clone(),
                     index,
@@ -241,23 +254,45 @@ impl PlotCache {
                         pose_shape(&s.rough_pose, &s.fov, 0),
                         pose_shape(&s.rough_pose, &s.fov, 1),
                     ],
-                    solved,
+                    solved: solved_pose
+                        .map(|p| [pose_shape(&p, &s.fov, 0), pose_shape(&p, &s.fov, 1)]),
                     status,
+                    inputs,
                 }
             })
             .collect();
-        self.points = project
-            .points
-            .iter()
-            .map(|p| PointShape {
-                id: p.id.clone(),
-                at: [
-                    project_point(&p.point_in_world, 0),
-                    project_point(&p.point_in_world, 1),
-                ],
-                role: p.role,
-            })
-            .collect();
+        drop(old);
+        self.sensors = sensors;
+        // Points and their sample counts: only when the points or the samples changed.
+        let points_key = (project.samples.len(), project.sample_count());
+        if self.points_key != Some(points_key) || self.points_source != project.points {
+            self.points = project
+                .points
+                .iter()
+                .map(|p| PointShape {
+                    id: p.id.clone(),
+                    at: [
+                        project_point(&p.point_in_world, 0),
+                        project_point(&p.point_in_world, 1),
+                    ],
+                    role: p.role,
+                })
+                .collect();
+            let mut counts: std::collections::HashMap<&str, (usize, usize)> =
+                std::collections::HashMap::new();
+            for s in &project.samples {
+                let c = counts.entry(s.point.as_str()).or_default();
+                c.0 += s.len();
+                c.1 += 1;
+            }
+            self.point_samples = project
+                .points
+                .iter()
+                .map(|p| counts.get(p.id.as_str()).copied().unwrap_or_default())
+                .collect();
+            self.points_source = project.points.clone();
+            self.points_key = Some(points_key);
+        }
         for (view, layer) in self.layers.iter_mut().enumerate() {
             let pt = |a: [f64; 2]| PlotPoint::new(a[0], a[1]);
             *layer = SiteLayer::default();
@@ -276,18 +311,6 @@ impl PlotCache {
                 }
             }
         }
-        let mut counts: std::collections::HashMap<&str, (usize, usize)> =
-            std::collections::HashMap::new();
-        for s in &project.samples {
-            let c = counts.entry(s.point.as_str()).or_default();
-            c.0 += s.len();
-            c.1 += 1;
-        }
-        self.point_samples = project
-            .points
-            .iter()
-            .map(|p| counts.get(p.id.as_str()).copied().unwrap_or_default())
-            .collect();
         let selected = selection.sensor().and_then(|id| project.sensor_index(id));
         self.image = selected.map(|i| image_plane(doc, i));
         self.residuals = residuals(doc, selected);
@@ -369,8 +392,8 @@ fn residuals(doc: &Document, selected: Option<usize>) -> Residuals {
             all.extend(report.residuals.iter().filter(|r| r.used).map(magnitude));
         }
     }
-    out.p90_all_deg = quantile(&mut all.clone(), 0.9);
-    out.cdf_all = cdf(all);
+    out.cdf_all = cdf(&mut all);
+    out.p90_all_deg = quantile(&all, 0.9);
     if let Some(report) = selected.and_then(|i| doc.report(i)) {
         for r in &report.residuals {
             let [a, e] = r.angles_rad();
@@ -378,12 +401,13 @@ fn residuals(doc: &Document, selected: Option<usize>) -> Residuals {
             out.azimuth_deg.push(a.to_degrees());
             out.elevation_deg.push(e.to_degrees());
         }
-        out.cdf_selected = cdf(report
+        let mut selected: Vec<f64> = report
             .residuals
             .iter()
             .filter(|r| r.used)
             .map(magnitude)
-            .collect());
+            .collect();
+        out.cdf_selected = cdf(&mut selected);
         out.cost_log10 = report
             .cost_history
             .iter()
@@ -392,4 +416,64 @@ fn residuals(doc: &Document, selected: Option<usize>) -> Residuals {
             .collect();
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::session::Edit;
+
+    /// The incremental rebuild (reusing unchanged sensors and points) draws exactly what a
+    /// fresh cache draws.
+    #[test]
+    fn incremental_rebuild_equals_a_fresh_one() {
+        let mut doc = Document::new(crate::sim::example_project().unwrap(), None);
+        let sel = Selection::Sensor("S2".into());
+        let mut cache = PlotCache::default();
+        assert!(cache.refresh(&doc, &sel));
+        assert!(
+            !cache.refresh(&doc, &sel),
+            "nothing changed: nothing rebuilt"
+        );
+        let mut s = doc.project().sensors[1].clone();
+        s.rough_pose.yaw_rad += 0.1;
+        doc.apply(
+            Edit::SetSensor {
+                index: 1,
+                sensor: Box::new(s),
+            },
+            "yaw",
+            None,
+        )
+        .unwrap();
+        let mut p = doc.project().points[2].clone();
+        p.point_in_world.x += 0.4;
+        doc.apply(Edit::SetPoint { index: 2, point: p }, "move", None)
+            .unwrap();
+        doc.apply(Edit::RemovePoint { index: 5 }, "delete", None)
+            .unwrap();
+        assert!(cache.refresh(&doc, &sel));
+        let mut fresh = PlotCache::default();
+        fresh.refresh(&doc, &sel);
+        assert_eq!(cache.sensors, fresh.sensors);
+        assert_eq!(cache.points, fresh.points);
+        assert_eq!(cache.point_samples, fresh.point_samples);
+        assert_eq!(cache.layers, fresh.layers);
+        assert_eq!(cache.image, fresh.image);
+        assert_eq!(cache.residuals, fresh.residuals);
+        let moved = &cache.points[2];
+        assert_eq!(moved.at[0][0], doc.project().points[2].point_in_world.x);
+    }
+
+    #[test]
+    fn cdf_and_quantile() {
+        let mut v = vec![3.0, 1.0, f64::NAN, 2.0, 4.0];
+        let c = cdf(&mut v);
+        assert_eq!(v, vec![1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(c.first().map(|p| (p.x, p.y)), Some((0.0, 0.0)));
+        assert_eq!(c.last().map(|p| (p.x, p.y)), Some((4.0, 1.0)));
+        assert_eq!(quantile(&v, 0.5), Some(2.0));
+        assert_eq!(quantile(&v, 0.9), Some(4.0));
+        assert_eq!(quantile(&[], 0.9), None);
+    }
 }
