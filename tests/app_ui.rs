@@ -164,7 +164,8 @@ fn typing_a_bad_rough_pose_shows_why_the_solve_is_untrustworthy() {
     let report = h.state().document().report(0).unwrap();
     assert_ne!(report.status(), Status::Ok);
     h.get_by_label_contains("Do not use this pose");
-    h.get_by_role_and_label(egui::accesskit::Role::Button, "NOT OK: too_few_points");
+    h.get_by_role_and_label(egui::accesskit::Role::Button, "too_few_points");
+    h.get_by_label("NOT OK: too_few_points");
     // "Reset rough pose" puts back the pose the project was opened with.
     click(&mut h, "Reset rough pose");
     assert_eq!(h.state().document().report(0).unwrap().status(), Status::Ok);

@@ -142,7 +142,10 @@ impl BoresightApp {
             title: String::new(),
             allow_close: false,
         };
-        app.status = app.solve_summary();
+        app.status = match app.doc.path() {
+            Some(p) => format!("Opened {}", p.display()),
+            None => "The embedded example project (File > Open for a site of yours)".into(),
+        };
         if let Some(recovery) = &app.options.recovery {
             match recovery.read() {
                 Some(Ok(r)) => {
@@ -285,7 +288,7 @@ impl BoresightApp {
         match load_project(path) {
             Ok(project) => {
                 self.replace_document(ctx, project, Some(path.to_path_buf()));
-                self.status = format!("Opened {} — {}", path.display(), self.solve_summary());
+                self.status = format!("Opened {}", path.display());
                 true
             }
             Err(e) => {

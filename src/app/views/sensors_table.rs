@@ -139,8 +139,9 @@ impl SensorsTable {
         let selected = v.selection.sensor() == Some(sensor.id.as_str());
         ui.horizontal(|ui| {
             let (badge, color) = match report {
+                // The CONVENTIONS word; the panel and the tooltip say why.
                 Some(r) => (
-                    style::status_badge(r.status()),
+                    r.status().name().to_owned(),
                     style::status_color(r.status()),
                 ),
                 None => ("solving…".to_owned(), ui.visuals().weak_text_color()),
@@ -148,7 +149,8 @@ impl SensorsTable {
             let r = ui
                 .add_sized(
                     [W_STATUS, ROW_H],
-                    egui::Button::selectable(selected, RichText::new(badge).color(color)),
+                    egui::Button::selectable(selected, RichText::new(badge).color(color))
+                        .truncate(),
                 )
                 .on_hover_text(match report {
                     Some(r) => format!("{}: {}", sensor.id, r.termination.explain()),
@@ -213,6 +215,7 @@ impl SensorsTable {
                 cell(ui, W_SOLVED, text);
             }
             let rms = report
+                .filter(|r| !r.used_points.is_empty())
                 .map(|r| format!("{:.2}", r.rms_rad().to_degrees()))
                 .unwrap_or_default();
             cell(ui, W_RMS, rms);

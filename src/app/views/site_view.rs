@@ -104,6 +104,7 @@ impl SiteView {
         };
         let selected_id = v.selection.clone();
         let weak = ui.visuals().weak_text_color();
+        let point_radius = if cache.points.len() > 500 { 1.2 } else { 3.0 };
         let response = Plot::new(("site", view))
             .data_aspect(1.0)
             .x_axis_label(x_label)
@@ -119,6 +120,24 @@ impl SiteView {
             .allow_drag(self.dragging.is_none())
             .allow_boxed_zoom(false)
             .show(ui, |plot| {
+                // Points first, so sensors draw over them on a dense site.
+                plot.add(
+                    Points::new(
+                        "calibration points",
+                        PlotPoints::Borrowed(&layer.calibration),
+                    )
+                    .color(style::CALIBRATION)
+                    .shape(MarkerShape::Circle)
+                    .filled(true)
+                    .radius(point_radius),
+                );
+                plot.add(
+                    Points::new("test points", PlotPoints::Borrowed(&layer.test))
+                        .color(style::TEST)
+                        .shape(MarkerShape::Diamond)
+                        .filled(true)
+                        .radius(point_radius + 0.5),
+                );
                 for s in &cache.sensors {
                     let selected = selected_id.sensor() == Some(s.id.as_str());
                     let rough = &s.rough[view];
@@ -176,23 +195,6 @@ impl SiteView {
                         .color(style::SOLVED)
                         .shape(MarkerShape::Square)
                         .radius(4.0),
-                );
-                plot.add(
-                    Points::new(
-                        "calibration points",
-                        PlotPoints::Borrowed(&layer.calibration),
-                    )
-                    .color(style::CALIBRATION)
-                    .shape(MarkerShape::Circle)
-                    .filled(true)
-                    .radius(3.0),
-                );
-                plot.add(
-                    Points::new("test points", PlotPoints::Borrowed(&layer.test))
-                        .color(style::TEST)
-                        .shape(MarkerShape::Diamond)
-                        .filled(true)
-                        .radius(3.5),
                 );
                 let label_all = cache.points.len() <= MAX_LABELS;
                 for p in &cache.points {

@@ -158,7 +158,11 @@ impl SolverPanel {
                 }
                 egui::Grid::new("sensor-facts").num_columns(2).show(ui, |ui| {
                     ui.label("RMS residual");
-                    ui.label(format!("{:.3}°", r.rms_rad().to_degrees()));
+                    if r.used_points.is_empty() {
+                        ui.label("—");
+                    } else {
+                        ui.label(format!("{:.3}°", r.rms_rad().to_degrees()));
+                    }
                     ui.end_row();
                     if let Some(ratio) = r.residual_to_sample_noise() {
                         ui.label("residual / sample noise");
@@ -185,12 +189,17 @@ impl SolverPanel {
                     ui.label(r.dof.to_string());
                     ui.end_row();
                 });
+                // Rejected points grouped by reason: one line per reason, not per point.
+                let mut by_reason: Vec<(&'static str, Vec<&str>)> = Vec::new();
                 for rejected in &r.rejected_points {
-                    ui.weak(format!(
-                        "point {} not used: {}",
-                        rejected.point,
-                        reject_text(&rejected.reason)
-                    ));
+                    let text = reject_text(&rejected.reason);
+                    match by_reason.iter_mut().find(|(t, _)| *t == text) {
+                        Some((_, ids)) => ids.push(&rejected.point),
+                        None => by_reason.push((text, vec![&rejected.point])),
+                    }
+                }
+                for (text, ids) in by_reason {
+                    ui.weak(format!("not used, {text}: {}", ids.join(", ")));
                 }
             }
             None => {
