@@ -88,7 +88,9 @@ pub struct ImagePlane {
     pub measured: Vec<PlotPoint>,
     /// Aggregated measurements of test points.
     pub measured_test: Vec<PlotPoint>,
-    /// Predicted by the solved pose, same order as `measured`.
+    /// Measurements the solve used, same order as `predicted` (residual vector tails).
+    pub residual_from: Vec<PlotPoint>,
+    /// Predicted by the solved pose (residual vector heads).
     pub predicted: Vec<PlotPoint>,
     /// Predicted by the rough pose (points in front of it).
     pub predicted_rough: Vec<PlotPoint>,
@@ -351,22 +353,31 @@ fn image_plane(doc: &Document, index: usize) -> ImagePlane {
             ));
         }
         for o in &data.observations {
+            let m = PlotPoint::new(o.measured_image.u, o.measured_image.v);
+            out.measured.push(m);
+            out.labels.push((o.point.to_string(), m));
             if let Some(p) = predict_image(&sensor.rough_pose, &o.point_in_world) {
                 out.predicted_rough.push(p);
             }
         }
-    }
-    if let Some(report) = doc.report(index) {
-        for r in &report.residuals {
-            let m = PlotPoint::new(r.measured_image.u, r.measured_image.v);
-            if r.used {
-                out.measured.push(m);
-                out.predicted
-                    .push(PlotPoint::new(r.predicted_image.u, r.predicted_image.v));
-            } else {
-                out.unused.push(m);
+        if let Some(report) = doc.report(index) {
+            for r in &report.residuals {
+                let m = PlotPoint::new(r.measured_image.u, r.measured_image.v);
+                if r.used {
+                    out.residual_from.push(m);
+                    out.predicted
+                        .push(PlotPoint::new(r.predicted_image.u, r.predicted_image.v));
+                } else {
+                    out.unused.push(m);
+                }
             }
-            out.labels.push((r.point.to_string(), m));
+            // Points the solve could not use at all (behind the sensor at its rough pose).
+            for rejected in &report.rejected_points {
+                if let Some(o) = data.observations.iter().find(|o| o.point == rejected.point) {
+                    out.unused
+                        .push(PlotPoint::new(o.measured_image.u, o.measured_image.v));
+                }
+            }
         }
     }
     out

@@ -113,14 +113,28 @@ impl ImagePlaneView {
                     .shape(MarkerShape::Cross)
                     .radius(4.0),
                 );
-                plot.add(
-                    Arrows::new(
-                        "residual",
-                        PlotPoints::Borrowed(&image.measured),
+                // Residual vectors, measured → predicted, optionally magnified.
+                let k = self.residual_scale;
+                let (name, tips) = if k == 1.0 {
+                    (
+                        "residual".to_owned(),
                         PlotPoints::Borrowed(&image.predicted),
                     )
-                    .color(style::PREDICTED)
-                    .tip_length(6.0),
+                } else {
+                    let tips = image
+                        .residual_from
+                        .iter()
+                        .zip(&image.predicted)
+                        .map(|(m, p)| {
+                            egui_plot::PlotPoint::new(m.x + k * (p.x - m.x), m.y + k * (p.y - m.y))
+                        })
+                        .collect();
+                    (format!("residual ×{k}"), PlotPoints::Owned(tips))
+                };
+                plot.add(
+                    Arrows::new(name, PlotPoints::Borrowed(&image.residual_from), tips)
+                        .color(style::PREDICTED)
+                        .tip_length(6.0),
                 );
                 plot.add(
                     Points::new(
