@@ -599,3 +599,127 @@ fn click_and_drag_a_sensor_in_the_site_view() {
         before
     );
 }
+
+/// Commands of one frame that name sensors by index are dropped once an earlier command of
+/// that frame changed the project, so they never hit the wrong sensor.
+#[test]
+fn a_stale_index_never_edits_the_wrong_sensor() {
+    let dir = TempDir::new("ui-stale");
+    let mut h = example_harness(&dir.path("recovery"));
+    let s3 = h.state().document().project().sensors[2].clone();
+    let mut renamed = h.state().document().project().sensors[1].clone();
+    renamed.label = Some("typed while deleting".into());
+    // As drawn: delete S2 (index 1) and, in the same frame, an edit of S2 by index.
+    h.state_mut().push(AppCommand::DeleteSensor(1));
+    h.state_mut().push(AppCommand::Edit {
+        edit: boresight::session::Edit::SetSensor {
+            index: 1,
+            sensor: Box::new(renamed),
+        },
+        label: "label S2".into(),
+        merge: None,
+    });
+    let ctx = h.ctx.clone();
+    h.state_mut().apply_pending(&ctx);
+    h.run();
+    let p = h.state().document().project();
+    assert_eq!(p.sensors.len(), 3);
+    assert_eq!(p.sensors[1].id, s3.id);
+    assert_eq!(p.sensors[1].label, s3.label, "S3 untouched");
+}
+
+/// Renaming keeps the renamed sensor selected; a refused rename changes nothing.
+#[test]
+fn renaming_keeps_the_selection() {
+    let dir = TempDir::new("ui-rename");
+    let mut h = example_harness(&dir.path("recovery"));
+    let mut s = h.state().document().project().sensors[0].clone();
+    s.id = "North-1".into();
+    command(
+        &mut h,
+        AppCommand::Edit {
+            edit: boresight::session::Edit::SetSensor {
+                index: 0,
+                sensor: Box::new(s.clone()),
+            },
+            label: "rename".into(),
+            merge: None,
+        },
+    );
+    assert_eq!(h.state().selection(), &Selection::Sensor("North-1".into()));
+    assert!(
+        h.state()
+            .document()
+            .project()
+            .samples
+            .iter()
+            .any(|x| x.sensor == "North-1")
+    );
+    s.id = "S2".into();
+    command(
+        &mut h,
+        AppCommand::Edit {
+            edit: boresight::session::Edit::SetSensor {
+                index: 0,
+                sensor: Box::new(s),
+            },
+            label: "rename".into(),
+            merge: None,
+        },
+    );
+    assert!(
+        h.state().status().contains("already used"),
+        "{}",
+        h.state().status()
+    );
+    assert_eq!(h.state().selection(), &Selection::Sensor("North-1".into()));
+}
+
+/// Opening another project closes an import previewed for the old one.
+#[test]
+fn opening_another_project_closes_a_stale_import_preview() {
+    let dir = TempDir::new("ui-stale-import");
+    let csv = dir.file("p.csv", "point,x,y,z\nQ1,1,1,0.9\n");
+    let mut h = example_harness(&dir.path("recovery"));
+    command(
+        &mut h,
+        AppCommand::PreviewImport {
+            kind: ImportKind::Points,
+            path: csv,
+        },
+    );
+    assert!(h.state().import_dialog().is_some());
+    command(&mut h, AppCommand::New);
+    assert!(h.state().import_dialog().is_none());
+    assert!(h.state().document().project().points.is_empty());
+}
+
+/// While the recovery question is open, nothing deletes or overwrites the recovery file.
+#[test]
+fn an_unanswered_recovery_offer_keeps_the_file() {
+    let dir = TempDir::new("ui-recovery-keep");
+    let recovery = dir.path("recovery");
+    {
+        let mut h = example_harness(&recovery);
+        h.get_by_label("S1 rough pitch (°)")
+            .set_value_accesskit(-21.0);
+        h.run();
+        h.state_mut().autosave_now();
+    }
+    let file = recovery.join("recovery.ron");
+    let before = std::fs::read_to_string(&file).unwrap();
+    {
+        let mut h = example_harness(&recovery);
+        assert!(matches!(h.state().modal(), Some(Modal::Recovery { .. })));
+        h.state_mut().autosave_now();
+        // The window is closed without an answer.
+        h.input_mut()
+            .viewports
+            .entry(egui::ViewportId::ROOT)
+            .or_default()
+            .events
+            .push(egui::ViewportEvent::Close);
+        h.step();
+    }
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), before);
+}

@@ -68,17 +68,17 @@ fn a_drag_is_one_undo_step_and_undo_restores_the_saved_state() {
     // A new gesture on the same field is a new step.
     let e = yaw_edit(&doc, 0, yaw0 + 0.5);
     doc.apply(e, "edit S1 yaw", Some(key)).unwrap();
-    assert_eq!(doc.undo().as_deref(), Some("edit S1 yaw"));
+    assert_eq!(doc.undo().unwrap().as_deref(), Some("edit S1 yaw"));
     assert!((doc.project().sensors[0].rough_pose.yaw_rad - (yaw0 + 0.1)).abs() < 1e-12);
     assert_eq!(doc.report(0).unwrap().rms_rad(), rms_dragged);
-    doc.undo().unwrap();
+    doc.undo().unwrap().unwrap();
     assert_eq!(
         doc.project().sensors[0].rough_pose,
         before.sensors[0].rough_pose
     );
     assert!(!doc.is_dirty(), "back at the opened state");
-    assert!(doc.undo().is_none());
-    doc.redo().unwrap();
+    assert!(doc.undo().unwrap().is_none());
+    doc.redo().unwrap().unwrap();
     assert!(doc.is_dirty());
     assert!((doc.project().sensors[0].rough_pose.yaw_rad - (yaw0 + 0.1)).abs() < 1e-12);
 }
@@ -96,7 +96,7 @@ fn delete_and_undo_restore_sensor_samples_exactly() {
             .iter()
             .all(|s| s.sensor != before.sensors[1].id)
     );
-    doc.undo().unwrap();
+    doc.undo().unwrap().unwrap();
     let mut restored = doc.project().clone();
     // `solved` is recomputed; compare inputs.
     for (a, b) in restored.sensors.iter_mut().zip(&before.sensors) {
@@ -104,6 +104,24 @@ fn delete_and_undo_restore_sensor_samples_exactly() {
     }
     assert_eq!(restored, before);
     assert_eq!(doc.report(1).unwrap().status(), Status::Ok);
+}
+
+#[test]
+fn edits_that_change_nothing_leave_no_undo_step() {
+    let mut doc = example();
+    let same = doc.project().sensors[0].clone();
+    doc.apply(
+        Edit::SetSensor {
+            index: 0,
+            sensor: Box::new(same),
+        },
+        "nothing",
+        None,
+    )
+    .unwrap();
+    doc.apply(Edit::Batch(Vec::new()), "nothing", None).unwrap();
+    assert!(!doc.is_dirty());
+    assert!(doc.undo_label().is_none());
 }
 
 #[test]
@@ -190,4 +208,43 @@ fn saving_is_atomic_and_clears_the_unsaved_marker() {
     assert!(doc.save_to(&bad).is_err());
     assert!(doc.is_dirty());
     assert_eq!(doc.path(), Some(path.as_path()));
+}
+
+/// A point moved while the worker aggregates: the accepted result uses the new position.
+#[test]
+fn a_point_moved_during_background_aggregation_is_not_lost() {
+    let mut bg = example();
+    bg.live_mut().background_samples = 0;
+    let mut settings = bg.project().settings;
+    settings.aggregation.aggregator = boresight::aggregate::Aggregator::Median;
+    bg.apply(Edit::SetSettings(settings), "median", None)
+        .unwrap();
+    let mut p = bg.project().points[3].clone();
+    p.point_in_world.y += 0.5;
+    bg.apply(
+        Edit::SetPoint {
+            index: 3,
+            point: p.clone(),
+        },
+        "move",
+        None,
+    )
+    .unwrap();
+    bg.finish();
+    let batch = SiteCalibration::run(bg.project());
+    for i in 0..4 {
+        let data = bg.live().data(i).unwrap();
+        if let Some(o) = data
+            .observations
+            .iter()
+            .find(|o| &*o.point == p.id.as_str())
+        {
+            assert_eq!(o.point_in_world, p.point_in_world, "sensor {i}");
+        }
+        assert_eq!(
+            bg.report(i).unwrap().pose,
+            batch.sensors[i].report.pose,
+            "sensor {i}"
+        );
+    }
 }

@@ -111,6 +111,9 @@ pub struct BoresightApp {
     last_autosave_s: f64,
     title: String,
     allow_close: bool,
+    /// Increases whenever another project is opened (index-based commands of older frames
+    /// and cached plots are then void).
+    doc_generation: u64,
 }
 
 impl BoresightApp {
@@ -141,6 +144,7 @@ impl BoresightApp {
             last_autosave_s: 0.0,
             title: String::new(),
             allow_close: false,
+            doc_generation: 0,
         };
         app.status = match app.doc.path() {
             Some(p) => format!("Opened {}", p.display()),
@@ -162,12 +166,13 @@ impl BoresightApp {
                     app.recovered = Some(r);
                 }
                 Some(Err(e)) => {
+                    let kept = recovery.set_aside();
                     app.modal = Some(Modal::Message {
                         title: "Recovery file unreadable".into(),
-                        text: format!(
-                            "{e}\nIt was left in place: {}",
-                            recovery.project_file().display()
-                        ),
+                        text: match kept {
+                            Ok(p) => format!("{e}\nIt was kept as {}.", p.display()),
+                            Err(m) => format!("{e}\n{m}"),
+                        },
                     });
                 }
                 None => {}
@@ -235,9 +240,20 @@ impl BoresightApp {
     }
 
     /// Carries out the queued commands.
+    ///
+    /// Commands that name sensors or points by index were made against the project as drawn;
+    /// once an earlier command of the same frame has changed the project (a delete, an undo),
+    /// they are dropped rather than applied to whatever now sits at that index.
     pub fn apply_pending(&mut self, ctx: &egui::Context) {
         let commands = std::mem::take(&mut self.commands);
+        let drawn = (self.doc_generation, self.doc.state());
         for c in commands {
+            if c.uses_indices() && (self.doc_generation, self.doc.state()) != drawn {
+                self.status =
+                    "An edit made together with another change was not applied: please repeat it"
+                        .into();
+                continue;
+            }
             self.apply(ctx, c);
         }
     }
@@ -269,6 +285,10 @@ impl BoresightApp {
         doc.live_mut()
             .set_notify(Arc::new(move || repaint.request_repaint()));
         self.doc = doc;
+        self.doc_generation += 1;
+        // Nothing drawn or previewed for the old project may reach the new one.
+        self.cache = PlotCache::default();
+        self.import = None;
         self.selection = self
             .doc
             .project()
@@ -277,7 +297,14 @@ impl BoresightApp {
             .map(|s| Selection::Sensor(s.id.clone()))
             .unwrap_or_default();
         self.autosaved_state = None;
-        if let Some(r) = &self.options.recovery {
+        self.clear_recovery();
+    }
+
+    /// Deletes the recovery file — unless the user has not yet answered whether to restore it.
+    fn clear_recovery(&self) {
+        if self.recovered.is_none()
+            && let Some(r) = &self.options.recovery
+        {
             r.clear();
         }
     }
@@ -306,9 +333,7 @@ impl BoresightApp {
         match self.doc.save_to(path) {
             Ok(()) => {
                 self.status = format!("Saved {}", path.display());
-                if let Some(r) = &self.options.recovery {
-                    r.clear();
-                }
+                self.clear_recovery();
                 self.autosaved_state = None;
                 true
             }
@@ -365,6 +390,10 @@ impl BoresightApp {
         let Some(r) = &self.options.recovery else {
             return;
         };
+        // Never overwrite a recovery file the user has not decided about.
+        if self.recovered.is_some() {
+            return;
+        }
         if !self.doc.is_dirty() || self.autosaved_state == Some(self.doc.state()) {
             return;
         }
@@ -404,9 +433,7 @@ impl BoresightApp {
                 self.open_path(ctx, &path);
             }
             Pending::Quit => {
-                if let Some(r) = &self.options.recovery {
-                    r.clear();
-                }
+                self.clear_recovery();
                 self.allow_close = true;
                 ctx.send_viewport_cmd(ViewportCommand::Close);
             }
@@ -414,8 +441,40 @@ impl BoresightApp {
     }
 
     fn edit(&mut self, edit: Edit, label: String, merge: Option<crate::session::MergeKey>) {
+        // A renamed sensor or point stays selected under its new id.
+        let p = self.doc.project();
+        let follow = match &edit {
+            Edit::SetSensor { index, sensor } => p
+                .sensors
+                .get(*index)
+                .filter(|old| old.id != sensor.id)
+                .map(|old| {
+                    (
+                        Selection::Sensor(old.id.clone()),
+                        Selection::Sensor(sensor.id.clone()),
+                    )
+                }),
+            Edit::SetPoint { index, point } => p
+                .points
+                .get(*index)
+                .filter(|old| old.id != point.id)
+                .map(|old| {
+                    (
+                        Selection::Point(old.id.clone()),
+                        Selection::Point(point.id.clone()),
+                    )
+                }),
+            _ => None,
+        };
         match self.doc.apply(edit, label.clone(), merge) {
-            Ok(()) => self.status = label,
+            Ok(()) => {
+                self.status = label;
+                if let Some((old, new)) = follow
+                    && self.selection == old
+                {
+                    self.selection = new;
+                }
+            }
             Err(e) => self.status = format!("Not changed: {e}"),
         }
     }
@@ -448,15 +507,17 @@ impl BoresightApp {
             AppCommand::Edit { edit, label, merge } => self.edit(edit, label, merge),
             AppCommand::Undo => {
                 self.status = match self.doc.undo() {
-                    Some(l) => format!("Undid: {l}"),
-                    None => "Nothing to undo".into(),
+                    Ok(Some(l)) => format!("Undid: {l}"),
+                    Ok(None) => "Nothing to undo".into(),
+                    Err(e) => format!("Undo failed, the project is unchanged: {e}"),
                 };
                 self.keep_selection_valid();
             }
             AppCommand::Redo => {
                 self.status = match self.doc.redo() {
-                    Some(l) => format!("Redid: {l}"),
-                    None => "Nothing to redo".into(),
+                    Ok(Some(l)) => format!("Redid: {l}"),
+                    Ok(None) => "Nothing to redo".into(),
+                    Err(e) => format!("Redo failed, the project is unchanged: {e}"),
                 };
                 self.keep_selection_valid();
             }
@@ -502,11 +563,18 @@ impl BoresightApp {
             }
             AppCommand::PreviewImport { kind, path } => self.preview_import(kind, &path),
             AppCommand::ConfirmImport => {
-                let Some(dialog) = self.import.take() else {
+                let Some(mut dialog) = self.import.take() else {
                     return;
                 };
-                let Some(preview) = &dialog.preview else {
+                // Read the file again against the project as it is now: the project (or the
+                // file) may have changed since the preview.
+                let Some(fresh) = dialog.preview.as_ref().map(|p| p.redo(self.doc.project()))
+                else {
                     self.import = Some(dialog);
+                    return;
+                };
+                dialog.preview = Some(fresh);
+                let Some(preview) = &dialog.preview else {
                     return;
                 };
                 match &preview.outcome {
@@ -745,7 +813,14 @@ impl BoresightApp {
                 .collect()
         });
         for path in dropped {
-            self.dropped(path);
+            if self.modal.is_some() {
+                self.status = format!(
+                    "{} was not opened: answer the open question first",
+                    path.display()
+                );
+            } else {
+                self.dropped(path);
+            }
         }
         // Shortcuts (not while a text field has the keyboard: it has its own undo).
         if !ctx.egui_wants_keyboard_input() && self.modal.is_none() {
@@ -793,8 +868,8 @@ impl BoresightApp {
             if self.doc.is_dirty() && !self.allow_close {
                 ctx.send_viewport_cmd(ViewportCommand::CancelClose);
                 self.modal = Some(Modal::Unsaved(Pending::Quit));
-            } else if let Some(r) = &self.options.recovery {
-                r.clear();
+            } else {
+                self.clear_recovery();
             }
         }
         // Autosave.
@@ -883,10 +958,8 @@ impl eframe::App for BoresightApp {
         // A clean exit with nothing unsaved leaves no recovery file; with unsaved changes
         // (the user chose to discard them, or the exit was forced) the last autosave stays
         // only if they were not discarded.
-        if (!self.doc.is_dirty() || self.allow_close)
-            && let Some(r) = &self.options.recovery
-        {
-            r.clear();
+        if !self.doc.is_dirty() || self.allow_close {
+            self.clear_recovery();
         }
     }
 }

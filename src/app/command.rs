@@ -92,3 +92,18 @@ pub enum AppCommand {
     /// Close the message window.
     DismissMessage,
 }
+
+impl AppCommand {
+    /// True for commands that name a sensor or point by its index in the project as drawn.
+    pub fn uses_indices(&self) -> bool {
+        matches!(
+            self,
+            Self::Edit { .. }
+                | Self::UseSolvedAsRough(_)
+                | Self::ResetRough(_)
+                | Self::DuplicateSensor(_)
+                | Self::DeleteSensor(_)
+                | Self::DeletePoint(_)
+        )
+    }
+}

@@ -84,6 +84,24 @@ impl Recovery {
         }))
     }
 
+    /// Moves an unreadable recovery file aside (`recovery-unreadable-<unix time>.ron`), so it is
+    /// neither lost nor offered again; returns where it went.
+    pub fn set_aside(&self) -> Result<PathBuf, String> {
+        let secs = SystemTime::now()
+            .duration_since(SystemTime::UNIX_EPOCH)
+            .map(|d| d.as_secs())
+            .unwrap_or(0);
+        let to = self.dir.join(format!("recovery-unreadable-{secs}.ron"));
+        std::fs::rename(self.project_file(), &to)
+            .map(|()| to)
+            .map_err(|e| {
+                format!(
+                    "It could not be moved aside ({e}); it is still at {}",
+                    self.project_file().display()
+                )
+            })
+    }
+
     /// Deletes the recovery state (after a save, a clean exit or "discard").
     pub fn clear(&self) {
         // Missing files are fine: there is nothing to recover then.

@@ -43,3 +43,25 @@ pub struct SurveyPoint {
     /// Calibration or test.
     pub role: Role,
 }
+
+impl SurveyPoint {
+    /// Checks a point's own values (finite position, finite non-negative sigma). Ids are
+    /// checked by the project.
+    pub fn check(&self) -> Result<(), super::ModelError> {
+        if !self.point_in_world.iter().all(|v| v.is_finite()) {
+            return Err(super::ModelError::NonFinite {
+                what: format!("point '{}' position", self.id),
+            });
+        }
+        if let Some(sigma) = self.sigma_m
+            && !(sigma.is_finite() && sigma >= 0.0)
+        {
+            return Err(super::ModelError::OutOfRange {
+                what: format!("point '{}' sigma (m)", self.id),
+                value: sigma,
+                range: "[0, inf)",
+            });
+        }
+        Ok(())
+    }
+}

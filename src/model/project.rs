@@ -46,46 +46,7 @@ impl Project {
             if !sensor_ids.insert(s.id.as_str()) {
                 return Err(ModelError::DuplicateSensor(s.id.clone()));
             }
-            let what = |name: &str| format!("sensor '{}' {name}", s.id);
-            if !s.rough_pose.is_finite() {
-                return Err(ModelError::NonFinite {
-                    what: what("rough pose"),
-                });
-            }
-            let pitch_deg = s.rough_pose.pitch_rad.to_degrees();
-            if pitch_deg.abs() > 90.0 {
-                return Err(ModelError::OutOfRange {
-                    what: what("pitch (deg)"),
-                    value: pitch_deg,
-                    range: "[-90, 90]",
-                });
-            }
-            let fov = [
-                s.fov.azimuth_rad.to_degrees(),
-                s.fov.elevation_rad.to_degrees(),
-            ];
-            for (value, name, max) in [
-                (fov[0], "azimuth field of view (deg)", 90.0),
-                (fov[1], "elevation field of view (deg)", 90.0),
-            ] {
-                if !value.is_finite() {
-                    return Err(ModelError::NonFinite { what: what(name) });
-                }
-                if value <= 0.0 || value >= max {
-                    return Err(ModelError::OutOfRange {
-                        what: what(name),
-                        value,
-                        range: "(0, 90)",
-                    });
-                }
-            }
-            if let Some(c) = s.cable_offset_m
-                && !c.is_finite()
-            {
-                return Err(ModelError::NonFinite {
-                    what: what("cable offset"),
-                });
-            }
+            s.check()?;
         }
         let mut point_ids = HashSet::new();
         for p in &self.points {
@@ -95,20 +56,7 @@ impl Project {
             if !point_ids.insert(p.id.as_str()) {
                 return Err(ModelError::DuplicatePoint(p.id.clone()));
             }
-            if !p.point_in_world.iter().all(|v| v.is_finite()) {
-                return Err(ModelError::NonFinite {
-                    what: format!("point '{}' position", p.id),
-                });
-            }
-            if let Some(sigma) = p.sigma_m
-                && !(sigma.is_finite() && sigma >= 0.0)
-            {
-                return Err(ModelError::OutOfRange {
-                    what: format!("point '{}' sigma (m)", p.id),
-                    value: sigma,
-                    range: "[0, inf)",
-                });
-            }
+            p.check()?;
         }
         for series in &self.samples {
             if !sensor_ids.contains(series.sensor.as_str()) {

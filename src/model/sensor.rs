@@ -1,7 +1,7 @@
 use crate::geometry::{Fov, Pose};
 use crate::solve::{Method, Status};
 
-use super::FixedParams;
+use super::{FixedParams, ModelError};
 
 /// A base station: its rough pose as entered and, once solved, the solved pose.
 #[derive(Debug, Clone, PartialEq)]
@@ -23,6 +23,52 @@ pub struct Sensor {
 }
 
 impl Sensor {
+    /// Checks the values a sensor may hold on its own (finite rough pose, pitch within ±90°,
+    /// field of view in (0°, 90°), finite cable offset). Ids are checked by the project.
+    pub fn check(&self) -> Result<(), ModelError> {
+        let what = |name: &str| format!("sensor '{}' {name}", self.id);
+        if !self.rough_pose.is_finite() {
+            return Err(ModelError::NonFinite {
+                what: what("rough pose"),
+            });
+        }
+        let pitch_deg = self.rough_pose.pitch_rad.to_degrees();
+        if pitch_deg.abs() > 90.0 {
+            return Err(ModelError::OutOfRange {
+                what: what("pitch (deg)"),
+                value: pitch_deg,
+                range: "[-90, 90]",
+            });
+        }
+        let fov = [
+            self.fov.azimuth_rad.to_degrees(),
+            self.fov.elevation_rad.to_degrees(),
+        ];
+        for (value, name, max) in [
+            (fov[0], "azimuth field of view (deg)", 90.0),
+            (fov[1], "elevation field of view (deg)", 90.0),
+        ] {
+            if !value.is_finite() {
+                return Err(ModelError::NonFinite { what: what(name) });
+            }
+            if value <= 0.0 || value >= max {
+                return Err(ModelError::OutOfRange {
+                    what: what(name),
+                    value,
+                    range: "(0, 90)",
+                });
+            }
+        }
+        if let Some(c) = self.cable_offset_m
+            && !c.is_finite()
+        {
+            return Err(ModelError::NonFinite {
+                what: what("cable offset"),
+            });
+        }
+        Ok(())
+    }
+
     /// A sensor with default field of view, nothing fixed and no solution.
     pub fn new(id: impl Into<String>, rough_pose: Pose) -> Self {
         Self {

@@ -99,6 +99,9 @@ impl Document {
         label: impl Into<String>,
         merge: Option<MergeKey>,
     ) -> Result<(), EditError> {
+        if edit.is_noop(&self.project) {
+            return Ok(());
+        }
         let (inverse, changes) = edit.apply(&mut self.project)?;
         self.live.invalidate(&changes, &self.project);
         self.history.push(inverse, label.into(), merge);
@@ -111,27 +114,32 @@ impl Document {
         self.history.end_gesture();
     }
 
-    /// Undoes the last step; returns its label, or `None` if there was nothing to undo.
-    pub fn undo(&mut self) -> Option<String> {
-        let (edit, label) = self.history.undo_edit()?;
+    /// Undoes the last step; returns its label, or `None` if there was nothing to undo. An
+    /// inverse applies to the state it was made from, so an error here is a bug; it is
+    /// returned (and the project left as it was), never swallowed.
+    pub fn undo(&mut self) -> Result<Option<String>, EditError> {
+        let Some((edit, label)) = self.history.undo_edit() else {
+            return Ok(None);
+        };
         let (edit, label) = (edit.clone(), label.to_owned());
-        // An inverse always applies to the state it was made from.
-        let (redo, changes) = edit.apply(&mut self.project).ok()?;
+        let (redo, changes) = edit.apply(&mut self.project)?;
         self.live.invalidate(&changes, &self.project);
         self.history.undone(redo);
         self.live.update(&mut self.project);
-        Some(label)
+        Ok(Some(label))
     }
 
-    /// Redoes the last undone step; returns its label.
-    pub fn redo(&mut self) -> Option<String> {
-        let (edit, label) = self.history.redo_edit()?;
+    /// Redoes the last undone step; returns its label (see [`Document::undo`]).
+    pub fn redo(&mut self) -> Result<Option<String>, EditError> {
+        let Some((edit, label)) = self.history.redo_edit() else {
+            return Ok(None);
+        };
         let (edit, label) = (edit.clone(), label.to_owned());
-        let (undo, changes) = edit.apply(&mut self.project).ok()?;
+        let (undo, changes) = edit.apply(&mut self.project)?;
         self.live.invalidate(&changes, &self.project);
         self.history.redone(undo);
         self.live.update(&mut self.project);
-        Some(label)
+        Ok(Some(label))
     }
 
     /// What Undo would undo.

@@ -4,7 +4,6 @@
 //! returns the edit that undoes it, so undo/redo is a stack of inverse edits (no project
 //! snapshots: a 200-sensor site with 600 000 samples is never copied for a drag).
 
-use crate::geometry::Pose;
 use crate::model::{Project, SampleSeries, Sensor, SurveyPoint};
 use crate::solve::SolverSettings;
 
@@ -83,8 +82,8 @@ pub enum EditError {
         /// The id.
         id: String,
     },
-    /// Ids must be non-empty and free of commas and line breaks (they go into CSV files).
-    #[error("'{id}' is not a valid {what} id: use a non-empty id without commas or line breaks")]
+    /// Ids must be non-empty.
+    #[error("'{id}' is not a valid {what} id: an id cannot be empty")]
     BadId {
         /// "sensor" or "point".
         what: &'static str,
@@ -119,18 +118,9 @@ pub enum Change {
     Nothing,
 }
 
+/// Ids must be non-empty (the same rule as [`Project::validate`]; CSV output quotes the rest).
 fn valid_id(id: &str) -> bool {
-    !id.trim().is_empty() && !id.contains([',', '\n', '\r', '"'])
-}
-
-fn check_pose(pose: &Pose, id: &str) -> Result<(), EditError> {
-    if pose.is_finite() {
-        Ok(())
-    } else {
-        Err(EditError::BadValue(format!(
-            "sensor {id}: the rough pose must be finite"
-        )))
-    }
+    !id.trim().is_empty()
 }
 
 fn check_sensor(project: &Project, sensor: &Sensor, skip: Option<usize>) -> Result<(), EditError> {
@@ -151,21 +141,10 @@ fn check_sensor(project: &Project, sensor: &Sensor, skip: Option<usize>) -> Resu
             id: sensor.id.clone(),
         });
     }
-    check_pose(&sensor.rough_pose, &sensor.id)?;
-    let fov_ok = |a: f64| a.is_finite() && a > 0.0 && a < std::f64::consts::FRAC_PI_2;
-    if !(fov_ok(sensor.fov.azimuth_rad) && fov_ok(sensor.fov.elevation_rad)) {
-        return Err(EditError::BadValue(format!(
-            "sensor {}: field-of-view limits must be between 0° and 90°",
-            sensor.id
-        )));
-    }
-    if sensor.cable_offset_m.is_some_and(|c| !c.is_finite()) {
-        return Err(EditError::BadValue(format!(
-            "sensor {}: the cable offset must be finite",
-            sensor.id
-        )));
-    }
-    Ok(())
+    // The same checks as loading a project, so whatever an edit accepts can be saved.
+    sensor
+        .check()
+        .map_err(|e| EditError::BadValue(e.to_string()))
 }
 
 fn check_point(
@@ -190,19 +169,9 @@ fn check_point(
             id: point.id.clone(),
         });
     }
-    if !point.point_in_world.iter().all(|c| c.is_finite()) {
-        return Err(EditError::BadValue(format!(
-            "point {}: the position must be finite",
-            point.id
-        )));
-    }
-    if point.sigma_m.is_some_and(|s| !(s.is_finite() && s >= 0.0)) {
-        return Err(EditError::BadValue(format!(
-            "point {}: the survey sigma must be a finite, non-negative length",
-            point.id
-        )));
-    }
-    Ok(())
+    point
+        .check()
+        .map_err(|e| EditError::BadValue(e.to_string()))
 }
 
 /// Sensors (ids) with samples at `point`.
@@ -244,6 +213,26 @@ fn restore_samples(project: &mut Project, samples: Vec<(usize, SampleSeries)>) {
 }
 
 impl Edit {
+    /// True if applying the edit would change nothing (it then needs no undo step).
+    pub fn is_noop(&self, project: &Project) -> bool {
+        match self {
+            // `solved` is derived (and may hold NaN σ): compare what the user edits.
+            Edit::SetSensor { index, sensor } => project.sensors.get(*index).is_some_and(|s| {
+                s.id == sensor.id
+                    && s.label == sensor.label
+                    && s.rough_pose == sensor.rough_pose
+                    && s.fixed == sensor.fixed
+                    && s.cable_offset_m == sensor.cable_offset_m
+                    && s.fov == sensor.fov
+            }),
+            Edit::SetPoint { index, point } => project.points.get(*index) == Some(point),
+            Edit::SetSettings(settings) => &project.settings == settings,
+            Edit::SetName(name) => &project.name == name,
+            Edit::Batch(edits) => edits.iter().all(|e| e.is_noop(project)),
+            _ => false,
+        }
+    }
+
     /// Checks the edit against `project`, applies it and returns its inverse with what changed.
     /// A refused edit leaves the project exactly as it was.
     pub fn apply(self, project: &mut Project) -> Result<(Edit, Vec<Change>), EditError> {
@@ -485,8 +474,11 @@ mod tests {
         dup.id = original.sensors[0].id.clone();
         let mut nan = original.sensors[1].clone();
         nan.rough_pose.pitch_rad = f64::NAN;
+        // Beyond what a project file may hold: an edit must not create an unsavable project.
+        let mut steep = original.sensors[1].clone();
+        steep.rough_pose.pitch_rad = (-95f64).to_radians();
         let mut bad_id = original.points[0].clone();
-        bad_id.id = "a,b".into();
+        bad_id.id = "  ".into();
         let cases = vec![
             Edit::SetSensor {
                 index: 1,
@@ -495,6 +487,10 @@ mod tests {
             Edit::SetSensor {
                 index: 1,
                 sensor: Box::new(nan),
+            },
+            Edit::SetSensor {
+                index: 1,
+                sensor: Box::new(steep),
             },
             Edit::SetSensor {
                 index: 99,

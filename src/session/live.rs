@@ -200,7 +200,7 @@ impl LiveSolve {
         self.reset(project.sensors.len());
     }
 
-    fn take_job_result(&mut self, wait: bool) {
+    fn take_job_result(&mut self, project: &Project, wait: bool) {
         let Some(job) = &self.job else { return };
         let result = if wait {
             job.result.recv().ok()
@@ -215,8 +215,24 @@ impl LiveSolve {
         if let Some(result) = result
             && job.epoch == self.epoch
         {
-            for ((i, generation), data) in job.sensors.into_iter().zip(result) {
+            // Points may have moved while the worker ran (a move only updates data that
+            // exists): give the accepted data the positions the points have now.
+            let positions: std::collections::HashMap<&str, nalgebra::Vector3<f64>> = project
+                .points
+                .iter()
+                .map(|p| (p.id.as_str(), p.point_in_world))
+                .collect();
+            for ((i, generation), mut data) in job.sensors.into_iter().zip(result) {
                 if self.generation.get(i) == Some(&generation) {
+                    for o in data
+                        .observations
+                        .iter_mut()
+                        .chain(data.test_observations.iter_mut())
+                    {
+                        if let Some(p) = positions.get(&*o.point) {
+                            o.point_in_world = *p;
+                        }
+                    }
                     self.data[i] = Some(Arc::new(data));
                     self.reports[i] = None;
                 }
@@ -247,7 +263,7 @@ impl LiveSolve {
             self.reset(project.sensors.len());
             self.job = None;
         }
-        self.take_job_result(wait);
+        self.take_job_result(project, wait);
         if self.job.as_ref().is_some_and(|j| j.epoch != self.epoch) {
             self.job = None; // overtaken by an edit: its result would be discarded anyway
         }

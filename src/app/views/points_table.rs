@@ -109,6 +109,7 @@ fn row(ui: &mut egui::Ui, v: &mut ViewCtx<'_>, i: usize) {
                 DragValue::new(&mut sigma)
                     .speed(0.001)
                     .range(0.0..=10.0)
+                    .clamp_existing_to_range(false)
                     .fixed_decimals(3),
             )
             .on_hover_text(format!("{} survey sigma (m), 0 = not given", point.id));

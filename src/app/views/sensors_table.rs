@@ -169,9 +169,12 @@ impl SensorsTable {
             for (k, (param, name, unit, speed)) in PARAMS.iter().enumerate() {
                 let mut value = display_value(*param, pose[k]);
                 let fixed = sensor.fixed.contains(*param);
-                let drag = DragValue::new(&mut value)
-                    .speed(*speed)
-                    .fixed_decimals(if param.is_angle() { 1 } else { 2 });
+                let mut drag = DragValue::new(&mut value).speed(*speed);
+                if *param == PoseParam::Pitch {
+                    // CONVENTIONS: pitch lies in [-90°, 90°].
+                    drag = drag.range(-90.0..=90.0).clamp_existing_to_range(false);
+                }
+                let drag = drag.fixed_decimals(if param.is_angle() { 1 } else { 2 });
                 let tip = format!(
                     "{} rough {name} ({unit}){}",
                     sensor.id,

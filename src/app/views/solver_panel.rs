@@ -271,6 +271,7 @@ impl SolverPanel {
                     DragValue::new(&mut az)
                         .speed(0.5)
                         .range(1.0..=89.0)
+                        .clamp_existing_to_range(false)
                         .suffix("°"),
                 )
                 .labelled_by(l.id)
@@ -284,6 +285,7 @@ impl SolverPanel {
                     DragValue::new(&mut el)
                         .speed(0.5)
                         .range(1.0..=89.0)
+                        .clamp_existing_to_range(false)
                         .suffix("°"),
                 )
                 .labelled_by(l.id)
@@ -368,7 +370,6 @@ impl SolverPanel {
                     label: format!("rename sensor {} to {}", sensor.id, s.id),
                     merge: None,
                 });
-                v.commands.push(AppCommand::Select(Selection::Sensor(s.id)));
             }
         });
         ui.horizontal(|ui| {
@@ -405,7 +406,6 @@ impl SolverPanel {
                     label: format!("rename point {} to {}", p.id, q.id),
                     merge: None,
                 });
-                v.commands.push(AppCommand::Select(Selection::Point(q.id)));
             }
         });
         ui.label(format!(
