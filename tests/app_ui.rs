@@ -723,3 +723,85 @@ fn an_unanswered_recovery_offer_keeps_the_file() {
     }
     assert_eq!(std::fs::read_to_string(&file).unwrap(), before);
 }
+
+/// An installer builds a site from the real BLE files in the app: New, then import points,
+/// sensors and the AOA samples with their visits file, each previewed first.
+#[test]
+fn build_a_site_from_the_real_csv_files() {
+    let data = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/data/ble-aoa-girolami");
+    assert!(
+        data.is_dir(),
+        "the real data set is expected at {}",
+        data.display()
+    );
+    let dir = TempDir::new("ui-real");
+    let mut h = example_harness(&dir.path("recovery"));
+    command(&mut h, AppCommand::New);
+    for (kind, file) in [
+        (ImportKind::Points, "uc1-run1-points.csv"),
+        (ImportKind::Sensors, "sensors-nominal.csv"),
+    ] {
+        command(
+            &mut h,
+            AppCommand::PreviewImport {
+                kind,
+                path: data.join(file),
+            },
+        );
+        click(&mut h, "Import");
+    }
+    assert_eq!(h.state().document().project().sensors.len(), 4);
+    // Samples without a point column: the preview says the visits file is needed.
+    command(&mut h, AppCommand::ImportDialog(ImportKind::Samples));
+    command(
+        &mut h,
+        AppCommand::PreviewImport {
+            kind: ImportKind::Samples,
+            path: data.join("uc1-run1-aoa.csv"),
+        },
+    );
+    h.get_by_label_contains("give a visits file");
+    assert!(h.get_by_label("Import").accesskit_node().is_disabled());
+    // Type the visits file into its field and preview again.
+    let field = h.get_by_label("visits.csv (if aoa.csv has no point column)");
+    field.focus();
+    h.run();
+    h.get_by_label("visits.csv (if aoa.csv has no point column)")
+        .type_text(&data.join("uc1-run1-visits.csv").display().to_string());
+    h.run();
+    command(
+        &mut h,
+        AppCommand::PreviewImport {
+            kind: ImportKind::Samples,
+            path: data.join("uc1-run1-aoa.csv"),
+        },
+    );
+    h.get_by_label_contains("samples in");
+    click(&mut h, "Import");
+    let doc = h.state().document();
+    assert!(
+        doc.project().sample_count() > 1000,
+        "{}",
+        doc.project().sample_count()
+    );
+    for i in 0..4 {
+        assert!(doc.report(i).is_some(), "sensor {i} has a report");
+    }
+    assert_eq!(doc.undo_label(), Some("import uc1-run1-aoa.csv"));
+    // The anchor positions are surveyed: hold x, y, z of the selected (first) sensor.
+    for axis in ["x", "y", "z"] {
+        click(&mut h, axis);
+    }
+    let doc = h.state().document();
+    assert!(
+        doc.project().sensors[0]
+            .fixed
+            .contains(boresight::geometry::PoseParam::Z)
+    );
+    let r = doc.report(0).unwrap();
+    assert_eq!(
+        r.pose.position_m,
+        doc.project().sensors[0].rough_pose.position_m
+    );
+}
