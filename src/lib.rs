@@ -12,6 +12,7 @@
 //! * [`aggregate`] — robust per-(sensor, point) aggregation of raw samples;
 //! * [`solve`] — the flexible calibration (Gauss-Newton), the Ubisense baselines, reports;
 //! * [`io`] — CSV interchange files, the RON project file, solved-pose outputs;
+//! * [`locate`] — tag positions from the AOA of calibrated sensors (triangulation, robust GN, covariance);
 //! * [`sim`] — seeded simulation: the example project, Monte Carlo and the Cramér-Rao bound;
 //! * [`session`] — editing live: edits with inverses, undo/redo, re-solving what changed;
 //! * `app` (feature `gui`) — the desktop app (egui), a thin layer over [`session`];
@@ -24,6 +25,7 @@ pub mod cli;
 pub mod geometry;
 pub mod io;
 mod linalg;
+pub mod locate;
 pub mod model;
 pub mod session;
 pub mod sim;

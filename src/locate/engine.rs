@@ -1,0 +1,429 @@
+//! The fix: triangulation start, robust Gauss-Newton, covariance and DOP (see the module docs).
+
+use nalgebra::{Matrix3, Vector3};
+
+use crate::geometry::{Aoa, Fov, Pose, wrap_angle_rad};
+
+/// A calibrated sensor as the locator sees it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LocatorSensor {
+    /// Sensor id.
+    pub id: String,
+    /// Its (solved) pose.
+    pub pose: Pose,
+    /// 1-σ noise of each of its angles (rad).
+    pub sigma_rad: f64,
+    /// Measurements outside are not used.
+    pub fov: Fov,
+}
+
+/// One measurement entering the fix.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Term {
+    /// An azimuth/elevation pair measured by `sensor` (index into the sensor list).
+    Aoa {
+        /// Sensor index.
+        sensor: usize,
+        /// What it measured.
+        measured: Aoa,
+    },
+}
+
+impl Term {
+    fn sensor(&self) -> usize {
+        match self {
+            Term::Aoa { sensor, .. } => *sensor,
+        }
+    }
+}
+
+/// Options of a fix.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FixOptions {
+    /// Known tag height (m): solve x, y only ("2D mode").
+    pub known_z_m: Option<f64>,
+    /// Huber threshold on a sensor's normalised residual norm.
+    pub huber_k: f64,
+    /// A sensor whose normalised residual exceeds this after convergence is rejected.
+    pub reject_sigmas: f64,
+    /// Gauss-Newton iteration limit.
+    pub max_iterations: usize,
+}
+
+impl Default for FixOptions {
+    fn default() -> Self {
+        Self {
+            known_z_m: None,
+            huber_k: 1.345,
+            reject_sigmas: 5.0,
+            max_iterations: 30,
+        }
+    }
+}
+
+/// Why a sensor's measurement was not used.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SensorRejection {
+    /// A NaN or infinite angle.
+    NonFinite,
+    /// Outside the sensor's field of view.
+    OutsideFov,
+    /// The fix lies behind the sensor.
+    BehindSensor,
+    /// Its residual was this many σ after the robust fit.
+    Outlier {
+        /// Normalised residual norm.
+        sigmas: f64,
+    },
+}
+
+/// A sensor left out, and why.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RejectedSensor {
+    /// Sensor index.
+    pub sensor: usize,
+    /// Why.
+    pub reason: SensorRejection,
+}
+
+/// How a fix ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FixTermination {
+    /// The step became negligible.
+    Converged,
+    /// The iteration limit was reached.
+    MaxIterations,
+    /// Fewer usable sensors than the unknowns need.
+    TooFewSensors {
+        /// Usable sensors.
+        have: usize,
+        /// Needed (2 in 3D, 1 with a known height).
+        needed: usize,
+    },
+    /// The rays do not determine the position (parallel, or a singular normal matrix).
+    Degenerate,
+}
+
+/// The result of one fix.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FixReport {
+    /// How it ended.
+    pub termination: FixTermination,
+    /// The position, when the fix succeeded (converged or hit the iteration limit).
+    pub position_m: Option<Vector3<f64>>,
+    /// Its covariance (m²) from the angle noise and the geometry; zero row/column for a known z.
+    pub covariance_m2: Option<Matrix3<f64>>,
+    /// `√trace` of the covariance with 1 rad of angle noise (m/rad).
+    pub dop: Option<f64>,
+    /// Per used sensor: `[azimuth, elevation]` residual (rad), predicted − measured.
+    pub residuals_rad: Vec<(usize, [f64; 2])>,
+    /// Sensors used.
+    pub used: Vec<usize>,
+    /// Sensors left out.
+    pub rejected: Vec<RejectedSensor>,
+    /// Gauss-Newton iterations.
+    pub iterations: usize,
+}
+
+impl FixReport {
+    fn failed(termination: FixTermination, rejected: Vec<RejectedSensor>) -> Self {
+        Self {
+            termination,
+            position_m: None,
+            covariance_m2: None,
+            dop: None,
+            residuals_rad: Vec::new(),
+            used: Vec::new(),
+            rejected,
+            iterations: 0,
+        }
+    }
+}
+
+/// Least-squares intersection of the measured rays (`None` if they are parallel or too few).
+/// With `known_z_m`, only x and y are solved.
+pub fn triangulate(
+    sensors: &[LocatorSensor],
+    terms: &[Term],
+    known_z_m: Option<f64>,
+) -> Option<Vector3<f64>> {
+    let mut a = Matrix3::zeros();
+    let mut b = Vector3::zeros();
+    for t in terms {
+        let Term::Aoa { sensor, measured } = t;
+        let s = sensors.get(*sensor)?;
+        let d = s.pose.world_from_sensor_rotation() * measured.direction_in_sensor();
+        let w = 1.0 / (s.sigma_rad * s.sigma_rad).max(1e-30);
+        let m = (Matrix3::identity() - d * d.transpose()) * w;
+        a += m;
+        b += m * s.pose.position_m;
+    }
+    match known_z_m {
+        None => {
+            let eig = a.symmetric_eigen();
+            let (lo, hi) = (eig.eigenvalues.min(), eig.eigenvalues.max());
+            let well_posed = hi > 0.0 && lo > 1e-10 * hi;
+            if !well_posed {
+                return None;
+            }
+            a.try_inverse().map(|inv| inv * b)
+        }
+        Some(z) => {
+            let a2 = nalgebra::Matrix2::new(a[(0, 0)], a[(0, 1)], a[(1, 0)], a[(1, 1)]);
+            let b2 = nalgebra::Vector2::new(b[0] - a[(0, 2)] * z, b[1] - a[(1, 2)] * z);
+            let det = a2.determinant();
+            // Also false for NaN: a NaN determinant is degenerate too.
+            let well_posed = det.abs() > 1e-10 * (a2[(0, 0)] * a2[(1, 1)]).abs().max(1e-300);
+            if !well_posed {
+                return None;
+            }
+            a2.try_inverse().map(|inv| {
+                let xy = inv * b2;
+                Vector3::new(xy[0], xy[1], z)
+            })
+        }
+    }
+}
+
+/// One linearised term at `x`: normalised residual and Jacobian rows (σ = 1 in `unit`).
+struct Linear {
+    r: [f64; 2],
+    j: [Vector3<f64>; 2],
+    sigma: f64,
+}
+
+fn linearise(
+    sensors: &[LocatorSensor],
+    t: &Term,
+    x: &Vector3<f64>,
+) -> Result<Linear, SensorRejection> {
+    let Term::Aoa { sensor, measured } = t;
+    let s = &sensors[*sensor];
+    let rt = s.pose.world_from_sensor_rotation().transpose();
+    let p = rt * (x - s.pose.position_m);
+    if p.x <= 0.0 {
+        return Err(SensorRejection::BehindSensor);
+    }
+    let predicted = Aoa::from_point_in_sensor(&p).map_err(|_| SensorRejection::BehindSensor)?;
+    let h2 = p.x * p.x + p.y * p.y;
+    let h = h2.sqrt();
+    let rho2 = h2 + p.z * p.z;
+    let d_az = Vector3::new(-p.y / h2, p.x / h2, 0.0);
+    let d_el = Vector3::new(-p.x * p.z / (h * rho2), -p.y * p.z / (h * rho2), h / rho2);
+    Ok(Linear {
+        r: [
+            wrap_angle_rad(predicted.azimuth_rad - measured.azimuth_rad),
+            predicted.elevation_rad - measured.elevation_rad,
+        ],
+        // Row vectors in the world frame: (∂a/∂s) Rᵀ = (R ∂a/∂sᵀ)ᵀ.
+        j: [rt.transpose() * d_az, rt.transpose() * d_el],
+        sigma: s.sigma_rad,
+    })
+}
+
+fn huber_weight(norm: f64, k: f64) -> f64 {
+    if norm <= k { 1.0 } else { k / norm }
+}
+
+/// Locates the tag from `terms` (each naming a sensor of `sensors`).
+pub fn locate(sensors: &[LocatorSensor], terms: &[Term], options: &FixOptions) -> FixReport {
+    let mut rejected = Vec::new();
+    let mut active: Vec<Term> = Vec::new();
+    for t in terms {
+        let Term::Aoa { sensor, measured } = t;
+        let Some(s) = sensors.get(*sensor) else {
+            continue;
+        };
+        if !(measured.azimuth_rad.is_finite() && measured.elevation_rad.is_finite()) {
+            rejected.push(RejectedSensor {
+                sensor: *sensor,
+                reason: SensorRejection::NonFinite,
+            });
+        } else if !measured.within(&s.fov) {
+            rejected.push(RejectedSensor {
+                sensor: *sensor,
+                reason: SensorRejection::OutsideFov,
+            });
+        } else {
+            active.push(*t);
+        }
+    }
+    let needed = if options.known_z_m.is_some() { 1 } else { 2 };
+    let free = if options.known_z_m.is_some() { 2 } else { 3 };
+    let mut x = match triangulate(sensors, &active, options.known_z_m) {
+        Some(x) if active.len() >= needed => x,
+        _ if active.len() < needed => {
+            return FixReport::failed(
+                FixTermination::TooFewSensors {
+                    have: active.len(),
+                    needed,
+                },
+                rejected,
+            );
+        }
+        _ => return FixReport::failed(FixTermination::Degenerate, rejected),
+    };
+    let mut iterations = 0;
+    loop {
+        // Robust Gauss-Newton from x over the active terms.
+        let mut termination = FixTermination::MaxIterations;
+        let mut behind = None;
+        for _ in 0..options.max_iterations {
+            iterations += 1;
+            let mut h = Matrix3::zeros();
+            let mut g = Vector3::zeros();
+            let mut cost = 0.0;
+            for t in &active {
+                match linearise(sensors, t, &x) {
+                    Ok(l) => {
+                        let (r0, r1) = (l.r[0] / l.sigma, l.r[1] / l.sigma);
+                        let w = huber_weight(r0.hypot(r1), options.huber_k);
+                        for (r, j) in [(r0, l.j[0] / l.sigma), (r1, l.j[1] / l.sigma)] {
+                            h += w * j * j.transpose();
+                            g += w * j * r;
+                        }
+                        cost += w * (r0 * r0 + r1 * r1);
+                    }
+                    Err(_) => behind = Some(t.sensor()),
+                }
+            }
+            if behind.is_some() {
+                break;
+            }
+            if free == 2 {
+                h[(2, 2)] = 1.0;
+                h[(0, 2)] = 0.0;
+                h[(2, 0)] = 0.0;
+                h[(1, 2)] = 0.0;
+                h[(2, 1)] = 0.0;
+                g[2] = 0.0;
+            }
+            let Some(inv) = h.try_inverse() else {
+                return FixReport::failed(FixTermination::Degenerate, rejected);
+            };
+            let step = -(inv * g);
+            // Step halving: never accept a step that raises the (robust) cost.
+            let mut scale = 1.0;
+            let mut accepted = false;
+            for _ in 0..10 {
+                let trial = x + step * scale;
+                let c: Option<f64> = active.iter().try_fold(0.0, |acc, t| {
+                    linearise(sensors, t, &trial).ok().map(|l| {
+                        let (r0, r1) = (l.r[0] / l.sigma, l.r[1] / l.sigma);
+                        acc + huber_weight(r0.hypot(r1), options.huber_k) * (r0 * r0 + r1 * r1)
+                    })
+                });
+                if c.is_some_and(|c| c <= cost * (1.0 + 1e-12) + 1e-300) {
+                    x = trial;
+                    accepted = true;
+                    break;
+                }
+                scale *= 0.5;
+            }
+            if !accepted || (step * scale).norm() < 1e-9 {
+                termination = FixTermination::Converged;
+                break;
+            }
+        }
+        if let Some(sensor) = behind {
+            rejected.push(RejectedSensor {
+                sensor,
+                reason: SensorRejection::BehindSensor,
+            });
+            active.retain(|t| t.sensor() != sensor);
+            if active.len() < needed {
+                return FixReport::failed(
+                    FixTermination::TooFewSensors {
+                        have: active.len(),
+                        needed,
+                    },
+                    rejected,
+                );
+            }
+            continue;
+        }
+        // Reject the worst outlier, if any, and fit again without it.
+        let worst = active
+            .iter()
+            .filter_map(|t| {
+                linearise(sensors, t, &x)
+                    .ok()
+                    .map(|l| (t.sensor(), l.r[0].hypot(l.r[1]) / l.sigma))
+            })
+            .max_by(|a, b| a.1.total_cmp(&b.1));
+        if let Some((sensor, sigmas)) = worst
+            && sigmas > options.reject_sigmas
+            && active.len() > needed
+        {
+            rejected.push(RejectedSensor {
+                sensor,
+                reason: SensorRejection::Outlier { sigmas },
+            });
+            active.retain(|t| t.sensor() != sensor);
+            continue;
+        }
+        return finish(sensors, &active, x, termination, rejected, iterations, free);
+    }
+}
+
+fn finish(
+    sensors: &[LocatorSensor],
+    active: &[Term],
+    x: Vector3<f64>,
+    termination: FixTermination,
+    rejected: Vec<RejectedSensor>,
+    iterations: usize,
+    free: usize,
+) -> FixReport {
+    let mut info = Matrix3::zeros();
+    let mut unit = Matrix3::zeros();
+    let mut residuals = Vec::new();
+    let mut used = Vec::new();
+    for t in active {
+        if let Ok(l) = linearise(sensors, t, &x) {
+            for j in &l.j {
+                info += j * j.transpose() / (l.sigma * l.sigma);
+                unit += j * j.transpose();
+            }
+            residuals.push((t.sensor(), l.r));
+            if !used.contains(&t.sensor()) {
+                used.push(t.sensor());
+            }
+        }
+    }
+    let invert = |m: Matrix3<f64>| -> Option<Matrix3<f64>> {
+        if free == 3 {
+            m.try_inverse()
+        } else {
+            let m2 = nalgebra::Matrix2::new(m[(0, 0)], m[(0, 1)], m[(1, 0)], m[(1, 1)]);
+            m2.try_inverse().map(|i| {
+                Matrix3::new(
+                    i[(0, 0)],
+                    i[(0, 1)],
+                    0.0,
+                    i[(1, 0)],
+                    i[(1, 1)],
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                )
+            })
+        }
+    };
+    let covariance = invert(info);
+    let dop = invert(unit).map(|c| c.trace().max(0.0).sqrt());
+    if covariance.is_none() {
+        return FixReport::failed(FixTermination::Degenerate, rejected);
+    }
+    FixReport {
+        termination,
+        position_m: Some(x),
+        covariance_m2: covariance,
+        dop,
+        residuals_rad: residuals,
+        used,
+        rejected,
+        iterations,
+    }
+}

@@ -1,0 +1,33 @@
+//! Locating a tag from the angles of arrival measured by calibrated sensors (thesis ch. 4.2.3).
+//!
+//! Each sensor `i` with pose `(pᵢ, Rᵢ)` (CONVENTIONS: `Rᵢ` maps sensor vectors to world
+//! vectors) sees the tag at `x` in its frame at `s = Rᵢᵀ (x − pᵢ)`, and measures
+//! `az = atan2(s_y, s_x)`, `el = atan2(s_z, √(s_x² + s_y²))` with noise `σᵢ` (rad) on each.
+//!
+//! 1. **Start: linear triangulation.** The measured direction `dᵢ = Rᵢ · u(az, el)` defines a
+//!    ray from `pᵢ`. The point nearest to all rays in the least-squares sense solves
+//!    `Σ (I − dᵢdᵢᵀ) x = Σ (I − dᵢdᵢᵀ) pᵢ` (weighted by `1/(σᵢ rᵢ)²` once a range `rᵢ` is known).
+//!    Parallel rays make the system singular: that is reported, not solved.
+//! 2. **Gauss-Newton on the angle residuals** `(az_pred − az_meas, el_pred − el_meas)/σᵢ` with
+//!    `∂az/∂s = (−s_y, s_x, 0)/h²`, `∂el/∂s = (−s_x s_z/h, −s_y s_z/h, h)/ρ²` (`h² = s_x² + s_y²`,
+//!    `ρ² = |s|²`) and `∂s/∂x = Rᵢᵀ`; a Huber loss (IRLS weights on each sensor's normalised
+//!    residual, `k = 1.345`) keeps one multipath-corrupted sensor from dragging the fix, and a
+//!    sensor whose residual exceeds `5` after convergence is rejected and the fix redone.
+//! 3. **Uncertainty.** The covariance is `(Jᵀ W J)⁻¹` of the normalised Jacobian at the fix —
+//!    what the sensors' angle noise and the geometry imply — and the DOP is `√trace` of the
+//!    same with unit angle noise (metres per radian).
+//!
+//! With a known tag height (`z` fixed) the fix has two unknowns ("2D mode"), and one sensor can
+//! suffice. A sensor that is not `ok` must not be passed in: callers filter by status.
+//!
+//! The residual terms are an enum ([`Term`]) so that other measurements — TDOA differences
+//! of range with cable offsets — join the same least-squares problem as further variants.
+
+mod engine;
+mod epochs;
+
+pub use engine::{
+    FixOptions, FixReport, FixTermination, LocatorSensor, RejectedSensor, SensorRejection, Term,
+    locate, triangulate,
+};
+pub use epochs::{Epoch, form_epochs};
