@@ -2,7 +2,10 @@
 //!
 //! With times, samples of a point are merged in time order and an epoch collects at most one
 //! sample per sensor within `tolerance_s` of the epoch's first sample. Without times (as in
-//! simulations), the k-th samples of each sensor at the point form the k-th epoch.
+//! simulations), the k-th samples of each sensor at the point form the k-th epoch, for as long
+//! as at least `min_bearings` sensors have a k-th sample (series of unequal length do not make
+//! one-sensor "epochs" that no real system would have produced; timed epochs are all kept, and
+//! one a fix cannot use is a real failure).
 
 use crate::geometry::Aoa;
 use crate::model::SampleSeries;
@@ -19,7 +22,12 @@ pub struct Epoch {
 }
 
 /// Groups the series of one point (any sensors) into epochs.
-pub fn form_epochs(point: &str, series: &[&SampleSeries], tolerance_s: f64) -> Vec<Epoch> {
+pub fn form_epochs(
+    point: &str,
+    series: &[&SampleSeries],
+    tolerance_s: f64,
+    min_bearings: usize,
+) -> Vec<Epoch> {
     let timed = series.iter().all(|s| s.time_s.len() == s.len());
     let mut epochs = Vec::new();
     if timed {
@@ -57,7 +65,10 @@ pub fn form_epochs(point: &str, series: &[&SampleSeries], tolerance_s: f64) -> V
         }
         epochs.extend(current);
     } else {
-        let n = series.iter().map(|s| s.len()).max().unwrap_or(0);
+        // The k-th epoch exists while `min_bearings` series have a k-th sample.
+        let mut lengths: Vec<usize> = series.iter().map(|s| s.len()).collect();
+        lengths.sort_unstable_by(|a, b| b.cmp(a));
+        let n = lengths.get(min_bearings.max(1) - 1).copied().unwrap_or(0);
         for k in 0..n {
             let mut e = Epoch {
                 point: point.to_owned(),
@@ -93,7 +104,7 @@ mod tests {
     fn timed_samples_group_within_the_tolerance_one_per_sensor() {
         let a = series("A", &[0.0, 1.0, 2.0]);
         let b = series("B", &[0.05, 1.02, 5.0]);
-        let e = form_epochs("P1", &[&a, &b], 0.1);
+        let e = form_epochs("P1", &[&a, &b], 0.1, 2);
         let sizes: Vec<usize> = e.iter().map(|e| e.bearings.len()).collect();
         assert_eq!(sizes, vec![2, 2, 1, 1]);
         assert_eq!(e[0].time_s, Some(0.0));
@@ -108,10 +119,10 @@ mod tests {
             a.push(0.1 * k as f64, 0.0, None);
         }
         b.push(0.5, 0.1, None);
-        let e = form_epochs("P1", &[&a, &b], 0.1);
-        assert_eq!(e.len(), 3);
+        assert_eq!(form_epochs("P1", &[&a, &b], 0.1, 1).len(), 3);
+        let e = form_epochs("P1", &[&a, &b], 0.1, 2);
+        assert_eq!(e.len(), 1, "only epoch 0 has two sensors");
         assert_eq!(e[0].bearings.len(), 2);
-        assert_eq!(e[2].bearings.len(), 1);
         assert_eq!(e[0].bearings[1].1, Aoa::new(0.5, 0.1));
     }
 }

@@ -25,9 +25,14 @@
 
 mod engine;
 mod epochs;
+mod evaluate;
 
 pub use engine::{
     FixOptions, FixReport, FixTermination, LocatorSensor, RejectedSensor, SensorRejection, Term,
     locate, triangulate,
 };
 pub use epochs::{Epoch, form_epochs};
+pub use evaluate::{
+    EvalFix, EvalOptions, Evaluation, Holdout, MethodAccuracy, PoseSet, evaluate, locate_point,
+    method_name, pose_sets, summarize,
+};
