@@ -361,3 +361,71 @@ fn failed_output_changes_nothing() {
     );
     assert!(Path::new(&out).exists());
 }
+
+/// `evaluate` prints every method's percentiles; `--json` gives the CONVENTIONS report.
+#[test]
+fn evaluate_reports_every_method_and_saved_pose_sets() {
+    let dir = TempDir::new("evaluate");
+    let solved = dir.path_arg("mine.csv");
+    let o = boresight(&["calibrate", "--example", "--out", &solved]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let o = boresight(&["evaluate", "--example"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    for m in ["flexible", "single-point", "multi-point-median", "manual"] {
+        assert!(stdout(&o).contains(m), "{}", stdout(&o));
+    }
+    let o = boresight(&["evaluate", "--example", "--poses", &solved, "--json"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let methods = v["methods"].as_array().unwrap();
+    let names: Vec<&str> = methods
+        .iter()
+        .map(|m| m["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "flexible",
+            "single-point",
+            "multi-point-median",
+            "manual",
+            "mine"
+        ]
+    );
+    let flexible = &methods[0];
+    assert_eq!(flexible["failed"], 0);
+    let p90 = flexible["xyz_m"]["p90"].as_f64().unwrap();
+    assert!(p90 > 0.0 && p90 < 0.3, "{p90}");
+    // The saved set is the flexible solution itself (rounded in the CSV): the same errors.
+    for q in ["p50", "p90", "p95"] {
+        let (a, b) = (
+            methods[4]["xyz_m"][q].as_f64().unwrap(),
+            flexible["xyz_m"][q].as_f64().unwrap(),
+        );
+        assert!((a - b).abs() < 1e-3, "{q}: {a} vs {b}");
+    }
+    let fix = &v["fixes"][0];
+    for key in [
+        "method",
+        "point",
+        "time",
+        "true",
+        "estimate",
+        "sensors_used",
+    ] {
+        assert!(fix.get(key).is_some(), "{key} in {fix}");
+    }
+}
+
+#[test]
+fn evaluate_rejects_a_pose_file_with_unknown_sensors() {
+    let dir = TempDir::new("evaluate-bad");
+    let bad = dir.file_arg("other.csv", "sensor,x,y,z,yaw,pitch,roll\nZ9,0,0,2,0,0,0\n");
+    let o = boresight(&["evaluate", "--example", "--poses", &bad]);
+    assert_eq!(code(&o), 2);
+    assert!(
+        stderr(&o).contains("other.csv") && stderr(&o).contains("Z9"),
+        "{}",
+        stderr(&o)
+    );
+}

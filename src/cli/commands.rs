@@ -17,8 +17,8 @@ use crate::solve::{Method, SiteCalibration, SiteData};
 
 use super::table::calibration_table;
 use super::{
-    AggregatorArg, CalibrateArgs, Cli, Command, ExportArgs, FormatArg, ImportArgs, MethodArg,
-    SimulateCommand, SiteArgs,
+    AggregatorArg, CalibrateArgs, Cli, Command, EvaluateArgs, ExportArgs, FormatArg, ImportArgs,
+    MethodArg, SimulateCommand, SiteArgs,
 };
 
 const OK: u8 = 0;
@@ -31,6 +31,7 @@ pub fn run(cli: Cli) -> u8 {
         Some(Command::Calibrate(args)) => calibrate(&args),
         Some(Command::Import(args)) => import(&args),
         Some(Command::Export(args)) => export(&args),
+        Some(Command::Evaluate(args)) => evaluate_command(&args),
         Some(Command::Simulate(args)) => simulate(args.what),
         None => return open_app(cli.project),
     };
@@ -133,6 +134,44 @@ fn report_untrustworthy(cal: &SiteCalibration) -> u8 {
         }
     }
     code
+}
+
+fn evaluate_command(args: &EvaluateArgs) -> Result<u8, IoError> {
+    let (mut project, _) = load_site(&args.site)?;
+    let fix = fixed_arg(args.fix.as_deref())?;
+    for s in &mut project.sensors {
+        s.fixed = s.fixed.union(fix);
+    }
+    if let Some(z) = args.height
+        && !z.is_finite()
+    {
+        return Err(IoError::parse(
+            "<command line>",
+            1,
+            1,
+            "--height must be a finite number of metres",
+        ));
+    }
+    let e = super::evaluate::run(&project, &args.poses, args.height)?;
+    let text = if args.json {
+        serde_json::to_string_pretty(&super::evaluate::evaluation_json(&e)).unwrap_or_default()
+            + "\n"
+    } else {
+        super::evaluate::evaluation_table(&project, &e)
+    };
+    write_output(None, &text)?;
+    // Exit 1 when the flexible calibration located nothing: the result is not usable.
+    let located = e
+        .methods
+        .iter()
+        .find(|m| m.name == "flexible")
+        .is_some_and(|m| m.fixes > m.failed);
+    if located {
+        Ok(OK)
+    } else {
+        eprintln!("boresight: no fix succeeded with the flexible calibration");
+        Ok(UNTRUSTWORTHY)
+    }
 }
 
 fn calibrate(args: &CalibrateArgs) -> Result<u8, IoError> {

@@ -3,6 +3,7 @@
 //! then nothing on disk has changed.
 
 mod commands;
+mod evaluate;
 mod table;
 
 use std::path::PathBuf;
@@ -30,6 +31,7 @@ const AFTER_HELP: &str = "Examples:
   boresight calibrate --points p.csv --sensors s.csv --aoa a.csv --visits v.csv --fix \"x y z\" --json
   boresight import --points p.csv --sensors s.csv --aoa a.csv --out site.ron
   boresight export site.ron --format json --out sensors.json
+  boresight evaluate site.ron --poses solved.csv
   boresight simulate monte-carlo --runs 1000
 
 Exit codes: 0 done, 1 a pose is not trustworthy, 2 bad input (nothing written).";
@@ -43,6 +45,9 @@ pub enum Command {
     Import(ImportArgs),
     /// Write the sensor configuration (solved poses) of a project as CSV or JSON.
     Export(ExportArgs),
+    /// Positioning accuracy per calibration method: locate the tag at test points (or leave
+    /// each calibration point out) and print XY/3D error percentiles.
+    Evaluate(EvaluateArgs),
     /// Simulations: the Monte Carlo accuracy study, or regenerate the example project.
     Simulate(SimulateArgs),
 }
@@ -67,6 +72,25 @@ pub struct SiteArgs {
     /// Visits (visits.csv): assigns samples to points by time when aoa.csv has no point column.
     #[arg(long, requires = "aoa")]
     pub visits: Option<PathBuf>,
+}
+
+/// `evaluate` options.
+#[derive(Debug, Args)]
+pub struct EvaluateArgs {
+    #[command(flatten)]
+    pub site: SiteArgs,
+    /// Parameters to hold fixed for every sensor when calibrating (e.g. "x y z").
+    #[arg(long, value_name = "PARAMS")]
+    pub fix: Option<String>,
+    /// Saved pose sets (solved-pose CSV files) to compare, each named by its file stem.
+    #[arg(long, value_name = "FILE")]
+    pub poses: Vec<PathBuf>,
+    /// Known tag height (m): fixes solve x and y only.
+    #[arg(long, value_name = "M")]
+    pub height: Option<f64>,
+    /// Print the JSON report (with every fix) instead of the table.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `calibrate` options.

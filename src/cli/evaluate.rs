@@ -1,0 +1,139 @@
+//! `boresight evaluate`: positioning accuracy per calibration method (CONVENTIONS "Accuracy
+//! reports").
+
+use std::path::{Path, PathBuf};
+
+use serde_json::{Value, json};
+
+use crate::geometry::Pose;
+use crate::io::{IoError, parse_csv, read_sensors};
+use crate::locate::{EvalOptions, Evaluation, Holdout, PoseSet, evaluate};
+use crate::model::Project;
+use crate::solve::SiteData;
+
+/// Reads a solved-pose CSV (CONVENTIONS "Solved poses") as a pose set named by its file stem;
+/// sensors whose `status` is not `ok`, or that the file lacks, are not used.
+pub fn read_pose_set(path: &Path, project: &Project) -> Result<PoseSet, IoError> {
+    let (sensors, _) = read_sensors(path)?;
+    let text = std::fs::read_to_string(path).map_err(|e| IoError::io(path, e))?;
+    let table = parse_csv(path, &text)?;
+    let status_col = table.column("status");
+    let mut ok = std::collections::HashMap::new();
+    for row in &table.rows {
+        let id = table.field(row, 0).text.trim().to_owned();
+        let good = status_col.is_none_or(|c| table.field(row, c).text.trim() == "ok");
+        ok.insert(id, good);
+    }
+    let mut poses: Vec<Option<Pose>> = vec![None; project.sensors.len()];
+    for s in sensors {
+        let Some(i) = project.sensor_index(&s.id) else {
+            return Err(IoError::parse(
+                path,
+                1,
+                1,
+                format!("sensor '{}' is not in the project", s.id),
+            ));
+        };
+        if ok.get(&s.id).copied().unwrap_or(true) {
+            poses[i] = Some(s.rough_pose);
+        }
+    }
+    let name = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "poses".into());
+    Ok(PoseSet { name, poses })
+}
+
+fn finite(v: f64) -> Value {
+    if v.is_finite() { json!(v) } else { Value::Null }
+}
+
+/// The CONVENTIONS JSON of an evaluation.
+pub fn evaluation_json(e: &Evaluation) -> Value {
+    let q = |a: &[f64; 3]| json!({"p50": finite(a[0]), "p90": finite(a[1]), "p95": finite(a[2])});
+    json!({
+        "holdout": match e.holdout {
+            Holdout::TestPoints => "test_points",
+            Holdout::LeaveOneOut => "leave_one_out",
+        },
+        "methods": e.methods.iter().map(|m| json!({
+            "name": m.name,
+            "fixes": m.fixes,
+            "failed": m.failed,
+            "xy_m": q(&m.xy_m),
+            "xyz_m": q(&m.xyz_m),
+        })).collect::<Vec<_>>(),
+        "fixes": e.fixes.iter().map(|f| json!({
+            "method": f.method,
+            "point": f.point,
+            "time": f.time_s,
+            "true": [f.truth.x, f.truth.y, f.truth.z],
+            "estimate": f.estimate.map(|x| json!([x.x, x.y, x.z])),
+            "sensors_used": f.sensors_used,
+        })).collect::<Vec<_>>(),
+    })
+}
+
+/// The table `evaluate` prints (Table 4.4 layout: percentiles of XY and 3D error).
+pub fn evaluation_table(project: &Project, e: &Evaluation) -> String {
+    let cm = |v: f64| {
+        if v.is_finite() {
+            format!("{:8.1}", 100.0 * v)
+        } else {
+            format!("{:>8}", "failed")
+        }
+    };
+    let mut out = format!(
+        "{} — positioning accuracy on {}\n",
+        project.name,
+        match e.holdout {
+            Holdout::TestPoints => "the test points",
+            Holdout::LeaveOneOut =>
+                "each calibration point, left out of the calibration (leave-one-out)",
+        }
+    );
+    out.push_str(&format!(
+        "{:<22} {:>6} {:>6} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}\n",
+        "method",
+        "fixes",
+        "failed",
+        "xy50 cm",
+        "xy90 cm",
+        "xy95 cm",
+        "3d50 cm",
+        "3d90 cm",
+        "3d95 cm"
+    ));
+    for m in &e.methods {
+        out.push_str(&format!(
+            "{:<22} {:>6} {:>6} {} {} {} {} {} {}\n",
+            m.name,
+            m.fixes,
+            m.failed,
+            cm(m.xy_m[0]),
+            cm(m.xy_m[1]),
+            cm(m.xy_m[2]),
+            cm(m.xyz_m[0]),
+            cm(m.xyz_m[1]),
+            cm(m.xyz_m[2])
+        ));
+    }
+    out
+}
+
+/// Runs the evaluation of `project` with the extra pose files.
+pub fn run(
+    project: &Project,
+    poses: &[PathBuf],
+    known_z_m: Option<f64>,
+) -> Result<Evaluation, IoError> {
+    let extra = poses
+        .iter()
+        .map(|p| read_pose_set(p, project))
+        .collect::<Result<Vec<_>, _>>()?;
+    let data = SiteData::aggregate(project);
+    let mut options = EvalOptions::default();
+    options.fix.known_z_m = known_z_m;
+    Ok(evaluate(project, &data, &extra, &options))
+}
