@@ -805,3 +805,38 @@ fn build_a_site_from_the_real_csv_files() {
         doc.project().sensors[0].rough_pose.position_m
     );
 }
+
+/// The Accuracy tab evaluates every method on the test points and follows a pose change.
+#[test]
+fn the_accuracy_tab_compares_methods_and_follows_edits() {
+    let dir = TempDir::new("ui-accuracy");
+    let mut h = example_harness(&dir.path("recovery"));
+    click(&mut h, "Accuracy");
+    let e = h
+        .state()
+        .accuracy()
+        .expect("evaluated when the tab opened")
+        .clone();
+    let names: Vec<&str> = e.methods.iter().map(|m| m.name.as_str()).collect();
+    assert_eq!(
+        names,
+        ["flexible", "single-point", "multi-point-median", "manual"]
+    );
+    h.get_by_label("fixes at the test points");
+    let manual_p90 = e.methods[3].xyz_m[1];
+    // Taking every solved pose as the rough pose makes "manual" as good as "flexible".
+    for i in 0..4 {
+        h.state_mut().push(AppCommand::UseSolvedAsRough(i));
+        let ctx = h.ctx.clone();
+        h.state_mut().apply_pending(&ctx);
+        h.run();
+    }
+    let e2 = h.state().accuracy().unwrap();
+    let after = e2.methods[3].xyz_m[1];
+    assert!(
+        (after - e2.methods[0].xyz_m[1]).abs() < 0.01,
+        "{after} vs {}",
+        e2.methods[0].xyz_m[1]
+    );
+    assert!(after < manual_p90, "manual p90 {manual_p90} -> {after}");
+}

@@ -113,7 +113,7 @@ pub struct BoresightApp {
     allow_close: bool,
     /// Increases whenever another project is opened (index-based commands of older frames
     /// and cached plots are then void).
-    doc_generation: u64,
+    pub(super) doc_generation: u64,
 }
 
 impl BoresightApp {
@@ -212,6 +212,11 @@ impl BoresightApp {
         let view = self.views.site.view_index();
         let s = self.cache.sensors.iter().find(|s| s.id == id)?;
         self.views.site.screen_position(s.rough[view].at)
+    }
+
+    /// The last accuracy evaluation shown in the Accuracy tab.
+    pub fn accuracy(&self) -> Option<&crate::locate::Evaluation> {
+        self.views.accuracy.evaluation()
     }
 
     /// The status-bar message.

@@ -5,6 +5,7 @@
 //! solver panel on the right, and in the middle the site view and the image plane over the
 //! residual plots.
 
+mod accuracy;
 mod image_plane;
 mod import_dialog;
 mod menu;
@@ -20,6 +21,7 @@ use crate::session::Document;
 
 use super::{AppCommand, BoresightApp, PlotCache, Selection};
 
+pub use accuracy::AccuracyView;
 pub use image_plane::ImagePlaneView;
 pub use points_table::PointsTable;
 pub use sensors_table::SensorsTable;
@@ -46,6 +48,8 @@ pub enum TableTab {
     Sensors,
     /// Points.
     Points,
+    /// Positioning accuracy per method.
+    Accuracy,
 }
 
 /// View state of every panel.
@@ -63,6 +67,8 @@ pub struct Views {
     pub solver: SolverPanel,
     /// Image plane.
     pub image: ImagePlaneView,
+    /// Accuracy tab.
+    pub accuracy: AccuracyView,
 }
 
 /// Draws the whole window.
@@ -77,8 +83,10 @@ pub fn draw(app: &mut BoresightApp, ui: &mut egui::Ui) {
         import,
         status,
         frame_ms,
+        doc_generation,
         ..
     } = app;
+    let generation = *doc_generation;
     let blocked = modal.is_some();
     let mut v = ViewCtx {
         doc,
@@ -97,11 +105,13 @@ pub fn draw(app: &mut BoresightApp, ui: &mut egui::Ui) {
             ui.horizontal(|ui| {
                 ui.selectable_value(&mut views.tab, TableTab::Sensors, "Sensors");
                 ui.selectable_value(&mut views.tab, TableTab::Points, "Points");
+                ui.selectable_value(&mut views.tab, TableTab::Accuracy, "Accuracy");
             });
             ui.separator();
             match views.tab {
                 TableTab::Sensors => views.sensors.ui(ui, &mut v),
                 TableTab::Points => views.points.ui(ui, &mut v),
+                TableTab::Accuracy => views.accuracy.ui(ui, &mut v, generation),
             }
         });
     egui::Panel::right("solver")

@@ -1,0 +1,166 @@
+//! The Accuracy tab: how well this site will locate tags with each method's poses — the
+//! percentile table of XY and 3D error (thesis Table 4.4) and the CDF of 3D error per method
+//! with the 90 % line (Figure 5.14). Recomputed when the project or a solve changes; on large
+//! sites only on request.
+
+use egui_plot::{HLine, Legend, Line, Plot, PlotPoint, PlotPoints};
+
+use super::ViewCtx;
+use crate::locate::{EvalOptions, Evaluation, Holdout, evaluate};
+use crate::solve::SiteData;
+
+/// Above this many samples the evaluation runs only when asked (leave-one-out re-solves
+/// every sensor once per point).
+const AUTO_SAMPLES: usize = 50_000;
+
+/// View state: the last evaluation and what it was computed from.
+#[derive(Debug, Default)]
+pub struct AccuracyView {
+    key: Option<(u64, u64, usize)>,
+    evaluation: Option<Evaluation>,
+    curves: Vec<(String, Vec<PlotPoint>)>,
+}
+
+fn curves(e: &Evaluation) -> Vec<(String, Vec<PlotPoint>)> {
+    e.methods
+        .iter()
+        .map(|m| {
+            let mut errors: Vec<f64> = e
+                .fixes
+                .iter()
+                .filter(|f| f.method == m.name)
+                .map(|f| f.error_xyz_m())
+                .filter(|v| v.is_finite())
+                .collect();
+            errors.sort_by(f64::total_cmp);
+            let n = m.fixes.max(1) as f64;
+            let mut pts = vec![PlotPoint::new(0.0, 0.0)];
+            for (i, v) in errors.iter().enumerate() {
+                pts.push(PlotPoint::new(*v, i as f64 / n));
+                pts.push(PlotPoint::new(*v, (i + 1) as f64 / n));
+            }
+            (m.name.clone(), pts)
+        })
+        .collect()
+}
+
+fn cm(v: f64) -> String {
+    if v.is_finite() {
+        format!("{:.1}", 100.0 * v)
+    } else {
+        "failed".into()
+    }
+}
+
+impl AccuracyView {
+    /// The last evaluation shown.
+    pub fn evaluation(&self) -> Option<&Evaluation> {
+        self.evaluation.as_ref()
+    }
+
+    fn compute(&mut self, v: &ViewCtx<'_>, key: (u64, u64, usize)) {
+        let project = v.doc.project();
+        let data = SiteData {
+            sensors: (0..project.sensors.len())
+                .filter_map(|i| v.doc.live().data(i).cloned())
+                .collect(),
+        };
+        if data.sensors.len() != project.sensors.len() {
+            return; // still aggregating
+        }
+        let e = evaluate(project, &data, &[], &EvalOptions::default());
+        self.curves = curves(&e);
+        self.evaluation = Some(e);
+        self.key = Some(key);
+    }
+
+    /// Draws the tab.
+    pub fn ui(&mut self, ui: &mut egui::Ui, v: &mut ViewCtx<'_>, generation: u64) {
+        let key = (generation, v.doc.state(), v.doc.live().version() as usize);
+        let small = v.doc.project().sample_count() <= AUTO_SAMPLES;
+        let stale = self.key != Some(key);
+        ui.horizontal(|ui| {
+            if ui
+                .button("Evaluate")
+                .on_hover_text("Locate the tag at the held-out points with every method's poses")
+                .clicked()
+                || (stale
+                    && small
+                    && v.doc.live().is_current()
+                    && !ui.input(|i| i.pointer.any_down()))
+            {
+                self.compute(v, key);
+            }
+            match &self.evaluation {
+                Some(e) => {
+                    let what = match e.holdout {
+                        Holdout::TestPoints => "fixes at the test points",
+                        Holdout::LeaveOneOut => {
+                            "fixes at each calibration point, left out of its own calibration"
+                        }
+                    };
+                    ui.label(what);
+                    if self.key != Some(key) {
+                        ui.weak("(the project changed since: press Evaluate)");
+                    }
+                }
+                None => {
+                    ui.weak("No evaluation yet.");
+                }
+            }
+        });
+        let Some(e) = &self.evaluation else { return };
+        ui.horizontal_top(|ui| {
+            ui.vertical(|ui| {
+                egui::Grid::new("accuracy-table")
+                    .striped(true)
+                    .show(ui, |ui| {
+                        for h in [
+                            "method", "fixes", "failed", "XY p50", "XY p90", "XY p95", "3D p50",
+                            "3D p90", "3D p95",
+                        ] {
+                            ui.strong(h);
+                        }
+                        ui.end_row();
+                        for m in &e.methods {
+                            ui.label(&m.name);
+                            ui.label(m.fixes.to_string());
+                            ui.label(m.failed.to_string());
+                            for q in m.xy_m.iter().chain(&m.xyz_m) {
+                                ui.label(format!("{} cm", cm(*q)));
+                            }
+                            ui.end_row();
+                        }
+                    });
+                ui.weak("A failed fix counts as the largest error (thesis, CONVENTIONS).");
+            });
+            let colors = [
+                crate::app::style::SOLVED,
+                crate::app::style::CALIBRATION,
+                crate::app::style::TEST,
+                crate::app::style::ROUGH,
+                crate::app::style::PREDICTED,
+            ];
+            Plot::new("accuracy-cdf")
+                .legend(Legend::default().position(egui_plot::Corner::RightBottom))
+                .x_axis_label("3D error (m)")
+                .y_axis_label("fraction of fixes")
+                .include_y(0.0)
+                .include_y(1.0)
+                .include_x(0.0)
+                .width(ui.available_width())
+                .height(ui.available_height())
+                .show(ui, |plot| {
+                    for (k, (name, pts)) in self.curves.iter().enumerate() {
+                        plot.line(
+                            Line::new(name.clone(), PlotPoints::Borrowed(pts))
+                                .color(colors[k % colors.len()])
+                                .allow_band(false)
+                                .width(if k == 0 { 2.0 } else { 1.2 }),
+                        );
+                    }
+                    plot.hline(HLine::new("90 %", 0.9).color(crate::app::style::ROUGH));
+                });
+        });
+    }
+}
