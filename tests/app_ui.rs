@@ -58,6 +58,16 @@ fn click(h: &mut Harness<'_, BoresightApp>, label: &str) {
     h.run();
 }
 
+/// The window's close button, as the window system reports it.
+fn request_close(h: &mut Harness<'_, BoresightApp>) {
+    h.input_mut()
+        .viewports
+        .entry(egui::ViewportId::ROOT)
+        .or_default()
+        .events
+        .push(egui::ViewportEvent::Close);
+}
+
 fn rms(h: &Harness<'_, BoresightApp>, sensor: usize) -> f64 {
     h.state().document().report(sensor).unwrap().rms_rad()
 }
@@ -531,12 +541,7 @@ fn closing_with_unsaved_changes_asks_first() {
     let mut h = example_harness(&dir.path("recovery"));
     h.get_by_label("S1 rough x (m)").set_value_accesskit(0.7);
     h.run();
-    h.input_mut()
-        .viewports
-        .entry(egui::ViewportId::ROOT)
-        .or_default()
-        .events
-        .push(egui::ViewportEvent::Close);
+    request_close(&mut h);
     h.step();
     assert_eq!(
         h.state().modal(),
@@ -713,12 +718,7 @@ fn an_unanswered_recovery_offer_keeps_the_file() {
         assert!(matches!(h.state().modal(), Some(Modal::Recovery { .. })));
         h.state_mut().autosave_now();
         // The window is closed without an answer.
-        h.input_mut()
-            .viewports
-            .entry(egui::ViewportId::ROOT)
-            .or_default()
-            .events
-            .push(egui::ViewportEvent::Close);
+        request_close(&mut h);
         h.step();
     }
     assert_eq!(std::fs::read_to_string(&file).unwrap(), before);

@@ -445,6 +445,15 @@ impl BoresightApp {
         }
     }
 
+    /// Asks for a project file to save to (native dialog; `None` if cancelled).
+    fn ask_project_path(&self) -> Option<PathBuf> {
+        let name = format!("{}.ron", self.doc.project().name.replace([' ', '/'], "-"));
+        rfd::FileDialog::new()
+            .add_filter("Boresight project", &["ron"])
+            .set_file_name(name)
+            .save_file()
+    }
+
     fn edit(&mut self, edit: Edit, label: String, merge: Option<crate::session::MergeKey>) {
         // A renamed sensor or point stays selected under its new id.
         let p = self.doc.project();
@@ -545,12 +554,7 @@ impl BoresightApp {
                 None => self.apply(ctx, AppCommand::SaveAsDialog),
             },
             AppCommand::SaveAsDialog => {
-                let name = format!("{}.ron", self.doc.project().name.replace([' ', '/'], "-"));
-                if let Some(path) = rfd::FileDialog::new()
-                    .add_filter("Boresight project", &["ron"])
-                    .set_file_name(name)
-                    .save_file()
-                {
+                if let Some(path) = self.ask_project_path() {
                     self.save_to(&path);
                 }
             }
@@ -762,18 +766,10 @@ impl BoresightApp {
                 if let Some(Modal::Unsaved(pending)) = self.modal.take() {
                     let saved = match self.doc.path().map(Path::to_path_buf) {
                         Some(p) => self.save_to(&p),
-                        None => {
-                            let name =
-                                format!("{}.ron", self.doc.project().name.replace([' ', '/'], "-"));
-                            match rfd::FileDialog::new()
-                                .add_filter("Boresight project", &["ron"])
-                                .set_file_name(name)
-                                .save_file()
-                            {
-                                Some(p) => self.save_to(&p),
-                                None => false,
-                            }
-                        }
+                        None => match self.ask_project_path() {
+                            Some(p) => self.save_to(&p),
+                            None => false,
+                        },
                     };
                     if saved {
                         self.go_on(ctx, pending);

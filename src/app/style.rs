@@ -34,3 +34,11 @@ pub fn status_badge(status: Status) -> String {
         other => format!("NOT OK: {}", other.name()),
     }
 }
+
+/// The plots' legend: small text on a translucent box in `corner`.
+pub fn legend(corner: egui_plot::Corner) -> egui_plot::Legend {
+    egui_plot::Legend::default()
+        .text_style(egui::TextStyle::Small)
+        .background_alpha(0.55)
+        .position(corner)
+}

@@ -3,7 +3,7 @@
 //! with the 90 % line (Figure 5.14). Recomputed when the project or a solve changes; on large
 //! sites only on request.
 
-use egui_plot::{HLine, Legend, Line, Plot, PlotPoint, PlotPoints};
+use egui_plot::{HLine, Line, Plot, PlotPoint, PlotPoints};
 
 use super::ViewCtx;
 use crate::locate::{EvalOptions, Evaluation, Holdout, evaluate};
@@ -142,7 +142,7 @@ impl AccuracyView {
                 crate::app::style::PREDICTED,
             ];
             Plot::new("accuracy-cdf")
-                .legend(Legend::default().position(egui_plot::Corner::RightBottom))
+                .legend(crate::app::style::legend(egui_plot::Corner::RightBottom))
                 .x_axis_label("3D error (m)")
                 .y_axis_label("fraction of fixes")
                 .include_y(0.0)

@@ -4,7 +4,7 @@
 //! (CONVENTIONS: positive azimuth = left), so the axis is drawn inverted: the plot looks out of
 //! the sensor, as a camera image does. `u = tan az`, `v = √(1+u²)·tan el`.
 
-use egui_plot::{Arrows, Legend, Line, MarkerShape, Plot, PlotPoints, Points, Text};
+use egui_plot::{Arrows, Line, MarkerShape, Plot, PlotPoints, Points, Text};
 
 use super::ViewCtx;
 use crate::app::style;
@@ -84,12 +84,7 @@ impl ImagePlaneView {
             .invert_x(true)
             .x_axis_label("u (left +)")
             .y_axis_label("v (up +)")
-            .legend(
-                Legend::default()
-                    .text_style(egui::TextStyle::Small)
-                    .background_alpha(0.55)
-                    .position(egui_plot::Corner::LeftTop),
-            )
+            .legend(style::legend(egui_plot::Corner::LeftTop))
             .width(ui.available_width())
             .height(ui.available_height())
             .show(ui, |plot| {

@@ -2,7 +2,7 @@
 //! predicted − measured), the CDF of residual magnitudes over all sensors (and the selected
 //! one), and the selected sensor's cost per Gauss-Newton iteration.
 
-use egui_plot::{Bar, BarChart, Legend, Line, Plot, PlotPoints, Points, VLine};
+use egui_plot::{Bar, BarChart, Line, Plot, PlotPoints, Points, VLine};
 
 use super::ViewCtx;
 use crate::app::style;
@@ -25,12 +25,7 @@ pub fn per_point(ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
         .map(|(k, d)| Bar::new(k as f64 + 0.18, *d).width(0.34).name(&r.points[k]))
         .collect();
     Plot::new("residual-bars")
-        .legend(
-            Legend::default()
-                .text_style(egui::TextStyle::Small)
-                .background_alpha(0.55)
-                .position(egui_plot::Corner::LeftTop),
-        )
+        .legend(style::legend(egui_plot::Corner::LeftTop))
         .width(ui.available_width())
         .height(ui.available_height())
         .y_axis_label("residual (°)")
@@ -61,12 +56,7 @@ pub fn cdf(ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
         }
     });
     Plot::new("residual-cdf")
-        .legend(
-            Legend::default()
-                .text_style(egui::TextStyle::Small)
-                .background_alpha(0.55)
-                .position(egui_plot::Corner::RightBottom),
-        )
+        .legend(style::legend(egui_plot::Corner::RightBottom))
         .width(ui.available_width())
         .height(ui.available_height())
         .x_axis_label("|residual| (°)")

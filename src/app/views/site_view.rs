@@ -5,7 +5,7 @@
 //! moves it (one undo step per drag).
 
 use egui_plot::{
-    Arrows, Legend, Line, MarkerShape, Plot, PlotPoint, PlotPoints, PlotTransform, Points, Text,
+    Arrows, Line, MarkerShape, Plot, PlotPoint, PlotPoints, PlotTransform, Points, Text,
 };
 
 use super::ViewCtx;
@@ -109,12 +109,7 @@ impl SiteView {
             .data_aspect(1.0)
             .x_axis_label(x_label)
             .y_axis_label(y_label)
-            .legend(
-                Legend::default()
-                    .text_style(egui::TextStyle::Small)
-                    .background_alpha(0.55)
-                    .position(egui_plot::Corner::LeftTop),
-            )
+            .legend(style::legend(egui_plot::Corner::LeftTop))
             .width(ui.available_width())
             .height(ui.available_height())
             .allow_drag(self.dragging.is_none())
