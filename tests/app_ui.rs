@@ -68,6 +68,14 @@ fn request_close(h: &mut Harness<'_, BoresightApp>) {
         .push(egui::ViewportEvent::Close);
 }
 
+/// Lets the Accuracy tab start its evaluation (on the worker), waits for it, and settles.
+fn settle_accuracy(h: &mut Harness<'_, BoresightApp>) {
+    h.step();
+    h.step();
+    h.state_mut().wait_for_accuracy();
+    h.run();
+}
+
 fn rms(h: &Harness<'_, BoresightApp>, sensor: usize) -> f64 {
     h.state().document().report(sensor).unwrap().rms_rad()
 }
@@ -811,7 +819,8 @@ fn build_a_site_from_the_real_csv_files() {
 fn the_accuracy_tab_compares_methods_and_follows_edits() {
     let dir = TempDir::new("ui-accuracy");
     let mut h = example_harness(&dir.path("recovery"));
-    click(&mut h, "Accuracy");
+    h.get_by_label("Accuracy").click();
+    settle_accuracy(&mut h);
     let e = h
         .state()
         .accuracy()
@@ -829,7 +838,7 @@ fn the_accuracy_tab_compares_methods_and_follows_edits() {
         h.state_mut().push(AppCommand::UseSolvedAsRough(i));
         let ctx = h.ctx.clone();
         h.state_mut().apply_pending(&ctx);
-        h.run();
+        settle_accuracy(&mut h);
     }
     let e2 = h.state().accuracy().unwrap();
     let after = e2.methods[3].xyz_m[1];

@@ -219,6 +219,11 @@ impl BoresightApp {
         self.views.accuracy.evaluation()
     }
 
+    /// Waits for the Accuracy tab's evaluation if one is being computed.
+    pub fn wait_for_accuracy(&mut self) {
+        self.views.accuracy.wait();
+    }
+
     /// The status-bar message.
     pub fn status(&self) -> &str {
         &self.status

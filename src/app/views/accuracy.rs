@@ -1,7 +1,8 @@
 //! The Accuracy tab: how well this site will locate tags with each method's poses — the
 //! percentile table of XY and 3D error (thesis Table 4.4) and the CDF of 3D error per method
 //! with the 90 % line (Figure 5.14). Recomputed when the project or a solve changes; on large
-//! sites only on request.
+//! sites only on request. The evaluation (leave-one-out re-solves every sensor per point, and
+//! every epoch is a fix) runs on a worker thread; the tab shows a spinner meanwhile.
 
 use egui_plot::{HLine, Line, Plot, PlotPoint, PlotPoints};
 
@@ -13,12 +14,15 @@ use crate::solve::SiteData;
 /// every sensor once per point).
 const AUTO_SAMPLES: usize = 50_000;
 
-/// View state: the last evaluation and what it was computed from.
+type Key = (u64, u64, usize);
+
+/// View state: the last evaluation, what it was computed from, and the one being computed.
 #[derive(Debug, Default)]
 pub struct AccuracyView {
-    key: Option<(u64, u64, usize)>,
+    key: Option<Key>,
     evaluation: Option<Evaluation>,
     curves: Vec<(String, Vec<PlotPoint>)>,
+    pending: Option<(Key, std::sync::mpsc::Receiver<Evaluation>)>,
 }
 
 fn curves(e: &Evaluation) -> Vec<(String, Vec<PlotPoint>)> {
@@ -58,8 +62,41 @@ impl AccuracyView {
         self.evaluation.as_ref()
     }
 
-    fn compute(&mut self, v: &ViewCtx<'_>, key: (u64, u64, usize)) {
-        let project = v.doc.project();
+    /// Waits for the evaluation being computed, if any (tests, scripts).
+    pub fn wait(&mut self) {
+        if let Some((key, rx)) = self.pending.take()
+            && let Ok(e) = rx.recv()
+        {
+            self.accept(key, e);
+        }
+    }
+
+    fn accept(&mut self, key: Key, e: Evaluation) {
+        self.curves = curves(&e);
+        self.evaluation = Some(e);
+        self.key = Some(key);
+    }
+
+    fn poll(&mut self) {
+        let Some((key, rx)) = &self.pending else {
+            return;
+        };
+        match rx.try_recv() {
+            Ok(e) => {
+                let key = *key;
+                self.pending = None;
+                self.accept(key, e);
+            }
+            Err(std::sync::mpsc::TryRecvError::Empty) => {}
+            Err(std::sync::mpsc::TryRecvError::Disconnected) => self.pending = None,
+        }
+    }
+
+    fn compute(&mut self, ctx: &egui::Context, v: &ViewCtx<'_>, key: Key) {
+        if self.pending.as_ref().is_some_and(|(k, _)| *k == key) {
+            return;
+        }
+        let project = v.doc.project().clone();
         let data = SiteData {
             sensors: (0..project.sensors.len())
                 .filter_map(|i| v.doc.live().data(i).cloned())
@@ -68,17 +105,23 @@ impl AccuracyView {
         if data.sensors.len() != project.sensors.len() {
             return; // still aggregating
         }
-        let e = evaluate(project, &data, &[], &EvalOptions::default());
-        self.curves = curves(&e);
-        self.evaluation = Some(e);
-        self.key = Some(key);
+        let (tx, rx) = std::sync::mpsc::channel();
+        let ctx = ctx.clone();
+        std::thread::spawn(move || {
+            let e = evaluate(&project, &data, &[], &EvalOptions::default());
+            // The tab may be gone (another project): then nobody listens, which is fine.
+            let _ = tx.send(e);
+            ctx.request_repaint();
+        });
+        self.pending = Some((key, rx));
     }
 
     /// Draws the tab.
     pub fn ui(&mut self, ui: &mut egui::Ui, v: &mut ViewCtx<'_>, generation: u64) {
         let key = (generation, v.doc.state(), v.doc.live().version() as usize);
         let small = v.doc.project().sample_count() <= AUTO_SAMPLES;
-        let stale = self.key != Some(key);
+        self.poll();
+        let stale = self.key != Some(key) && self.pending.as_ref().is_none_or(|(k, _)| *k != key);
         ui.horizontal(|ui| {
             if ui
                 .button("Evaluate")
@@ -89,7 +132,11 @@ impl AccuracyView {
                     && v.doc.live().is_current()
                     && !ui.input(|i| i.pointer.any_down()))
             {
-                self.compute(v, key);
+                self.compute(ui.ctx(), v, key);
+            }
+            if self.pending.is_some() {
+                ui.spinner();
+                ui.label("evaluating…");
             }
             match &self.evaluation {
                 Some(e) => {
