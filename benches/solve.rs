@@ -131,5 +131,91 @@ fn site(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, one_sensor, site);
+/// `locate/*`: tag fixes (issue 4). One epoch from 4 sensors (the example's true poses) and from
+/// 50 sensors on a 10 m circle, next to the linear triangulation alone (the start of every fix);
+/// and the percentile update of 10 000 fixes (what the Accuracy view redoes per change).
+fn locate_bench(c: &mut Criterion) {
+    use boresight::geometry::Fov;
+    use boresight::locate::{
+        EvalFix, FixOptions, LocatorSensor, Term, locate, summarize, triangulate,
+    };
+    use nalgebra::Vector3;
+    let mut rng = Rng::new(7);
+    let tag = Vector3::new(4.0, 2.5, 0.91);
+    let four: Vec<LocatorSensor> = boresight::sim::example_true_poses()
+        .into_iter()
+        .map(|(id, pose)| LocatorSensor {
+            id,
+            pose,
+            sigma_rad: 0.01,
+            fov: Fov::default(),
+        })
+        .collect();
+    let fifty: Vec<LocatorSensor> = (0..50)
+        .map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / 50.0;
+            let at = [tag.x + 10.0 * a.cos(), tag.y + 10.0 * a.sin(), 3.0];
+            let yaw = (a + std::f64::consts::PI).to_degrees();
+            let pitch = -(3.0f64 - tag.z).atan2(10.0).to_degrees();
+            LocatorSensor {
+                id: format!("A{k}"),
+                pose: Pose::from_deg(at, yaw, pitch, 0.0),
+                sigma_rad: 0.01,
+                fov: Fov::default(),
+            }
+        })
+        .collect();
+    let mut observe = |sensors: &[LocatorSensor]| -> Vec<Term> {
+        sensors
+            .iter()
+            .enumerate()
+            .map(|(i, s)| {
+                let a = Aoa::from_point_in_sensor(&s.pose.point_in_sensor(&tag)).unwrap();
+                Term::Aoa {
+                    sensor: i,
+                    measured: Aoa::new(
+                        a.azimuth_rad + 0.01 * rng.normal(),
+                        a.elevation_rad + 0.01 * rng.normal(),
+                    ),
+                }
+            })
+            .collect()
+    };
+    let (t4, t50) = (observe(&four), observe(&fifty));
+    let options = FixOptions::default();
+    assert!((locate(&four, &t4, &options).position_m.unwrap() - tag).norm() < 0.3);
+    assert!((locate(&fifty, &t50, &options).position_m.unwrap() - tag).norm() < 0.3);
+    let fixes: Vec<EvalFix> = (0..10_000)
+        .map(|k| EvalFix {
+            method: "flexible".into(),
+            point: "P".into(),
+            time_s: None,
+            truth: tag,
+            estimate: (k % 100 != 0).then(|| {
+                tag + Vector3::new(
+                    0.05 * rng.normal(),
+                    0.05 * rng.normal(),
+                    0.05 * rng.normal(),
+                )
+            }),
+            sensors_used: Vec::new(),
+        })
+        .collect();
+    let mut g = c.benchmark_group("locate");
+    g.bench_function("baseline_triangulate_4_sensors", |b| {
+        b.iter(|| triangulate(black_box(&four), black_box(&t4), None))
+    });
+    g.bench_function("fix_4_sensors", |b| {
+        b.iter(|| locate(black_box(&four), black_box(&t4), &options))
+    });
+    g.bench_function("fix_50_sensors", |b| {
+        b.iter(|| locate(black_box(&fifty), black_box(&t50), &options))
+    });
+    g.bench_function("percentiles_10000_fixes", |b| {
+        b.iter(|| summarize("flexible", black_box(&fixes)))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, one_sensor, site, locate_bench);
 criterion_main!(benches);
