@@ -832,6 +832,9 @@ fn the_accuracy_tab_compares_methods_and_follows_edits() {
         ["flexible", "single-point", "multi-point-median", "manual"]
     );
     h.get_by_label("fixes at the test points");
+    // The fixes are drawn on the site view, and can be hidden there.
+    click(&mut h, "hide fixes");
+    click(&mut h, "hide fixes");
     let manual_p90 = e.methods[3].xyz_m[1];
     // Taking every solved pose as the rough pose makes "manual" as good as "flexible".
     for i in 0..4 {

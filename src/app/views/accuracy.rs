@@ -16,6 +16,47 @@ const AUTO_SAMPLES: usize = 50_000;
 
 type Key = (u64, u64, usize);
 
+/// The flexible method's fixes as arrows from the true to the estimated position, in three
+/// bins of 3D error (≤ p50, ≤ p90, beyond), for the plan (0) and elevation (1) views.
+#[derive(Debug, Clone, Default)]
+pub struct FixArrows {
+    /// Per view, per bin: (tails at the truth, heads at the estimates).
+    pub bins: [[(Vec<PlotPoint>, Vec<PlotPoint>); 3]; 2],
+    /// The bin limits (m): p50 and p90 of the 3D error.
+    pub limits_m: [f64; 2],
+}
+
+fn fix_arrows(e: &Evaluation) -> Option<FixArrows> {
+    let m = e.methods.iter().find(|m| m.name == "flexible")?;
+    let limits_m = [m.xyz_m[0], m.xyz_m[1]];
+    let mut out = FixArrows {
+        limits_m,
+        ..FixArrows::default()
+    };
+    for f in e.fixes.iter().filter(|f| f.method == "flexible") {
+        let Some(est) = f.estimate else { continue };
+        let err = f.error_xyz_m();
+        let bin = if err <= limits_m[0] {
+            0
+        } else if err <= limits_m[1] {
+            1
+        } else {
+            2
+        };
+        for (view, (a, b)) in [
+            ((f.truth.x, f.truth.y), (est.x, est.y)),
+            ((f.truth.x, f.truth.z), (est.x, est.z)),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            out.bins[view][bin].0.push(PlotPoint::new(a.0, a.1));
+            out.bins[view][bin].1.push(PlotPoint::new(b.0, b.1));
+        }
+    }
+    Some(out)
+}
+
 /// View state: the last evaluation, what it was computed from, and the one being computed.
 #[derive(Debug, Default)]
 pub struct AccuracyView {
@@ -23,6 +64,7 @@ pub struct AccuracyView {
     evaluation: Option<Evaluation>,
     curves: Vec<(String, Vec<PlotPoint>)>,
     pending: Option<(Key, std::sync::mpsc::Receiver<Evaluation>)>,
+    arrows: Option<FixArrows>,
 }
 
 fn curves(e: &Evaluation) -> Vec<(String, Vec<PlotPoint>)> {
@@ -71,8 +113,14 @@ impl AccuracyView {
         }
     }
 
+    /// The flexible fixes as arrows for the site view (once evaluated).
+    pub fn arrows(&self) -> Option<&FixArrows> {
+        self.arrows.as_ref()
+    }
+
     fn accept(&mut self, key: Key, e: Evaluation) {
         self.curves = curves(&e);
+        self.arrows = fix_arrows(&e);
         self.evaluation = Some(e);
         self.key = Some(key);
     }

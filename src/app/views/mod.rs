@@ -135,7 +135,7 @@ pub fn draw(app: &mut BoresightApp, ui: &mut egui::Ui) {
         };
         ui.horizontal(|ui| {
             column(ui, egui::vec2(half_w, top_h), &mut |ui| {
-                views.site.ui(ui, &mut v)
+                views.site.ui(ui, &mut v, views.accuracy.arrows())
             });
             column(ui, egui::vec2(half_w, top_h), &mut |ui| {
                 views.image.ui(ui, &mut v)

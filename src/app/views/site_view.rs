@@ -31,6 +31,8 @@ pub struct SiteView {
     pub projection: SiteProjection,
     last_transform: Option<PlotTransform>,
     dragging: Option<String>,
+    /// Do not draw the Accuracy tab's fixes.
+    pub hide_fixes: bool,
 }
 
 /// Labels are drawn for at most this many points (the 200-sensor site has 6 000).
@@ -59,7 +61,12 @@ impl SiteView {
     }
 
     /// Draws the view.
-    pub fn ui(&mut self, ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
+    pub fn ui(
+        &mut self,
+        ui: &mut egui::Ui,
+        v: &mut ViewCtx<'_>,
+        fixes: Option<&super::accuracy::FixArrows>,
+    ) {
         ui.horizontal(|ui| {
             ui.strong("Site");
             ui.selectable_value(&mut self.projection, SiteProjection::Plan, "Plan (x, y)");
@@ -69,6 +76,11 @@ impl SiteView {
                 "Elevation (x, z)",
             );
             ui.weak("grey: rough · colour: solved");
+            if fixes.is_some() {
+                ui.checkbox(&mut self.hide_fixes, "hide fixes").on_hover_text(
+                    "Arrows from the true to the located position of each fix (Accuracy tab, flexible poses)",
+                );
+            }
         });
         let view = match self.projection {
             SiteProjection::Plan => 0,
@@ -215,6 +227,31 @@ impl SiteView {
                             .shape(MarkerShape::Circle)
                             .radius(6.0),
                     );
+                }
+                if let Some(f) = fixes.filter(|_| !self.hide_fixes) {
+                    let colors = [
+                        egui::Color32::from_rgb(0x30, 0xa0, 0x50),
+                        egui::Color32::from_rgb(0xd0, 0xb0, 0x30),
+                        style::PREDICTED,
+                    ];
+                    let names = [
+                        format!("fix error <= {:.0} cm (p50)", 100.0 * f.limits_m[0]),
+                        format!("fix error <= {:.0} cm (p90)", 100.0 * f.limits_m[1]),
+                        "fix error beyond p90".to_owned(),
+                    ];
+                    for (k, (from, to)) in f.bins[view].iter().enumerate() {
+                        if !from.is_empty() {
+                            plot.add(
+                                Arrows::new(
+                                    names[k].clone(),
+                                    PlotPoints::Borrowed(from),
+                                    PlotPoints::Borrowed(to),
+                                )
+                                .color(colors[k])
+                                .tip_length(4.0),
+                            );
+                        }
+                    }
                 }
                 plot.pointer_coordinate()
             });
