@@ -193,8 +193,16 @@ fn fov_outline(fov: &Fov) -> Vec<PlotPoint> {
 /// The empirical CDF as steps; sorts `values` in place (finite values only).
 fn cdf(values: &mut Vec<f64>) -> Vec<PlotPoint> {
     values.retain(|v| v.is_finite());
+    let n = values.len();
+    cdf_of(values, n)
+}
+
+/// The empirical CDF as steps over `total` values of which `values` are the finite ones (so a
+/// curve with failures stops below 1); sorts `values` in place.
+pub fn cdf_of(values: &mut Vec<f64>, total: usize) -> Vec<PlotPoint> {
+    values.retain(|v| v.is_finite());
     values.sort_by(f64::total_cmp);
-    let n = values.len() as f64;
+    let n = total.max(values.len()).max(1) as f64;
     let mut out = Vec::with_capacity(2 * values.len() + 1);
     out.push(PlotPoint::new(0.0, 0.0));
     for (i, v) in values.iter().enumerate() {

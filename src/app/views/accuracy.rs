@@ -76,16 +76,11 @@ fn curves(e: &Evaluation) -> Vec<(String, Vec<PlotPoint>)> {
                 .iter()
                 .filter(|f| f.method == m.name)
                 .map(|f| f.error_xyz_m())
-                .filter(|v| v.is_finite())
                 .collect();
-            errors.sort_by(f64::total_cmp);
-            let n = m.fixes.max(1) as f64;
-            let mut pts = vec![PlotPoint::new(0.0, 0.0)];
-            for (i, v) in errors.iter().enumerate() {
-                pts.push(PlotPoint::new(*v, i as f64 / n));
-                pts.push(PlotPoint::new(*v, (i + 1) as f64 / n));
-            }
-            (m.name.clone(), pts)
+            (
+                m.name.clone(),
+                crate::app::plot_cache::cdf_of(&mut errors, m.fixes),
+            )
         })
         .collect()
 }
