@@ -429,3 +429,102 @@ fn evaluate_rejects_a_pose_file_with_unknown_sensors() {
         stderr(&o)
     );
 }
+
+/// A second recording joins a project with `import --into`, as test points with `--role test`;
+/// `evaluate` then locates the tag at those points only and says whether the calibration helps.
+#[test]
+fn import_into_adds_a_test_run_and_evaluate_uses_it() {
+    let dir = TempDir::new("import-into");
+    let (points, sensors, aoa) = example_csvs(&dir);
+    let site = dir.path_arg("site.ron");
+    let o = boresight(&[
+        "import",
+        "--points",
+        &points,
+        "--sensors",
+        &sensors,
+        "--aoa",
+        &aoa,
+        "--out",
+        &site,
+        "--role",
+        "calibration",
+    ]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    assert!(stderr(&o).contains("(0 test)"), "{}", stderr(&o));
+    // The calibration points again under new ids (Pnn → Qnn), as a test walk.
+    let text = std::fs::read_to_string(&points).unwrap();
+    let renamed = |t: &str| {
+        t.lines()
+            .filter(|l| !l.starts_with('T') && !l.contains(",T"))
+            .map(|l| l.replacen("P", "Q", 1).replace(",P", ",Q") + "\n")
+            .collect::<String>()
+    };
+    let test_points = dir.file_arg("test-points.csv", &renamed(&text));
+    let test_aoa = dir.file_arg(
+        "test-aoa.csv",
+        &renamed(&std::fs::read_to_string(&aoa).unwrap()),
+    );
+    let before = std::fs::read_to_string(&site).unwrap();
+    // A bad run (unknown point) changes nothing.
+    let bad_aoa = dir.file_arg(
+        "bad-aoa.csv",
+        "sensor,point,azimuth,elevation\nS1,NOPE,1,2\n",
+    );
+    let o = boresight(&[
+        "import",
+        "--into",
+        &site,
+        "--points",
+        &test_points,
+        "--aoa",
+        &bad_aoa,
+        "--role",
+        "test",
+    ]);
+    assert_eq!(code(&o), 2);
+    assert!(stderr(&o).contains("bad-aoa.csv"), "{}", stderr(&o));
+    assert_eq!(std::fs::read_to_string(&site).unwrap(), before);
+    let o = boresight(&[
+        "import",
+        "--into",
+        &site,
+        "--points",
+        &test_points,
+        "--aoa",
+        &test_aoa,
+        "--role",
+        "test",
+    ]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    assert!(stderr(&o).contains("test)"), "{}", stderr(&o));
+    let project = boresight::io::load_project(std::path::Path::new(&site)).unwrap();
+    let tests = project
+        .points
+        .iter()
+        .filter(|p| p.role == boresight::model::Role::Test)
+        .count();
+    // 15 P points and 5 T points, all calibration now, and the 15 Q test points.
+    assert_eq!((tests, project.points.len()), (15, 35));
+    let o = boresight(&["evaluate", &site, "--json"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v["holdout"], "test_points");
+    assert!(
+        v["fixes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|f| f["point"].as_str().unwrap().starts_with('Q'))
+    );
+    let versus = v["versus_manual"].as_array().unwrap();
+    assert_eq!(versus[0]["name"], "flexible");
+    assert_eq!(versus[0]["verdict"], "better");
+    assert_eq!(v["recommended"], "flexible");
+    let o = boresight(&["evaluate", &site]);
+    assert!(
+        stdout(&o).contains("recommended: flexible"),
+        "{}",
+        stdout(&o)
+    );
+}

@@ -115,3 +115,82 @@ fn every_run_imports_and_calibrates_with_fixed_positions() {
         }
     }
 }
+
+/// A use-case project as `scripts/real-data.sh` builds it: runs `cal` calibrate (positions
+/// fixed), runs `test` are test points.
+fn use_case_project(uc: u32, cal: [u32; 2], test: [u32; 2]) -> boresight::model::Project {
+    use boresight::io::import_run;
+    use boresight::model::Role;
+    let dir = data_dir();
+    let file = |run: u32, what: &str| dir.join(format!("uc{uc}-run{run}-{what}.csv"));
+    let paths = SitePaths {
+        points: file(cal[0], "points"),
+        sensors: dir.join("sensors-nominal.csv"),
+        aoa: file(cal[0], "aoa"),
+        visits: Some(file(cal[0], "visits")),
+    };
+    let mut project = import_site(&paths, "use case").unwrap().project;
+    for s in &mut project.sensors {
+        s.fixed = FixedParams::POSITION;
+    }
+    let add = |p: &boresight::model::Project, run: u32, role: Option<Role>| {
+        import_run(
+            p,
+            &file(run, "points"),
+            &file(run, "aoa"),
+            Some(&file(run, "visits")),
+            role,
+        )
+        .unwrap()
+        .project
+    };
+    project = add(&project, cal[1], None);
+    for run in test {
+        project = add(&project, run, Some(Role::Test));
+    }
+    project
+}
+
+/// Calibrate on two runs, locate the tag on the other two: on this multipath-dominated data the
+/// calibrated poses must never be presented as better than the nominal ones when the held-out
+/// fixes say otherwise (uc1, runs 1+2 → 3+4: the flexible poses are measurably worse there).
+#[test]
+fn held_out_runs_decide_whether_the_calibration_is_presented_as_better() {
+    use boresight::locate::{EvalOptions, Holdout, Verdict, evaluate};
+    let project = use_case_project(1, [1, 2], [3, 4]);
+    assert_eq!(project.points.len(), 64);
+    let data = SiteData::aggregate(&project);
+    let mut options = EvalOptions::default();
+    options.fix.known_z_m = Some(1.1);
+    let e = evaluate(&project, &data, &[], &options);
+    assert_eq!(e.holdout, Holdout::TestPoints);
+    // Every fix is at a test point, i.e. from runs 3 and 4, never seen by the calibration.
+    assert!(
+        e.fixes
+            .iter()
+            .all(|f| f.point.starts_with("uc1-run3") || f.point.starts_with("uc1-run4"))
+    );
+    let manual = e.methods.iter().find(|m| m.name == "manual").unwrap();
+    assert!(manual.fixes > 600, "{} fixes", manual.fixes);
+    let comparisons = e.comparisons();
+    assert_eq!(comparisons.len(), 3);
+    for c in &comparisons {
+        // A verdict agrees with the numbers it is drawn from.
+        let lower = |k: usize| c.xyz_m[k] < c.reference_xyz_m[k];
+        match c.verdict {
+            Verdict::Better => assert!(lower(0) || lower(1), "{}", c.sentence()),
+            Verdict::Worse => assert!(!lower(0) || !lower(1), "{}", c.sentence()),
+            _ => {}
+        }
+    }
+    let flexible = &comparisons[0];
+    assert_eq!(flexible.name, "flexible");
+    assert!(
+        flexible.xyz_m[0] > 1.05 * flexible.reference_xyz_m[0],
+        "{}",
+        flexible.sentence()
+    );
+    assert_eq!(flexible.verdict, Verdict::Worse, "{}", flexible.sentence());
+    let recommended = e.recommended().unwrap();
+    assert_eq!(recommended.name, "manual");
+}

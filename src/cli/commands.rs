@@ -6,8 +6,8 @@ use clap::CommandFactory;
 
 use crate::aggregate::Aggregator;
 use crate::io::{
-    IoError, SitePaths, Warning, import_site, load_project, project_to_string, save_project,
-    solved_csv, solved_json, stage, write_atomic,
+    IoError, SitePaths, Warning, import_run, import_site, load_project, project_to_string,
+    save_project, solved_csv, solved_json, stage, write_atomic,
 };
 use crate::model::{FixedParams, Project};
 use crate::sim::{
@@ -225,31 +225,67 @@ fn calibrate(args: &CalibrateArgs) -> Result<u8, IoError> {
 }
 
 fn import(args: &ImportArgs) -> Result<u8, IoError> {
-    let paths = SitePaths {
-        points: args.points.clone(),
-        sensors: args.sensors.clone(),
-        aoa: args.aoa.clone(),
-        visits: args.visits.clone(),
+    let role = args.role.map(Into::into);
+    let (out, imported) = match (&args.into, &args.sensors) {
+        (Some(into), _) => {
+            let project = load_project(into)?;
+            let imported = import_run(
+                &project,
+                &args.points,
+                &args.aoa,
+                args.visits.as_deref(),
+                role,
+            )?;
+            (args.out.clone().unwrap_or_else(|| into.clone()), imported)
+        }
+        (None, Some(sensors)) => {
+            let Some(out) = args.out.clone() else {
+                return Err(IoError::parse("<command line>", 1, 1, "--out is required"));
+            };
+            let paths = SitePaths {
+                points: args.points.clone(),
+                sensors: sensors.clone(),
+                aoa: args.aoa.clone(),
+                visits: args.visits.clone(),
+            };
+            let fix = fixed_arg(args.fix.as_deref())?;
+            let name = args.name.clone().unwrap_or_else(|| {
+                out.file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_default()
+            });
+            let mut imported = import_site(&paths, &name)?;
+            for s in &mut imported.project.sensors {
+                s.fixed = s.fixed.union(fix);
+            }
+            if let Some(role) = role {
+                for p in &mut imported.project.points {
+                    p.role = role;
+                }
+            }
+            (out, imported)
+        }
+        (None, None) => {
+            return Err(IoError::parse(
+                "<command line>",
+                1,
+                1,
+                "--sensors (a new project) or --into (an existing one) is required",
+            ));
+        }
     };
-    let fix = fixed_arg(args.fix.as_deref())?;
-    let name = args.name.clone().unwrap_or_else(|| {
-        args.out
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default()
-    });
-    let mut imported = import_site(&paths, &name)?;
     print_warnings(&imported.warnings);
-    for s in &mut imported.project.sensors {
-        s.fixed = s.fixed.union(fix);
-    }
-    save_project(&args.out, &imported.project)?;
+    save_project(&out, &imported.project)?;
     let p = &imported.project;
     eprintln!(
-        "boresight: wrote {}: {} sensors, {} points, {} samples in {} (sensor, point) pairs",
-        args.out.display(),
+        "boresight: wrote {}: {} sensors, {} points ({} test), {} samples in {} (sensor, point) pairs",
+        out.display(),
         p.sensors.len(),
         p.points.len(),
+        p.points
+            .iter()
+            .filter(|p| p.role == crate::model::Role::Test)
+            .count(),
         p.sample_count(),
         p.samples.len()
     );

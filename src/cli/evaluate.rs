@@ -64,6 +64,13 @@ pub fn evaluation_json(e: &Evaluation) -> Value {
             "xy_m": q(&m.xy_m),
             "xyz_m": q(&m.xyz_m),
         })).collect::<Vec<_>>(),
+        "versus_manual": e.comparisons().iter().map(|c| json!({
+            "name": c.name,
+            "verdict": c.verdict.name(),
+            "xyz_m": {"p50": finite(c.xyz_m[0]), "p90": finite(c.xyz_m[1])},
+            "manual_xyz_m": {"p50": finite(c.reference_xyz_m[0]), "p90": finite(c.reference_xyz_m[1])},
+        })).collect::<Vec<_>>(),
+        "recommended": e.recommended().map(|m| m.name.clone()),
         "fixes": e.fixes.iter().map(|f| json!({
             "method": f.method,
             "point": f.point,
@@ -118,6 +125,21 @@ pub fn evaluation_table(project: &Project, e: &Evaluation) -> String {
             cm(m.xyz_m[1]),
             cm(m.xyz_m[2])
         ));
+    }
+    for c in e.comparisons() {
+        out.push_str(&format!("{}\n", c.sentence()));
+    }
+    if let Some(best) = e.recommended() {
+        out.push_str(&if best.name == "manual" {
+            "recommended: manual — no calibrated pose set locates the held-out fixes better \
+             than the rough poses; keep them (or survey the orientations)\n"
+                .to_owned()
+        } else {
+            format!(
+                "recommended: {} (better than the rough poses on the held-out fixes)\n",
+                best.name
+            )
+        });
     }
     out
 }

@@ -30,6 +30,7 @@ const AFTER_HELP: &str = "Examples:
   boresight calibrate --points points.csv --sensors sensors.csv --aoa aoa.csv --out solved.csv
   boresight calibrate --points p.csv --sensors s.csv --aoa a.csv --visits v.csv --fix \"x y z\" --json
   boresight import --points p.csv --sensors s.csv --aoa a.csv --out site.ron
+  boresight import --into site.ron --points p2.csv --aoa a2.csv --visits v2.csv --role test
   boresight export site.ron --format json --out sensors.json
   boresight evaluate site.ron --poses solved.csv
   boresight simulate monte-carlo --runs 1000
@@ -122,12 +123,20 @@ pub struct CalibrateArgs {
 /// `import` options.
 #[derive(Debug, Args)]
 pub struct ImportArgs {
+    /// Add this recording to an existing project (its sensors are kept; points with the same
+    /// id are updated, samples added) instead of starting a new one.
+    #[arg(long, value_name = "PROJECT", conflicts_with_all = ["sensors", "fix", "name"])]
+    pub into: Option<PathBuf>,
     /// Surveyed points (points.csv).
     #[arg(long)]
     pub points: PathBuf,
     /// Rough sensor poses (sensors.csv).
-    #[arg(long)]
-    pub sensors: PathBuf,
+    #[arg(long, required_unless_present = "into")]
+    pub sensors: Option<PathBuf>,
+    /// Give every imported point this role (e.g. `test` for a walk recorded to check the
+    /// calibration) instead of the file's.
+    #[arg(long, value_enum)]
+    pub role: Option<RoleArg>,
     /// Raw AOA samples (aoa.csv).
     #[arg(long)]
     pub aoa: PathBuf,
@@ -140,9 +149,27 @@ pub struct ImportArgs {
     /// Project name (default: the output file's stem).
     #[arg(long)]
     pub name: Option<String>,
-    /// The project file to write.
-    #[arg(long, value_name = "FILE")]
-    pub out: PathBuf,
+    /// The project file to write (default with --into: that file).
+    #[arg(long, value_name = "FILE", required_unless_present = "into")]
+    pub out: Option<PathBuf>,
+}
+
+/// Point roles on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum RoleArg {
+    /// Used to calibrate.
+    Calibration,
+    /// Used only to evaluate positioning accuracy.
+    Test,
+}
+
+impl From<RoleArg> for crate::model::Role {
+    fn from(r: RoleArg) -> Self {
+        match r {
+            RoleArg::Calibration => Self::Calibration,
+            RoleArg::Test => Self::Test,
+        }
+    }
 }
 
 /// `export` options.

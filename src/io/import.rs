@@ -448,6 +448,48 @@ pub fn import_site(paths: &SitePaths, name: &str) -> Result<Imported, IoError> {
     Ok(Imported { project, warnings })
 }
 
+/// Adds one more recording (a "run": its points, AOA log and visits) to `project`: points with
+/// an id already there are updated, the rest added, all given `role` if set (e.g. a walk
+/// recorded to test the calibration); the samples are added to those there. The project's
+/// sensors are used as they are. `project` itself is never changed: the merged copy is returned,
+/// checked as a project file would be.
+pub fn import_run(
+    project: &Project,
+    points: &Path,
+    aoa: &Path,
+    visits: Option<&Path>,
+    role: Option<Role>,
+) -> Result<Imported, IoError> {
+    let (new_points, mut warnings) = read_points(points)?;
+    let mut out = project.clone();
+    for mut p in new_points {
+        if let Some(role) = role {
+            p.role = role;
+        }
+        match out.point_index(&p.id) {
+            Some(i) => out.points[i] = p,
+            None => out.points.push(p),
+        }
+    }
+    let visits = match visits {
+        Some(v) => {
+            let (visits, w) = read_visits(v, &out.points)?;
+            warnings.extend(w);
+            Some(visits)
+        }
+        None => None,
+    };
+    let (samples, w) = read_aoa(aoa, &out.sensors, &out.points, visits.as_deref())?;
+    warnings.extend(w);
+    out.samples.extend(samples);
+    out.validate()
+        .map_err(|e| IoError::parse(points, 1, 1, e.to_string()))?;
+    Ok(Imported {
+        project: out,
+        warnings,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

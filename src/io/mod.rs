@@ -13,7 +13,8 @@ pub use atomic::{Staged, stage, write_atomic};
 pub use csv::{CsvField, CsvRecord, CsvTable, parse_csv};
 pub use error::{IoError, Located, Warning};
 pub use import::{
-    Imported, SitePaths, Visit, import_site, read_aoa, read_points, read_sensors, read_visits,
+    Imported, SitePaths, Visit, import_run, import_site, read_aoa, read_points, read_sensors,
+    read_visits,
 };
 pub use output::{solved_csv, solved_json, solved_json_value};
 pub use project_file::{

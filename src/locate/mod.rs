@@ -26,6 +26,7 @@
 mod engine;
 mod epochs;
 mod evaluate;
+mod verdict;
 
 pub use engine::{
     FixOptions, FixReport, FixTermination, LocatorSensor, RejectedSensor, SensorRejection, Term,
@@ -36,3 +37,4 @@ pub use evaluate::{
     EvalFix, EvalOptions, Evaluation, Holdout, MethodAccuracy, PoseSet, evaluate, locate_point,
     method_name, pose_sets, summarize,
 };
+pub use verdict::{Comparison, SIMILAR, Verdict, compare};
