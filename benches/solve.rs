@@ -133,11 +133,13 @@ fn site(c: &mut Criterion) {
 
 /// `locate/*`: tag fixes (issue 4). One epoch from 4 sensors (the example's true poses) and from
 /// 50 sensors on a 10 m circle, next to the linear triangulation alone (the start of every fix);
-/// and the percentile update of 10 000 fixes (what the Accuracy view redoes per change).
+/// the percentile update of 10 000 fixes (what the Accuracy view redoes per change), and the
+/// verdict (cluster bootstrap) of two sets of 10 000 fixes.
 fn locate_bench(c: &mut Criterion) {
     use boresight::geometry::Fov;
     use boresight::locate::{
-        EvalFix, FixOptions, LocatorSensor, Term, locate, summarize, triangulate,
+        EvalFix, FixOptions, LocatorSensor, Term, compare_with_manual, locate, summarize,
+        triangulate,
     };
     use nalgebra::Vector3;
     let mut rng = Rng::new(7);
@@ -201,6 +203,28 @@ fn locate_bench(c: &mut Criterion) {
             sensors_used: Vec::new(),
         })
         .collect();
+    // Two pose sets' 10 000 fixes each at 50 places, for the verdict's bootstrap.
+    let at_places = |method: &str, scale: f64, rng: &mut Rng| -> Vec<EvalFix> {
+        (0..10_000)
+            .map(|k| {
+                let truth = tag + Vector3::new((k % 50) as f64 * 0.2, 0.0, 0.0);
+                EvalFix {
+                    method: method.into(),
+                    point: format!("P{}", k % 50),
+                    time_s: None,
+                    truth,
+                    estimate: Some(truth + Vector3::new(scale * rng.normal(), 0.0, 0.0)),
+                    sensors_used: Vec::new(),
+                }
+            })
+            .collect()
+    };
+    let mut two_sets = at_places("flexible", 0.05, &mut rng);
+    two_sets.extend(at_places("manual", 0.5, &mut rng));
+    let methods = vec![
+        summarize("flexible", &two_sets[..10_000]),
+        summarize("manual", &two_sets[10_000..]),
+    ];
     let mut g = c.benchmark_group("locate");
     g.bench_function("baseline_triangulate_4_sensors", |b| {
         b.iter(|| triangulate(black_box(&four), black_box(&t4), None))
@@ -213,6 +237,9 @@ fn locate_bench(c: &mut Criterion) {
     });
     g.bench_function("percentiles_10000_fixes", |b| {
         b.iter(|| summarize("flexible", black_box(&fixes)))
+    });
+    g.bench_function("verdict_2x10000_fixes_50_places", |b| {
+        b.iter(|| compare_with_manual(black_box(&methods), black_box(&two_sets)))
     });
     g.finish();
 }

@@ -852,3 +852,104 @@ fn the_accuracy_tab_compares_methods_and_follows_edits() {
     );
     assert!(after < manual_p90, "manual p90 {manual_p90} -> {after}");
 }
+
+/// The Accuracy tab says which pose set to use, and never recommends a calibration that the
+/// held-out fixes do not show to be better than the rough poses.
+#[test]
+fn the_accuracy_tab_recommends_only_what_the_held_out_fixes_support() {
+    let dir = TempDir::new("ui-verdict");
+    let mut h = example_harness(&dir.path("recovery"));
+    h.get_by_label("Accuracy").click();
+    settle_accuracy(&mut h);
+    h.get_by_label_contains("Recommended: flexible");
+    // Every calibrated method beats the example's 2-3 m rough poses.
+    assert_eq!(h.get_all_by_label("better").count(), 3);
+    // Now make the rough poses the solved ones: no calibration is better than them any more.
+    for i in 0..4 {
+        h.state_mut().push(AppCommand::UseSolvedAsRough(i));
+        let ctx = h.ctx.clone();
+        h.state_mut().apply_pending(&ctx);
+        settle_accuracy(&mut h);
+    }
+    h.get_by_label_contains("No calibrated pose set locates the held-out fixes better");
+    assert!(h.query_by_label_contains("Recommended:").is_none());
+    assert_eq!(h.query_all_by_label("better").count(), 0);
+}
+
+/// A points file imported as "all test" (a validation walk) becomes test points.
+#[test]
+fn points_can_be_imported_as_test_points() {
+    let dir = TempDir::new("ui-import-test");
+    let walk = dir.file(
+        "walk.csv",
+        "point,x,y,z\nW1,2.0,1.0,0.91\nW2,4.0,3.0,0.91\n",
+    );
+    let mut h = example_harness(&dir.path("recovery"));
+    command(
+        &mut h,
+        AppCommand::PreviewImport {
+            kind: ImportKind::Points,
+            path: walk,
+        },
+    );
+    click(&mut h, "all test");
+    h.get_by_label_contains("every point of the file becomes a test point");
+    h.get_by_label("Import").click();
+    h.run();
+    let p = h.state().document().project();
+    for id in ["W1", "W2"] {
+        let point = &p.points[p.point_index(id).unwrap()];
+        assert_eq!(point.role, boresight::model::Role::Test, "{id}");
+    }
+}
+
+/// The image plane and the residual views show the test points with their held-out residuals
+/// (predicted by a solved pose that never saw them).
+#[test]
+fn residual_views_show_the_test_points_held_out() {
+    let dir = TempDir::new("ui-test-residuals");
+    let mut h = example_harness(&dir.path("recovery"));
+    h.get_by_label("S2").click();
+    h.run();
+    let plots = h.state().plots();
+    let image = plots.image.as_ref().unwrap();
+    assert!(!image.test_predicted.is_empty());
+    assert_eq!(image.test_predicted.len(), image.test_residual_from.len());
+    let r = &plots.residuals;
+    let tests: Vec<&String> = r.points[r.test_from..].iter().collect();
+    assert!(
+        !tests.is_empty() && tests.iter().all(|p| p.starts_with('T')),
+        "{tests:?}"
+    );
+    // Held out, the example's test residuals are noise-sized like the calibration ones.
+    let p90 = r.p90_test_deg.unwrap();
+    assert!(p90 > 0.0 && p90 < 1.0, "{p90}");
+    assert!(!r.cdf_test.is_empty());
+}
+
+/// With "tag height known" the fixes are 2D: every estimate sits at the points' height.
+#[test]
+fn the_accuracy_tab_can_assume_a_known_tag_height() {
+    let dir = TempDir::new("ui-height");
+    let mut h = example_harness(&dir.path("recovery"));
+    h.get_by_label("Accuracy").click();
+    settle_accuracy(&mut h);
+    let free_z = h.state().accuracy().unwrap().fixes.clone();
+    assert!(
+        free_z
+            .iter()
+            .any(|f| f.estimate.is_some_and(|e| (e.z - 0.91).abs() > 1e-3))
+    );
+    h.get_by_label("tag height known").click();
+    settle_accuracy(&mut h);
+    let e = h.state().accuracy().unwrap();
+    // One bearing suffices in 2D, so epochs seen by a single sensor become fixes too.
+    assert!(e.fixes.len() >= free_z.len());
+    assert!(
+        e.fixes
+            .iter()
+            .filter_map(|f| f.estimate)
+            .all(|x| (x.z - 0.91).abs() < 1e-9)
+    );
+    h.get_by_label("height");
+}

@@ -151,46 +151,52 @@ fn use_case_project(uc: u32, cal: [u32; 2], test: [u32; 2]) -> boresight::model:
     project
 }
 
-/// Calibrate on two runs, locate the tag on the other two: on this multipath-dominated data the
-/// calibrated poses must never be presented as better than the nominal ones when the held-out
-/// fixes say otherwise (uc1, runs 1+2 → 3+4: the flexible poses are measurably worse there).
+/// Calibrate on two runs, locate the tag on the other two (both ways round, both use cases,
+/// known tag height): on this multipath-dominated data no calibrated pose set is
+/// significantly better than the nominal poses, and none may be presented as better. In uc1
+/// with runs 1+2 calibrating, the flexible poses are even measurably worse at the median.
 #[test]
 fn held_out_runs_decide_whether_the_calibration_is_presented_as_better() {
     use boresight::locate::{EvalOptions, Holdout, Verdict, evaluate};
-    let project = use_case_project(1, [1, 2], [3, 4]);
-    assert_eq!(project.points.len(), 64);
-    let data = SiteData::aggregate(&project);
-    let mut options = EvalOptions::default();
-    options.fix.known_z_m = Some(1.1);
-    let e = evaluate(&project, &data, &[], &options);
-    assert_eq!(e.holdout, Holdout::TestPoints);
-    // Every fix is at a test point, i.e. from runs 3 and 4, never seen by the calibration.
-    assert!(
-        e.fixes
-            .iter()
-            .all(|f| f.point.starts_with("uc1-run3") || f.point.starts_with("uc1-run4"))
-    );
-    let manual = e.methods.iter().find(|m| m.name == "manual").unwrap();
-    assert!(manual.fixes > 600, "{} fixes", manual.fixes);
-    let comparisons = e.comparisons();
-    assert_eq!(comparisons.len(), 3);
-    for c in &comparisons {
-        // A verdict agrees with the numbers it is drawn from.
-        let lower = |k: usize| c.xyz_m[k] < c.reference_xyz_m[k];
-        match c.verdict {
-            Verdict::Better => assert!(lower(0) || lower(1), "{}", c.sentence()),
-            Verdict::Worse => assert!(!lower(0) || !lower(1), "{}", c.sentence()),
-            _ => {}
+    for (uc, cal, test, places) in [
+        (1, [1, 2], [3, 4], 16),
+        (1, [3, 4], [1, 2], 16),
+        (2, [1, 2], [3, 4], 10),
+        (2, [3, 4], [1, 2], 10),
+    ] {
+        let what = format!("uc{uc} runs {cal:?} → {test:?}");
+        let project = use_case_project(uc, cal, test);
+        let data = SiteData::aggregate(&project);
+        let mut options = EvalOptions::default();
+        options.fix.known_z_m = Some(1.1);
+        let e = evaluate(&project, &data, &[], &options);
+        assert_eq!(e.holdout, Holdout::TestPoints, "{what}");
+        // Every fix is at a test point of the held-out runs, never seen by the calibration.
+        let held_out: Vec<String> = test.iter().map(|r| format!("uc{uc}-run{r}-")).collect();
+        assert!(
+            e.fixes
+                .iter()
+                .all(|f| held_out.iter().any(|h| f.point.starts_with(h))),
+            "{what}"
+        );
+        let comparisons = e.comparisons();
+        assert_eq!(comparisons.len(), 3, "{what}");
+        for c in comparisons {
+            assert_eq!(
+                c.points, places,
+                "{what}: waypoints of two runs are one place each"
+            );
+            assert_ne!(c.verdict, Verdict::Better, "{what}: {}", c.sentence());
+        }
+        assert_eq!(e.recommended().unwrap().name, "manual", "{what}");
+        if (uc, cal) == (1, [1, 2]) {
+            let flexible = &comparisons[0];
+            assert_eq!(flexible.name, "flexible");
+            assert!(
+                flexible.xyz_m[0] > 1.1 * flexible.reference_xyz_m[0],
+                "{}",
+                flexible.sentence()
+            );
         }
     }
-    let flexible = &comparisons[0];
-    assert_eq!(flexible.name, "flexible");
-    assert!(
-        flexible.xyz_m[0] > 1.05 * flexible.reference_xyz_m[0],
-        "{}",
-        flexible.sentence()
-    );
-    assert_eq!(flexible.verdict, Verdict::Worse, "{}", flexible.sentence());
-    let recommended = e.recommended().unwrap();
-    assert_eq!(recommended.name, "manual");
 }

@@ -90,6 +90,8 @@ pub struct ImportDialog {
     pub visits_text: String,
     /// Merge or replace.
     pub mode: ImportMode,
+    /// Points only: the role every imported point gets (`None`: the file's).
+    pub role: Option<crate::model::Role>,
     /// The preview of the file last read.
     pub preview: Option<ImportPreview>,
 }
@@ -212,6 +214,11 @@ impl BoresightApp {
         let view = self.views.site.view_index();
         let s = self.cache.sensors.iter().find(|s| s.id == id)?;
         self.views.site.screen_position(s.rough[view].at)
+    }
+
+    /// What the plots draw (tests, scripts).
+    pub fn plots(&self) -> &PlotCache {
+        &self.cache
     }
 
     /// The last accuracy evaluation shown in the Accuracy tab.
@@ -361,22 +368,30 @@ impl BoresightApp {
 
     /// Reads a CSV file and opens the import window with its preview (nothing changes yet).
     pub fn preview_import(&mut self, kind: ImportKind, path: &Path) {
-        let (visits_text, mode) = self
+        let (visits_text, mode, role) = self
             .import
             .as_ref()
             .filter(|d| d.kind == kind)
-            .map(|d| (d.visits_text.clone(), d.mode))
+            .map(|d| (d.visits_text.clone(), d.mode, d.role))
             .unwrap_or_default();
         let visits = Some(visits_text.trim())
             .filter(|v| !v.is_empty())
             .map(PathBuf::from);
-        let preview =
-            ImportPreview::new(self.doc.project(), kind, path.to_path_buf(), visits, mode);
+        let role = role.filter(|_| kind == ImportKind::Points);
+        let preview = ImportPreview::new(
+            self.doc.project(),
+            kind,
+            path.to_path_buf(),
+            visits,
+            mode,
+            role,
+        );
         self.import = Some(ImportDialog {
             kind,
             path_text: path.display().to_string(),
             visits_text,
             mode,
+            role,
             preview: Some(preview),
         });
     }
@@ -572,6 +587,7 @@ impl BoresightApp {
                     path_text: String::new(),
                     visits_text: String::new(),
                     mode: ImportMode::Merge,
+                    role: None,
                     preview: None,
                 });
             }

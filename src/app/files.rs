@@ -7,7 +7,7 @@ use crate::io::{
     IoError, read_aoa, read_points, read_sensors, read_visits, solved_csv, solved_json,
     write_atomic,
 };
-use crate::model::Project;
+use crate::model::{Project, Role};
 use crate::session::Document;
 use crate::solve::{SensorCalibration, SiteCalibration, SiteData};
 
@@ -77,6 +77,9 @@ pub struct ImportPreview {
     pub visits: Option<PathBuf>,
     /// Merge or replace.
     pub mode: ImportMode,
+    /// Points only: give every point of the file this role (e.g. a walk recorded as a test)
+    /// instead of the file's.
+    pub role: Option<Role>,
     /// The first lines of the file, as text.
     pub head: Vec<String>,
     /// The project after the import, or the error (file:line:column) that stops it.
@@ -106,6 +109,7 @@ impl ImportPreview {
         path: PathBuf,
         visits: Option<PathBuf>,
         mode: ImportMode,
+        role: Option<Role>,
     ) -> Self {
         let mut summary = Vec::new();
         let mut warnings = Vec::new();
@@ -114,7 +118,7 @@ impl ImportPreview {
             kind,
             &path,
             visits.as_deref(),
-            mode,
+            (mode, role),
             &mut summary,
             &mut warnings,
         )
@@ -130,6 +134,7 @@ impl ImportPreview {
             path,
             visits,
             mode,
+            role,
             outcome,
             summary,
             warnings,
@@ -144,6 +149,7 @@ impl ImportPreview {
             self.path.clone(),
             self.visits.clone(),
             self.mode,
+            self.role,
         )
     }
 }
@@ -153,15 +159,24 @@ fn build(
     kind: ImportKind,
     path: &Path,
     visits: Option<&Path>,
-    mode: ImportMode,
+    (mode, role): (ImportMode, Option<Role>),
     summary: &mut Vec<String>,
     warnings: &mut Vec<String>,
 ) -> Result<Project, IoError> {
     let mut out = project.clone();
     match kind {
         ImportKind::Points => {
-            let (points, w) = read_points(path)?;
+            let (mut points, w) = read_points(path)?;
             warnings.extend(w.iter().map(ToString::to_string));
+            if let Some(role) = role {
+                for p in &mut points {
+                    p.role = role;
+                }
+                summary.push(format!(
+                    "every point of the file becomes a {} point",
+                    role.name()
+                ));
+            }
             match mode {
                 ImportMode::Merge => {
                     let (mut added, mut updated) = (0, 0);

@@ -92,10 +92,16 @@ pub struct ImagePlane {
     pub residual_from: Vec<PlotPoint>,
     /// Predicted by the solved pose (residual vector heads).
     pub predicted: Vec<PlotPoint>,
+    /// Test points measured (residual vector tails), same order as `test_predicted`.
+    pub test_residual_from: Vec<PlotPoint>,
+    /// Test points predicted by the solved pose, which never saw them (held-out residuals).
+    pub test_predicted: Vec<PlotPoint>,
     /// Predicted by the rough pose (points in front of it).
     pub predicted_rough: Vec<PlotPoint>,
-    /// Point ids at the measured positions.
+    /// Calibration point ids at the measured positions.
     pub labels: Vec<(String, PlotPoint)>,
+    /// Test point ids at the measured positions.
+    pub test_labels: Vec<(String, PlotPoint)>,
     /// Measured points not used by the solve (rejected), with why.
     pub unused: Vec<PlotPoint>,
     /// The FOV boundary (closed).
@@ -111,8 +117,15 @@ pub struct Residuals {
     pub azimuth_deg: Vec<f64>,
     /// Elevation residuals (deg).
     pub elevation_deg: Vec<f64>,
+    /// Bars from this index on are test points (held out: predicted by the solved pose, never
+    /// used to solve it).
+    pub test_from: usize,
     /// CDF of residual magnitudes over all sensors: (deg, fraction).
     pub cdf_all: Vec<PlotPoint>,
+    /// CDF of the test points' (held-out) residual magnitudes over all sensors.
+    pub cdf_test: Vec<PlotPoint>,
+    /// 90 % of the held-out residual magnitudes are below this (deg).
+    pub p90_test_deg: Option<f64>,
     /// The same for the selected sensor.
     pub cdf_selected: Vec<PlotPoint>,
     /// 90 % of residual magnitudes are below this (deg), over all sensors.
@@ -355,7 +368,7 @@ fn image_plane(doc: &Document, index: usize) -> ImagePlane {
         for o in &data.test_observations {
             out.measured_test
                 .push(PlotPoint::new(o.measured_image.u, o.measured_image.v));
-            out.labels.push((
+            out.test_labels.push((
                 o.point.to_string(),
                 PlotPoint::new(o.measured_image.u, o.measured_image.v),
             ));
@@ -378,6 +391,12 @@ fn image_plane(doc: &Document, index: usize) -> ImagePlane {
                 } else {
                     out.unused.push(m);
                 }
+            }
+            for r in data.held_out_residuals(&report.pose) {
+                out.test_residual_from
+                    .push(PlotPoint::new(r.measured_image.u, r.measured_image.v));
+                out.test_predicted
+                    .push(PlotPoint::new(r.predicted_image.u, r.predicted_image.v));
             }
             // Points the solve could not use at all (behind the sensor at its rough pose).
             for rejected in &report.rejected_points {
@@ -405,16 +424,29 @@ fn residuals(doc: &Document, selected: Option<usize>) -> Residuals {
         let [a, e] = r.angles_rad();
         a.hypot(e).to_degrees()
     };
-    let mut all = Vec::new();
+    let (mut all, mut test) = (Vec::new(), Vec::new());
     for i in 0..doc.project().sensors.len() {
         if let Some(report) = doc.report(i) {
             all.extend(report.residuals.iter().filter(|r| r.used).map(magnitude));
+            if let Some(data) = doc.live().data(i) {
+                test.extend(data.held_out_residuals(&report.pose).iter().map(magnitude));
+            }
         }
     }
     out.cdf_all = cdf(&mut all);
     out.p90_all_deg = quantile(&all, 0.9);
-    if let Some(report) = selected.and_then(|i| doc.report(i)) {
-        for r in &report.residuals {
+    out.cdf_test = cdf(&mut test);
+    out.p90_test_deg = quantile(&test, 0.9);
+    if let Some(i) = selected
+        && let Some(report) = doc.report(i)
+    {
+        let held_out = doc
+            .live()
+            .data(i)
+            .map(|d| d.held_out_residuals(&report.pose))
+            .unwrap_or_default();
+        out.test_from = report.residuals.len();
+        for r in report.residuals.iter().chain(&held_out) {
             let [a, e] = r.angles_rad();
             out.points.push(r.point.to_string());
             out.azimuth_deg.push(a.to_degrees());

@@ -12,6 +12,8 @@ pub const ROUGH: Color32 = Color32::from_rgba_premultiplied(0x80, 0x80, 0x80, 0x
 pub const CALIBRATION: Color32 = Color32::from_rgb(0xe8, 0x8a, 0x1a);
 /// Test points.
 pub const TEST: Color32 = Color32::from_rgb(0xb0, 0x5c, 0xe0);
+/// Test points, second series (elevation residual bars).
+pub const TEST_LIGHT: Color32 = Color32::from_rgb(0xd8, 0xa8, 0xf0);
 /// Predicted points, residual vectors.
 pub const PREDICTED: Color32 = Color32::from_rgb(0xe0, 0x40, 0x40);
 /// The selection highlight.

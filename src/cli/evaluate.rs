@@ -67,6 +67,11 @@ pub fn evaluation_json(e: &Evaluation) -> Value {
         "versus_manual": e.comparisons().iter().map(|c| json!({
             "name": c.name,
             "verdict": c.verdict.name(),
+            "places": c.points,
+            "difference_95_m": {
+                "p50": [finite(c.difference_interval_m[0][0]), finite(c.difference_interval_m[0][1])],
+                "p90": [finite(c.difference_interval_m[1][0]), finite(c.difference_interval_m[1][1])],
+            },
             "xyz_m": {"p50": finite(c.xyz_m[0]), "p90": finite(c.xyz_m[1])},
             "manual_xyz_m": {"p50": finite(c.reference_xyz_m[0]), "p90": finite(c.reference_xyz_m[1])},
         })).collect::<Vec<_>>(),

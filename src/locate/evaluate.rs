@@ -92,6 +92,8 @@ pub struct Evaluation {
     pub fixes: Vec<EvalFix>,
     /// Per pose set, in evaluation order.
     pub methods: Vec<MethodAccuracy>,
+    /// Every other pose set against the rough poses (see [`super::Verdict`]).
+    pub versus_manual: Vec<super::Comparison>,
 }
 
 /// Evaluation options.
@@ -319,16 +321,18 @@ pub fn evaluate(
             }
         }
     }
-    let methods = names
+    let methods: Vec<MethodAccuracy> = names
         .iter()
         .map(|n| {
             let own: Vec<EvalFix> = fixes.iter().filter(|f| &f.method == n).cloned().collect();
             summarize(n, &own)
         })
         .collect();
+    let versus_manual = super::verdict::compare_with_manual(&methods, &fixes);
     Evaluation {
         holdout,
         fixes,
         methods,
+        versus_manual,
     }
 }

@@ -37,4 +37,4 @@ pub use evaluate::{
     EvalFix, EvalOptions, Evaluation, Holdout, MethodAccuracy, PoseSet, evaluate, locate_point,
     method_name, pose_sets, summarize,
 };
-pub use verdict::{Comparison, SIMILAR, Verdict, compare};
+pub use verdict::{Comparison, MIN_POINTS, RESAMPLES, Verdict, compare, compare_with_manual};

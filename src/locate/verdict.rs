@@ -1,25 +1,39 @@
 //! Is a calibrated pose set better than the rough poses as entered? The answer comes only from
-//! held-out fixes. Each of the 3D error's 50th and 90th percentiles of pose set `A` is called
-//! lower, the same (within [`SIMILAR`], relative) or higher than the reference `M`'s
-//! ("manual"). `A` is **better** when one is lower and neither higher, **worse** when one is
-//! higher and neither lower, **similar** when both are the same, and **mixed** otherwise. Only a
-//! better pose set is ever recommended over the rough poses. A failed fix counts as the largest error, so a pose set that
-//! loses fixes cannot win on the ones it keeps.
+//! held-out fixes, and only where the data can tell.
 //!
-//! Fixes at one point share its multipath and are not independent, so small differences are
-//! not evidence; the 5 % band keeps noise from being reported as an improvement.
+//! Fixes at one place share its multipath (the errors repeat from run to run), so they are not
+//! independent samples: the unit of evidence is the place — the surveyed position, to the
+//! centimetre, so that a waypoint walked in two runs is one place, not two. For pose set `A` and the reference
+//! `M` ("manual") the differences of their 3D error percentiles, `Δ50 = p50(A) − p50(M)` and
+//! `Δ90`, get a 95 % interval from a **cluster bootstrap**: the held-out places are resampled
+//! with replacement ([`RESAMPLES`] times, seeded, so a report is reproducible), each
+//! resample's fixes (all of each drawn place's fixes, of both sets) give one `Δ50` and `Δ90`,
+//! and the 2.5 % and 97.5 % quantiles bound them. A percentile is *lower* when its interval
+//! lies below 0, *higher* when above, else *the same*. `A` is **better** when one is lower and
+//! neither higher, **worse** when one is higher and neither lower, **similar** when both are
+//! the same, **mixed** otherwise. With fewer than [`MIN_POINTS`] places nothing can be told
+//! apart (similar). A failed fix counts as the largest error, so a pose set that loses fixes
+//! cannot win on the ones it keeps. Only a better pose set is ever recommended over the rough
+//! poses.
 
-use super::{Evaluation, MethodAccuracy};
+use super::{EvalFix, Evaluation, MethodAccuracy};
+use crate::sim::{Rng, percentile};
 
-/// Relative difference below which two percentiles are called the same.
-pub const SIMILAR: f64 = 0.05;
+/// Bootstrap resamples of the points.
+pub const RESAMPLES: usize = 400;
+
+/// Below this many held-out places no difference is called significant.
+pub const MIN_POINTS: usize = 3;
+
+/// The bootstrap's seed (fixed: the same evaluation always gives the same verdict).
+const SEED: u64 = 0x5eed_b007;
 
 /// How a pose set compares with the reference on the held-out fixes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Verdict {
-    /// Lower 3D error at p50 or p90, and higher at neither.
+    /// Lower 3D error at p50 or p90 (95 % interval below 0), and higher at neither.
     Better,
-    /// Within 5 % at p50 and p90.
+    /// Neither percentile differs beyond what the points' spread allows.
     Similar,
     /// Lower at one percentile, higher at the other.
     Mixed,
@@ -50,6 +64,11 @@ pub struct Comparison {
     pub xyz_m: [f64; 2],
     /// 3D error p50 and p90 of the reference (m).
     pub reference_xyz_m: [f64; 2],
+    /// 95 % intervals of `p50(A) − p50(M)` and `p90(A) − p90(M)` (m) from the cluster
+    /// bootstrap; `[0, 0]` when there were too few points to tell.
+    pub difference_interval_m: [[f64; 2]; 2],
+    /// Held-out places (distinct surveyed positions) the comparison rests on.
+    pub points: usize,
     /// The verdict.
     pub verdict: Verdict,
 }
@@ -66,7 +85,7 @@ impl Comparison {
             }
         };
         format!(
-            "{} is {} than {} on the held-out fixes (3D p50 {} vs {}, p90 {} vs {})",
+            "{} is {} than {} on the held-out fixes (3D p50 {} vs {}, p90 {} vs {}; {} places)",
             self.name,
             match self.verdict {
                 Verdict::Better => "better",
@@ -79,59 +98,145 @@ impl Comparison {
             cm(self.reference_xyz_m[0]),
             cm(self.xyz_m[1]),
             cm(self.reference_xyz_m[1]),
+            self.points,
         )
     }
 }
 
-/// `-1` lower, `0` within [`SIMILAR`], `+1` higher (infinite = failed is the largest).
-fn order(a: f64, reference: f64) -> i8 {
-    match (a.is_finite(), reference.is_finite()) {
-        (false, false) => 0,
-        (false, true) => 1,
-        (true, false) => -1,
-        (true, true) => {
-            let scale = a.abs().max(reference.abs());
-            if scale == 0.0 || (a - reference).abs() <= SIMILAR * scale {
-                0
-            } else if a < reference {
-                -1
-            } else {
-                1
-            }
-        }
+/// A difference (`a − b`) of errors where infinity means failed: equal failures are no
+/// difference.
+fn difference(a: f64, b: f64) -> f64 {
+    if a == b { 0.0 } else { a - b }
+}
+
+/// [`percentile`] (linear interpolation between order statistics; an infinite upper one
+/// gives infinity) by selection instead of sorting: O(n), for the bootstrap's many resamples.
+fn quantile(v: &mut [f64], q: f64) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    let h = q.clamp(0.0, 1.0) * (v.len() - 1) as f64;
+    let lo = h.floor() as usize;
+    let (_, a, right) = v.select_nth_unstable_by(lo, f64::total_cmp);
+    let a = *a;
+    if h == lo as f64 || right.is_empty() {
+        return a;
+    }
+    let b = right.iter().copied().fold(f64::INFINITY, f64::min);
+    if b.is_infinite() {
+        return b;
+    }
+    a + (h - lo as f64) * (b - a)
+}
+
+/// `-1`: the interval lies below 0; `+1`: above; `0`: it holds 0.
+fn order([lo, hi]: [f64; 2]) -> i8 {
+    if hi < 0.0 {
+        -1
+    } else if lo > 0.0 {
+        1
+    } else {
+        0
     }
 }
 
-/// Compares `m` with `reference` (see the module docs).
-pub fn compare(m: &MethodAccuracy, reference: &MethodAccuracy) -> Comparison {
-    let a = [m.xyz_m[0], m.xyz_m[1]];
-    let r = [reference.xyz_m[0], reference.xyz_m[1]];
-    let verdict = match (order(a[0], r[0]), order(a[1], r[1])) {
+/// Compares the fixes of pose set `a` with those of `reference` (see the module docs).
+pub fn compare(a: (&str, &[EvalFix]), reference: (&str, &[EvalFix])) -> Comparison {
+    // The place of a fix: its surveyed position to the centimetre.
+    let place = |f: &EvalFix| {
+        let c = f.truth.map(|c| (c * 100.0).round() as i64);
+        (c.x, c.y, c.z)
+    };
+    let mut points: Vec<_> = a.1.iter().chain(reference.1).map(place).collect();
+    points.sort_unstable();
+    points.dedup();
+    let errors = |fixes: &[EvalFix]| -> Vec<Vec<f64>> {
+        let mut per_place = vec![Vec::new(); points.len()];
+        for f in fixes {
+            if let Ok(k) = points.binary_search(&place(f)) {
+                per_place[k].push(f.error_xyz_m());
+            }
+        }
+        per_place
+    };
+    let (ea, em) = (errors(a.1), errors(reference.1));
+    let quantiles = |per_point: &[Vec<f64>], drawn: &[usize]| -> [f64; 2] {
+        let mut v: Vec<f64> = drawn
+            .iter()
+            .flat_map(|&k| per_point[k].iter().copied())
+            .collect();
+        if v.is_empty() {
+            return [f64::NAN; 2];
+        }
+        [quantile(&mut v, 0.5), quantile(&mut v, 0.9)]
+    };
+    let all: Vec<usize> = (0..points.len()).collect();
+    let (qa, qm) = (quantiles(&ea, &all), quantiles(&em, &all));
+    let mut interval_m = [[0.0; 2]; 2];
+    if points.len() >= MIN_POINTS && qa.iter().chain(&qm).all(|q| !q.is_nan()) {
+        let mut rng = Rng::new(SEED);
+        let mut deltas = [Vec::with_capacity(RESAMPLES), Vec::with_capacity(RESAMPLES)];
+        let mut drawn = vec![0; points.len()];
+        for _ in 0..RESAMPLES {
+            for d in &mut drawn {
+                *d = (rng.next_u64() % points.len() as u64) as usize;
+            }
+            let (ra, rm) = (quantiles(&ea, &drawn), quantiles(&em, &drawn));
+            for k in 0..2 {
+                let d = difference(ra[k], rm[k]);
+                if !d.is_nan() {
+                    deltas[k].push(d);
+                }
+            }
+        }
+        for k in 0..2 {
+            if !deltas[k].is_empty() {
+                interval_m[k] = [
+                    percentile(&mut deltas[k], 0.025),
+                    percentile(&mut deltas[k], 0.975),
+                ];
+            }
+        }
+    }
+    let verdict = match (order(interval_m[0]), order(interval_m[1])) {
         (0, 0) => Verdict::Similar,
         (x, y) if x <= 0 && y <= 0 => Verdict::Better,
         (x, y) if x >= 0 && y >= 0 => Verdict::Worse,
         _ => Verdict::Mixed,
     };
     Comparison {
-        name: m.name.clone(),
-        reference: reference.name.clone(),
-        xyz_m: a,
-        reference_xyz_m: r,
+        name: a.0.to_owned(),
+        reference: reference.0.to_owned(),
+        xyz_m: qa,
+        reference_xyz_m: qm,
+        difference_interval_m: interval_m,
+        points: points.len(),
         verdict,
     }
 }
 
+/// Every pose set of `methods` but "manual" compared with it on `fixes` (see the module docs);
+/// empty without rough poses.
+pub fn compare_with_manual(methods: &[MethodAccuracy], fixes: &[EvalFix]) -> Vec<Comparison> {
+    let of = |name: &str| -> Vec<EvalFix> {
+        fixes.iter().filter(|f| f.method == name).cloned().collect()
+    };
+    if !methods.iter().any(|m| m.name == "manual") {
+        return Vec::new();
+    }
+    let manual = of("manual");
+    methods
+        .iter()
+        .filter(|m| m.name != "manual" && m.fixes > 0)
+        .map(|m| compare((&m.name, &of(&m.name)), ("manual", &manual)))
+        .collect()
+}
+
 impl Evaluation {
-    /// Every other pose set compared with the rough poses ("manual"); empty without them.
-    pub fn comparisons(&self) -> Vec<Comparison> {
-        let Some(manual) = self.methods.iter().find(|m| m.name == "manual") else {
-            return Vec::new();
-        };
-        self.methods
-            .iter()
-            .filter(|m| m.name != "manual" && m.fixes > 0)
-            .map(|m| compare(m, manual))
-            .collect()
+    /// Every other pose set compared with the rough poses ("manual") on the same held-out
+    /// places (computed once, with the evaluation); empty without rough poses.
+    pub fn comparisons(&self) -> &[Comparison] {
+        &self.versus_manual
     }
 
     /// The pose set to use: among those [`Verdict::Better`] than the rough poses, the one with
@@ -139,12 +244,17 @@ impl Evaluation {
     /// `None` without rough poses to compare with.
     pub fn recommended(&self) -> Option<&MethodAccuracy> {
         let manual = self.methods.iter().find(|m| m.name == "manual")?;
+        let better: Vec<String> = self
+            .comparisons()
+            .iter()
+            .filter(|c| c.verdict == Verdict::Better)
+            .map(|c| c.name.clone())
+            .collect();
         let key = |m: &MethodAccuracy| (m.xyz_m[1], m.xyz_m[0]);
         Some(
             self.methods
                 .iter()
-                .filter(|m| m.name != "manual" && m.fixes > 0)
-                .filter(|m| compare(m, manual).verdict == Verdict::Better)
+                .filter(|m| better.contains(&m.name))
                 .min_by(|a, b| {
                     key(a)
                         .partial_cmp(&key(b))
@@ -158,38 +268,127 @@ impl Evaluation {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::Vector3;
 
-    fn m(name: &str, p50: f64, p90: f64) -> MethodAccuracy {
-        MethodAccuracy {
-            name: name.into(),
-            fixes: 10,
-            failed: 0,
-            xy_m: [p50, p90, p90],
-            xyz_m: [p50, p90, p90],
+    /// `n` fixes at each of `points` points with errors `error(point, k)` along x.
+    fn fixes(
+        method: &str,
+        points: usize,
+        n: usize,
+        error: impl Fn(usize, usize) -> f64,
+    ) -> Vec<EvalFix> {
+        let mut out = Vec::new();
+        for p in 0..points {
+            for k in 0..n {
+                let e = error(p, k);
+                out.push(EvalFix {
+                    method: method.into(),
+                    point: format!("P{p:02}"),
+                    time_s: None,
+                    truth: Vector3::new(p as f64, 0.0, 0.0),
+                    estimate: e.is_finite().then(|| Vector3::new(p as f64 + e, 0.0, 0.0)),
+                    sensors_used: Vec::new(),
+                });
+            }
+        }
+        out
+    }
+
+    fn verdict(a: &[EvalFix], m: &[EvalFix]) -> Comparison {
+        compare(("a", a), ("manual", m))
+    }
+
+    /// Per-point offsets that differ from point to point (multipath), plus a small spread.
+    fn site(p: usize, k: usize) -> f64 {
+        0.5 + 0.4 * ((p * 7919 % 13) as f64 / 13.0) + 0.01 * k as f64
+    }
+
+    #[test]
+    fn a_clear_improvement_is_better_and_a_clear_loss_worse() {
+        let m = fixes("manual", 12, 20, site);
+        let good = fixes("a", 12, 20, |p, k| 0.5 * site(p, k));
+        let bad = fixes("a", 12, 20, |p, k| 1.6 * site(p, k));
+        let c = verdict(&good, &m);
+        assert_eq!(c.verdict, Verdict::Better, "{c:?}");
+        assert!(c.difference_interval_m[0][1] < 0.0);
+        assert_eq!(verdict(&bad, &m).verdict, Verdict::Worse);
+        assert_eq!(c.points, 12);
+    }
+
+    /// Moving the error from one point to another changes no percentile's evidence: the
+    /// same errors at other points are "similar", not "better".
+    #[test]
+    fn noise_between_points_is_not_an_improvement() {
+        let m = fixes("manual", 12, 20, site);
+        let shuffled = fixes("a", 12, 20, |p, k| site((p + 5) % 12, k) * 0.98);
+        assert_eq!(verdict(&shuffled, &m).verdict, Verdict::Similar);
+    }
+
+    #[test]
+    fn one_point_cannot_tell_and_failures_count_as_large() {
+        let m = fixes("manual", 1, 50, site);
+        let good = fixes("a", 1, 50, |p, k| 0.1 * site(p, k));
+        assert_eq!(verdict(&good, &m).verdict, Verdict::Similar);
+        let m = fixes("manual", 12, 20, site);
+        // Better at the median, but 30 % of its fixes fail: worse at p90.
+        let failing = fixes("a", 12, 20, |p, k| {
+            if k % 10 < 3 {
+                f64::INFINITY
+            } else {
+                0.5 * site(p, k)
+            }
+        });
+        let c = verdict(&failing, &m);
+        assert_eq!(c.verdict, Verdict::Mixed, "{c:?}");
+    }
+
+    /// The same waypoint walked in two runs (two point ids) is one place.
+    #[test]
+    fn repeated_waypoints_are_one_place() {
+        let mut m = fixes("manual", 4, 10, site);
+        let mut a = fixes("a", 4, 10, |p, k| 0.5 * site(p, k));
+        for f in m.clone().iter().chain(&a.clone()) {
+            let mut again = f.clone();
+            again.point = format!("{}-run2", f.point);
+            if f.method == "manual" {
+                m.push(again);
+            } else {
+                a.push(again);
+            }
+        }
+        assert_eq!(verdict(&a, &m).points, 4);
+    }
+
+    #[test]
+    fn selection_quantile_equals_the_sorting_one() {
+        let mut rng = Rng::new(3);
+        for n in [1, 2, 3, 10, 101] {
+            let v: Vec<f64> = (0..n)
+                .map(|k| {
+                    if k % 7 == 6 {
+                        f64::INFINITY
+                    } else {
+                        rng.normal()
+                    }
+                })
+                .collect();
+            for q in [0.0, 0.025, 0.5, 0.9, 0.975, 1.0] {
+                let (a, b) = (quantile(&mut v.clone(), q), percentile(&mut v.clone(), q));
+                assert!(a == b || (a - b).abs() < 1e-12, "n {n} q {q}: {a} vs {b}");
+            }
         }
     }
 
     #[test]
-    fn verdicts() {
-        let r = m("manual", 1.0, 2.0);
-        assert_eq!(compare(&m("a", 0.5, 1.0), &r).verdict, Verdict::Better);
-        assert_eq!(compare(&m("a", 1.02, 1.0), &r).verdict, Verdict::Better);
-        assert_eq!(compare(&m("a", 1.02, 2.05), &r).verdict, Verdict::Similar);
-        assert_eq!(compare(&m("a", 0.5, 3.0), &r).verdict, Verdict::Mixed);
-        assert_eq!(compare(&m("a", 1.5, 2.5), &r).verdict, Verdict::Worse);
+    fn the_sentence_says_what_was_compared() {
+        let m = fixes("manual", 4, 10, |_, _| 1.0);
+        let a = fixes("a", 4, 10, |_, _| 2.0);
+        let c = compare(("flexible", &a), ("manual", &m));
+        assert_eq!(c.verdict, Verdict::Worse);
         assert_eq!(
-            compare(&m("a", 0.5, f64::INFINITY), &r).verdict,
-            Verdict::Mixed
-        );
-        assert_eq!(
-            compare(&m("a", f64::INFINITY, f64::INFINITY), &r).verdict,
-            Verdict::Worse
-        );
-        let s = compare(&m("flexible", 1.302, 2.0), &m("manual", 0.86, 1.5)).sentence();
-        assert_eq!(
-            s,
-            "flexible is worse than manual on the held-out fixes (3D p50 130.2 cm vs 86.0 cm, \
-             p90 200.0 cm vs 150.0 cm)"
+            c.sentence(),
+            "flexible is worse than manual on the held-out fixes (3D p50 200.0 cm vs 100.0 cm, \
+             p90 200.0 cm vs 100.0 cm; 4 places)"
         );
     }
 }

@@ -11,8 +11,8 @@ use crate::aggregate::PairAggregate;
 use crate::model::{Project, Role, SampleSeries, Sensor, SolvedPose};
 
 use super::{
-    Method, Observation, RejectReason, RejectedPoint, SolveReport, SolverSettings, solve_flexible,
-    solve_multi_point_median, solve_single_point,
+    Method, Observation, PointResidual, RejectReason, RejectedPoint, SolveReport, SolverSettings,
+    solve_flexible, solve_multi_point_median, solve_single_point,
 };
 
 /// One sensor's aggregated measurements.
@@ -26,6 +26,30 @@ pub struct SensorData {
     pub test_observations: Vec<Observation>,
     /// Calibration points that had samples but no usable measurement.
     pub rejected: Vec<RejectedPoint>,
+}
+
+impl SensorData {
+    /// The test points' residuals at `pose` (`used` = false): how well a pose calibrated
+    /// without them predicts what the sensor measured there. Points behind the sensor at that
+    /// pose have no image-plane position and are left out.
+    pub fn held_out_residuals(&self, pose: &crate::geometry::Pose) -> Vec<PointResidual> {
+        self.test_observations
+            .iter()
+            .filter_map(|o| {
+                let predicted_image = crate::geometry::ImagePoint::from_point_in_sensor(
+                    &pose.point_in_sensor(&o.point_in_world),
+                )
+                .ok()?;
+                Some(PointResidual {
+                    point: o.point.clone(),
+                    used: false,
+                    measured: o.measured,
+                    measured_image: o.measured_image,
+                    predicted_image,
+                })
+            })
+            .collect()
+    }
 }
 
 /// Every sensor's aggregated measurements, in project sensor order.

@@ -1,20 +1,23 @@
 //! The Accuracy tab: how well this site will locate tags with each method's poses — the
-//! percentile table of XY and 3D error (thesis Table 4.4) and the CDF of 3D error per method
-//! with the 90 % line (Figure 5.14). Recomputed when the project or a solve changes; on large
+//! percentile table of XY and 3D error (thesis Table 4.4), each calibrated set's verdict
+//! against the rough poses on the held-out fixes (only a better one is ever recommended), and
+//! the CDFs of XY and 3D error per method with the 90 % line (Figure 5.14). Recomputed when the project or a solve changes; on large
 //! sites only on request. The evaluation (leave-one-out re-solves every sensor per point, and
 //! every epoch is a fix) runs on a worker thread; the tab shows a spinner meanwhile.
 
 use egui_plot::{HLine, Line, Plot, PlotPoint, PlotPoints};
 
 use super::ViewCtx;
-use crate::locate::{EvalOptions, Evaluation, Holdout, evaluate};
+use crate::locate::{EvalOptions, Evaluation, Holdout, Verdict, evaluate};
 use crate::solve::SiteData;
 
 /// Above this many samples the evaluation runs only when asked (leave-one-out re-solves
 /// every sensor once per point).
 const AUTO_SAMPLES: usize = 50_000;
 
-type Key = (u64, u64, usize);
+/// What an evaluation was computed from: document generation, edit state, solve version, and
+/// the known tag height (bits of the f64; 0 = none).
+type Key = (u64, u64, usize, u64);
 
 /// The flexible method's fixes as arrows from the true to the estimated position, in three
 /// bins of 3D error (≤ p50, ≤ p90, beyond), for the plan (0) and elevation (1) views.
@@ -60,29 +63,47 @@ fn fix_arrows(e: &Evaluation) -> Option<FixArrows> {
 /// View state: the last evaluation, what it was computed from, and the one being computed.
 #[derive(Debug, Default)]
 pub struct AccuracyView {
+    /// Fixes assume the tag at this height (m): "2D mode", as many installations run.
+    pub known_height_m: Option<f64>,
     key: Option<Key>,
     evaluation: Option<Evaluation>,
-    curves: Vec<(String, Vec<PlotPoint>)>,
+    /// Per method: CDF of XY error, CDF of 3D error.
+    curves: Vec<(String, [Vec<PlotPoint>; 2])>,
+    /// The plots' x range (m): 1.5 × the largest finite p95, so that one wild fix (a ray
+    /// nearly parallel to the floor in 2D mode lands kilometres away) does not squash the
+    /// curves against the axis. Set again, and the plots refitted, with each new evaluation.
+    x_max_m: [f64; 2],
+    refit: bool,
     pending: Option<(Key, std::sync::mpsc::Receiver<Evaluation>)>,
     arrows: Option<FixArrows>,
 }
 
-fn curves(e: &Evaluation) -> Vec<(String, Vec<PlotPoint>)> {
+fn curves(e: &Evaluation) -> Vec<(String, [Vec<PlotPoint>; 2])> {
     e.methods
         .iter()
         .map(|m| {
-            let mut errors: Vec<f64> = e
-                .fixes
-                .iter()
-                .filter(|f| f.method == m.name)
-                .map(|f| f.error_xyz_m())
-                .collect();
+            let own = || e.fixes.iter().filter(|f| f.method == m.name);
+            let mut xy: Vec<f64> = own().map(|f| f.error_xy_m()).collect();
+            let mut xyz: Vec<f64> = own().map(|f| f.error_xyz_m()).collect();
             (
                 m.name.clone(),
-                crate::app::plot_cache::cdf_of(&mut errors, m.fixes),
+                [
+                    crate::app::plot_cache::cdf_of(&mut xy, m.fixes),
+                    crate::app::plot_cache::cdf_of(&mut xyz, m.fixes),
+                ],
             )
         })
         .collect()
+}
+
+/// The median height of the points (where a tag is usually carried), 1 m without points.
+fn typical_height_m(project: &crate::model::Project) -> f64 {
+    let mut z: Vec<f64> = project.points.iter().map(|p| p.point_in_world.z).collect();
+    if z.is_empty() {
+        1.0
+    } else {
+        crate::sim::percentile(&mut z, 0.5)
+    }
 }
 
 fn cm(v: f64) -> String {
@@ -115,6 +136,16 @@ impl AccuracyView {
 
     fn accept(&mut self, key: Key, e: Evaluation) {
         self.curves = curves(&e);
+        self.x_max_m = [0, 1].map(|k| {
+            let p95 = e
+                .methods
+                .iter()
+                .map(|m| if k == 0 { m.xy_m[2] } else { m.xyz_m[2] })
+                .filter(|v| v.is_finite())
+                .fold(0.0, f64::max);
+            if p95 > 0.0 { 1.5 * p95 } else { 1.0 }
+        });
+        self.refit = true;
         self.arrows = fix_arrows(&e);
         self.evaluation = Some(e);
         self.key = Some(key);
@@ -150,8 +181,11 @@ impl AccuracyView {
         }
         let (tx, rx) = std::sync::mpsc::channel();
         let ctx = ctx.clone();
+        let known_z_m = self.known_height_m;
         std::thread::spawn(move || {
-            let e = evaluate(&project, &data, &[], &EvalOptions::default());
+            let mut options = EvalOptions::default();
+            options.fix.known_z_m = known_z_m;
+            let e = evaluate(&project, &data, &[], &options);
             // The tab may be gone (another project): then nobody listens, which is fine.
             let _ = tx.send(e);
             ctx.request_repaint();
@@ -161,7 +195,12 @@ impl AccuracyView {
 
     /// Draws the tab.
     pub fn ui(&mut self, ui: &mut egui::Ui, v: &mut ViewCtx<'_>, generation: u64) {
-        let key = (generation, v.doc.state(), v.doc.live().version() as usize);
+        let key = (
+            generation,
+            v.doc.state(),
+            v.doc.live().version() as usize,
+            self.known_height_m.map_or(0, f64::to_bits),
+        );
         let small = v.doc.project().sample_count() <= AUTO_SAMPLES;
         self.poll();
         let stale = self.key != Some(key) && self.pending.as_ref().is_none_or(|(k, _)| *k != key);
@@ -176,6 +215,24 @@ impl AccuracyView {
                     && !ui.input(|i| i.pointer.any_down()))
             {
                 self.compute(ui.ctx(), v, key);
+            }
+            let mut known = self.known_height_m.is_some();
+            if ui
+                .checkbox(&mut known, "tag height known")
+                .on_hover_text("Fix x and y only, with the tag at this height (2D mode)")
+                .changed()
+            {
+                self.known_height_m = known.then(|| typical_height_m(v.doc.project()));
+            }
+            if let Some(h) = &mut self.known_height_m {
+                let l = ui.label("height");
+                ui.add(
+                    egui::DragValue::new(h)
+                        .speed(0.01)
+                        .range(-10.0..=50.0)
+                        .suffix(" m"),
+                )
+                .labelled_by(l.id);
             }
             if self.pending.is_some() {
                 ui.spinner();
@@ -200,57 +257,143 @@ impl AccuracyView {
             }
         });
         let Some(e) = &self.evaluation else { return };
+        let curves = &self.curves;
+        let (x_max_m, refit) = (self.x_max_m, std::mem::take(&mut self.refit));
         ui.horizontal_top(|ui| {
             ui.vertical(|ui| {
-                egui::Grid::new("accuracy-table")
-                    .striped(true)
-                    .show(ui, |ui| {
-                        for h in [
-                            "method", "fixes", "failed", "XY p50", "XY p90", "XY p95", "3D p50",
-                            "3D p90", "3D p95",
-                        ] {
-                            ui.strong(h);
-                        }
-                        ui.end_row();
-                        for m in &e.methods {
-                            ui.label(&m.name);
-                            ui.label(m.fixes.to_string());
-                            ui.label(m.failed.to_string());
-                            for q in m.xy_m.iter().chain(&m.xyz_m) {
-                                ui.label(format!("{} cm", cm(*q)));
-                            }
-                            ui.end_row();
-                        }
-                    });
-                ui.weak("A failed fix counts as the largest error (thesis, CONVENTIONS).");
+                ui.set_max_width(ui.available_width().min(660.0));
+                table(ui, e);
             });
-            let colors = [
-                crate::app::style::SOLVED,
-                crate::app::style::CALIBRATION,
-                crate::app::style::TEST,
-                crate::app::style::ROUGH,
-                crate::app::style::PREDICTED,
-            ];
-            Plot::new("accuracy-cdf")
-                .legend(crate::app::style::legend(egui_plot::Corner::RightBottom))
-                .x_axis_label("3D error (m)")
-                .y_axis_label("fraction of fixes")
-                .include_y(0.0)
-                .include_y(1.0)
-                .include_x(0.0)
-                .width(ui.available_width())
-                .height(ui.available_height())
-                .show(ui, |plot| {
-                    for (k, (name, pts)) in self.curves.iter().enumerate() {
-                        plot.line(
-                            Line::new(name.clone(), PlotPoints::Borrowed(pts))
-                                .color(colors[k % colors.len()])
-                                .allow_band(false)
-                                .width(if k == 0 { 2.0 } else { 1.2 }),
-                        );
-                    }
-                    plot.hline(HLine::new("90 %", 0.9).color(crate::app::style::ROUGH));
-                });
+            let width = (ui.available_width() - ui.spacing().item_spacing.x) / 2.0;
+            let height = ui.available_height();
+            for (which, (id, label)) in [
+                ("accuracy-cdf-xy", "XY error (m)"),
+                ("accuracy-cdf-3d", "3D error (m)"),
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                cdf_plot(
+                    ui,
+                    curves,
+                    which,
+                    (id, label),
+                    (x_max_m[which], refit),
+                    [width, height],
+                );
+            }
         });
+    }
+}
+
+/// The percentile table, each calibrated set's verdict against the rough poses, and the
+/// recommendation.
+fn table(ui: &mut egui::Ui, e: &Evaluation) {
+    egui::Grid::new("accuracy-table")
+        .striped(true)
+        .show(ui, |ui| {
+            for h in [
+                "method",
+                "fixes",
+                "failed",
+                "XY p50",
+                "XY p90",
+                "XY p95",
+                "3D p50",
+                "3D p90",
+                "3D p95",
+                "vs manual",
+            ] {
+                ui.strong(h);
+            }
+            ui.end_row();
+            let comparisons = e.comparisons();
+            for m in &e.methods {
+                ui.label(&m.name);
+                ui.label(m.fixes.to_string());
+                ui.label(m.failed.to_string());
+                for q in m.xy_m.iter().chain(&m.xyz_m) {
+                    ui.label(format!("{} cm", cm(*q)));
+                }
+                match comparisons.iter().find(|c| c.name == m.name) {
+                    Some(c) => {
+                        ui.colored_label(verdict_color(c.verdict), c.verdict.name())
+                            .on_hover_text(c.sentence());
+                    }
+                    None => {
+                        ui.weak("—");
+                    }
+                }
+                ui.end_row();
+            }
+        });
+    if let Some(best) = e.recommended() {
+        if best.name == "manual" {
+            ui.colored_label(
+                verdict_color(Verdict::Worse),
+                "No calibrated pose set locates the held-out fixes better than the rough poses: \
+                 keep the rough poses (or survey the orientations).",
+            );
+        } else {
+            ui.colored_label(
+                verdict_color(Verdict::Better),
+                format!(
+                    "Recommended: {} — better than the rough poses on the held-out fixes.",
+                    best.name
+                ),
+            );
+        }
+    }
+    ui.weak(
+        "A failed fix counts as the largest error. \"vs manual\": 3D p50 and p90 against the \
+         rough poses; a difference counts only beyond its 95 % interval over the places.",
+    );
+}
+
+/// One CDF plot (`which`: 0 = XY error, 1 = 3D error) of every method, with the 90 % line.
+fn cdf_plot(
+    ui: &mut egui::Ui,
+    curves: &[(String, [Vec<PlotPoint>; 2])],
+    which: usize,
+    (id, label): (&str, &str),
+    (x_max_m, refit): (f64, bool),
+    [width, height]: [f32; 2],
+) {
+    let colors = [
+        crate::app::style::SOLVED,
+        crate::app::style::CALIBRATION,
+        crate::app::style::TEST,
+        crate::app::style::ROUGH,
+        crate::app::style::PREDICTED,
+    ];
+    let mut plot = Plot::new(id);
+    if refit {
+        plot = plot.reset();
+    }
+    plot.legend(crate::app::style::legend(egui_plot::Corner::RightBottom))
+        .x_axis_label(label)
+        .y_axis_label("fraction of fixes")
+        .default_x_bounds(0.0, x_max_m)
+        .default_y_bounds(-0.02, 1.05)
+        .width(width.max(120.0))
+        .height(height.max(100.0))
+        .show(ui, |plot| {
+            for (k, (name, pts)) in curves.iter().enumerate() {
+                plot.line(
+                    Line::new(name.clone(), PlotPoints::Borrowed(&pts[which]))
+                        .color(colors[k % colors.len()])
+                        .allow_band(false)
+                        .width(if k == 0 { 2.0 } else { 1.2 }),
+                );
+            }
+            plot.hline(HLine::new("90 %", 0.9).color(crate::app::style::ROUGH));
+        });
+}
+
+fn verdict_color(v: Verdict) -> egui::Color32 {
+    match v {
+        Verdict::Better => crate::app::style::status_color(crate::solve::Status::Ok),
+        Verdict::Similar | Verdict::Mixed => egui::Color32::from_rgb(0xd0, 0xa0, 0x20),
+        Verdict::Worse => crate::app::style::status_color(crate::solve::Status::NotConverged),
     }
 }

@@ -1,6 +1,7 @@
 //! The selected sensor's image plane (thesis Figure 5.13, live): raw samples, aggregated
 //! measurements, the points predicted by the solved pose with residual vectors, the points
-//! predicted by the rough pose, and the field-of-view boundary. `u` grows to the left
+//! predicted by the rough pose, the test points with their held-out residuals (predicted by a
+//! solved pose that never saw them), and the field-of-view boundary. `u` grows to the left
 //! (CONVENTIONS: positive azimuth = left), so the axis is drawn inverted: the plot looks out of
 //! the sensor, as a camera image does. `u = tan az`, `v = √(1+u²)·tan el`.
 
@@ -16,6 +17,8 @@ const MAX_LABELS: usize = 60;
 pub struct ImagePlaneView {
     /// Residual vectors are drawn this many times their length (1, 10, 100).
     pub residual_scale: f64,
+    /// Draw the test points and their held-out residuals.
+    pub show_test: bool,
     fitted_to: Option<String>,
 }
 
@@ -23,6 +26,7 @@ impl Default for ImagePlaneView {
     fn default() -> Self {
         Self {
             residual_scale: 1.0,
+            show_test: true,
             fitted_to: None,
         }
     }
@@ -67,6 +71,13 @@ impl ImagePlaneView {
             for k in [1.0, 10.0, 100.0] {
                 ui.selectable_value(&mut self.residual_scale, k, format!("{k}"))
                     .on_hover_text(format!("draw residual vectors {k} times their length"));
+            }
+            if !image.measured_test.is_empty() {
+                ui.checkbox(&mut self.show_test, "test points")
+                    .on_hover_text(
+                        "Show the test points and their held-out residuals (the solved pose \
+                         never saw them)",
+                    );
             }
         });
         let weak = ui.visuals().weak_text_color();
@@ -131,6 +142,25 @@ impl ImagePlaneView {
                         .color(style::PREDICTED)
                         .tip_length(6.0),
                 );
+                if self.show_test && !image.test_predicted.is_empty() {
+                    let tips: Vec<egui_plot::PlotPoint> = image
+                        .test_residual_from
+                        .iter()
+                        .zip(&image.test_predicted)
+                        .map(|(m, p)| {
+                            egui_plot::PlotPoint::new(m.x + k * (p.x - m.x), m.y + k * (p.y - m.y))
+                        })
+                        .collect();
+                    plot.add(
+                        Arrows::new(
+                            "held-out residual (test)",
+                            PlotPoints::Borrowed(&image.test_residual_from),
+                            PlotPoints::Owned(tips),
+                        )
+                        .color(style::TEST)
+                        .tip_length(6.0),
+                    );
+                }
                 plot.add(
                     Points::new(
                         "predicted by solved pose",
@@ -151,12 +181,16 @@ impl ImagePlaneView {
                 );
                 plot.add(
                     Points::new(
-                        if image.measured_test.is_empty() {
+                        if image.measured_test.is_empty() || !self.show_test {
                             ""
                         } else {
                             "test points"
                         },
-                        PlotPoints::Borrowed(&image.measured_test),
+                        PlotPoints::Borrowed(if self.show_test {
+                            &image.measured_test
+                        } else {
+                            &[]
+                        }),
                     )
                     .color(style::TEST)
                     .shape(MarkerShape::Diamond)
@@ -176,8 +210,13 @@ impl ImagePlaneView {
                     .shape(MarkerShape::Asterisk)
                     .radius(5.0),
                 );
-                if image.labels.len() <= MAX_LABELS {
-                    for (id, at) in &image.labels {
+                let test_labels: &[(String, egui_plot::PlotPoint)] = if self.show_test {
+                    &image.test_labels
+                } else {
+                    &[]
+                };
+                if image.labels.len() + test_labels.len() <= MAX_LABELS {
+                    for (id, at) in image.labels.iter().chain(test_labels) {
                         plot.text(
                             Text::new("", *at, egui::RichText::new(id).small())
                                 .anchor(egui::Align2::LEFT_BOTTOM),

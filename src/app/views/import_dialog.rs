@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use super::ViewCtx;
 use crate::app::boresight_app::ImportDialog;
 use crate::app::{AppCommand, ImportKind, ImportMode};
+use crate::model::Role;
 
 fn browse(title: &str) -> Option<PathBuf> {
     rfd::FileDialog::new()
@@ -65,6 +66,24 @@ fn body(ui: &mut egui::Ui, dialog: &mut ImportDialog, v: &mut ViewCtx<'_>) {
                 dialog.visits_text = p.display().to_string();
                 reread = true;
             }
+        });
+    }
+    if dialog.kind == ImportKind::Points {
+        ui.horizontal(|ui| {
+            ui.label("Roles:");
+            reread |= ui
+                .radio_value(&mut dialog.role, None, "as in the file")
+                .changed();
+            reread |= ui
+                .radio_value(&mut dialog.role, Some(Role::Calibration), "all calibration")
+                .changed();
+            reread |= ui
+                .radio_value(&mut dialog.role, Some(Role::Test), "all test")
+                .on_hover_text(
+                    "A walk recorded to check the calibration: its points only evaluate \
+                     positioning accuracy (Accuracy tab)",
+                )
+                .changed();
         });
     }
     ui.horizontal(|ui| {

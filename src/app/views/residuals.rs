@@ -1,6 +1,8 @@
 //! Residual plots: per-point azimuth/elevation residuals of the selected sensor (degrees,
 //! predicted − measured), the CDF of residual magnitudes over all sensors (and the selected
-//! one), and the selected sensor's cost per Gauss-Newton iteration.
+//! one), and the selected sensor's cost per Gauss-Newton iteration. Test points appear too, in
+//! their own colour: their residuals are held out (the solved pose never saw them), so a held-out
+//! CDF far right of the calibration one says the fit does not carry over.
 
 use egui_plot::{Bar, BarChart, Line, Plot, PlotPoints, Points, VLine};
 
@@ -12,18 +14,26 @@ pub fn per_point(ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
     let r = &v.cache.residuals;
     ui.strong("Residual per point (°)");
     let names = r.points.clone();
-    let az: Vec<Bar> = r
-        .azimuth_deg
-        .iter()
-        .enumerate()
-        .map(|(k, d)| Bar::new(k as f64 - 0.18, *d).width(0.34).name(&r.points[k]))
-        .collect();
-    let el: Vec<Bar> = r
-        .elevation_deg
-        .iter()
-        .enumerate()
-        .map(|(k, d)| Bar::new(k as f64 + 0.18, *d).width(0.34).name(&r.points[k]))
-        .collect();
+    let bars = |values: &[f64], offset: f64, test: bool| -> Vec<Bar> {
+        values
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| (*k >= r.test_from) == test)
+            .map(|(k, d)| {
+                Bar::new(k as f64 + offset, *d)
+                    .width(0.34)
+                    .name(&r.points[k])
+            })
+            .collect()
+    };
+    let (az, el) = (
+        bars(&r.azimuth_deg, -0.18, false),
+        bars(&r.elevation_deg, 0.18, false),
+    );
+    let (az_test, el_test) = (
+        bars(&r.azimuth_deg, -0.18, true),
+        bars(&r.elevation_deg, 0.18, true),
+    );
     Plot::new("residual-bars")
         .legend(style::legend(egui_plot::Corner::LeftTop))
         .width(ui.available_width())
@@ -43,6 +53,14 @@ pub fn per_point(ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
         .show(ui, |plot| {
             plot.bar_chart(BarChart::new("azimuth", az).color(style::SOLVED));
             plot.bar_chart(BarChart::new("elevation", el).color(style::CALIBRATION));
+            if !az_test.is_empty() {
+                plot.bar_chart(
+                    BarChart::new("azimuth, test (held out)", az_test).color(style::TEST),
+                );
+                plot.bar_chart(
+                    BarChart::new("elevation, test (held out)", el_test).color(style::TEST_LIGHT),
+                );
+            }
         });
 }
 
@@ -53,6 +71,10 @@ pub fn cdf(ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
         ui.strong("CDF of |residual| (°)");
         if let Some(p90) = r.p90_all_deg {
             ui.weak(format!("90 %: {p90:.2}°"));
+        }
+        if let Some(p90) = r.p90_test_deg {
+            ui.weak(format!("test points: {p90:.2}°"))
+                .on_hover_text("90 % of the held-out residuals (test points, never used to solve)");
         }
     });
     Plot::new("residual-cdf")
@@ -76,6 +98,14 @@ pub fn cdf(ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
                         .allow_band(false)
                         .color(style::SELECTED)
                         .width(2.0),
+                );
+            }
+            if !r.cdf_test.is_empty() {
+                plot.line(
+                    Line::new("test points (held out)", PlotPoints::Borrowed(&r.cdf_test))
+                        .allow_band(false)
+                        .color(style::TEST)
+                        .width(1.5),
                 );
             }
             if let Some(p90) = r.p90_all_deg {
