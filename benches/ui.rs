@@ -5,6 +5,10 @@
 //! * `frame/baseline_one_label` — a frame that draws one label: egui's own floor, the
 //!   yardstick for the ratios.
 //! * `frame/example_idle` — the embedded example, nothing changing.
+//! * `frame/example_accuracy_tab` — the example with the Accuracy tab open (percentile table,
+//!   XY and 3D CDFs of four methods, 509 fix arrows on the site view).
+//! * `frame/real_data_accuracy_tab` — the real BLE use case 1 (runs 1+2 calibrate, 3+4 test)
+//!   with the Accuracy tab open: 663 fixes per method, held-out residuals in every view.
 //! * `frame/site_200_idle` — the 200-sensor benchmark site (200 × 30 points × 100 samples).
 //! * `frame/site_200_drag_yaw` — the same while the user drags a sensor's yaw: each frame
 //!   applies one edit (re-solve of that sensor, plot cache rebuild) and redraws.
@@ -37,6 +41,55 @@ fn app_harness(doc: Document) -> Harness<'static, BoresightApp> {
     h
 }
 
+/// The app with its Accuracy tab open and evaluated (table, two CDF plots, the fixes as arrows
+/// on the site view).
+fn accuracy_harness(doc: Document) -> Harness<'static, BoresightApp> {
+    use egui_kittest::kittest::Queryable;
+    let mut h = app_harness(doc);
+    h.get_by_label("Accuracy").click();
+    h.step();
+    h.step();
+    h.state_mut().wait_for_accuracy();
+    h.run_steps(4);
+    assert!(h.state().accuracy().is_some());
+    h
+}
+
+/// The real BLE data as `scripts/real-data.sh` builds `uc1-a`: runs 1+2 calibrate (positions
+/// fixed), runs 3+4 are test points — 663 fixes per method.
+fn real_data_project() -> boresight::model::Project {
+    use boresight::io::{SitePaths, import_run, import_site};
+    let dir = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/data/ble-aoa-girolami");
+    let file = |run: u32, what: &str| dir.join(format!("uc1-run{run}-{what}.csv"));
+    let paths = SitePaths {
+        points: file(1, "points"),
+        sensors: dir.join("sensors-nominal.csv"),
+        aoa: file(1, "aoa"),
+        visits: Some(file(1, "visits")),
+    };
+    let mut p = import_site(&paths, "uc1-a").unwrap().project;
+    for s in &mut p.sensors {
+        s.fixed = boresight::model::FixedParams::POSITION;
+    }
+    for (run, role) in [
+        (2, None),
+        (3, Some(boresight::model::Role::Test)),
+        (4, Some(boresight::model::Role::Test)),
+    ] {
+        p = import_run(
+            &p,
+            &file(run, "points"),
+            &file(run, "aoa"),
+            Some(&file(run, "visits")),
+            role,
+        )
+        .unwrap()
+        .project;
+    }
+    p
+}
+
 /// One frame: the egui pass and tessellating what it drew.
 fn frame<S>(h: &mut Harness<'_, S>) {
     h.step();
@@ -57,6 +110,12 @@ fn frames(c: &mut Criterion) {
 
     let mut example = app_harness(Document::new(example_project().unwrap(), None));
     g.bench_function("example_idle", |b| b.iter(|| frame(&mut example)));
+
+    let mut accuracy = accuracy_harness(Document::new(example_project().unwrap(), None));
+    g.bench_function("example_accuracy_tab", |b| b.iter(|| frame(&mut accuracy)));
+
+    let mut real = accuracy_harness(Document::new(real_data_project(), None));
+    g.bench_function("real_data_accuracy_tab", |b| b.iter(|| frame(&mut real)));
 
     let mut site = app_harness(Document::new(large_site(200, 30, 100, 2), None));
     g.bench_function("site_200_idle", |b| b.iter(|| frame(&mut site)));
