@@ -953,3 +953,26 @@ fn the_accuracy_tab_can_assume_a_known_tag_height() {
     );
     h.get_by_label("height");
 }
+
+/// The evaluation runs whichever tab is shown, and the status bar says which poses the
+/// held-out fixes support; the site view draws no fixes until the Accuracy tab is opened.
+#[test]
+fn the_status_bar_tells_the_held_out_verdict_without_the_tab() {
+    let dir = TempDir::new("ui-status-verdict");
+    let mut h = example_harness(&dir.path("recovery"));
+    h.step();
+    h.state_mut().wait_for_accuracy();
+    h.run();
+    h.get_by_label_contains("held-out fixes: flexible is best");
+    assert!(h.query_by_label("hide fixes").is_none());
+    for i in 0..4 {
+        command(&mut h, AppCommand::UseSolvedAsRough(i));
+    }
+    // The re-solves, then the evaluation they make stale, each take a frame to start.
+    for _ in 0..4 {
+        h.step();
+        h.state_mut().wait_for_accuracy();
+    }
+    h.run();
+    h.get_by_label_contains("no calibration beats the rough poses");
+}

@@ -74,6 +74,8 @@ pub struct AccuracyView {
     /// curves against the axis. Set again, and the plots refitted, with each new evaluation.
     x_max_m: [f64; 2],
     refit: bool,
+    /// The tab has been shown (the site view draws the fixes from then on).
+    shown: bool,
     pending: Option<(Key, std::sync::mpsc::Receiver<Evaluation>)>,
     arrows: Option<FixArrows>,
 }
@@ -129,9 +131,10 @@ impl AccuracyView {
         }
     }
 
-    /// The flexible fixes as arrows for the site view (once evaluated).
+    /// The flexible fixes as arrows for the site view (once evaluated, and once the user has
+    /// looked at the Accuracy tab: until then the site view stays uncluttered).
     pub fn arrows(&self) -> Option<&FixArrows> {
-        self.arrows.as_ref()
+        self.arrows.as_ref().filter(|_| self.shown)
     }
 
     fn accept(&mut self, key: Key, e: Evaluation) {
@@ -193,26 +196,66 @@ impl AccuracyView {
         self.pending = Some((key, rx));
     }
 
-    /// Draws the tab.
-    pub fn ui(&mut self, ui: &mut egui::Ui, v: &mut ViewCtx<'_>, generation: u64) {
-        let key = (
+    fn key(&self, v: &ViewCtx<'_>, generation: u64) -> Key {
+        (
             generation,
             v.doc.state(),
             v.doc.live().version() as usize,
             self.known_height_m.map_or(0, f64::to_bits),
-        );
-        let small = v.doc.project().sample_count() <= AUTO_SAMPLES;
+        )
+    }
+
+    /// Takes a finished evaluation and, on small sites, starts a new one when the project, a
+    /// solve or the options changed (not while a pointer is held: a drag evaluates once, at its
+    /// end). Runs every frame, whichever tab is shown, so the status bar can tell.
+    pub fn update(&mut self, ctx: &egui::Context, v: &ViewCtx<'_>, generation: u64) {
         self.poll();
+        let key = self.key(v, generation);
         let stale = self.key != Some(key) && self.pending.as_ref().is_none_or(|(k, _)| *k != key);
+        if stale
+            && v.doc.project().sample_count() <= AUTO_SAMPLES
+            && v.doc.live().is_current()
+            && !ctx.input(|i| i.pointer.any_down())
+        {
+            self.compute(ctx, v, key);
+        }
+    }
+
+    /// One line for the status bar: the pose set to use on the held-out fixes, and whether
+    /// it is a warning (no calibration beats the rough poses); `None` before an evaluation or
+    /// when it is out of date.
+    pub fn summary(&self, v: &ViewCtx<'_>, generation: u64) -> Option<(String, bool)> {
+        let e = self.evaluation.as_ref()?;
+        if self.key != Some(self.key(v, generation)) {
+            return None;
+        }
+        let best = e.recommended()?;
+        Some(if best.name == "manual" {
+            (
+                "held-out fixes: no calibration beats the rough poses (Accuracy tab)".to_owned(),
+                true,
+            )
+        } else {
+            (
+                format!(
+                    "held-out fixes: {} is best, 3D p90 {} cm (Accuracy tab)",
+                    best.name,
+                    cm(best.xyz_m[1])
+                ),
+                false,
+            )
+        })
+    }
+
+    /// Draws the tab.
+    pub fn ui(&mut self, ui: &mut egui::Ui, v: &mut ViewCtx<'_>, generation: u64) {
+        self.shown = true;
+        let key = self.key(v, generation);
         ui.horizontal(|ui| {
             if ui
                 .button("Evaluate")
                 .on_hover_text("Locate the tag at the held-out points with every method's poses")
                 .clicked()
-                || (stale
-                    && small
-                    && v.doc.live().is_current()
-                    && !ui.input(|i| i.pointer.any_down()))
             {
                 self.compute(ui.ctx(), v, key);
             }

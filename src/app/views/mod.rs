@@ -95,7 +95,11 @@ pub fn draw(app: &mut BoresightApp, ui: &mut egui::Ui) {
         commands,
     };
     egui::Panel::top("menu").show(ui, |ui| menu::menu_bar(ui, &mut v));
-    egui::Panel::bottom("status").show(ui, |ui| status_bar::status_bar(ui, &v, status, *frame_ms));
+    views.accuracy.update(ui.ctx(), &v, generation);
+    let positioning = views.accuracy.summary(&v, generation);
+    egui::Panel::bottom("status").show(ui, |ui| {
+        status_bar::status_bar(ui, &v, status, positioning.as_ref(), *frame_ms)
+    });
     let table_height = (ui.available_height() * 0.34).clamp(160.0, 420.0);
     egui::Panel::bottom("tables")
         .resizable(true)

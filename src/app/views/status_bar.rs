@@ -1,10 +1,17 @@
-//! The status bar: last message, solve summary, background progress, frame time.
+//! The status bar: solve summary, the pose set the held-out fixes support, background progress,
+//! last message, frame time.
 
 use super::ViewCtx;
 use crate::solve::Status;
 
 /// One line at the bottom of the window.
-pub fn status_bar(ui: &mut egui::Ui, v: &ViewCtx<'_>, message: &str, frame_ms: Option<f32>) {
+pub fn status_bar(
+    ui: &mut egui::Ui,
+    v: &ViewCtx<'_>,
+    message: &str,
+    positioning: Option<&(String, bool)>,
+    frame_ms: Option<f32>,
+) {
     ui.horizontal(|ui| {
         let n = v.doc.project().sensors.len();
         let ok = (0..n)
@@ -17,6 +24,14 @@ pub fn status_bar(ui: &mut egui::Ui, v: &ViewCtx<'_>, message: &str, frame_ms: O
         if let Some(p90) = v.cache.residuals.p90_all_deg {
             ui.separator();
             ui.label(format!("90 % of residuals < {p90:.2}°"));
+        }
+        if let Some((text, warn)) = positioning {
+            ui.separator();
+            if *warn {
+                ui.colored_label(ui.visuals().warn_fg_color, text);
+            } else {
+                ui.label(text);
+            }
         }
         if let Some((done, total)) = v.doc.live().progress() {
             ui.separator();
