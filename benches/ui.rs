@@ -57,10 +57,18 @@ fn accuracy_harness(doc: Document) -> Harness<'static, BoresightApp> {
 
 /// The real BLE data as `scripts/real-data.sh` builds `uc1-a`: runs 1+2 calibrate (positions
 /// fixed), runs 3+4 are test points — 663 fixes per method.
-fn real_data_project() -> boresight::model::Project {
+/// `None` (and the benchmark is skipped) without the data set beside the repository.
+fn real_data_project() -> Option<boresight::model::Project> {
     use boresight::io::{SitePaths, import_run, import_site};
     let dir = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("../shared/data/ble-aoa-girolami");
+    if !dir.is_dir() {
+        eprintln!(
+            "{} not found: real_data_accuracy_tab skipped",
+            dir.display()
+        );
+        return None;
+    }
     let file = |run: u32, what: &str| dir.join(format!("uc1-run{run}-{what}.csv"));
     let paths = SitePaths {
         points: file(1, "points"),
@@ -87,7 +95,7 @@ fn real_data_project() -> boresight::model::Project {
         .unwrap()
         .project;
     }
-    p
+    Some(p)
 }
 
 /// One frame: the egui pass and tessellating what it drew.
@@ -114,8 +122,10 @@ fn frames(c: &mut Criterion) {
     let mut accuracy = accuracy_harness(Document::new(example_project().unwrap(), None));
     g.bench_function("example_accuracy_tab", |b| b.iter(|| frame(&mut accuracy)));
 
-    let mut real = accuracy_harness(Document::new(real_data_project(), None));
-    g.bench_function("real_data_accuracy_tab", |b| b.iter(|| frame(&mut real)));
+    if let Some(project) = real_data_project() {
+        let mut real = accuracy_harness(Document::new(project, None));
+        g.bench_function("real_data_accuracy_tab", |b| b.iter(|| frame(&mut real)));
+    }
 
     let mut site = app_harness(Document::new(large_site(200, 30, 100, 2), None));
     g.bench_function("site_200_idle", |b| b.iter(|| frame(&mut site)));

@@ -7,6 +7,8 @@
 # Anchor positions are known (fixed x y z); only the orientations are calibrated.
 # Usage: scripts/real-data.sh [OUTDIR]   (default target/real-data; open a project with
 #        cargo run --release -- target/real-data/uc1-a.ron)
+# Environment: DATA (the data set directory, default ../shared/data/ble-aoa-girolami),
+#              BORESIGHT (a boresight binary to use instead of building one).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 data=${DATA:-../shared/data/ble-aoa-girolami}
@@ -27,15 +29,15 @@ for uc in uc1 uc2; do
              --visits "$data/$uc-run$r-visits.csv")
       if [ $first = 1 ]; then
         run import --sensors "$data/sensors-nominal.csv" --fix "x y z" \
-          --name "$uc: runs ${cal/ /+} calibrate, runs ${test/ /+} test" "${files[@]}" --out "$project" 2>/dev/null
+          --name "$uc: runs ${cal/ /+} calibrate, runs ${test/ /+} test" "${files[@]}" --out "$project"
         first=0
       else
-        run import --into "$project" "${files[@]}" 2>/dev/null
+        run import --into "$project" "${files[@]}"
       fi
     done
     for r in $test; do
       run import --into "$project" --role test --points "$data/$uc-run$r-points.csv" \
-        --aoa "$data/$uc-run$r-aoa.csv" --visits "$data/$uc-run$r-visits.csv" 2>/dev/null
+        --aoa "$data/$uc-run$r-aoa.csv" --visits "$data/$uc-run$r-visits.csv"
     done
     echo "== $project, tag height known (1.10 m)"
     run evaluate "$project" --height 1.1

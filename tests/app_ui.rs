@@ -20,8 +20,11 @@ use egui_kittest::kittest::{NodeT, Queryable};
 
 fn harness_with(doc: Document, recovery: &Path) -> Harness<'static, BoresightApp> {
     let options = AppOptions::with_recovery_dir(recovery);
+    // The Accuracy evaluation runs on a worker thread after edits and asks for a repaint when
+    // it is done: let `run` take the few extra frames that may cost.
     let mut h = Harness::builder()
         .with_size(egui::vec2(1366.0, 768.0))
+        .with_max_steps(40)
         .build_eframe(move |cc| BoresightApp::new(&cc.egui_ctx, doc, options));
     h.run();
     h
@@ -951,7 +954,16 @@ fn the_accuracy_tab_can_assume_a_known_tag_height() {
             .filter_map(|f| f.estimate)
             .all(|x| (x.z - 0.91).abs() < 1e-9)
     );
-    h.get_by_label("height");
+    // Another height (even 0 m, the floor) is a new evaluation.
+    h.get_by_label("height").set_value_accesskit(0.0);
+    settle_accuracy(&mut h);
+    let e = h.state().accuracy().unwrap();
+    assert!(
+        e.fixes
+            .iter()
+            .filter_map(|f| f.estimate)
+            .all(|x| x.z == 0.0)
+    );
 }
 
 /// The evaluation runs whichever tab is shown, and the status bar says which poses the

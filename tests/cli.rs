@@ -431,7 +431,8 @@ fn evaluate_rejects_a_pose_file_with_unknown_sensors() {
 }
 
 /// A second recording joins a project with `import --into`, as test points with `--role test`;
-/// `evaluate` then locates the tag at those points only and says whether the calibration helps.
+/// `evaluate` then locates the tag at those points only (the plumbing: the "walk" here repeats
+/// the calibration samples under new ids, so its verdict is in-sample).
 #[test]
 fn import_into_adds_a_test_run_and_evaluate_uses_it() {
     let dir = TempDir::new("import-into");
@@ -497,7 +498,7 @@ fn import_into_adds_a_test_run_and_evaluate_uses_it() {
         "test",
     ]);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
-    assert!(stderr(&o).contains("test)"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("(15 test)"), "{}", stderr(&o));
     let project = boresight::io::load_project(std::path::Path::new(&site)).unwrap();
     let tests = project
         .points
@@ -527,4 +528,46 @@ fn import_into_adds_a_test_run_and_evaluate_uses_it() {
         "{}",
         stdout(&o)
     );
+}
+
+/// `import --into` keeps the project's sensors (no --sensors/--fix/--name), and a walk that
+/// would turn calibration points with samples into test points is refused, changing nothing.
+#[test]
+fn import_into_refuses_conflicting_options_and_re_roling_calibration_points() {
+    let dir = TempDir::new("import-into-bad");
+    let (points, sensors, aoa) = example_csvs(&dir);
+    let site = dir.path_arg("site.ron");
+    let o = boresight(&[
+        "import",
+        "--points",
+        &points,
+        "--sensors",
+        &sensors,
+        "--aoa",
+        &aoa,
+        "--out",
+        &site,
+    ]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let before = std::fs::read_to_string(&site).unwrap();
+    for extra in [
+        ["--sensors", sensors.as_str()],
+        ["--fix", "x y z"],
+        ["--name", "n"],
+    ] {
+        let o = boresight(&[
+            "import", "--into", &site, "--points", &points, "--aoa", &aoa, extra[0], extra[1],
+        ]);
+        assert_eq!(code(&o), 2, "{extra:?}: {}", stderr(&o));
+    }
+    let o = boresight(&[
+        "import", "--into", &site, "--points", &points, "--aoa", &aoa, "--role", "test",
+    ]);
+    assert_eq!(code(&o), 2, "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("points.csv:2:1") && stderr(&o).contains("needs ids of its own"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(std::fs::read_to_string(&site).unwrap(), before);
 }

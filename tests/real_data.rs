@@ -152,9 +152,10 @@ fn use_case_project(uc: u32, cal: [u32; 2], test: [u32; 2]) -> boresight::model:
 }
 
 /// Calibrate on two runs, locate the tag on the other two (both ways round, both use cases,
-/// known tag height): on this multipath-dominated data no calibrated pose set is
-/// significantly better than the nominal poses, and none may be presented as better. In uc1
-/// with runs 1+2 calibrating, the flexible poses are even measurably worse at the median.
+/// tag height known and 3D): on this multipath-dominated data no calibrated pose set is
+/// significantly better than the nominal poses, and none may be presented as better; the
+/// flexible calibration is no worse either, while the single-point baseline is worse in use
+/// case 1.
 #[test]
 fn held_out_runs_decide_whether_the_calibration_is_presented_as_better() {
     use boresight::locate::{EvalOptions, Holdout, Verdict, evaluate};
@@ -164,39 +165,47 @@ fn held_out_runs_decide_whether_the_calibration_is_presented_as_better() {
         (2, [1, 2], [3, 4], 10),
         (2, [3, 4], [1, 2], 10),
     ] {
-        let what = format!("uc{uc} runs {cal:?} → {test:?}");
         let project = use_case_project(uc, cal, test);
         let data = SiteData::aggregate(&project);
-        let mut options = EvalOptions::default();
-        options.fix.known_z_m = Some(1.1);
-        let e = evaluate(&project, &data, &[], &options);
-        assert_eq!(e.holdout, Holdout::TestPoints, "{what}");
-        // Every fix is at a test point of the held-out runs, never seen by the calibration.
-        let held_out: Vec<String> = test.iter().map(|r| format!("uc{uc}-run{r}-")).collect();
-        assert!(
-            e.fixes
-                .iter()
-                .all(|f| held_out.iter().any(|h| f.point.starts_with(h))),
-            "{what}"
-        );
-        let comparisons = e.comparisons();
-        assert_eq!(comparisons.len(), 3, "{what}");
-        for c in comparisons {
-            assert_eq!(
-                c.points, places,
-                "{what}: waypoints of two runs are one place each"
+        for known_z_m in [Some(1.1), None] {
+            let what = format!("uc{uc} runs {cal:?} → {test:?}, height {known_z_m:?}");
+            let mut options = EvalOptions::default();
+            options.fix.known_z_m = known_z_m;
+            let e = evaluate(&project, &data, &[], &options);
+            assert_eq!(e.holdout, Holdout::TestPoints, "{what}");
+            // Every fix is at a test point of the held-out runs, never seen by the calibration.
+            let held_out: Vec<String> = test.iter().map(|r| format!("uc{uc}-run{r}-")).collect();
+            assert!(
+                e.fixes
+                    .iter()
+                    .all(|f| held_out.iter().any(|h| f.point.starts_with(h))),
+                "{what}"
             );
-            assert_ne!(c.verdict, Verdict::Better, "{what}: {}", c.sentence());
-        }
-        assert_eq!(e.recommended().unwrap().name, "manual", "{what}");
-        if (uc, cal) == (1, [1, 2]) {
+            let comparisons = e.comparisons();
+            assert_eq!(comparisons.len(), 3, "{what}");
+            for c in comparisons {
+                assert_eq!(
+                    c.points, places,
+                    "{what}: waypoints of two runs are one place each"
+                );
+                assert_ne!(c.verdict, Verdict::Better, "{what}: {}", c.sentence());
+            }
             let flexible = &comparisons[0];
             assert_eq!(flexible.name, "flexible");
-            assert!(
-                flexible.xyz_m[0] > 1.1 * flexible.reference_xyz_m[0],
-                "{}",
+            assert_eq!(
+                flexible.verdict,
+                Verdict::Similar,
+                "{what}: {}",
                 flexible.sentence()
             );
+            // The interval says why: it holds zero for both percentiles.
+            for [lo, hi] in flexible.difference_interval_m {
+                assert!(lo < 0.0 && hi > 0.0, "{what}: {}", flexible.sentence());
+            }
+            if uc == 1 {
+                assert_eq!(comparisons[1].verdict, Verdict::Worse, "{what}");
+            }
+            assert_eq!(e.recommended().unwrap().name, "manual", "{what}");
         }
     }
 }

@@ -179,10 +179,11 @@ fn build(
             }
             match mode {
                 ImportMode::Merge => {
-                    let (mut added, mut updated) = (0, 0);
+                    let (mut added, mut updated, mut re_roled) = (0, 0, 0);
                     for p in points {
                         match out.point_index(&p.id) {
                             Some(i) => {
+                                re_roled += usize::from(out.points[i].role != p.role);
                                 out.points[i] = p;
                                 updated += 1;
                             }
@@ -193,6 +194,12 @@ fn build(
                         }
                     }
                     summary.push(format!("{added} points added, {updated} updated"));
+                    if re_roled > 0 {
+                        summary.push(format!(
+                            "{re_roled} points already there change role, and their samples \
+                             with them"
+                        ));
+                    }
                 }
                 ImportMode::Replace => {
                     summary.push(format!(

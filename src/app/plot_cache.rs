@@ -428,7 +428,10 @@ fn residuals(doc: &Document, selected: Option<usize>) -> Residuals {
     for i in 0..doc.project().sensors.len() {
         if let Some(report) = doc.report(i) {
             all.extend(report.residuals.iter().filter(|r| r.used).map(magnitude));
-            if let Some(data) = doc.live().data(i) {
+            // Held out only where the pose is trustworthy, as the Accuracy tab uses them.
+            if let Some(data) = doc.live().data(i)
+                && report.status() == Status::Ok
+            {
                 test.extend(data.held_out_residuals(&report.pose).iter().map(magnitude));
             }
         }

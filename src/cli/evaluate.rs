@@ -64,6 +64,7 @@ pub fn evaluation_json(e: &Evaluation) -> Value {
             "xy_m": q(&m.xy_m),
             "xyz_m": q(&m.xyz_m),
         })).collect::<Vec<_>>(),
+        "not_held_out": e.not_held_out,
         "versus_manual": e.comparisons().iter().map(|c| json!({
             "name": c.name,
             "verdict": c.verdict.name(),
@@ -131,6 +132,11 @@ pub fn evaluation_table(project: &Project, e: &Evaluation) -> String {
             cm(m.xyz_m[2])
         ));
     }
+    for name in &e.not_held_out {
+        out.push_str(&format!(
+            "{name}: calibrated with every point, so not held out here: not compared\n"
+        ));
+    }
     for c in e.comparisons() {
         out.push_str(&format!("{}\n", c.sentence()));
     }
@@ -155,10 +161,24 @@ pub fn run(
     poses: &[PathBuf],
     known_z_m: Option<f64>,
 ) -> Result<Evaluation, IoError> {
-    let extra = poses
+    let mut extra = poses
         .iter()
         .map(|p| read_pose_set(p, project))
         .collect::<Result<Vec<_>, _>>()?;
+    // A file named like a method (or like another file) keeps its own name in the report.
+    let builtin = ["flexible", "single-point", "multi-point-median", "manual"];
+    for k in 0..extra.len() {
+        let taken = |n: &str, sets: &[PoseSet]| {
+            builtin.contains(&n) || sets[..k].iter().any(|s| s.name == n)
+        };
+        if taken(&extra[k].name, &extra) {
+            let mut i = 2;
+            while taken(&format!("{} (file {i})", extra[k].name), &extra) {
+                i += 1;
+            }
+            extra[k].name = format!("{} (file {i})", extra[k].name);
+        }
+    }
     let data = SiteData::aggregate(project);
     let mut options = EvalOptions::default();
     options.fix.known_z_m = known_z_m;

@@ -451,7 +451,9 @@ pub fn import_site(paths: &SitePaths, name: &str) -> Result<Imported, IoError> {
 /// Adds one more recording (a "run": its points, AOA log and visits) to `project`: points with
 /// an id already there are updated, the rest added, all given `role` if set (e.g. a walk
 /// recorded to test the calibration); the samples are added to those there. The project's
-/// sensors are used as they are. `project` itself is never changed: the merged copy is returned,
+/// sensors are used as they are. A point that would change role while it has samples is an
+/// error (a test walk must not turn calibration data into test data, or back); one that moves
+/// is a warning. `project` itself is never changed: the merged copy is returned,
 /// checked as a project file would be.
 pub fn import_run(
     project: &Project,
@@ -461,13 +463,52 @@ pub fn import_run(
     role: Option<Role>,
 ) -> Result<Imported, IoError> {
     let (new_points, mut warnings) = read_points(points)?;
+    let text = std::fs::read_to_string(points).map_err(|e| IoError::io(points, e))?;
+    // The line of a point's row (the first whose first field is its id).
+    let line_of = |id: &str| {
+        text.lines()
+            .position(|l| l.split(',').next().map(str::trim) == Some(id))
+            .map_or(1, |k| k + 1)
+    };
     let mut out = project.clone();
     for mut p in new_points {
         if let Some(role) = role {
             p.role = role;
         }
         match out.point_index(&p.id) {
-            Some(i) => out.points[i] = p,
+            Some(i) => {
+                let old = &out.points[i];
+                let has_samples = out.samples.iter().any(|s| s.point == p.id && !s.is_empty());
+                if old.role != p.role && has_samples {
+                    return Err(IoError::parse(
+                        points,
+                        line_of(&p.id),
+                        1,
+                        format!(
+                            "point '{}' is already in the project as a {} point with samples; \
+                             a {} walk needs ids of its own",
+                            p.id,
+                            old.role.name(),
+                            p.role.name()
+                        ),
+                    ));
+                }
+                let moved_m = (old.point_in_world - p.point_in_world).norm();
+                if moved_m > 1e-3 {
+                    warnings.push(Warning {
+                        at: Located {
+                            file: points.to_path_buf(),
+                            line: line_of(&p.id),
+                            column: 1,
+                        },
+                        message: format!(
+                            "point '{}' moves {:.3} m from where the project had it",
+                            p.id, moved_m
+                        ),
+                    });
+                }
+                out.points[i] = p;
+            }
             None => out.points.push(p),
         }
     }
@@ -482,8 +523,17 @@ pub fn import_run(
     let (samples, w) = read_aoa(aoa, &out.sensors, &out.points, visits.as_deref())?;
     warnings.extend(w);
     out.samples.extend(samples);
-    out.validate()
-        .map_err(|e| IoError::parse(points, 1, 1, e.to_string()))?;
+    out.validate().map_err(|e| {
+        IoError::parse(
+            aoa,
+            1,
+            1,
+            format!(
+                "with {} added, the project is not valid: {e}",
+                points.display()
+            ),
+        )
+    })?;
     Ok(Imported {
         project: out,
         warnings,

@@ -7,7 +7,8 @@
 //! those poses, so no point ever influences the poses that locate it. A fix that fails counts
 //! as an error larger than any other (CONVENTIONS, as in the thesis) and is reported in
 //! `failed`. A sensor is used only where its pose is trustworthy (status `ok`); the rough poses
-//! as entered ("manual") are always used.
+//! as entered ("manual") are always used. Every pose set is located on the same epochs (formed
+//! from all sensors' samples), so one that loses sensors loses fixes, counted as failures.
 
 use nalgebra::Vector3;
 
@@ -92,8 +93,13 @@ pub struct Evaluation {
     pub fixes: Vec<EvalFix>,
     /// Per pose set, in evaluation order.
     pub methods: Vec<MethodAccuracy>,
-    /// Every other pose set against the rough poses (see [`super::Verdict`]).
+    /// Every other pose set against the rough poses (see [`super::Verdict`]), except those in
+    /// `not_held_out`.
     pub versus_manual: Vec<super::Comparison>,
+    /// Pose sets the located points were not held out from (saved pose files in
+    /// leave-one-out: they were calibrated with every point), so never compared or
+    /// recommended.
+    pub not_held_out: Vec<String>,
 }
 
 /// Evaluation options.
@@ -206,10 +212,13 @@ pub fn locate_point(
         })
         .collect();
     let locators: Vec<LocatorSensor> = sensors.iter().map(|(_, l)| l.clone()).collect();
+    // The epochs come from every sensor's samples, whatever this set can use: every pose set
+    // is judged on the same epochs, and one it cannot locate (its usable sensors did not see
+    // the tag then) is a failed fix, not a fix that never happened.
     let series: Vec<_> = project
         .samples
         .iter()
-        .filter(|s| s.point == point.id && locators.iter().any(|l| l.id == s.sensor))
+        .filter(|s| s.point == point.id && project.sensor_index(&s.sensor).is_some())
         .collect();
     let min_bearings = if options.fix.known_z_m.is_some() {
         1
@@ -328,11 +337,21 @@ pub fn evaluate(
             summarize(n, &own)
         })
         .collect();
-    let versus_manual = super::verdict::compare_with_manual(&methods, &fixes);
+    let not_held_out: Vec<String> = match holdout {
+        Holdout::TestPoints => Vec::new(),
+        Holdout::LeaveOneOut => extra.iter().map(|p| p.name.clone()).collect(),
+    };
+    let compared: Vec<MethodAccuracy> = methods
+        .iter()
+        .filter(|m| !not_held_out.contains(&m.name))
+        .cloned()
+        .collect();
+    let versus_manual = super::verdict::compare_with_manual(&compared, &fixes);
     Evaluation {
         holdout,
         fixes,
         methods,
         versus_manual,
+        not_held_out,
     }
 }

@@ -2,8 +2,8 @@
 //! held-out fixes, and only where the data can tell.
 //!
 //! Fixes at one place share its multipath (the errors repeat from run to run), so they are not
-//! independent samples: the unit of evidence is the place — the surveyed position, to the
-//! centimetre, so that a waypoint walked in two runs is one place, not two. For pose set `A` and the reference
+//! independent samples: the unit of evidence is the place — surveyed positions within
+//! [`PLACE_M`] of each other, so that a waypoint walked in two runs is one place, not two. For pose set `A` and the reference
 //! `M` ("manual") the differences of their 3D error percentiles, `Δ50 = p50(A) − p50(M)` and
 //! `Δ90`, get a 95 % interval from a **cluster bootstrap**: the held-out places are resampled
 //! with replacement ([`RESAMPLES`] times, seeded, so a report is reproducible), each
@@ -12,7 +12,7 @@
 //! lies below 0, *higher* when above, else *the same*. `A` is **better** when one is lower and
 //! neither higher, **worse** when one is higher and neither lower, **similar** when both are
 //! the same, **mixed** otherwise. With fewer than [`MIN_POINTS`] places nothing can be told
-//! apart (similar). A failed fix counts as the largest error, so a pose set that loses fixes
+//! (**too few places**). A failed fix counts as the largest error, so a pose set that loses fixes
 //! cannot win on the ones it keeps. Only a better pose set is ever recommended over the rough
 //! poses.
 
@@ -22,8 +22,12 @@ use crate::sim::{Rng, percentile};
 /// Bootstrap resamples of the points.
 pub const RESAMPLES: usize = 400;
 
-/// Below this many held-out places no difference is called significant.
-pub const MIN_POINTS: usize = 3;
+/// Below this many held-out places the bootstrap's intervals are too narrow to trust (with 3
+/// places all resamples may agree by chance): the verdict is then [`Verdict::TooFewPlaces`].
+pub const MIN_POINTS: usize = 5;
+
+/// Surveyed positions this close (m) are one place.
+pub const PLACE_M: f64 = 0.02;
 
 /// The bootstrap's seed (fixed: the same evaluation always gives the same verdict).
 const SEED: u64 = 0x5eed_b007;
@@ -37,6 +41,8 @@ pub enum Verdict {
     Similar,
     /// Lower at one percentile, higher at the other.
     Mixed,
+    /// Fewer than [`MIN_POINTS`] held-out places: nothing can be told.
+    TooFewPlaces,
     /// Higher 3D error at p50 or p90, and lower at neither.
     Worse,
 }
@@ -49,6 +55,7 @@ impl Verdict {
             Self::Similar => "similar",
             Self::Mixed => "mixed",
             Self::Worse => "worse",
+            Self::TooFewPlaces => "too few places",
         }
     }
 }
@@ -65,7 +72,7 @@ pub struct Comparison {
     /// 3D error p50 and p90 of the reference (m).
     pub reference_xyz_m: [f64; 2],
     /// 95 % intervals of `p50(A) − p50(M)` and `p90(A) − p90(M)` (m) from the cluster
-    /// bootstrap; `[0, 0]` when there were too few points to tell.
+    /// bootstrap; NaN when there were too few places to tell.
     pub difference_interval_m: [[f64; 2]; 2],
     /// Held-out places (distinct surveyed positions) the comparison rests on.
     pub points: usize,
@@ -75,7 +82,7 @@ pub struct Comparison {
 
 impl Comparison {
     /// One sentence for the installer, e.g. "flexible is worse than manual on the held-out
-    /// fixes (3D p50 130.2 cm vs 86.0 cm, p90 …)".
+    /// fixes (3D p50 200.0 cm vs 100.0 cm, p90 …; 16 places)".
     pub fn sentence(&self) -> String {
         let cm = |v: f64| {
             if v.is_finite() {
@@ -85,13 +92,15 @@ impl Comparison {
             }
         };
         format!(
-            "{} is {} than {} on the held-out fixes (3D p50 {} vs {}, p90 {} vs {}; {} places)",
+            "{} is {} {} on the held-out fixes (3D p50 {} vs {}, p90 {} vs {}; {} places)",
             self.name,
             match self.verdict {
-                Verdict::Better => "better",
-                Verdict::Similar => "no better",
-                Verdict::Mixed => "not clearly better",
-                Verdict::Worse => "worse",
+                Verdict::Better => "better than".to_owned(),
+                Verdict::Similar => "not significantly different from".to_owned(),
+                Verdict::Mixed => "better at one percentile and worse at the other than".to_owned(),
+                Verdict::Worse => "worse than".to_owned(),
+                Verdict::TooFewPlaces =>
+                    format!("not to be told apart (fewer than {MIN_POINTS} places) from"),
             },
             self.reference,
             cm(self.xyz_m[0]),
@@ -123,6 +132,11 @@ fn quantile(v: &mut [f64], q: f64) -> f64 {
         return a;
     }
     let b = right.iter().copied().fold(f64::INFINITY, f64::min);
+    // An infinite end (a failed fix, or a difference against one) is the answer: interpolating
+    // towards it would give NaN (−∞ + t·∞).
+    if a.is_infinite() {
+        return a;
+    }
     if b.is_infinite() {
         return b;
     }
@@ -142,18 +156,21 @@ fn order([lo, hi]: [f64; 2]) -> i8 {
 
 /// Compares the fixes of pose set `a` with those of `reference` (see the module docs).
 pub fn compare(a: (&str, &[EvalFix]), reference: (&str, &[EvalFix])) -> Comparison {
-    // The place of a fix: its surveyed position to the centimetre.
-    let place = |f: &EvalFix| {
-        let c = f.truth.map(|c| (c * 100.0).round() as i64);
-        (c.x, c.y, c.z)
+    // Places: surveyed positions within PLACE_M of one another are one place (the same
+    // waypoint surveyed twice, or walked in two runs under two ids).
+    let mut points: Vec<nalgebra::Vector3<f64>> = Vec::new();
+    let place_of = |points: &[nalgebra::Vector3<f64>], f: &EvalFix| {
+        points.iter().position(|p| (p - f.truth).norm() <= PLACE_M)
     };
-    let mut points: Vec<_> = a.1.iter().chain(reference.1).map(place).collect();
-    points.sort_unstable();
-    points.dedup();
+    for f in a.1.iter().chain(reference.1) {
+        if place_of(&points, f).is_none() {
+            points.push(f.truth);
+        }
+    }
     let errors = |fixes: &[EvalFix]| -> Vec<Vec<f64>> {
         let mut per_place = vec![Vec::new(); points.len()];
         for f in fixes {
-            if let Ok(k) = points.binary_search(&place(f)) {
+            if let Some(k) = place_of(&points, f) {
                 per_place[k].push(f.error_xyz_m());
             }
         }
@@ -172,7 +189,7 @@ pub fn compare(a: (&str, &[EvalFix]), reference: (&str, &[EvalFix])) -> Comparis
     };
     let all: Vec<usize> = (0..points.len()).collect();
     let (qa, qm) = (quantiles(&ea, &all), quantiles(&em, &all));
-    let mut interval_m = [[0.0; 2]; 2];
+    let mut interval_m = [[f64::NAN; 2]; 2];
     if points.len() >= MIN_POINTS && qa.iter().chain(&qm).all(|q| !q.is_nan()) {
         let mut rng = Rng::new(SEED);
         let mut deltas = [Vec::with_capacity(RESAMPLES), Vec::with_capacity(RESAMPLES)];
@@ -199,6 +216,7 @@ pub fn compare(a: (&str, &[EvalFix]), reference: (&str, &[EvalFix])) -> Comparis
         }
     }
     let verdict = match (order(interval_m[0]), order(interval_m[1])) {
+        _ if interval_m[0][0].is_nan() => Verdict::TooFewPlaces,
         (0, 0) => Verdict::Similar,
         (x, y) if x <= 0 && y <= 0 => Verdict::Better,
         (x, y) if x >= 0 && y >= 0 => Verdict::Worse,
@@ -325,10 +343,12 @@ mod tests {
     }
 
     #[test]
-    fn one_point_cannot_tell_and_failures_count_as_large() {
-        let m = fixes("manual", 1, 50, site);
-        let good = fixes("a", 1, 50, |p, k| 0.1 * site(p, k));
-        assert_eq!(verdict(&good, &m).verdict, Verdict::Similar);
+    fn few_places_cannot_tell_and_failures_count_as_large() {
+        let m = fixes("manual", 4, 50, site);
+        let good = fixes("a", 4, 50, |p, k| 0.1 * site(p, k));
+        let c = verdict(&good, &m);
+        assert_eq!(c.verdict, Verdict::TooFewPlaces);
+        assert!(c.difference_interval_m[0][0].is_nan());
         let m = fixes("manual", 12, 20, site);
         // Better at the median, but 30 % of its fixes fail: worse at p90.
         let failing = fixes("a", 12, 20, |p, k| {
@@ -342,7 +362,8 @@ mod tests {
         assert_eq!(c.verdict, Verdict::Mixed, "{c:?}");
     }
 
-    /// The same waypoint walked in two runs (two point ids) is one place.
+    /// The same waypoint walked in two runs (two point ids, surveyed 5 mm apart across a
+    /// centimetre boundary) is one place.
     #[test]
     fn repeated_waypoints_are_one_place() {
         let mut m = fixes("manual", 4, 10, site);
@@ -350,6 +371,7 @@ mod tests {
         for f in m.clone().iter().chain(&a.clone()) {
             let mut again = f.clone();
             again.point = format!("{}-run2", f.point);
+            again.truth.x += 0.005;
             if f.method == "manual" {
                 m.push(again);
             } else {
@@ -377,18 +399,22 @@ mod tests {
                 assert!(a == b || (a - b).abs() < 1e-12, "n {n} q {q}: {a} vs {b}");
             }
         }
+        // Differences against failed fixes are −∞: an end, never NaN.
+        let mut d = vec![f64::NEG_INFINITY, -1.0, 0.5, 2.0];
+        assert_eq!(quantile(&mut d, 0.025), f64::NEG_INFINITY);
+        assert!((quantile(&mut d, 0.975) - 1.8875).abs() < 1e-12);
     }
 
     #[test]
     fn the_sentence_says_what_was_compared() {
-        let m = fixes("manual", 4, 10, |_, _| 1.0);
-        let a = fixes("a", 4, 10, |_, _| 2.0);
+        let m = fixes("manual", 5, 10, |_, _| 1.0);
+        let a = fixes("a", 5, 10, |_, _| 2.0);
         let c = compare(("flexible", &a), ("manual", &m));
         assert_eq!(c.verdict, Verdict::Worse);
         assert_eq!(
             c.sentence(),
             "flexible is worse than manual on the held-out fixes (3D p50 200.0 cm vs 100.0 cm, \
-             p90 200.0 cm vs 100.0 cm; 4 places)"
+             p90 200.0 cm vs 100.0 cm; 5 places)"
         );
     }
 }

@@ -16,8 +16,8 @@ use crate::solve::SiteData;
 const AUTO_SAMPLES: usize = 50_000;
 
 /// What an evaluation was computed from: document generation, edit state, solve version, and
-/// the known tag height (bits of the f64; 0 = none).
-type Key = (u64, u64, usize, u64);
+/// the known tag height (bits of the f64).
+type Key = (u64, u64, usize, Option<u64>);
 
 /// The flexible method's fixes as arrows from the true to the estimated position, in three
 /// bins of 3D error (≤ p50, ≤ p90, beyond), for the plan (0) and elevation (1) views.
@@ -201,7 +201,7 @@ impl AccuracyView {
             generation,
             v.doc.state(),
             v.doc.live().version() as usize,
-            self.known_height_m.map_or(0, f64::to_bits),
+            self.known_height_m.map(f64::to_bits),
         )
     }
 
@@ -291,7 +291,7 @@ impl AccuracyView {
                     };
                     ui.label(what);
                     if self.key != Some(key) {
-                        ui.weak("(the project changed since: press Evaluate)");
+                        ui.weak("(out of date: press Evaluate)");
                     }
                 }
                 None => {
@@ -436,7 +436,9 @@ fn cdf_plot(
 fn verdict_color(v: Verdict) -> egui::Color32 {
     match v {
         Verdict::Better => crate::app::style::status_color(crate::solve::Status::Ok),
-        Verdict::Similar | Verdict::Mixed => egui::Color32::from_rgb(0xd0, 0xa0, 0x20),
+        Verdict::Similar | Verdict::Mixed | Verdict::TooFewPlaces => {
+            egui::Color32::from_rgb(0xd0, 0xa0, 0x20)
+        }
         Verdict::Worse => crate::app::style::status_color(crate::solve::Status::NotConverged),
     }
 }

@@ -73,7 +73,7 @@ pub fn cdf(ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
             ui.weak(format!("90 %: {p90:.2}°"));
         }
         if let Some(p90) = r.p90_test_deg {
-            ui.weak(format!("test points: {p90:.2}°"))
+            ui.weak(format!("90 % test: {p90:.2}°"))
                 .on_hover_text("90 % of the held-out residuals (test points, never used to solve)");
         }
     });
