@@ -133,3 +133,58 @@ fn leave_one_out_is_honest() {
     assert_eq!(flexible.failed, 0);
     assert!(flexible.fixes >= 100 * project.points.len());
 }
+
+/// With fewer than five held-out places the verdict says it cannot tell, rather than
+/// recommending anything — even where the calibration is in fact far better.
+#[test]
+fn too_few_held_out_places_cannot_decide() {
+    use boresight::locate::{MIN_POINTS, Verdict};
+    let mut project = example_project().unwrap();
+    for id in ["T4", "T5"] {
+        let i = project.point_index(id).unwrap();
+        project.points[i].role = Role::Calibration;
+    }
+    let data = SiteData::aggregate(&project);
+    let e = evaluate(&project, &data, &[], &EvalOptions::default());
+    const { assert!(3 < MIN_POINTS) };
+    assert_eq!(e.too_few_places(), Some(3));
+    assert!(
+        e.comparisons()
+            .iter()
+            .all(|c| c.verdict == Verdict::TooFewPlaces && c.difference_interval_m[0][0].is_nan())
+    );
+    // The full example (5 test places) does decide.
+    let full = example_project().unwrap();
+    let e = evaluate(
+        &full,
+        &SiteData::aggregate(&full),
+        &[],
+        &EvalOptions::default(),
+    );
+    assert_eq!(e.too_few_places(), None);
+    assert_eq!(e.recommended().unwrap().name, "flexible");
+}
+
+/// In leave-one-out a saved pose set was calibrated with every point: it is reported, but
+/// never compared with the rough poses or recommended.
+#[test]
+fn saved_pose_sets_are_not_judged_as_held_out_in_leave_one_out() {
+    let mut project = example_project().unwrap();
+    for p in &mut project.points {
+        p.role = Role::Calibration;
+    }
+    let data = SiteData::aggregate(&project);
+    let truth = PoseSet {
+        name: "surveyed".into(),
+        poses: example_true_poses()
+            .into_iter()
+            .map(|(_, p)| Some(p))
+            .collect(),
+    };
+    let e = evaluate(&project, &data, &[truth], &EvalOptions::default());
+    assert_eq!(e.holdout, Holdout::LeaveOneOut);
+    assert!(names(&e).contains(&"surveyed"));
+    assert_eq!(e.not_held_out, ["surveyed"]);
+    assert!(e.comparisons().iter().all(|c| c.name != "surveyed"));
+    assert_ne!(e.recommended().unwrap().name, "surveyed");
+}

@@ -140,7 +140,13 @@ pub fn evaluation_table(project: &Project, e: &Evaluation) -> String {
     for c in e.comparisons() {
         out.push_str(&format!("{}\n", c.sentence()));
     }
-    if let Some(best) = e.recommended() {
+    if let Some(places) = e.too_few_places() {
+        out.push_str(&format!(
+            "cannot tell which poses are better: {places} held-out places, at least {} needed \
+             (add test points)\n",
+            crate::locate::MIN_POINTS
+        ));
+    } else if let Some(best) = e.recommended() {
         out.push_str(&if best.name == "manual" {
             "recommended: manual — no calibrated pose set locates the held-out fixes better \
              than the rough poses; keep them (or survey the orientations)\n"

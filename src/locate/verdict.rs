@@ -257,6 +257,14 @@ impl Evaluation {
         &self.versus_manual
     }
 
+    /// `Some(places)` when there are comparisons and every one had too few held-out places to
+    /// tell anything (then "keep the rough poses" would be a guess too: add test points).
+    pub fn too_few_places(&self) -> Option<usize> {
+        let c = self.comparisons();
+        (!c.is_empty() && c.iter().all(|c| c.verdict == Verdict::TooFewPlaces))
+            .then(|| c.iter().map(|c| c.points).max().unwrap_or(0))
+    }
+
     /// The pose set to use: among those [`Verdict::Better`] than the rough poses, the one with
     /// the lowest 3D p90 (ties: lower p50); the rough poses ("manual") when none is better.
     /// `None` without rough poses to compare with.

@@ -229,6 +229,12 @@ impl AccuracyView {
         if self.key != Some(self.key(v, generation)) {
             return None;
         }
+        if e.too_few_places().is_some() {
+            return Some((
+                "held-out fixes: too few places to compare poses (Accuracy tab)".to_owned(),
+                true,
+            ));
+        }
         let best = e.recommended()?;
         Some(if best.name == "manual" {
             (
@@ -370,7 +376,16 @@ fn table(ui: &mut egui::Ui, e: &Evaluation) {
                 ui.end_row();
             }
         });
-    if let Some(best) = e.recommended() {
+    if let Some(places) = e.too_few_places() {
+        ui.colored_label(
+            verdict_color(Verdict::TooFewPlaces),
+            format!(
+                "Cannot tell which poses are better: {places} held-out places, at least {} \
+                 needed. Add test points.",
+                crate::locate::MIN_POINTS
+            ),
+        );
+    } else if let Some(best) = e.recommended() {
         if best.name == "manual" {
             ui.colored_label(
                 verdict_color(Verdict::Worse),
