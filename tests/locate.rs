@@ -132,7 +132,9 @@ fn one_sensor_far_off_is_rejected_as_an_outlier() {
     let s = sensors(0.01);
     let tag = Vector3::new(5.0, 2.0, 0.91);
     let mut terms = observe(&s, &tag, None);
-    let Term::Aoa { measured, .. } = &mut terms[2];
+    let Term::Aoa { measured, .. } = &mut terms[2] else {
+        unreachable!("observe makes angle terms")
+    };
     measured.azimuth_rad += 8f64.to_radians(); // multipath
     let fix = locate(&s, &terms, &FixOptions::default());
     assert!((fix.position_m.unwrap() - tag).norm() < 1e-6);
@@ -196,4 +198,122 @@ fn parallel_rays_are_degenerate() {
     let fix = locate(&s, &terms, &FixOptions::default());
     assert_eq!(fix.termination, FixTermination::Degenerate);
     assert!(fix.position_m.is_none());
+}
+
+/// Time differences of arrival (range differences, CONVENTIONS: metres) against sensor 0,
+/// with each sensor's cable offset `cable_m[i]` in the measurement, and noise `sigma_m`.
+fn tdoa_terms(
+    sensors: &[LocatorSensor],
+    tag: &Vector3<f64>,
+    cable_m: &[f64],
+    sigma_m: f64,
+    rng: Option<&mut Rng>,
+) -> Vec<Term> {
+    let range = |i: usize| (tag - sensors[i].pose.position_m).norm() + cable_m[i];
+    let mut rng = rng;
+    (1..sensors.len())
+        .map(|i| {
+            let noise = rng.as_mut().map_or(0.0, |r| sigma_m * r.normal());
+            Term::Tdoa {
+                sensor: i,
+                reference: 0,
+                measured_m: range(i) - range(0) + noise,
+                offset_m: cable_m[i] - cable_m[0],
+                sigma_m,
+            }
+        })
+        .collect()
+}
+
+/// TDOA terms join the same fit: exact without noise, with or without angles (from the
+/// sensors' centroid when no angles start it), and the cable offsets are taken into account.
+#[test]
+fn time_differences_join_the_fit_with_their_cable_offsets() {
+    let s = sensors(0.01);
+    let tag = Vector3::new(4.0, 2.5, 0.91);
+    let cable_m = [0.0, 3.2, -1.5, 0.7];
+    let tdoa = tdoa_terms(&s, &tag, &cable_m, 0.05, None);
+    // Angles of two sensors plus three time differences.
+    let mut terms = observe(&s, &tag, None)[..2].to_vec();
+    terms.extend(tdoa.iter().copied());
+    let fix = locate(&s, &terms, &FixOptions::default());
+    assert_eq!(fix.termination, FixTermination::Converged);
+    assert!((fix.position_m.unwrap() - tag).norm() < 1e-7);
+    assert_eq!(fix.tdoa_residuals_m.len(), 3);
+    // Time differences alone, at a known height: three equations for x and y.
+    let options = FixOptions {
+        known_z_m: Some(0.91),
+        ..FixOptions::default()
+    };
+    let fix = locate(&s, &tdoa, &options);
+    assert!(
+        (fix.position_m.unwrap() - tag).norm() < 1e-6,
+        "{:?}",
+        fix.position_m
+    );
+    assert!(fix.dop.is_none(), "no angles: no angle DOP");
+    // Ignoring the cable offsets moves the fix by metres.
+    let ignored: Vec<Term> = tdoa
+        .iter()
+        .map(|t| match *t {
+            Term::Tdoa {
+                sensor,
+                reference,
+                measured_m,
+                sigma_m,
+                ..
+            } => Term::Tdoa {
+                sensor,
+                reference,
+                measured_m,
+                offset_m: 0.0,
+                sigma_m,
+            },
+            other => other,
+        })
+        .collect();
+    let wrong = locate(&s, &ignored, &options);
+    assert!(wrong.position_m.is_none_or(|x| (x - tag).norm() > 0.5));
+    // Too few equations: two time differences cannot give x, y, z.
+    let fix = locate(&s, &tdoa[..2], &FixOptions::default());
+    assert!(matches!(
+        fix.termination,
+        FixTermination::TooFewSensors { .. }
+    ));
+}
+
+/// Angles and time differences together: the covariance still matches the Monte Carlo spread,
+/// and the time differences make the fix tighter than the angles alone.
+#[test]
+fn time_differences_tighten_the_fix_as_their_covariance_says() {
+    let (sigma_rad, sigma_m) = (0.02, 0.05);
+    let s = sensors(sigma_rad);
+    let tag = Vector3::new(4.0, 2.5, 0.91);
+    let cable_m = [0.0, 3.2, -1.5, 0.7];
+    let exact = |rng: Option<&mut Rng>| {
+        let mut terms = observe(&s, &tag, None);
+        terms.extend(tdoa_terms(&s, &tag, &cable_m, sigma_m, rng));
+        terms
+    };
+    let options = FixOptions::default();
+    let predicted = locate(&s, &exact(None), &options).covariance_m2.unwrap();
+    let angles_only = locate(&s, &observe(&s, &tag, None), &options)
+        .covariance_m2
+        .unwrap();
+    assert!(predicted.trace() < 0.8 * angles_only.trace());
+    let mut rng = Rng::new(9);
+    let n = 3000;
+    let mut cov = Matrix3::zeros();
+    for _ in 0..n {
+        let mut terms = observe(&s, &tag, Some((&mut rng, sigma_rad)));
+        terms.truncate(4);
+        terms.extend(tdoa_terms(&s, &tag, &cable_m, sigma_m, Some(&mut rng)));
+        let e = locate(&s, &terms, &options).position_m.unwrap() - tag;
+        cov += e * e.transpose();
+    }
+    cov /= n as f64;
+    for k in 0..3 {
+        let ratio = cov[(k, k)] / predicted[(k, k)];
+        assert!((0.8..1.2).contains(&ratio), "axis {k}: ratio {ratio}");
+    }
 }

@@ -27,12 +27,36 @@ pub enum Term {
         /// What it measured.
         measured: Aoa,
     },
+    /// A time difference of arrival as range (m): arrival at `sensor` minus arrival at
+    /// `reference`, `|x − p_s| − |x − p_r| + offset_m`, where `offset_m` is the difference of
+    /// their cable offsets `c_s − c_r` (CONVENTIONS: metres of range).
+    Tdoa {
+        /// Sensor index.
+        sensor: usize,
+        /// Reference sensor index.
+        reference: usize,
+        /// Measured range difference (m).
+        measured_m: f64,
+        /// Cable offset difference `c_s − c_r` (m).
+        offset_m: f64,
+        /// 1-σ of the measurement (m).
+        sigma_m: f64,
+    },
 }
 
 impl Term {
-    fn sensor(&self) -> usize {
+    /// The sensor the term belongs to (for TDOA, the non-reference one).
+    pub fn sensor(&self) -> usize {
         match self {
-            Term::Aoa { sensor, .. } => *sensor,
+            Term::Aoa { sensor, .. } | Term::Tdoa { sensor, .. } => *sensor,
+        }
+    }
+
+    /// Equations the term adds (2 for an angle pair, 1 for a time difference).
+    fn rows(&self) -> usize {
+        match self {
+            Term::Aoa { .. } => 2,
+            Term::Tdoa { .. } => 1,
         }
     }
 }
@@ -113,10 +137,13 @@ pub struct FixReport {
     pub position_m: Option<Vector3<f64>>,
     /// Its covariance (m²) from the angle noise and the geometry; zero row/column for a known z.
     pub covariance_m2: Option<Matrix3<f64>>,
-    /// `√trace` of the covariance with 1 rad of angle noise (m/rad).
+    /// `√trace` of the covariance from the angles alone with 1 rad of angle noise (m/rad);
+    /// `None` when the angles alone do not determine the position.
     pub dop: Option<f64>,
     /// Per used sensor: `[azimuth, elevation]` residual (rad), predicted − measured.
     pub residuals_rad: Vec<(usize, [f64; 2])>,
+    /// Per used time difference: `(sensor, reference, residual (m))`, predicted − measured.
+    pub tdoa_residuals_m: Vec<(usize, usize, f64)>,
     /// Sensors used.
     pub used: Vec<usize>,
     /// Sensors left out.
@@ -133,6 +160,7 @@ impl FixReport {
             covariance_m2: None,
             dop: None,
             residuals_rad: Vec::new(),
+            tdoa_residuals_m: Vec::new(),
             used: Vec::new(),
             rejected,
             iterations: 0,
@@ -150,7 +178,9 @@ pub fn triangulate(
     let mut a = Matrix3::zeros();
     let mut b = Vector3::zeros();
     for t in terms {
-        let Term::Aoa { sensor, measured } = t;
+        let Term::Aoa { sensor, measured } = t else {
+            continue;
+        };
         let s = sensors.get(*sensor)?;
         let d = s.pose.world_from_sensor_rotation() * measured.direction_in_sensor();
         let w = 1.0 / (s.sigma_rad * s.sigma_rad).max(1e-30);
@@ -185,11 +215,25 @@ pub fn triangulate(
     }
 }
 
-/// One linearised term at `x`: normalised residual and Jacobian rows (σ = 1 in `unit`).
+/// One linearised term at `x`: residual and Jacobian rows (the first `n`; 2 for an angle pair,
+/// 1 for a time difference), and the σ that normalises them.
 struct Linear {
     r: [f64; 2],
     j: [Vector3<f64>; 2],
+    n: usize,
     sigma: f64,
+}
+
+impl Linear {
+    /// The normalised residual norm `‖r‖/σ` (the Huber and rejection statistic).
+    fn sigmas(&self) -> f64 {
+        self.r[..self.n].iter().map(|r| r * r).sum::<f64>().sqrt() / self.sigma
+    }
+
+    /// `(normalised residual, normalised Jacobian row)` pairs.
+    fn rows(&self) -> impl Iterator<Item = (f64, Vector3<f64>)> + '_ {
+        (0..self.n).map(|k| (self.r[k] / self.sigma, self.j[k] / self.sigma))
+    }
 }
 
 fn linearise(
@@ -197,7 +241,32 @@ fn linearise(
     t: &Term,
     x: &Vector3<f64>,
 ) -> Result<Linear, SensorRejection> {
-    let Term::Aoa { sensor, measured } = t;
+    let (sensor, measured) = match t {
+        Term::Aoa { sensor, measured } => (sensor, measured),
+        Term::Tdoa {
+            sensor,
+            reference,
+            measured_m,
+            offset_m,
+            sigma_m,
+        } => {
+            // ∂|x − p|/∂x = (x − p)/|x − p|: the unit vector from the sensor to the tag.
+            let (ds, dr) = (
+                x - sensors[*sensor].pose.position_m,
+                x - sensors[*reference].pose.position_m,
+            );
+            let (ns, nr) = (ds.norm(), dr.norm());
+            if !(ns > 0.0 && nr > 0.0) {
+                return Err(SensorRejection::NonFinite);
+            }
+            return Ok(Linear {
+                r: [ns - nr + offset_m - measured_m, 0.0],
+                j: [ds / ns - dr / nr, Vector3::zeros()],
+                n: 1,
+                sigma: *sigma_m,
+            });
+        }
+    };
     let s = &sensors[*sensor];
     let rt = s.pose.world_from_sensor_rotation().transpose();
     let p = rt * (x - s.pose.position_m);
@@ -217,6 +286,7 @@ fn linearise(
         ],
         // Row vectors in the world frame: (∂a/∂s) Rᵀ = (R ∂a/∂sᵀ)ᵀ.
         j: [rt.transpose() * d_az, rt.transpose() * d_el],
+        n: 2,
         sigma: s.sigma_rad,
     })
 }
@@ -230,7 +300,34 @@ pub fn locate(sensors: &[LocatorSensor], terms: &[Term], options: &FixOptions) -
     let mut rejected = Vec::new();
     let mut active: Vec<Term> = Vec::new();
     for t in terms {
-        let Term::Aoa { sensor, measured } = t;
+        if let Term::Tdoa {
+            sensor,
+            reference,
+            measured_m,
+            offset_m,
+            sigma_m,
+        } = t
+        {
+            if sensors.get(*sensor).is_none() || sensors.get(*reference).is_none() {
+                continue;
+            }
+            if [*measured_m, *offset_m, *sigma_m]
+                .iter()
+                .all(|v| v.is_finite())
+                && *sigma_m > 0.0
+            {
+                active.push(*t);
+            } else {
+                rejected.push(RejectedSensor {
+                    sensor: *sensor,
+                    reason: SensorRejection::NonFinite,
+                });
+            }
+            continue;
+        }
+        let Term::Aoa { sensor, measured } = t else {
+            continue;
+        };
         let Some(s) = sensors.get(*sensor) else {
             continue;
         };
@@ -250,44 +347,82 @@ pub fn locate(sensors: &[LocatorSensor], terms: &[Term], options: &FixOptions) -
     }
     let needed = if options.known_z_m.is_some() { 1 } else { 2 };
     let free = if options.known_z_m.is_some() { 2 } else { 3 };
+    let rows = |active: &[Term]| active.iter().map(Term::rows).sum::<usize>();
+    let sensors_in = |active: &[Term]| {
+        let mut ids: Vec<usize> = active
+            .iter()
+            .flat_map(|t| match t {
+                Term::Aoa { sensor, .. } => [Some(*sensor), None],
+                Term::Tdoa {
+                    sensor, reference, ..
+                } => [Some(*sensor), Some(*reference)],
+            })
+            .flatten()
+            .collect();
+        ids.sort_unstable();
+        ids.dedup();
+        ids
+    };
+    let too_few = |active: &[Term], rejected: Vec<RejectedSensor>| {
+        FixReport::failed(
+            FixTermination::TooFewSensors {
+                have: sensors_in(active).len(),
+                needed,
+            },
+            rejected,
+        )
+    };
+    if rows(&active) < free {
+        return too_few(&active, rejected);
+    }
+    let aoa_terms = active
+        .iter()
+        .filter(|t| matches!(t, Term::Aoa { .. }))
+        .count();
     let mut x = match triangulate(sensors, &active, options.known_z_m) {
-        Some(x) if active.len() >= needed => x,
-        _ if active.len() < needed => {
-            return FixReport::failed(
-                FixTermination::TooFewSensors {
-                    have: active.len(),
-                    needed,
-                },
-                rejected,
-            );
+        Some(x) => x,
+        // Enough rays that should have crossed: they are parallel.
+        None if aoa_terms >= needed => {
+            return FixReport::failed(FixTermination::Degenerate, rejected);
         }
-        _ => return FixReport::failed(FixTermination::Degenerate, rejected),
+        // Time differences carry the fix: start at the sensors' centroid.
+        None => {
+            let ids = sensors_in(&active);
+            let mut c = ids
+                .iter()
+                .map(|&i| sensors[i].pose.position_m)
+                .sum::<Vector3<f64>>()
+                / ids.len().max(1) as f64;
+            if let Some(z) = options.known_z_m {
+                c.z = z;
+            }
+            c
+        }
     };
     let mut iterations = 0;
     loop {
         // Robust Gauss-Newton from x over the active terms.
         let mut termination = FixTermination::MaxIterations;
-        let mut behind = None;
+        let mut bad: Option<(usize, SensorRejection)> = None;
         for _ in 0..options.max_iterations {
             iterations += 1;
             let mut h = Matrix3::zeros();
             let mut g = Vector3::zeros();
             let mut cost = 0.0;
-            for t in &active {
+            for (k, t) in active.iter().enumerate() {
                 match linearise(sensors, t, &x) {
                     Ok(l) => {
-                        let (r0, r1) = (l.r[0] / l.sigma, l.r[1] / l.sigma);
-                        let w = huber_weight(r0.hypot(r1), options.huber_k);
-                        for (r, j) in [(r0, l.j[0] / l.sigma), (r1, l.j[1] / l.sigma)] {
+                        let w = huber_weight(l.sigmas(), options.huber_k);
+                        for (r, j) in l.rows() {
                             h += w * j * j.transpose();
                             g += w * j * r;
+                            cost += w * r * r;
                         }
-                        cost += w * (r0 * r0 + r1 * r1);
                     }
-                    Err(_) => behind = Some(t.sensor()),
+                    Err(reason) => bad = Some((k, reason)),
                 }
             }
-            if behind.is_some() {
+            if bad.is_some() {
                 break;
             }
             if free == 2 {
@@ -309,8 +444,8 @@ pub fn locate(sensors: &[LocatorSensor], terms: &[Term], options: &FixOptions) -
                 let trial = x + step * scale;
                 let c: Option<f64> = active.iter().try_fold(0.0, |acc, t| {
                     linearise(sensors, t, &trial).ok().map(|l| {
-                        let (r0, r1) = (l.r[0] / l.sigma, l.r[1] / l.sigma);
-                        acc + huber_weight(r0.hypot(r1), options.huber_k) * (r0 * r0 + r1 * r1)
+                        let w = huber_weight(l.sigmas(), options.huber_k);
+                        acc + w * l.rows().map(|(r, _)| r * r).sum::<f64>()
                     })
                 });
                 if c.is_some_and(|c| c <= cost * (1.0 + 1e-12) + 1e-300) {
@@ -325,41 +460,32 @@ pub fn locate(sensors: &[LocatorSensor], terms: &[Term], options: &FixOptions) -
                 break;
             }
         }
-        if let Some(sensor) = behind {
+        if let Some((k, reason)) = bad {
+            let t = active.remove(k);
             rejected.push(RejectedSensor {
-                sensor,
-                reason: SensorRejection::BehindSensor,
+                sensor: t.sensor(),
+                reason,
             });
-            active.retain(|t| t.sensor() != sensor);
-            if active.len() < needed {
-                return FixReport::failed(
-                    FixTermination::TooFewSensors {
-                        have: active.len(),
-                        needed,
-                    },
-                    rejected,
-                );
+            if rows(&active) < free {
+                return too_few(&active, rejected);
             }
             continue;
         }
         // Reject the worst outlier, if any, and fit again without it.
         let worst = active
             .iter()
-            .filter_map(|t| {
-                linearise(sensors, t, &x)
-                    .ok()
-                    .map(|l| (t.sensor(), l.r[0].hypot(l.r[1]) / l.sigma))
-            })
+            .enumerate()
+            .filter_map(|(k, t)| linearise(sensors, t, &x).ok().map(|l| (k, l.sigmas())))
             .max_by(|a, b| a.1.total_cmp(&b.1));
-        if let Some((sensor, sigmas)) = worst
+        if let Some((k, sigmas)) = worst
             && sigmas > options.reject_sigmas
-            && active.len() > needed
+            && rows(&active) - active[k].rows() >= free
         {
+            let t = active.remove(k);
             rejected.push(RejectedSensor {
-                sensor,
+                sensor: t.sensor(),
                 reason: SensorRejection::Outlier { sigmas },
             });
-            active.retain(|t| t.sensor() != sensor);
             continue;
         }
         return finish(sensors, &active, x, termination, rejected, iterations, free);
@@ -378,14 +504,24 @@ fn finish(
     let mut info = Matrix3::zeros();
     let mut unit = Matrix3::zeros();
     let mut residuals = Vec::new();
+    let mut tdoa_residuals = Vec::new();
     let mut used = Vec::new();
     for t in active {
         if let Ok(l) = linearise(sensors, t, &x) {
-            for j in &l.j {
-                info += j * j.transpose() / (l.sigma * l.sigma);
-                unit += j * j.transpose();
+            for (_, j) in l.rows() {
+                info += j * j.transpose();
             }
-            residuals.push((t.sensor(), l.r));
+            match t {
+                Term::Aoa { sensor, .. } => {
+                    for j in &l.j {
+                        unit += j * j.transpose();
+                    }
+                    residuals.push((*sensor, l.r));
+                }
+                Term::Tdoa {
+                    sensor, reference, ..
+                } => tdoa_residuals.push((*sensor, *reference, l.r[0])),
+            }
             if !used.contains(&t.sensor()) {
                 used.push(t.sensor());
             }
@@ -422,8 +558,71 @@ fn finish(
         covariance_m2: covariance,
         dop,
         residuals_rad: residuals,
+        tdoa_residuals_m: tdoa_residuals,
         used,
         rejected,
         iterations,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The analytic Jacobian rows of both kinds of term equal central finite differences of
+    /// their residuals.
+    #[test]
+    fn jacobians_match_finite_differences() {
+        let sensors: Vec<LocatorSensor> = [
+            ([0.5, 0.4, 2.3], 25.0, -15.0, 3.0),
+            ([10.0, 4.5, 2.5], -150.0, -20.0, -2.0),
+        ]
+        .iter()
+        .enumerate()
+        .map(|(i, (at, yaw, pitch, roll))| LocatorSensor {
+            id: format!("S{i}"),
+            pose: Pose::from_deg(*at, *yaw, *pitch, *roll),
+            sigma_rad: 0.01,
+            fov: Fov::default(),
+        })
+        .collect();
+        let x = Vector3::new(4.0, 2.2, 0.9);
+        let terms = [
+            Term::Aoa {
+                sensor: 0,
+                measured: Aoa::new(0.1, -0.2),
+            },
+            Term::Aoa {
+                sensor: 1,
+                measured: Aoa::new(-0.05, -0.3),
+            },
+            Term::Tdoa {
+                sensor: 1,
+                reference: 0,
+                measured_m: 0.4,
+                offset_m: 1.3,
+                sigma_m: 0.1,
+            },
+        ];
+        let h = 1e-6;
+        for t in &terms {
+            let l = linearise(&sensors, t, &x).unwrap();
+            for axis in 0..3 {
+                let mut d = Vector3::zeros();
+                d[axis] = h;
+                let (lp, lm) = (
+                    linearise(&sensors, t, &(x + d)).unwrap(),
+                    linearise(&sensors, t, &(x - d)).unwrap(),
+                );
+                for k in 0..l.n {
+                    let fd = (lp.r[k] - lm.r[k]) / (2.0 * h);
+                    assert!(
+                        (fd - l.j[k][axis]).abs() < 1e-6,
+                        "{t:?} row {k} axis {axis}: {fd} vs {}",
+                        l.j[k][axis]
+                    );
+                }
+            }
+        }
     }
 }

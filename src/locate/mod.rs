@@ -20,8 +20,13 @@
 //! With a known tag height (`z` fixed) the fix has two unknowns ("2D mode"), and one sensor can
 //! suffice. A sensor that is not `ok` must not be passed in: callers filter by status.
 //!
-//! The residual terms are an enum ([`Term`]) so that other measurements — TDOA differences
-//! of range with cable offsets — join the same least-squares problem as further variants.
+//! The residual terms are an enum ([`Term`]): besides angle pairs, a **time difference of
+//! arrival** (as range, CONVENTIONS) between sensor `s` and reference `r` joins the same
+//! least-squares problem with the residual `(|x − p_s| − |x − p_r| + c_s − c_r − d)/σ_d`
+//! (`c` the cable offsets) and the Jacobian row `(x − p_s)/|x − p_s| − (x − p_r)/|x − p_r|`.
+//! The angles start the fit; with too few angles to triangulate, it starts at the sensors'
+//! centroid. A fix needs as many equations (2 per angle pair, 1 per time difference) as
+//! unknowns; the DOP is that of the angles alone.
 
 mod engine;
 mod epochs;
