@@ -988,3 +988,69 @@ fn the_status_bar_tells_the_held_out_verdict_without_the_tab() {
     h.run();
     h.get_by_label_contains("no calibration beats the rough poses");
 }
+
+/// A saved pose file (here the exported calibration, and the true poses of the simulation)
+/// joins the Accuracy tab's comparison; a bad one is refused with the reason; it can be
+/// removed again.
+#[test]
+fn the_accuracy_tab_compares_saved_pose_files() {
+    let dir = TempDir::new("ui-pose-files");
+    let mut h = example_harness(&dir.path("recovery"));
+    h.get_by_label("Accuracy").click();
+    settle_accuracy(&mut h);
+    let exported = dir.path("exported.csv");
+    assert!(
+        h.state_mut()
+            .export_to(&exported, boresight::app::ExportFormat::Csv)
+    );
+    let mut truth = String::from("sensor,x,y,z,yaw,pitch,roll\n");
+    for (id, p) in boresight::sim::example_true_poses() {
+        let q = p.position_m;
+        truth.push_str(&format!(
+            "{id},{},{},{},{},{},{}\n",
+            q.x,
+            q.y,
+            q.z,
+            p.yaw_rad.to_degrees(),
+            p.pitch_rad.to_degrees(),
+            p.roll_rad.to_degrees()
+        ));
+    }
+    let surveyed = dir.file("surveyed.csv", &truth);
+    let bad = dir.file("bad.csv", "sensor,x,y,z,yaw,pitch,roll\nZ9,0,0,2,0,0,0\n");
+    let ctx = h.ctx.clone();
+    for path in [&exported, &surveyed] {
+        h.state_mut()
+            .apply(&ctx, AppCommand::ComparePoseFile(path.clone()));
+    }
+    h.state_mut().apply(&ctx, AppCommand::ComparePoseFile(bad));
+    assert!(
+        h.state().status().contains("Cannot compare"),
+        "{}",
+        h.state().status()
+    );
+    assert!(h.state().status().contains("Z9"), "{}", h.state().status());
+    assert_eq!(h.state().compared_pose_files().len(), 2);
+    settle_accuracy(&mut h);
+    let e = h.state().accuracy().unwrap();
+    let names: Vec<&str> = e.methods.iter().map(|m| m.name.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "flexible",
+            "single-point",
+            "multi-point-median",
+            "manual",
+            "exported",
+            "surveyed"
+        ]
+    );
+    // The exported calibration locates exactly as the live flexible poses (rounded in the CSV).
+    assert!((e.methods[4].xyz_m[1] - e.methods[0].xyz_m[1]).abs() < 1e-3);
+    h.get_by_label("exported.csv");
+    h.get_all_by_label("remove").next().unwrap().click();
+    settle_accuracy(&mut h);
+    assert_eq!(h.state().compared_pose_files().len(), 1);
+    let e = h.state().accuracy().unwrap();
+    assert!(e.methods.iter().all(|m| m.name != "exported"));
+}

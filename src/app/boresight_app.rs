@@ -396,6 +396,28 @@ impl BoresightApp {
         });
     }
 
+    /// The pose files the Accuracy tab compares.
+    pub fn compared_pose_files(&self) -> &[PathBuf] {
+        self.views.accuracy.pose_files()
+    }
+
+    /// Adds a solved-pose CSV to the pose sets the Accuracy tab compares (re-read at every
+    /// evaluation); a file that cannot be read is said so in the status bar, and nothing
+    /// changes. Returns whether it was added.
+    pub fn compare_pose_file(&mut self, path: &Path) -> bool {
+        match crate::io::read_pose_set(path, self.doc.project()) {
+            Ok(set) => {
+                self.views.accuracy.add_pose_file(path.to_path_buf());
+                self.status = format!("Comparing the poses of {} ({})", path.display(), set.name);
+                true
+            }
+            Err(e) => {
+                self.status = format!("Cannot compare: {e}");
+                false
+            }
+        }
+    }
+
     /// Writes the sensor configuration; errors are shown.
     pub fn export_to(&mut self, path: &Path, format: ExportFormat) -> bool {
         match files::export(&mut self.doc, path, format) {
@@ -650,6 +672,19 @@ impl BoresightApp {
             AppCommand::Export { path, format } => {
                 self.export_to(&path, format);
             }
+            AppCommand::ComparePoseFileDialog => {
+                if let Some(path) = rfd::FileDialog::new()
+                    .set_title("Solved poses to compare (CSV)")
+                    .add_filter("CSV", &["csv"])
+                    .pick_file()
+                {
+                    self.compare_pose_file(&path);
+                }
+            }
+            AppCommand::ComparePoseFile(path) => {
+                self.compare_pose_file(&path);
+            }
+            AppCommand::RemovePoseFile(k) => self.views.accuracy.remove_pose_file(k),
             AppCommand::ResolveAll => {
                 self.doc.resolve_all();
                 self.status = format!("Re-solved — {}", self.solve_summary());

@@ -61,6 +61,12 @@ pub enum AppCommand {
         /// CSV or JSON.
         format: ExportFormat,
     },
+    /// Ask for a saved pose file (solved-pose CSV) to compare in the Accuracy tab.
+    ComparePoseFileDialog,
+    /// Compare the poses of this solved-pose CSV in the Accuracy tab.
+    ComparePoseFile(PathBuf),
+    /// Stop comparing the k-th pose file.
+    RemovePoseFile(usize),
     /// Solve every sensor again from its rough pose.
     ResolveAll,
     /// Make the sensor's solved pose its rough pose.

@@ -1,49 +1,14 @@
 //! `boresight evaluate`: positioning accuracy per calibration method (CONVENTIONS "Accuracy
 //! reports").
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use serde_json::{Value, json};
 
-use crate::geometry::Pose;
-use crate::io::{IoError, parse_csv, read_sensors};
-use crate::locate::{EvalOptions, Evaluation, Holdout, PoseSet, evaluate};
+use crate::io::{IoError, name_pose_sets, read_pose_set};
+use crate::locate::{EvalOptions, Evaluation, Holdout, evaluate};
 use crate::model::Project;
 use crate::solve::SiteData;
-
-/// Reads a solved-pose CSV (CONVENTIONS "Solved poses") as a pose set named by its file stem;
-/// sensors whose `status` is not `ok`, or that the file lacks, are not used.
-pub fn read_pose_set(path: &Path, project: &Project) -> Result<PoseSet, IoError> {
-    let (sensors, _) = read_sensors(path)?;
-    let text = std::fs::read_to_string(path).map_err(|e| IoError::io(path, e))?;
-    let table = parse_csv(path, &text)?;
-    let status_col = table.column("status");
-    let mut ok = std::collections::HashMap::new();
-    for row in &table.rows {
-        let id = table.field(row, 0).text.trim().to_owned();
-        let good = status_col.is_none_or(|c| table.field(row, c).text.trim() == "ok");
-        ok.insert(id, good);
-    }
-    let mut poses: Vec<Option<Pose>> = vec![None; project.sensors.len()];
-    for s in sensors {
-        let Some(i) = project.sensor_index(&s.id) else {
-            return Err(IoError::parse(
-                path,
-                1,
-                1,
-                format!("sensor '{}' is not in the project", s.id),
-            ));
-        };
-        if ok.get(&s.id).copied().unwrap_or(true) {
-            poses[i] = Some(s.rough_pose);
-        }
-    }
-    let name = path
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "poses".into());
-    Ok(PoseSet { name, poses })
-}
 
 fn finite(v: f64) -> Value {
     if v.is_finite() { json!(v) } else { Value::Null }
@@ -171,20 +136,7 @@ pub fn run(
         .iter()
         .map(|p| read_pose_set(p, project))
         .collect::<Result<Vec<_>, _>>()?;
-    // A file named like a method (or like another file) keeps its own name in the report.
-    let builtin = ["flexible", "single-point", "multi-point-median", "manual"];
-    for k in 0..extra.len() {
-        let taken = |n: &str, sets: &[PoseSet]| {
-            builtin.contains(&n) || sets[..k].iter().any(|s| s.name == n)
-        };
-        if taken(&extra[k].name, &extra) {
-            let mut i = 2;
-            while taken(&format!("{} (file {i})", extra[k].name), &extra) {
-                i += 1;
-            }
-            extra[k].name = format!("{} (file {i})", extra[k].name);
-        }
-    }
+    name_pose_sets(&mut extra);
     let data = SiteData::aggregate(project);
     let mut options = EvalOptions::default();
     options.fix.known_z_m = known_z_m;

@@ -7,6 +7,7 @@ mod csv;
 mod error;
 mod import;
 mod output;
+mod pose_set;
 mod project_file;
 
 pub use atomic::{Staged, stage, write_atomic};
@@ -17,6 +18,7 @@ pub use import::{
     read_visits,
 };
 pub use output::{solved_csv, solved_json, solved_json_value};
+pub use pose_set::{name_pose_sets, read_pose_set};
 pub use project_file::{
     FORMAT_VERSION, load_project, parse_project, project_to_string, save_project,
 };

@@ -8,6 +8,7 @@
 use egui_plot::{HLine, Line, Plot, PlotPoint, PlotPoints};
 
 use super::ViewCtx;
+use crate::app::AppCommand;
 use crate::locate::{EvalOptions, Evaluation, Holdout, Verdict, evaluate};
 use crate::solve::SiteData;
 
@@ -17,7 +18,7 @@ const AUTO_SAMPLES: usize = 50_000;
 
 /// What an evaluation was computed from: document generation, edit state, solve version, and
 /// the known tag height (bits of the f64).
-type Key = (u64, u64, usize, Option<u64>);
+type Key = (u64, u64, usize, Option<u64>, u64);
 
 /// The flexible method's fixes as arrows from the true to the estimated position, in three
 /// bins of 3D error (≤ p50, ≤ p90, beyond), for the plan (0) and elevation (1) views.
@@ -78,6 +79,12 @@ pub struct AccuracyView {
     shown: bool,
     pending: Option<(Key, std::sync::mpsc::Receiver<Evaluation>)>,
     arrows: Option<FixArrows>,
+    /// Saved pose files (solved-pose CSV) compared with the methods, re-read at each
+    /// evaluation so that they follow the project's sensors.
+    pose_files: Vec<std::path::PathBuf>,
+    files_version: u64,
+    /// Why a pose file could not be read at the last evaluation.
+    file_errors: Vec<String>,
 }
 
 fn curves(e: &Evaluation) -> Vec<(String, [Vec<PlotPoint>; 2])> {
@@ -182,18 +189,48 @@ impl AccuracyView {
         if data.sensors.len() != project.sensors.len() {
             return; // still aggregating
         }
+        self.file_errors.clear();
+        let mut extra = Vec::new();
+        for path in &self.pose_files {
+            match crate::io::read_pose_set(path, &project) {
+                Ok(set) => extra.push(set),
+                Err(e) => self.file_errors.push(e.to_string()),
+            }
+        }
+        crate::io::name_pose_sets(&mut extra);
         let (tx, rx) = std::sync::mpsc::channel();
         let ctx = ctx.clone();
         let known_z_m = self.known_height_m;
         std::thread::spawn(move || {
             let mut options = EvalOptions::default();
             options.fix.known_z_m = known_z_m;
-            let e = evaluate(&project, &data, &[], &options);
+            let e = evaluate(&project, &data, &extra, &options);
             // The tab may be gone (another project): then nobody listens, which is fine.
             let _ = tx.send(e);
             ctx.request_repaint();
         });
         self.pending = Some((key, rx));
+    }
+
+    /// Compares the poses of a solved-pose CSV too (from the next evaluation on).
+    pub fn add_pose_file(&mut self, path: std::path::PathBuf) {
+        if !self.pose_files.contains(&path) {
+            self.pose_files.push(path);
+            self.files_version += 1;
+        }
+    }
+
+    /// Stops comparing the k-th pose file.
+    pub fn remove_pose_file(&mut self, k: usize) {
+        if k < self.pose_files.len() {
+            self.pose_files.remove(k);
+            self.files_version += 1;
+        }
+    }
+
+    /// The pose files compared.
+    pub fn pose_files(&self) -> &[std::path::PathBuf] {
+        &self.pose_files
     }
 
     fn key(&self, v: &ViewCtx<'_>, generation: u64) -> Key {
@@ -202,6 +239,7 @@ impl AccuracyView {
             v.doc.state(),
             v.doc.live().version() as usize,
             self.known_height_m.map(f64::to_bits),
+            self.files_version,
         )
     }
 
@@ -283,6 +321,16 @@ impl AccuracyView {
                 )
                 .labelled_by(l.id);
             }
+            if ui
+                .button("Compare pose file…")
+                .on_hover_text(
+                    "Add the poses of a solved-pose CSV (e.g. a survey, or an earlier \
+                     calibration) to the comparison",
+                )
+                .clicked()
+            {
+                v.commands.push(AppCommand::ComparePoseFileDialog);
+            }
             if self.pending.is_some() {
                 ui.spinner();
                 ui.label("evaluating…");
@@ -305,6 +353,28 @@ impl AccuracyView {
                 }
             }
         });
+        if !self.pose_files.is_empty() {
+            ui.horizontal_wrapped(|ui| {
+                ui.weak("Pose files:");
+                for (k, path) in self.pose_files.iter().enumerate() {
+                    let name = path.file_name().map_or_else(
+                        || path.display().to_string(),
+                        |n| n.to_string_lossy().into(),
+                    );
+                    ui.label(&name).on_hover_text(path.display().to_string());
+                    if ui
+                        .small_button("remove")
+                        .on_hover_text(format!("Stop comparing {name}"))
+                        .clicked()
+                    {
+                        v.commands.push(AppCommand::RemovePoseFile(k));
+                    }
+                }
+            });
+            for error in &self.file_errors {
+                ui.colored_label(ui.visuals().error_fg_color, error);
+            }
+        }
         let Some(e) = &self.evaluation else { return };
         let curves = &self.curves;
         let (x_max_m, refit) = (self.x_max_m, std::mem::take(&mut self.refit));
@@ -368,6 +438,11 @@ fn table(ui: &mut egui::Ui, e: &Evaluation) {
                     Some(c) => {
                         ui.colored_label(verdict_color(c.verdict), c.verdict.name())
                             .on_hover_text(c.sentence());
+                    }
+                    None if e.not_held_out.contains(&m.name) => {
+                        ui.weak("not held out").on_hover_text(
+                            "Calibrated with every point, so leave-one-out cannot judge it",
+                        );
                     }
                     None => {
                         ui.weak("—");
