@@ -57,6 +57,23 @@ fn fit_bounds(image: &crate::app::plot_cache::ImagePlane) -> Option<egui_plot::P
     ))
 }
 
+/// Residual vector heads `from + k (to − from)`: the predictions themselves at ×1 (borrowed).
+fn tips<'a>(
+    from: &[egui_plot::PlotPoint],
+    to: &'a [egui_plot::PlotPoint],
+    k: f64,
+) -> PlotPoints<'a> {
+    if k == 1.0 {
+        return PlotPoints::Borrowed(to);
+    }
+    PlotPoints::Owned(
+        from.iter()
+            .zip(to)
+            .map(|(m, p)| egui_plot::PlotPoint::new(m.x + k * (p.x - m.x), m.y + k * (p.y - m.y)))
+            .collect(),
+    )
+}
+
 impl ImagePlaneView {
     /// Draws the view.
     pub fn ui(&mut self, ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
@@ -121,41 +138,26 @@ impl ImagePlaneView {
                 );
                 // Residual vectors, measured → predicted, optionally magnified.
                 let k = self.residual_scale;
-                let (name, tips) = if k == 1.0 {
-                    (
-                        "residual".to_owned(),
-                        PlotPoints::Borrowed(&image.predicted),
-                    )
+                let name = if k == 1.0 {
+                    "residual".to_owned()
                 } else {
-                    let tips = image
-                        .residual_from
-                        .iter()
-                        .zip(&image.predicted)
-                        .map(|(m, p)| {
-                            egui_plot::PlotPoint::new(m.x + k * (p.x - m.x), m.y + k * (p.y - m.y))
-                        })
-                        .collect();
-                    (format!("residual ×{k}"), PlotPoints::Owned(tips))
+                    format!("residual ×{k}")
                 };
                 plot.add(
-                    Arrows::new(name, PlotPoints::Borrowed(&image.residual_from), tips)
-                        .color(style::PREDICTED)
-                        .tip_length(6.0),
+                    Arrows::new(
+                        name,
+                        PlotPoints::Borrowed(&image.residual_from),
+                        tips(&image.residual_from, &image.predicted, k),
+                    )
+                    .color(style::PREDICTED)
+                    .tip_length(6.0),
                 );
                 if self.show_test && !image.test_predicted.is_empty() {
-                    let tips: Vec<egui_plot::PlotPoint> = image
-                        .test_residual_from
-                        .iter()
-                        .zip(&image.test_predicted)
-                        .map(|(m, p)| {
-                            egui_plot::PlotPoint::new(m.x + k * (p.x - m.x), m.y + k * (p.y - m.y))
-                        })
-                        .collect();
                     plot.add(
                         Arrows::new(
                             "held-out residual (test)",
                             PlotPoints::Borrowed(&image.test_residual_from),
-                            PlotPoints::Owned(tips),
+                            tips(&image.test_residual_from, &image.test_predicted, k),
                         )
                         .color(style::TEST)
                         .tip_length(6.0),
