@@ -227,7 +227,13 @@ struct Linear {
 impl Linear {
     /// The normalised residual norm `‖r‖/σ` (the Huber and rejection statistic).
     fn sigmas(&self) -> f64 {
-        self.r[..self.n].iter().map(|r| r * r).sum::<f64>().sqrt() / self.sigma
+        // `hypot` for an angle pair, as before time differences joined: borderline fixes (a ray
+        // grazing the floor in 2D mode) are sensitive to the last bit of this statistic.
+        if self.n == 2 {
+            (self.r[0] / self.sigma).hypot(self.r[1] / self.sigma)
+        } else {
+            self.r[0].abs() / self.sigma
+        }
     }
 
     /// `(normalised residual, normalised Jacobian row)` pairs.
