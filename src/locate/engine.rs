@@ -227,13 +227,10 @@ struct Linear {
 impl Linear {
     /// The normalised residual norm `‖r‖/σ` (the Huber and rejection statistic).
     fn sigmas(&self) -> f64 {
-        // `hypot` for an angle pair, as before time differences joined: borderline fixes (a ray
-        // grazing the floor in 2D mode) are sensitive to the last bit of this statistic.
-        if self.n == 2 {
-            (self.r[0] / self.sigma).hypot(self.r[1] / self.sigma)
-        } else {
-            self.r[0].abs() / self.sigma
-        }
+        // One formula for both kinds (a time difference has `r[1] = 0`). Borderline fixes (a
+        // ray grazing the floor in 2D mode) are sensitive to its last bit: the TDOA refactor
+        // changed 1–4 of 408–663 real-data fixes per method between failed and not.
+        (self.r[0] / self.sigma).hypot(self.r[1] / self.sigma)
     }
 
     /// `(normalised residual, normalised Jacobian row)` pairs.
@@ -422,8 +419,9 @@ pub fn locate(sensors: &[LocatorSensor], terms: &[Term], options: &FixOptions) -
                         for (r, j) in l.rows() {
                             h += w * j * j.transpose();
                             g += w * j * r;
-                            cost += w * r * r;
                         }
+                        // Summed per term, then weighted (the step test compares it exactly).
+                        cost += w * l.rows().map(|(r, _)| r * r).sum::<f64>();
                     }
                     Err(reason) => bad = Some((k, reason)),
                 }
