@@ -17,7 +17,7 @@ use crate::model::{Project, Role};
 use crate::sim::percentile;
 use crate::solve::{Method, SiteData, Status, solve_sensor};
 
-use super::{FixOptions, LocatorSensor, Term, form_epochs, locate};
+use super::{Epoch, FixOptions, LocatorSensor, Term, form_epochs, locate};
 
 /// One set of sensor poses to evaluate (per project sensor; `None` = not usable).
 #[derive(Debug, Clone, PartialEq)]
@@ -120,11 +120,6 @@ impl Default for EvalOptions {
     }
 }
 
-/// The pose-set name of a method (CONVENTIONS).
-pub fn method_name(method: Method) -> &'static str {
-    method.name()
-}
-
 /// Each sensor's angle noise: the median sample spread of its aggregated pairs (0.01 rad if
 /// it has none).
 fn sensor_sigmas(data: &SiteData) -> Vec<f64> {
@@ -164,16 +159,21 @@ pub fn pose_sets(project: &Project, data: &SiteData, holdout: Option<&str>) -> V
             .iter()
             .zip(&data.sensors)
             .map(|(sensor, d)| {
-                let mut d = d.clone();
-                if let Some(q) = holdout {
-                    d.observations.retain(|o| &*o.point != q);
-                }
+                // Copied only to leave a point out.
+                let d = match holdout {
+                    Some(q) => {
+                        let mut without = d.clone();
+                        without.observations.retain(|o| &*o.point != q);
+                        std::borrow::Cow::Owned(without)
+                    }
+                    None => std::borrow::Cow::Borrowed(d),
+                };
                 let r = solve_sensor(sensor, &d, &settings);
                 (r.status() == Status::Ok).then_some(r.pose)
             })
             .collect();
         sets.push(PoseSet {
-            name: method_name(method).into(),
+            name: method.name().into(),
             poses,
         });
     }
@@ -184,37 +184,11 @@ pub fn pose_sets(project: &Project, data: &SiteData, holdout: Option<&str>) -> V
     sets
 }
 
-/// Locates every epoch of point `point_index` with `set`.
-pub fn locate_point(
-    project: &Project,
-    set: &PoseSet,
-    sigmas: &[f64],
-    point_index: usize,
-    options: &EvalOptions,
-) -> Vec<EvalFix> {
+/// The epochs of point `point_index`, from every sensor's samples whatever a pose set can use:
+/// every pose set is judged on the same epochs, and one it cannot locate (its usable sensors
+/// did not see the tag then) is a failed fix, not a fix that never happened.
+pub fn point_epochs(project: &Project, point_index: usize, options: &EvalOptions) -> Vec<Epoch> {
     let point = &project.points[point_index];
-    let sensors: Vec<(usize, LocatorSensor)> = project
-        .sensors
-        .iter()
-        .enumerate()
-        .filter_map(|(i, s)| {
-            set.poses.get(i).copied().flatten().map(|pose| {
-                (
-                    i,
-                    LocatorSensor {
-                        id: s.id.clone(),
-                        pose,
-                        sigma_rad: sigmas.get(i).copied().unwrap_or(0.01),
-                        fov: s.fov,
-                    },
-                )
-            })
-        })
-        .collect();
-    let locators: Vec<LocatorSensor> = sensors.iter().map(|(_, l)| l.clone()).collect();
-    // The epochs come from every sensor's samples, whatever this set can use: every pose set
-    // is judged on the same epochs, and one it cannot locate (its usable sensors did not see
-    // the tag then) is a failed fix, not a fix that never happened.
     let series: Vec<_> = project
         .samples
         .iter()
@@ -226,7 +200,37 @@ pub fn locate_point(
         2
     };
     form_epochs(&point.id, &series, options.epoch_tolerance_s, min_bearings)
-        .into_iter()
+}
+
+/// Locates `epochs` (of point `point_index`, see [`point_epochs`]) with `set`.
+pub fn locate_epochs(
+    project: &Project,
+    set: &PoseSet,
+    sigmas: &[f64],
+    point_index: usize,
+    epochs: &[Epoch],
+    options: &EvalOptions,
+) -> Vec<EvalFix> {
+    let point = &project.points[point_index];
+    let locators: Vec<LocatorSensor> = project
+        .sensors
+        .iter()
+        .enumerate()
+        .filter_map(|(i, s)| {
+            set.poses
+                .get(i)
+                .copied()
+                .flatten()
+                .map(|pose| LocatorSensor {
+                    id: s.id.clone(),
+                    pose,
+                    sigma_rad: sigmas.get(i).copied().unwrap_or(0.01),
+                    fov: s.fov,
+                })
+        })
+        .collect();
+    epochs
+        .iter()
         .map(|epoch| {
             let terms: Vec<Term> = epoch
                 .bearings
@@ -303,10 +307,14 @@ pub fn evaluate(
         Holdout::TestPoints => {
             let mut sets = pose_sets(project, data, None);
             sets.extend(extra.iter().cloned());
+            let epochs: Vec<Vec<Epoch>> = tests
+                .iter()
+                .map(|&i| point_epochs(project, i, options))
+                .collect();
             for set in &sets {
                 names.push(set.name.clone());
-                for &i in &tests {
-                    fixes.extend(locate_point(project, set, &sigmas, i, options));
+                for (&i, epochs) in tests.iter().zip(&epochs) {
+                    fixes.extend(locate_epochs(project, set, &sigmas, i, epochs, options));
                 }
             }
         }
@@ -321,11 +329,12 @@ pub fn evaluate(
                 let mut sets = pose_sets(project, data, Some(&project.points[i].id));
                 // Saved pose sets were made with every point: they are evaluated as they are.
                 sets.extend(extra.iter().cloned());
+                let epochs = point_epochs(project, i, options);
                 for set in &sets {
                     if !names.contains(&set.name) {
                         names.push(set.name.clone());
                     }
-                    fixes.extend(locate_point(project, set, &sigmas, i, options));
+                    fixes.extend(locate_epochs(project, set, &sigmas, i, &epochs, options));
                 }
             }
         }

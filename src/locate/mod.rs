@@ -39,7 +39,7 @@ pub use engine::{
 };
 pub use epochs::{Epoch, form_epochs};
 pub use evaluate::{
-    EvalFix, EvalOptions, Evaluation, Holdout, MethodAccuracy, PoseSet, evaluate, locate_point,
-    method_name, pose_sets, summarize,
+    EvalFix, EvalOptions, Evaluation, Holdout, MethodAccuracy, PoseSet, evaluate, locate_epochs,
+    point_epochs, pose_sets, summarize,
 };
 pub use verdict::{Comparison, MIN_POINTS, RESAMPLES, Verdict, compare, compare_with_manual};
