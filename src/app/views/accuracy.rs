@@ -20,6 +20,9 @@ const AUTO_SAMPLES: usize = 50_000;
 /// the known tag height (bits of the f64).
 type Key = (u64, u64, usize, Option<u64>, u64);
 
+/// What the worker sends back: the evaluation, and why pose files could not be read.
+type Outcome = (Evaluation, Vec<String>);
+
 /// The flexible method's fixes as arrows from the true to the estimated position, in three
 /// bins of 3D error (≤ p50, ≤ p90, beyond), for the plan (0) and elevation (1) views.
 #[derive(Debug, Clone, Default)]
@@ -77,7 +80,8 @@ pub struct AccuracyView {
     refit: bool,
     /// The tab has been shown (the site view draws the fixes from then on).
     shown: bool,
-    pending: Option<(Key, std::sync::mpsc::Receiver<Evaluation>)>,
+    /// The evaluation being computed, and why pose files could not be read for it.
+    pending: Option<(Key, std::sync::mpsc::Receiver<Outcome>)>,
     arrows: Option<FixArrows>,
     /// Saved pose files (solved-pose CSV) compared with the methods, re-read at each
     /// evaluation so that they follow the project's sensors.
@@ -132,9 +136,9 @@ impl AccuracyView {
     /// Waits for the evaluation being computed, if any (tests, scripts).
     pub fn wait(&mut self) {
         if let Some((key, rx)) = self.pending.take()
-            && let Ok(e) = rx.recv()
+            && let Ok((e, errors)) = rx.recv()
         {
-            self.accept(key, e);
+            self.accept(key, e, errors);
         }
     }
 
@@ -144,7 +148,8 @@ impl AccuracyView {
         self.arrows.as_ref().filter(|_| self.shown)
     }
 
-    fn accept(&mut self, key: Key, e: Evaluation) {
+    fn accept(&mut self, key: Key, e: Evaluation, file_errors: Vec<String>) {
+        self.file_errors = file_errors;
         self.curves = curves(&e);
         self.x_max_m = [0, 1].map(|k| {
             let p95 = e
@@ -166,10 +171,10 @@ impl AccuracyView {
             return;
         };
         match rx.try_recv() {
-            Ok(e) => {
+            Ok((e, errors)) => {
                 let key = *key;
                 self.pending = None;
-                self.accept(key, e);
+                self.accept(key, e, errors);
             }
             Err(std::sync::mpsc::TryRecvError::Empty) => {}
             Err(std::sync::mpsc::TryRecvError::Disconnected) => self.pending = None,
@@ -189,24 +194,26 @@ impl AccuracyView {
         if data.sensors.len() != project.sensors.len() {
             return; // still aggregating
         }
-        self.file_errors.clear();
-        let mut extra = Vec::new();
-        for path in &self.pose_files {
-            match crate::io::read_pose_set(path, &project) {
-                Ok(set) => extra.push(set),
-                Err(e) => self.file_errors.push(e.to_string()),
-            }
-        }
-        crate::io::name_pose_sets(&mut extra);
         let (tx, rx) = std::sync::mpsc::channel();
         let ctx = ctx.clone();
         let known_z_m = self.known_height_m;
+        let pose_files = self.pose_files.clone();
         std::thread::spawn(move || {
+            // The pose files are read here, off the UI thread, against this project.
+            let mut errors = Vec::new();
+            let mut extra = Vec::new();
+            for path in &pose_files {
+                match crate::io::read_pose_set(path, &project) {
+                    Ok(set) => extra.push(set),
+                    Err(e) => errors.push(e.to_string()),
+                }
+            }
+            crate::io::name_pose_sets(&mut extra);
             let mut options = EvalOptions::default();
             options.fix.known_z_m = known_z_m;
             let e = evaluate(&project, &data, &extra, &options);
             // The tab may be gone (another project): then nobody listens, which is fine.
-            let _ = tx.send(e);
+            let _ = tx.send((e, errors));
             ctx.request_repaint();
         });
         self.pending = Some((key, rx));
