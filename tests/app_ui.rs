@@ -27,7 +27,16 @@ fn harness_with(doc: Document, recovery: &Path) -> Harness<'static, BoresightApp
         .with_max_steps(40)
         .build_eframe(move |cc| BoresightApp::new(&cc.egui_ctx, doc, options));
     h.run();
+    files(&mut h);
     h
+}
+
+/// Lets the file worker finish (saves, reads) and takes in its results, as the next frames
+/// would.
+fn files(h: &mut Harness<'_, BoresightApp>) {
+    let ctx = h.ctx.clone();
+    h.state_mut().wait_for_files(&ctx);
+    h.run();
 }
 
 fn example_harness(recovery: &Path) -> Harness<'static, BoresightApp> {
@@ -37,13 +46,14 @@ fn example_harness(recovery: &Path) -> Harness<'static, BoresightApp> {
 fn command(h: &mut Harness<'_, BoresightApp>, c: AppCommand) {
     let ctx = h.ctx.clone();
     h.state_mut().apply(&ctx, c);
-    h.run();
+    files(h);
 }
 
 /// Like [`command`], for work that keeps repainting (a spinner) until the worker is done.
 fn command_busy(h: &mut Harness<'_, BoresightApp>, c: AppCommand) {
     let ctx = h.ctx.clone();
     h.state_mut().apply(&ctx, c);
+    h.state_mut().wait_for_files(&ctx);
     h.step();
     assert!(
         h.state().document().live().progress().is_some(),
@@ -185,8 +195,9 @@ fn typing_a_bad_rough_pose_shows_why_the_solve_is_untrustworthy() {
     let report = h.state().document().report(0).unwrap();
     assert_ne!(report.status(), Status::Ok);
     h.get_by_label_contains("Do not use this pose");
-    h.get_by_role_and_label(egui::accesskit::Role::Button, "too_few_points");
-    h.get_by_label("NOT OK: too_few_points");
+    // In words; the CONVENTIONS word is in the tooltip.
+    h.get_by_role_and_label(egui::accesskit::Role::Button, "too few points");
+    h.get_by_label("NOT OK: too few points");
     // "Reset rough pose" puts back the pose the project was opened with.
     click(&mut h, "Reset rough pose");
     assert_eq!(h.state().document().report(0).unwrap().status(), Status::Ok);
@@ -378,6 +389,7 @@ fn recovery_after_a_crash() {
             .set_value_accesskit(-20.0);
         h.run();
         h.state_mut().autosave_now();
+        files(&mut h);
         h.state().document().project().clone()
         // The harness is dropped without a clean exit: as a crash would.
     };
@@ -420,6 +432,12 @@ fn add_duplicate_and_delete_sensors_and_points() {
     assert_eq!(h.state().document().project().sensors.len(), 5);
     h.get_by_label("Points").click();
     h.run();
+    // Find it as on a big site: by its id.
+    h.get_by_label("Find").focus();
+    h.run();
+    h.get_by_label("Find").type_text("P07");
+    h.run();
+    h.get_by_label_contains("1 of 20 points shown");
     click(&mut h, "P07");
     assert_eq!(h.state().selection(), &Selection::Point("P07".into()));
     h.get_by_label("Delete point").click();
@@ -527,6 +545,7 @@ fn dropped_files_are_previewed_or_opened() {
         .dropped_files
         .push(std::sync::Arc::new(Dropped(csv)));
     h.run();
+    files(&mut h);
     h.get_by_label_contains("1 points added, 0 updated");
     assert_eq!(
         h.state().import_dialog().map(|d| d.kind),
@@ -542,7 +561,14 @@ fn dropped_files_are_previewed_or_opened() {
         .dropped_files
         .push(std::sync::Arc::new(Dropped(ron)));
     h.run();
-    assert_eq!(h.state().document().project().name, "Dropped site");
+    files(&mut h);
+    assert_eq!(
+        h.state().document().project().name,
+        "Dropped site",
+        "{} {:?}",
+        h.state().status(),
+        h.state().modal()
+    );
 }
 
 /// Closing the window with unsaved changes asks; the window stays until answered.
@@ -721,6 +747,7 @@ fn an_unanswered_recovery_offer_keeps_the_file() {
             .set_value_accesskit(-21.0);
         h.run();
         h.state_mut().autosave_now();
+        files(&mut h);
     }
     let file = recovery.join("recovery.ron");
     let before = std::fs::read_to_string(&file).unwrap();
@@ -728,6 +755,7 @@ fn an_unanswered_recovery_offer_keeps_the_file() {
         let mut h = example_harness(&recovery);
         assert!(matches!(h.state().modal(), Some(Modal::Recovery { .. })));
         h.state_mut().autosave_now();
+        files(&mut h);
         // The window is closed without an answer.
         request_close(&mut h);
         h.step();
@@ -999,10 +1027,10 @@ fn the_accuracy_tab_compares_saved_pose_files() {
     h.get_by_label("Accuracy").click();
     settle_accuracy(&mut h);
     let exported = dir.path("exported.csv");
-    assert!(
-        h.state_mut()
-            .export_to(&exported, boresight::app::ExportFormat::Csv)
-    );
+    h.state_mut()
+        .export_to(&exported, boresight::app::ExportFormat::Csv);
+    files(&mut h);
+    assert!(exported.exists());
     let mut truth = String::from("sensor,x,y,z,yaw,pitch,roll\n");
     for (id, p) in boresight::sim::example_true_poses() {
         let q = p.position_m;
@@ -1024,6 +1052,7 @@ fn the_accuracy_tab_compares_saved_pose_files() {
             .apply(&ctx, AppCommand::ComparePoseFile(path.clone()));
     }
     h.state_mut().apply(&ctx, AppCommand::ComparePoseFile(bad));
+    h.state_mut().wait_for_files(&ctx);
     assert!(
         h.state().status().contains("Cannot compare"),
         "{}",

@@ -11,7 +11,9 @@ use crate::model::{Project, Role, Sensor, SurveyPoint};
 use crate::session::{Document, Edit};
 use crate::sim::example_project;
 
+use super::file_jobs::{FileJobs, JobDone, SaveError};
 use super::files::{self, ExportFormat, ImportKind, ImportMode, ImportPreview};
+use super::path_prompt::{PathPrompt, PathPurpose, file_stem};
 use super::recovery::{Recovered, Recovery};
 use super::views::{self, Views};
 use super::{AppCommand, PlotCache, Selection};
@@ -52,6 +54,8 @@ pub enum Pending {
     OpenExample,
     /// Open this file.
     Open(PathBuf),
+    /// Ask which project file to open.
+    OpenDialog,
     /// Close the window.
     Quit,
 }
@@ -68,6 +72,8 @@ pub enum Modal {
     },
     /// "Save changes to … before …?"
     Unsaved(Pending),
+    /// A file is being read: the window waits (with a spinner) rather than freeze.
+    Busy(String),
     /// "Restore unsaved work from the last session?"
     Recovery {
         /// Project name.
@@ -94,6 +100,8 @@ pub struct ImportDialog {
     pub role: Option<crate::model::Role>,
     /// The preview of the file last read.
     pub preview: Option<ImportPreview>,
+    /// The file is being read (on the worker).
+    pub reading: bool,
 }
 
 /// The Boresight desktop app.
@@ -105,6 +113,10 @@ pub struct BoresightApp {
     pub(super) commands: Vec<AppCommand>,
     pub(super) modal: Option<Modal>,
     pub(super) import: Option<ImportDialog>,
+    pub(super) prompt: Option<PathPrompt>,
+    pub(super) jobs: FileJobs,
+    recovery_checked: bool,
+    autosave_queued: bool,
     pub(super) status: String,
     pub(super) frame_ms: Option<f32>,
     options: AppOptions,
@@ -130,6 +142,9 @@ impl BoresightApp {
             .first()
             .map(|s| Selection::Sensor(s.id.clone()))
             .unwrap_or_default();
+        // Files are read and written on the worker; this thread only draws (and tests check
+        // that it never touches a file).
+        crate::io::mark_ui_thread();
         let mut app = Self {
             doc,
             selection,
@@ -138,6 +153,10 @@ impl BoresightApp {
             commands: Vec::new(),
             modal: None,
             import: None,
+            prompt: None,
+            jobs: FileJobs::new(),
+            recovery_checked: false,
+            autosave_queued: false,
             status: String::new(),
             frame_ms: None,
             options,
@@ -152,33 +171,16 @@ impl BoresightApp {
             Some(p) => format!("Opened {}", p.display()),
             None => "The embedded example project (File > Open for a site of yours)".into(),
         };
-        if let Some(recovery) = &app.options.recovery {
-            match recovery.read() {
-                Some(Ok(r)) => {
-                    let age = r
-                        .written
-                        .and_then(|t| t.elapsed().ok())
-                        .map(|d| format_age(d.as_secs()))
-                        .unwrap_or_else(|| "at an unknown time".into());
-                    app.modal = Some(Modal::Recovery {
-                        name: r.project.name.clone(),
-                        path: r.path.clone(),
-                        age,
-                    });
-                    app.recovered = Some(r);
-                }
-                Some(Err(e)) => {
-                    let kept = recovery.set_aside();
-                    app.modal = Some(Modal::Message {
-                        title: "Recovery file unreadable".into(),
-                        text: match kept {
-                            Ok(p) => format!("{e}\nIt was kept as {}.", p.display()),
-                            Err(m) => format!("{e}\n{m}"),
-                        },
-                    });
-                }
-                None => {}
-            }
+        match app.options.recovery.clone() {
+            Some(recovery) => app.jobs.spawn("Looking for unsaved work", move || {
+                JobDone::RecoveryRead(recovery.read().map(|r| {
+                    r.map_err(|e| match recovery.set_aside() {
+                        Ok(p) => format!("{e}\nIt was kept as {}.", p.display()),
+                        Err(m) => format!("{e}\n{m}"),
+                    })
+                }))
+            }),
+            None => app.recovery_checked = true,
         }
         app
     }
@@ -317,56 +319,113 @@ impl BoresightApp {
         self.clear_recovery();
     }
 
-    /// Deletes the recovery file — unless the user has not yet answered whether to restore it.
-    fn clear_recovery(&self) {
+    /// Deletes the recovery file — unless the user has not yet answered whether to restore it
+    /// (or the last session's file has not been looked at yet).
+    fn clear_recovery(&mut self) {
         if self.recovered.is_none()
-            && let Some(r) = &self.options.recovery
+            && self.recovery_checked
+            && let Some(r) = self.options.recovery.clone()
         {
-            r.clear();
+            self.jobs.spawn("Deleting the recovery file", move || {
+                r.clear();
+                JobDone::Nothing
+            });
         }
     }
 
-    /// Opens a project file (no question asked: see [`AppCommand::Open`] for the guarded
-    /// path). On failure the open project stays as it was and the error is shown.
-    pub fn open_path(&mut self, ctx: &egui::Context, path: &Path) -> bool {
-        match load_project(path) {
-            Ok(project) => {
-                self.replace_document(ctx, project, Some(path.to_path_buf()));
-                self.status = format!("Opened {}", path.display());
-                true
+    /// Waits for the file worker and takes in its results (tests; frames never wait).
+    pub fn wait_for_files(&mut self, ctx: &egui::Context) {
+        // A result may queue more work (a save that then opens a file): loop until idle.
+        for _ in 0..8 {
+            let done = self.jobs.wait();
+            if done.is_empty() {
+                break;
             }
-            Err(e) => {
-                self.message(
-                    "Cannot open the project",
-                    format!("{e}\n\nThe open project is unchanged."),
-                );
-                false
-            }
-        }
-    }
-
-    /// Saves to `path`; on failure the document stays unsaved and the error is shown.
-    pub fn save_to(&mut self, path: &Path) -> bool {
-        match self.doc.save_to(path) {
-            Ok(()) => {
-                self.status = format!("Saved {}", path.display());
-                self.clear_recovery();
-                self.autosaved_state = None;
-                true
-            }
-            Err(e) => {
-                self.message(
-                    "Cannot save",
-                    format!(
-                        "{e}\n\nNothing was written; the project still has its unsaved changes."
-                    ),
-                );
-                false
+            for d in done {
+                self.job_done(ctx, d);
             }
         }
     }
 
-    /// Reads a CSV file and opens the import window with its preview (nothing changes yet).
+    /// True while the file worker has work.
+    pub fn files_busy(&self) -> Option<&str> {
+        self.jobs.busy()
+    }
+
+    /// The path prompt (Open, Save as, Export, Compare), if open.
+    pub fn path_prompt(&self) -> Option<&PathPrompt> {
+        self.prompt.as_ref()
+    }
+
+    fn default_dir(&self) -> PathBuf {
+        self.doc
+            .path()
+            .and_then(Path::parent)
+            .filter(|d| !d.as_os_str().is_empty())
+            .map(Path::to_path_buf)
+            .or_else(|| std::env::current_dir().ok())
+            .unwrap_or_else(|| PathBuf::from("."))
+    }
+
+    fn ask_path(&mut self, purpose: PathPurpose) {
+        let current = match purpose {
+            PathPurpose::SaveProject { .. } => self.doc.path().map(Path::to_path_buf),
+            _ => None,
+        };
+        let stem = file_stem(&self.doc.project().name);
+        self.prompt = Some(PathPrompt::new(
+            purpose,
+            &self.default_dir(),
+            current.as_deref(),
+            &stem,
+        ));
+    }
+
+    /// Opens a project file on the worker (no question asked: see [`AppCommand::Open`] for
+    /// the guarded path). On failure the open project stays as it was and the error is shown.
+    pub fn open_path(&mut self, _ctx: &egui::Context, path: &Path) {
+        self.open_path_now(path);
+    }
+
+    fn open_path_now(&mut self, path: &Path) {
+        let path = path.to_path_buf();
+        let name = path.display().to_string();
+        self.modal = Some(Modal::Busy(format!("Opening {name}…")));
+        self.status = format!("Opening {name}…");
+        self.jobs
+            .spawn(format!("Opening {name}"), move || JobDone::Opened {
+                result: load_project(&path),
+                path,
+            });
+    }
+
+    /// Saves to `path` on the worker (replacing it if it exists); on failure the document stays
+    /// unsaved and the error is shown.
+    pub fn save_to(&mut self, path: &Path) {
+        self.start_save(path.to_path_buf(), None, true);
+    }
+
+    fn start_save(&mut self, path: PathBuf, then: Option<Pending>, replace: bool) {
+        let (project, state) = self.doc.snapshot();
+        self.status = format!("Saving {}…", path.display());
+        self.jobs
+            .spawn(format!("Saving {}", path.display()), move || {
+                let result = if !replace && path.exists() {
+                    Err(SaveError::Exists)
+                } else {
+                    crate::io::save_project(&path, &project).map_err(SaveError::Io)
+                };
+                JobDone::Saved {
+                    path,
+                    state,
+                    then,
+                    result,
+                }
+            });
+    }
+
+    /// Reads a CSV file (on the worker) and opens the import window with its preview;
+    /// nothing changes yet.
     pub fn preview_import(&mut self, kind: ImportKind, path: &Path) {
         let (visits_text, mode, role) = self
             .import
@@ -374,26 +433,43 @@ impl BoresightApp {
             .filter(|d| d.kind == kind)
             .map(|d| (d.visits_text.clone(), d.mode, d.role))
             .unwrap_or_default();
-        let visits = Some(visits_text.trim())
-            .filter(|v| !v.is_empty())
-            .map(PathBuf::from);
         let role = role.filter(|_| kind == ImportKind::Points);
-        let preview = ImportPreview::new(
-            self.doc.project(),
-            kind,
-            path.to_path_buf(),
-            visits,
-            mode,
-            role,
-        );
         self.import = Some(ImportDialog {
             kind,
             path_text: path.display().to_string(),
             visits_text,
             mode,
             role,
-            preview: Some(preview),
+            preview: None,
+            reading: false,
         });
+        self.read_import(false);
+    }
+
+    /// Reads the import window's file against the project as it is now (on the worker);
+    /// `confirm`: carry the import out once read.
+    fn read_import(&mut self, confirm: bool) {
+        let Some(dialog) = self.import.as_mut() else {
+            return;
+        };
+        let path = PathBuf::from(dialog.path_text.trim());
+        let visits = Some(dialog.visits_text.trim())
+            .filter(|v| !v.is_empty())
+            .map(PathBuf::from);
+        let (kind, mode) = (dialog.kind, dialog.mode);
+        let role = dialog.role.filter(|_| kind == ImportKind::Points);
+        dialog.reading = true;
+        let project = self.doc.project().clone();
+        let against = (self.doc_generation, self.doc.state());
+        self.jobs
+            .spawn(format!("Reading {}", path.display()), move || {
+                JobDone::Previewed {
+                    against,
+                    confirm,
+                    open_window: false,
+                    preview: Box::new(ImportPreview::new(&project, kind, path, visits, mode, role)),
+                }
+            });
     }
 
     /// The pose files the Accuracy tab compares.
@@ -402,52 +478,250 @@ impl BoresightApp {
     }
 
     /// Adds a solved-pose CSV to the pose sets the Accuracy tab compares (re-read at every
-    /// evaluation); a file that cannot be read is said so in the status bar, and nothing
-    /// changes. Returns whether it was added.
-    pub fn compare_pose_file(&mut self, path: &Path) -> bool {
-        match crate::io::read_pose_set(path, self.doc.project()) {
-            Ok(set) => {
-                self.views.accuracy.add_pose_file(path.to_path_buf());
-                self.status = format!("Comparing the poses of {} ({})", path.display(), set.name);
-                true
-            }
-            Err(e) => {
-                self.status = format!("Cannot compare: {e}");
-                false
-            }
-        }
+    /// evaluation) once the worker has read it; a file that cannot be read is said so in the
+    /// status bar, and nothing changes.
+    pub fn compare_pose_file(&mut self, path: &Path) {
+        let path = path.to_path_buf();
+        let project = self.doc.project().clone();
+        self.jobs
+            .spawn(format!("Reading {}", path.display()), move || {
+                JobDone::PoseFile {
+                    result: crate::io::read_pose_set(&path, &project).map(|set| set.name),
+                    path,
+                }
+            });
     }
 
-    /// Writes the sensor configuration; errors are shown.
-    pub fn export_to(&mut self, path: &Path, format: ExportFormat) -> bool {
-        match files::export(&mut self.doc, path, format) {
-            Ok(()) => {
-                self.status = format!("Exported the sensor configuration to {}", path.display());
-                true
-            }
-            Err(e) => {
-                self.message("Cannot export", format!("{e}\n\nNothing was written."));
-                false
-            }
-        }
+    /// Writes the sensor configuration (on the worker, replacing the file); errors are shown.
+    pub fn export_to(&mut self, path: &Path, format: ExportFormat) {
+        self.start_export(path.to_path_buf(), format, true);
     }
 
-    /// Writes the recovery file now if there are unsaved changes not yet written.
+    fn start_export(&mut self, path: PathBuf, format: ExportFormat, replace: bool) {
+        let (cal, data) = files::calibration(&mut self.doc);
+        let project = self.doc.project().clone();
+        self.status = format!("Exporting to {}…", path.display());
+        self.jobs
+            .spawn(format!("Exporting to {}", path.display()), move || {
+                let result = if !replace && path.exists() {
+                    Err(SaveError::Exists)
+                } else {
+                    let text = files::export_text_of(&project, &cal, &data, format);
+                    crate::io::write_atomic(&path, text.as_bytes()).map_err(SaveError::Io)
+                };
+                JobDone::Exported { path, result }
+            });
+    }
+
+    /// Writes the recovery file (on the worker) if there are unsaved changes not yet written.
     pub fn autosave_now(&mut self) {
-        let Some(r) = &self.options.recovery else {
+        let Some(r) = self.options.recovery.clone() else {
             return;
         };
-        // Never overwrite a recovery file the user has not decided about.
-        if self.recovered.is_some() {
+        // Never overwrite a recovery file the user has not decided about (or not yet seen).
+        if self.recovered.is_some() || !self.recovery_checked || self.autosave_queued {
             return;
         }
         if !self.doc.is_dirty() || self.autosaved_state == Some(self.doc.state()) {
             return;
         }
-        match r.write(self.doc.project(), self.doc.path()) {
-            Ok(()) => self.autosaved_state = Some(self.doc.state()),
-            Err(e) => self.status = format!("Could not write the recovery file: {e}"),
+        let (project, state) = (self.doc.project().clone(), self.doc.state());
+        let path = self.doc.path().map(Path::to_path_buf);
+        self.autosave_queued = true;
+        self.jobs
+            .spawn("Writing the recovery file", move || JobDone::Autosaved {
+                state,
+                result: r.write(&project, path.as_deref()),
+            });
+    }
+
+    /// Takes in one finished piece of file work.
+    fn job_done(&mut self, ctx: &egui::Context, done: JobDone) {
+        match done {
+            JobDone::Opened { path, result } => {
+                if matches!(self.modal, Some(Modal::Busy(_))) {
+                    self.modal = None;
+                }
+                match result {
+                    Ok(project) => {
+                        self.replace_document(ctx, project, Some(path.clone()));
+                        self.status = format!("Opened {} — {}", path.display(), self.solve_summary());
+                    }
+                    Err(e) => {
+                        self.status = "Open failed: the open project is unchanged".into();
+                        self.message(
+                            "Cannot open the project",
+                            format!("{e}\n\nThe open project is unchanged."),
+                        );
+                    }
+                }
+            }
+            JobDone::Saved {
+                path,
+                state,
+                then,
+                result,
+            } => match result {
+                Ok(()) => {
+                    self.doc.mark_saved(path.clone(), state);
+                    self.status = format!("Saved {}", path.display());
+                    if self.prompt.as_ref().is_some_and(|p| p.purpose.writes()) {
+                        self.prompt = None;
+                    }
+                    self.autosaved_state = None;
+                    if !self.doc.is_dirty() {
+                        self.clear_recovery();
+                    }
+                    if let Some(pending) = then {
+                        self.go_on(ctx, pending);
+                    }
+                }
+                Err(e) => self.write_failed(&path, e, "save", "the project still has its unsaved changes"),
+            },
+            JobDone::Autosaved { state, result } => {
+                self.autosave_queued = false;
+                match result {
+                    Ok(()) => self.autosaved_state = Some(state),
+                    Err(e) => self.status = format!("Could not write the recovery file: {e}"),
+                }
+            }
+            JobDone::Exported { path, result } => match result {
+                Ok(()) => {
+                    if self.prompt.as_ref().is_some_and(|p| p.purpose.writes()) {
+                        self.prompt = None;
+                    }
+                    self.status =
+                        format!("Exported the sensor configuration to {}", path.display());
+                }
+                Err(e) => self.write_failed(&path, e, "export", "nothing was written"),
+            },
+            JobDone::Previewed {
+                against,
+                confirm,
+                open_window,
+                preview,
+            } => {
+                if open_window && self.import.is_none() {
+                    self.import = Some(ImportDialog {
+                        kind: preview.kind,
+                        path_text: preview.path.display().to_string(),
+                        visits_text: String::new(),
+                        mode: preview.mode,
+                        role: preview.role,
+                        preview: None,
+                        reading: true,
+                    });
+                }
+                self.previewed(against, confirm, *preview);
+            }
+            JobDone::UnknownCsv(path) => self.message(
+                "Unknown CSV file",
+                format!(
+                    "{}: the header names no known columns (points.csv: point,x,y,z; sensors.csv: sensor,x,y,z,yaw,…; aoa.csv: sensor,point,azimuth,elevation)",
+                    path.display()
+                ),
+            ),
+            JobDone::PoseFile { path, result } => match result {
+                Ok(name) => {
+                    self.views.accuracy.add_pose_file(path.clone());
+                    self.status = format!("Comparing the poses of {} ({name})", path.display());
+                }
+                Err(e) => self.status = format!("Cannot compare: {e}"),
+            },
+            JobDone::RecoveryRead(found) => {
+                self.recovery_checked = true;
+                match found {
+                    Some(Ok(r)) => {
+                        let age = r
+                            .written
+                            .and_then(|t| t.elapsed().ok())
+                            .map(|d| format_age(d.as_secs()))
+                            .unwrap_or_else(|| "at an unknown time".into());
+                        self.modal = Some(Modal::Recovery {
+                            name: r.project.name.clone(),
+                            path: r.path.clone(),
+                            age,
+                        });
+                        self.recovered = Some(r);
+                    }
+                    Some(Err(text)) => self.message("Recovery file unreadable", text),
+                    None => {}
+                }
+            }
+            JobDone::Nothing => {}
         }
+    }
+
+    /// A save or export that did not happen: said in the path prompt if it is open (so the
+    /// user can correct the path), else in a message.
+    fn write_failed(&mut self, path: &Path, e: SaveError, verb: &str, consequence: &str) {
+        let text = match e {
+            SaveError::Exists => {
+                if let Some(prompt) = self.prompt.as_mut() {
+                    prompt.busy = false;
+                    prompt.replace = true;
+                    prompt.error = Some(format!(
+                        "{} already exists: press {} again to replace it.",
+                        path.display(),
+                        prompt.purpose.action()
+                    ));
+                    return;
+                }
+                format!("{} already exists.", path.display())
+            }
+            SaveError::Io(e) => format!("{e}\n\nNothing was written; {consequence}."),
+        };
+        self.status = format!("Could not {verb} {}", path.display());
+        match self.prompt.as_mut() {
+            Some(prompt) if prompt.purpose.writes() => {
+                prompt.busy = false;
+                prompt.error = Some(text);
+            }
+            _ => self.message(&format!("Cannot {verb}"), text),
+        }
+    }
+
+    fn previewed(&mut self, against: (u64, u64), confirm: bool, preview: ImportPreview) {
+        let now = (self.doc_generation, self.doc.state());
+        let Some(dialog) = self.import.as_mut() else {
+            return;
+        };
+        if dialog.path_text.trim() != preview.path.display().to_string().trim() {
+            // The user typed another file meanwhile; its own read follows.
+            return;
+        }
+        if against != now {
+            // The project changed while the file was read: read it again against this one.
+            self.read_import(confirm);
+            return;
+        }
+        dialog.reading = false;
+        if confirm && let Ok(project) = &preview.outcome {
+            let file = preview
+                .path
+                .file_name()
+                .map(|f| f.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let project = project.clone();
+            self.import = None;
+            self.edit(
+                Edit::ReplaceProject(Box::new(project)),
+                format!("import {file}"),
+                None,
+            );
+            if self.doc.project().sensors.len() == 1 || self.selection == Selection::None {
+                self.selection = self
+                    .doc
+                    .project()
+                    .sensors
+                    .first()
+                    .map(|s| Selection::Sensor(s.id.clone()))
+                    .unwrap_or_default();
+            }
+            self.keep_selection_valid();
+            return;
+        }
+        dialog.preview = Some(preview);
     }
 
     fn guarded(&mut self, ctx: &egui::Context, pending: Pending) {
@@ -476,24 +750,14 @@ impl BoresightApp {
                 }
                 Err(e) => self.message("Cannot open the example", e.to_string()),
             },
-            Pending::Open(path) => {
-                self.open_path(ctx, &path);
-            }
+            Pending::Open(path) => self.open_path(ctx, &path),
+            Pending::OpenDialog => self.ask_path(PathPurpose::OpenProject),
             Pending::Quit => {
                 self.clear_recovery();
                 self.allow_close = true;
                 ctx.send_viewport_cmd(ViewportCommand::Close);
             }
         }
-    }
-
-    /// Asks for a project file to save to (native dialog; `None` if cancelled).
-    fn ask_project_path(&self) -> Option<PathBuf> {
-        let name = format!("{}.ron", self.doc.project().name.replace([' ', '/'], "-"));
-        rfd::FileDialog::new()
-            .add_filter("Boresight project", &["ron"])
-            .set_file_name(name)
-            .save_file()
     }
 
     fn edit(&mut self, edit: Edit, label: String, merge: Option<crate::session::MergeKey>) {
@@ -580,28 +844,23 @@ impl BoresightApp {
             AppCommand::Select(s) => self.selection = s,
             AppCommand::New => self.guarded(ctx, Pending::New),
             AppCommand::OpenExample => self.guarded(ctx, Pending::OpenExample),
-            AppCommand::OpenDialog => {
-                if let Some(path) = rfd::FileDialog::new()
-                    .add_filter("Boresight project", &["ron"])
-                    .pick_file()
-                {
-                    self.guarded(ctx, Pending::Open(path));
-                }
-            }
+            AppCommand::OpenDialog => self.guarded(ctx, Pending::OpenDialog),
             AppCommand::Open(path) => self.guarded(ctx, Pending::Open(path)),
             AppCommand::Save => match self.doc.path().map(Path::to_path_buf) {
-                Some(p) => {
-                    self.save_to(&p);
-                }
-                None => self.apply(ctx, AppCommand::SaveAsDialog),
+                Some(p) => self.save_to(&p),
+                None => self.ask_path(PathPurpose::SaveProject { then: None }),
             },
-            AppCommand::SaveAsDialog => {
-                if let Some(path) = self.ask_project_path() {
-                    self.save_to(&path);
+            AppCommand::SaveAsDialog => self.ask_path(PathPurpose::SaveProject { then: None }),
+            AppCommand::SaveAs(path) => self.save_to(&path),
+            AppCommand::PromptConfirm => self.prompt_confirm(),
+            AppCommand::PromptBrowse => {
+                if let Some(p) = self.prompt.as_mut() {
+                    p.browse();
                 }
             }
-            AppCommand::SaveAs(path) => {
-                self.save_to(&path);
+            AppCommand::PromptCancel => {
+                self.prompt = None;
+                self.status = "Cancelled".into();
             }
             AppCommand::ImportDialog(kind) => {
                 self.import = Some(ImportDialog {
@@ -611,79 +870,23 @@ impl BoresightApp {
                     mode: ImportMode::Merge,
                     role: None,
                     preview: None,
+                    reading: false,
                 });
             }
             AppCommand::PreviewImport { kind, path } => self.preview_import(kind, &path),
             AppCommand::ConfirmImport => {
-                let Some(mut dialog) = self.import.take() else {
-                    return;
-                };
-                // Read the file again against the project as it is now: the project (or the
-                // file) may have changed since the preview.
-                let Some(fresh) = dialog.preview.as_ref().map(|p| p.redo(self.doc.project()))
-                else {
-                    self.import = Some(dialog);
-                    return;
-                };
-                dialog.preview = Some(fresh);
-                let Some(preview) = &dialog.preview else {
-                    return;
-                };
-                match &preview.outcome {
-                    Ok(project) => {
-                        let file = preview
-                            .path
-                            .file_name()
-                            .map(|f| f.to_string_lossy().into_owned())
-                            .unwrap_or_default();
-                        let label = format!("import {file}");
-                        self.edit(Edit::ReplaceProject(Box::new(project.clone())), label, None);
-                        if self.doc.project().sensors.len() == 1
-                            || self.selection == Selection::None
-                        {
-                            self.selection = self
-                                .doc
-                                .project()
-                                .sensors
-                                .first()
-                                .map(|s| Selection::Sensor(s.id.clone()))
-                                .unwrap_or_default();
-                        }
-                        self.keep_selection_valid();
-                    }
-                    Err(_) => self.import = Some(dialog),
+                // Read the file again against the project as it is now (it, or the file, may
+                // have changed since the preview), then import.
+                if self.import.as_ref().is_some_and(|d| d.preview.is_some()) {
+                    self.read_import(true);
                 }
             }
+            AppCommand::RereadImport => self.read_import(false),
             AppCommand::CancelImport => self.import = None,
-            AppCommand::ExportDialog(format) => {
-                let name = format!(
-                    "{}-sensors.{}",
-                    self.doc.project().name.replace([' ', '/'], "-"),
-                    format.extension()
-                );
-                if let Some(path) = rfd::FileDialog::new()
-                    .add_filter(format.extension(), &[format.extension()])
-                    .set_file_name(name)
-                    .save_file()
-                {
-                    self.export_to(&path, format);
-                }
-            }
-            AppCommand::Export { path, format } => {
-                self.export_to(&path, format);
-            }
-            AppCommand::ComparePoseFileDialog => {
-                if let Some(path) = rfd::FileDialog::new()
-                    .set_title("Solved poses to compare (CSV)")
-                    .add_filter("CSV", &["csv"])
-                    .pick_file()
-                {
-                    self.compare_pose_file(&path);
-                }
-            }
-            AppCommand::ComparePoseFile(path) => {
-                self.compare_pose_file(&path);
-            }
+            AppCommand::ExportDialog(format) => self.ask_path(PathPurpose::Export(format)),
+            AppCommand::Export { path, format } => self.export_to(&path, format),
+            AppCommand::ComparePoseFileDialog => self.ask_path(PathPurpose::ComparePoses),
+            AppCommand::ComparePoseFile(path) => self.compare_pose_file(&path),
             AppCommand::RemovePoseFile(k) => self.views.accuracy.remove_pose_file(k),
             AppCommand::ResolveAll => {
                 self.doc.resolve_all();
@@ -814,21 +1017,15 @@ impl BoresightApp {
             AppCommand::DiscardRecovery => {
                 self.modal = None;
                 self.recovered = None;
-                if let Some(r) = &self.options.recovery {
-                    r.clear();
-                }
+                self.clear_recovery();
             }
             AppCommand::ConfirmSave => {
                 if let Some(Modal::Unsaved(pending)) = self.modal.take() {
-                    let saved = match self.doc.path().map(Path::to_path_buf) {
-                        Some(p) => self.save_to(&p),
-                        None => match self.ask_project_path() {
-                            Some(p) => self.save_to(&p),
-                            None => false,
-                        },
-                    };
-                    if saved {
-                        self.go_on(ctx, pending);
+                    match self.doc.path().map(Path::to_path_buf) {
+                        Some(p) => self.start_save(p, Some(pending), true),
+                        None => self.ask_path(PathPurpose::SaveProject {
+                            then: Some(pending),
+                        }),
                     }
                 }
             }
@@ -840,6 +1037,36 @@ impl BoresightApp {
             AppCommand::ConfirmCancel => self.modal = None,
             AppCommand::Quit => self.guarded(ctx, Pending::Quit),
             AppCommand::DismissMessage => self.modal = None,
+            AppCommand::Notify(text) => self.status = text,
+        }
+    }
+
+    /// The path prompt's confirm button (or Enter).
+    fn prompt_confirm(&mut self) {
+        let Some(prompt) = self.prompt.as_mut() else {
+            return;
+        };
+        let path = match prompt.path() {
+            Ok(p) => p,
+            Err(e) => {
+                prompt.error = Some(e);
+                return;
+            }
+        };
+        prompt.error = None;
+        prompt.busy = true;
+        let replace = prompt.replace;
+        match prompt.purpose.clone() {
+            PathPurpose::OpenProject => {
+                self.prompt = None;
+                self.open_path_now(&path);
+            }
+            PathPurpose::SaveProject { then } => self.start_save(path, then, replace),
+            PathPurpose::Export(format) => self.start_export(path, format, replace),
+            PathPurpose::ComparePoses => {
+                self.prompt = None;
+                self.compare_pose_file(&path);
+            }
         }
     }
 
@@ -857,6 +1084,18 @@ impl BoresightApp {
 
     /// Work before drawing: background results, dropped files, shortcuts, closing, autosave.
     pub fn logic_pass(&mut self, ctx: &egui::Context) {
+        for done in self.jobs.poll() {
+            self.job_done(ctx, done);
+        }
+        if let Some(prompt) = self.prompt.as_mut()
+            && prompt.poll_browse().is_some()
+        {
+            // A file chosen in the system dialog: carry on as if typed and confirmed.
+            self.commands.push(AppCommand::PromptConfirm);
+        }
+        if self.jobs.busy().is_some() || self.prompt.as_ref().is_some_and(PathPrompt::browsing) {
+            ctx.request_repaint_after(std::time::Duration::from_millis(50));
+        }
         self.doc.update();
         if self.doc.live().progress().is_some() {
             ctx.request_repaint_after(std::time::Duration::from_millis(100));
@@ -955,16 +1194,31 @@ impl BoresightApp {
             .unwrap_or_default();
         match ext.as_str() {
             "ron" => self.commands.push(AppCommand::Open(path)),
-            "csv" => match ImportKind::guess(&path) {
-                Some(kind) => self.commands.push(AppCommand::PreviewImport { kind, path }),
-                None => self.message(
-                    "Unknown CSV file",
-                    format!(
-                        "{}: the header names no known columns (points.csv: point,x,y,z; sensors.csv: sensor,x,y,z,yaw,…; aoa.csv: sensor,point,azimuth,elevation)",
-                        path.display()
-                    ),
-                ),
-            },
+            "csv" => {
+                // The header says what the file holds: read on the worker.
+                let project = self.doc.project().clone();
+                let against = (self.doc_generation, self.doc.state());
+                self.jobs
+                    .spawn(
+                        format!("Reading {}", path.display()),
+                        move || match ImportKind::guess(&path) {
+                            Some(kind) => JobDone::Previewed {
+                                against,
+                                confirm: false,
+                                open_window: true,
+                                preview: Box::new(ImportPreview::new(
+                                    &project,
+                                    kind,
+                                    path,
+                                    None,
+                                    ImportMode::Merge,
+                                    None,
+                                )),
+                            },
+                            None => JobDone::UnknownCsv(path),
+                        },
+                    );
+            }
             _ => self.message(
                 "Cannot open this file",
                 format!("{}: drop a project (.ron) or a CSV file", path.display()),

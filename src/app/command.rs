@@ -50,6 +50,8 @@ pub enum AppCommand {
     },
     /// Carry out the previewed import (one undoable step).
     ConfirmImport,
+    /// Read the import window's file again (its options or path changed).
+    RereadImport,
     /// Close the import window.
     CancelImport,
     /// Ask for a file to export the sensor configuration to.
@@ -97,6 +99,14 @@ pub enum AppCommand {
     Quit,
     /// Close the message window.
     DismissMessage,
+    /// The path prompt's confirm button: open, save, export or compare the typed path.
+    PromptConfirm,
+    /// The path prompt's "Browse…": the system file dialog, where one can open.
+    PromptBrowse,
+    /// Close the path prompt.
+    PromptCancel,
+    /// Say something in the status bar (a refused entry, a hint).
+    Notify(String),
 }
 
 impl AppCommand {

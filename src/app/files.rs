@@ -5,7 +5,6 @@ use std::path::{Path, PathBuf};
 
 use crate::io::{
     IoError, read_aoa, read_points, read_sensors, read_visits, solved_csv, solved_json,
-    write_atomic,
 };
 use crate::model::{Project, Role};
 use crate::session::Document;
@@ -34,7 +33,7 @@ impl ImportKind {
 
     /// Guesses the kind from the header line of a CSV file.
     pub fn guess(path: &Path) -> Option<Self> {
-        let text = std::fs::read_to_string(path).ok()?;
+        let text = crate::io::read_text(path).ok()?;
         let header = text
             .lines()
             .find(|l| !l.trim().is_empty() && !l.starts_with('#'))?;
@@ -91,7 +90,7 @@ pub struct ImportPreview {
 }
 
 fn head_of(path: &Path) -> Vec<String> {
-    std::fs::read_to_string(path)
+    crate::io::read_text(path)
         .map(|t| {
             t.lines()
                 .take(8)
@@ -338,17 +337,15 @@ pub fn calibration(doc: &mut Document) -> (SiteCalibration, SiteData) {
     (SiteCalibration { sensors }, SiteData { sensors: data })
 }
 
-/// The sensor configuration text.
-pub fn export_text(doc: &mut Document, format: ExportFormat) -> String {
-    let (cal, data) = calibration(doc);
+/// The sensor configuration text of a calibration (see [`calibration`]).
+pub fn export_text_of(
+    project: &Project,
+    cal: &SiteCalibration,
+    data: &SiteData,
+    format: ExportFormat,
+) -> String {
     match format {
-        ExportFormat::Csv => solved_csv(doc.project(), &cal),
-        ExportFormat::Json => solved_json(doc.project(), &cal, Some(&data)),
+        ExportFormat::Csv => solved_csv(project, cal),
+        ExportFormat::Json => solved_json(project, cal, Some(data)),
     }
-}
-
-/// Writes the sensor configuration atomically.
-pub fn export(doc: &mut Document, path: &Path, format: ExportFormat) -> Result<(), IoError> {
-    let text = export_text(doc, format);
-    write_atomic(path, text.as_bytes())
 }

@@ -12,7 +12,9 @@
 
 mod boresight_app;
 mod command;
+mod file_jobs;
 mod files;
+mod path_prompt;
 mod plot_cache;
 mod recovery;
 mod selection;
@@ -24,26 +26,37 @@ use std::path::PathBuf;
 pub use boresight_app::{AppOptions, BoresightApp, ImportDialog, Modal, Pending};
 pub use command::AppCommand;
 pub use files::{ExportFormat, ImportKind, ImportMode, ImportPreview};
+pub use path_prompt::{PathPrompt, PathPurpose};
 pub use plot_cache::PlotCache;
 pub use recovery::Recovery;
 pub use selection::Selection;
 
-use crate::io::load_project;
 use crate::session::Document;
 
 /// Runs the app: on `path`, or on the embedded example. Returns the process exit code (2 if
 /// the project cannot be read or no window can be opened).
 pub fn run(path: Option<PathBuf>) -> u8 {
-    let document = match &path {
-        Some(p) => match load_project(p) {
-            Ok(project) => Document::new(project, Some(p.clone())),
-            Err(e) => {
-                eprintln!("boresight: {e}");
+    // A project file is read on the app's worker once the window is up (a large one takes
+    // seconds: the window shows that it is opening rather than nothing at all). A file that
+    // is not there at all is said at once, without a window.
+    let (document, open) = match &path {
+        Some(p) => {
+            if !p.is_file() {
+                eprintln!("boresight: {}: no such file", p.display());
                 return 2;
             }
-        },
+            let name = p
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let placeholder = crate::model::Project {
+                name,
+                ..Default::default()
+            };
+            (Document::new(placeholder, None), Some(p.clone()))
+        }
         None => match crate::sim::example_project() {
-            Ok(project) => Document::new(project, None),
+            Ok(project) => (Document::new(project, None), None),
             Err(e) => {
                 eprintln!("boresight: the embedded example does not load: {e}");
                 return 2;
@@ -63,11 +76,11 @@ pub fn run(path: Option<PathBuf>) -> u8 {
         "Boresight",
         options,
         Box::new(move |cc| {
-            Ok(Box::new(BoresightApp::new(
-                &cc.egui_ctx,
-                document,
-                app_options,
-            )))
+            let mut app = BoresightApp::new(&cc.egui_ctx, document, app_options);
+            if let Some(p) = open {
+                app.open_path(&cc.egui_ctx, &p);
+            }
+            Ok(Box::new(app))
         }),
     );
     match result {

@@ -58,6 +58,7 @@ impl Recovery {
 
     /// Writes `project` (belonging to `path`) as the recovery state.
     pub fn write(&self, project: &Project, path: Option<&Path>) -> Result<(), IoError> {
+        crate::io::note_file_access("write", &self.dir);
         std::fs::create_dir_all(&self.dir).map_err(|e| IoError::io(&self.dir, e))?;
         let text = project_to_string(project)?;
         let path_text = path.map(|p| p.display().to_string()).unwrap_or_default();
@@ -68,6 +69,7 @@ impl Recovery {
     /// The recovery state, if a previous run left one (`Err` if it is unreadable).
     pub fn read(&self) -> Option<Result<Recovered, IoError>> {
         let file = self.project_file();
+        crate::io::note_file_access("read", &file);
         if !file.exists() {
             return None;
         }
@@ -92,6 +94,7 @@ impl Recovery {
             .map(|d| d.as_secs())
             .unwrap_or(0);
         let to = self.dir.join(format!("recovery-unreadable-{secs}.ron"));
+        crate::io::note_file_access("rename", &to);
         std::fs::rename(self.project_file(), &to)
             .map(|()| to)
             .map_err(|e| {
@@ -104,6 +107,7 @@ impl Recovery {
 
     /// Deletes the recovery state (after a save, a clean exit or "discard").
     pub fn clear(&self) {
+        crate::io::note_file_access("delete", &self.project_file());
         // Missing files are fine: there is nothing to recover then.
         let _ = std::fs::remove_file(self.project_file());
         let _ = std::fs::remove_file(self.path_file());

@@ -29,11 +29,12 @@ pub fn status_color(status: Status) -> Color32 {
     }
 }
 
-/// Badge text of a status (the CONVENTIONS word).
+/// Badge text of a status, in words ("NOT OK: too few points"); tooltips give the
+/// CONVENTIONS word ([`Status::name`]).
 pub fn status_badge(status: Status) -> String {
     match status {
         Status::Ok => "ok".into(),
-        other => format!("NOT OK: {}", other.name()),
+        other => format!("NOT OK: {}", other.words()),
     }
 }
 

@@ -37,6 +37,7 @@ pub fn stage(path: &Path, contents: &[u8]) -> Result<Staged, IoError> {
         target: path.to_path_buf(),
         committed: false,
     };
+    super::note_file_access("write", path);
     let result = (|| {
         let mut file = std::fs::File::create(&staged.tmp)?;
         file.write_all(contents)?;

@@ -16,7 +16,7 @@ use super::csv::{CsvTable, parse_csv};
 use super::{IoError, Located, Warning};
 
 fn read_table(path: &Path) -> Result<CsvTable, IoError> {
-    let text = std::fs::read_to_string(path).map_err(|e| IoError::io(path, e))?;
+    let text = super::read_text(path).map_err(|e| IoError::io(path, e))?;
     parse_csv(path, &text)
 }
 
@@ -463,7 +463,7 @@ pub fn import_run(
     role: Option<Role>,
 ) -> Result<Imported, IoError> {
     let (new_points, mut warnings) = read_points(points)?;
-    let text = std::fs::read_to_string(points).map_err(|e| IoError::io(points, e))?;
+    let text = super::read_text(points).map_err(|e| IoError::io(points, e))?;
     // The line of a point's row (the first whose first field is its id).
     let line_of = |id: &str| {
         text.lines()

@@ -5,6 +5,7 @@
 mod atomic;
 mod csv;
 mod error;
+mod file_access;
 mod import;
 mod output;
 mod pose_set;
@@ -13,6 +14,9 @@ mod project_file;
 pub use atomic::{Staged, stage, write_atomic};
 pub use csv::{CsvField, CsvRecord, CsvTable, parse_csv};
 pub use error::{IoError, Located, Warning};
+pub use file_access::{
+    mark_ui_thread, note as note_file_access, read_text, take_ui_thread_accesses,
+};
 pub use import::{
     Imported, SitePaths, Visit, import_run, import_site, read_aoa, read_points, read_sensors,
     read_visits,

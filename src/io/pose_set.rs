@@ -13,7 +13,7 @@ use super::{IoError, parse_csv, read_sensors};
 /// sensors whose `status` is not `ok`, or that the file lacks, are not used.
 pub fn read_pose_set(path: &Path, project: &Project) -> Result<PoseSet, IoError> {
     let (sensors, _) = read_sensors(path)?;
-    let text = std::fs::read_to_string(path).map_err(|e| IoError::io(path, e))?;
+    let text = super::read_text(path).map_err(|e| IoError::io(path, e))?;
     let table = parse_csv(path, &text)?;
     let status_col = table.column("status");
     let mut ok = std::collections::HashMap::new();

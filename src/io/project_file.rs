@@ -454,12 +454,13 @@ pub fn parse_project(file: &Path, text: &str) -> Result<Project, IoError> {
 
 /// Reads a project file.
 pub fn load_project(path: &Path) -> Result<Project, IoError> {
-    let text = std::fs::read_to_string(path).map_err(|e| IoError::io(path, e))?;
+    let text = super::read_text(path).map_err(|e| IoError::io(path, e))?;
     parse_project(path, &text)
 }
 
 /// The project as RON text, with a header comment.
 pub fn project_to_string(project: &Project) -> Result<String, IoError> {
+    super::note_file_access("serialise", std::path::Path::new(&project.name));
     let config = ron::ser::PrettyConfig::new()
         .depth_limit(3)
         .struct_names(false)

@@ -168,6 +168,20 @@ impl Document {
         self.live.update(&mut self.project);
     }
 
+    /// The project with its current solutions (waits for background solves) and the history
+    /// state it is at: what a save on another thread writes.
+    pub fn snapshot(&mut self) -> (Project, u64) {
+        self.finish();
+        (self.project.clone(), self.history.state())
+    }
+
+    /// Records that the project as it was at `state` was saved to `path` (see
+    /// [`Document::snapshot`]): it is unmodified if nothing changed since.
+    pub fn mark_saved(&mut self, path: PathBuf, state: u64) {
+        self.path = Some(path);
+        self.saved_state = Some(state);
+    }
+
     /// Saves atomically to `path` (with the current solutions) and makes it the document's
     /// file. On failure the file on disk and the document are unchanged.
     pub fn save_to(&mut self, path: &Path) -> Result<(), IoError> {

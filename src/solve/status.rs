@@ -27,6 +27,16 @@ impl Status {
         }
     }
 
+    /// The status in words, for people (the CONVENTIONS word is [`Status::name`]).
+    pub const fn words(self) -> &'static str {
+        match self {
+            Self::Ok => "ok",
+            Self::NotConverged => "did not converge",
+            Self::IllConditioned => "ill-conditioned",
+            Self::TooFewPoints => "too few points",
+        }
+    }
+
     /// Parses the CONVENTIONS word.
     pub fn from_name(name: &str) -> Option<Self> {
         [

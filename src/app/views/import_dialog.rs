@@ -8,11 +8,23 @@ use crate::app::boresight_app::ImportDialog;
 use crate::app::{AppCommand, ImportKind, ImportMode};
 use crate::model::Role;
 
+/// The system file dialog, where a desktop portal can show one (see
+/// [`crate::app::path_prompt`]); the path fields always work.
 fn browse(title: &str) -> Option<PathBuf> {
     rfd::FileDialog::new()
         .set_title(title)
         .add_filter("CSV", &["csv"])
         .pick_file()
+}
+
+fn browse_button(ui: &mut egui::Ui, label: &str) -> bool {
+    let possible = crate::app::path_prompt::native_dialog_possible();
+    ui.add_enabled(possible, egui::Button::new(label))
+        .on_disabled_hover_text(
+            "No system file dialog on this desktop (no D-Bus session for the desktop portal): \
+             type the path",
+        )
+        .clicked()
 }
 
 /// Shows the window (disabled while a modal is open).
@@ -46,7 +58,7 @@ fn body(ui: &mut egui::Ui, dialog: &mut ImportDialog, v: &mut ViewCtx<'_>) {
             .add(egui::TextEdit::singleline(&mut dialog.path_text).desired_width(330.0))
             .labelled_by(l.id);
         reread |= r.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
-        if ui.button("Browse…").clicked()
+        if browse_button(ui, "Browse…")
             && let Some(p) = browse("CSV file to import")
         {
             dialog.path_text = p.display().to_string();
@@ -60,7 +72,7 @@ fn body(ui: &mut egui::Ui, dialog: &mut ImportDialog, v: &mut ViewCtx<'_>) {
                 .add(egui::TextEdit::singleline(&mut dialog.visits_text).desired_width(220.0))
                 .labelled_by(l.id);
             reread |= r.lost_focus();
-            if ui.button("Browse visits…").clicked()
+            if browse_button(ui, "Browse visits…")
                 && let Some(p) = browse("visits.csv")
             {
                 dialog.visits_text = p.display().to_string();
@@ -102,7 +114,12 @@ fn body(ui: &mut egui::Ui, dialog: &mut ImportDialog, v: &mut ViewCtx<'_>) {
         }
     });
     ui.separator();
-    if let Some(preview) = &dialog.preview {
+    if dialog.reading {
+        ui.horizontal(|ui| {
+            ui.spinner();
+            ui.label(format!("Reading {}…", dialog.path_text.trim()));
+        });
+    } else if let Some(preview) = &dialog.preview {
         ui.label(egui::RichText::new(format!("{}:", preview.path.display())).strong());
         egui::ScrollArea::horizontal()
             .id_salt("import-head")
@@ -131,7 +148,7 @@ fn body(ui: &mut egui::Ui, dialog: &mut ImportDialog, v: &mut ViewCtx<'_>) {
     }
     ui.separator();
     ui.horizontal(|ui| {
-        let ok = dialog.preview.as_ref().is_some_and(|p| p.outcome.is_ok());
+        let ok = !dialog.reading && dialog.preview.as_ref().is_some_and(|p| p.outcome.is_ok());
         if ui.add_enabled(ok, egui::Button::new("Import")).clicked() {
             v.commands.push(AppCommand::ConfirmImport);
         }

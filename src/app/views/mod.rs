@@ -6,10 +6,13 @@
 //! residual plots.
 
 mod accuracy;
+mod frozen_columns;
 mod image_plane;
 mod import_dialog;
 mod menu;
 mod modal;
+mod number_cell;
+mod path_window;
 mod points_table;
 mod residuals;
 mod sensors_table;
@@ -81,6 +84,7 @@ pub fn draw(app: &mut BoresightApp, ui: &mut egui::Ui) {
         commands,
         modal,
         import,
+        prompt,
         status,
         frame_ms,
         doc_generation,
@@ -161,6 +165,9 @@ pub fn draw(app: &mut BoresightApp, ui: &mut egui::Ui) {
     });
     if let Some(dialog) = import.as_mut() {
         import_dialog::window(ui.ctx(), dialog, &mut v, blocked);
+    }
+    if let Some(p) = prompt.as_mut() {
+        path_window::show(ui.ctx(), p, &mut v);
     }
     if let Some(m) = modal.as_ref() {
         modal::show(ui.ctx(), m, &mut v);

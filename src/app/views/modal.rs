@@ -21,7 +21,7 @@ pub fn show(ctx: &egui::Context, modal: &Modal, v: &mut ViewCtx<'_>) {
                 let what = match pending {
                     Pending::New => "starting a new project",
                     Pending::OpenExample => "opening the example",
-                    Pending::Open(_) => "opening another project",
+                    Pending::Open(_) | Pending::OpenDialog => "opening another project",
                     Pending::Quit => "closing",
                 };
                 ui.heading("Unsaved changes");
@@ -40,6 +40,12 @@ pub fn show(ctx: &egui::Context, modal: &Modal, v: &mut ViewCtx<'_>) {
                     if ui.button("Cancel").clicked() {
                         v.commands.push(AppCommand::ConfirmCancel);
                     }
+                });
+            }
+            Modal::Busy(text) => {
+                ui.horizontal(|ui| {
+                    ui.spinner();
+                    ui.label(text);
                 });
             }
             Modal::Recovery { name, path, age } => {

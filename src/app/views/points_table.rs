@@ -1,30 +1,54 @@
 //! The points table: id, position, survey sigma, role, and how many samples each point has.
 
-use egui::{DragValue, RichText};
+use egui::RichText;
 
 use super::ViewCtx;
+use super::frozen_columns::FrozenColumns;
+use super::number_cell::{CellEdit, NumberCell};
 use crate::app::{AppCommand, Selection};
 use crate::model::Role;
 use crate::session::{Edit, MergeKey};
 
-/// View state: none beyond egui's own scroll state.
+/// View state: the filter and the sideways scroll.
 #[derive(Debug, Default)]
-pub struct PointsTable;
+pub struct PointsTable {
+    /// Show only points whose id contains this (case-insensitive).
+    pub find: String,
+    /// Show only points of this role.
+    pub role: Option<Role>,
+    columns: FrozenColumns,
+}
 
 const ROW_H: f32 = 22.0;
 const W_ID: f32 = 90.0;
 const W_NUM: f32 = 76.0;
 const W_ROLE: f32 = 110.0;
 const W_COUNT: f32 = 170.0;
+const GAP: f32 = 4.0;
+const SCROLLED_W: f32 = 4.0 * W_NUM + W_ROLE + W_COUNT + 6.0 * GAP;
 
 fn cell(ui: &mut egui::Ui, width: f32, text: impl Into<egui::WidgetText>) {
     ui.add_sized([width, ROW_H], egui::Label::new(text).truncate());
 }
 
 impl PointsTable {
+    /// The project indices of the rows shown, in order.
+    pub fn rows(&self, v: &ViewCtx<'_>) -> Vec<usize> {
+        let find = self.find.trim().to_lowercase();
+        v.doc
+            .project()
+            .points
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| self.role.is_none_or(|r| p.role == r))
+            .filter(|(_, p)| find.is_empty() || p.id.to_lowercase().contains(&find))
+            .map(|(i, _)| i)
+            .collect()
+    }
+
     /// Draws the table.
     pub fn ui(&mut self, ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
-        ui.horizontal(|ui| {
+        ui.horizontal_wrapped(|ui| {
             if ui.button("Add point").clicked() {
                 v.commands.push(AppCommand::AddPoint);
             }
@@ -34,118 +58,171 @@ impl PointsTable {
                 .and_then(|id| v.doc.project().point_index(id));
             if ui
                 .add_enabled(selected.is_some(), egui::Button::new("Delete point"))
+                .on_hover_text("Deleting a point deletes its samples too (undo brings them back)")
                 .clicked()
                 && let Some(i) = selected
             {
                 v.commands.push(AppCommand::DeletePoint(i));
             }
-            ui.weak("Deleting a point deletes its samples too (undo brings them back).");
+            ui.separator();
+            let l = ui.label("Find");
+            ui.add(
+                egui::TextEdit::singleline(&mut self.find)
+                    .desired_width(90.0)
+                    .hint_text("point id"),
+            )
+            .labelled_by(l.id);
+            egui::ComboBox::from_id_salt("points-role-filter")
+                .selected_text(match self.role {
+                    None => "all roles",
+                    Some(r) => role_name(r),
+                })
+                .show_ui(ui, |ui| {
+                    ui.selectable_value(&mut self.role, None, "all roles");
+                    ui.selectable_value(&mut self.role, Some(Role::Calibration), "calibration");
+                    ui.selectable_value(&mut self.role, Some(Role::Test), "test");
+                })
+                .response
+                .on_hover_text("Show the points of one role only");
         });
-        let n = v.doc.project().points.len();
-        egui::ScrollArea::horizontal()
-            .id_salt("points-h")
-            .show(ui, |ui| {
-                ui.horizontal(|ui| {
-                    for (w, h) in [
-                        (W_ID, "id"),
-                        (W_NUM, "x (m)"),
-                        (W_NUM, "y (m)"),
-                        (W_NUM, "z (m)"),
-                        (W_NUM, "σ survey (m)"),
-                        (W_ROLE, "role"),
-                        (W_COUNT, "samples (sensors)"),
-                    ] {
-                        cell(ui, w, RichText::new(h).strong());
-                    }
-                });
-                ui.separator();
-                egui::ScrollArea::vertical()
-                    .id_salt("points-v")
-                    .auto_shrink([false, false])
-                    .show_rows(ui, ROW_H, n, |ui, rows| {
-                        for i in rows {
-                            row(ui, v, i);
-                        }
-                    });
+        let rows = self.rows(v);
+        let total = v.doc.project().points.len();
+        if rows.len() != total {
+            ui.weak(format!("{} of {total} points shown", rows.len()));
+        }
+        ui.spacing_mut().item_spacing.x = GAP;
+        self.columns.row(
+            ui,
+            W_ID + GAP,
+            SCROLLED_W,
+            ROW_H,
+            |ui| cell(ui, W_ID, RichText::new("id").strong()),
+            |ui| {
+                for (w, h) in [
+                    (W_NUM, "x (m)"),
+                    (W_NUM, "y (m)"),
+                    (W_NUM, "z (m)"),
+                    (W_NUM, "σ survey (m)"),
+                    (W_ROLE, "role"),
+                    (W_COUNT, "samples (sensors)"),
+                ] {
+                    cell(ui, w, RichText::new(h).strong());
+                }
+            },
+        );
+        ui.separator();
+        let bar_h = 16.0;
+        egui::ScrollArea::vertical()
+            .id_salt("points-v")
+            .auto_shrink([false, false])
+            .max_height((ui.available_height() - bar_h).max(ROW_H))
+            .show_rows(ui, ROW_H, rows.len(), |ui, range| {
+                for &i in &rows[range] {
+                    row(ui, v, &self.columns, i);
+                }
             });
+        self.columns
+            .scroll_bar(ui, "points-h", W_ID + GAP, SCROLLED_W);
     }
 }
 
-fn row(ui: &mut egui::Ui, v: &mut ViewCtx<'_>, i: usize) {
+fn row(ui: &mut egui::Ui, v: &mut ViewCtx<'_>, columns: &FrozenColumns, i: usize) {
     let Some(point) = v.doc.project().points.get(i) else {
         return;
     };
     let selected = v.selection.point() == Some(point.id.as_str());
-    ui.horizontal(|ui| {
-        if ui
-            .add_sized(
-                [W_ID, ROW_H],
-                egui::Button::selectable(selected, point.id.as_str()),
-            )
-            .clicked()
-        {
-            v.commands
-                .push(AppCommand::Select(Selection::Point(point.id.clone())));
-        }
-        let mut edited = point.clone();
-        let mut changed = None;
-        for (k, axis) in ["x", "y", "z"].into_iter().enumerate() {
-            let mut value = point.point_in_world[k];
-            let r = ui
-                .add_sized(
-                    [W_NUM, ROW_H],
-                    DragValue::new(&mut value).speed(0.01).fixed_decimals(3),
+    let select = std::cell::Cell::new(false);
+    let commands = &mut *v.commands;
+    let cache = v.cache;
+    columns.row(
+        ui,
+        W_ID + GAP,
+        SCROLLED_W,
+        ROW_H,
+        |ui| {
+            select.set(
+                ui.add_sized(
+                    [W_ID, ROW_H],
+                    egui::Button::selectable(selected, point.id.as_str()).truncate(),
                 )
-                .on_hover_text(format!("{} {axis} (m)", point.id));
-            if r.changed() && value.is_finite() {
-                edited.point_in_world[k] = value;
-                changed = Some(axis);
+                .clicked(),
+            );
+        },
+        |ui| {
+            let mut edited = point.clone();
+            let mut changed = None;
+            let mut merge = true;
+            let mut take = |edit: CellEdit, field: &'static str| -> Option<f64> {
+                match edit {
+                    CellEdit::None => None,
+                    CellEdit::Invalid(why) => {
+                        commands.push(AppCommand::Notify(format!("Not changed: {why}")));
+                        None
+                    }
+                    CellEdit::Dragged(x) => {
+                        changed = Some(field);
+                        Some(x)
+                    }
+                    CellEdit::Typed(x) => {
+                        changed = Some(field);
+                        merge = false;
+                        Some(x)
+                    }
+                }
+            };
+            for (k, axis) in ["x", "y", "z"].into_iter().enumerate() {
+                let label = format!("{} {axis} (m)", point.id);
+                let (_, edit) = NumberCell::new(point.point_in_world[k], 3, &label)
+                    .speed(0.01)
+                    .size(egui::vec2(W_NUM, ROW_H))
+                    .show(ui);
+                if let Some(x) = take(edit, axis) {
+                    edited.point_in_world[k] = x;
+                }
             }
-        }
-        let mut sigma = point.sigma_m.unwrap_or(0.0);
-        let r = ui
-            .add_sized(
-                [W_NUM, ROW_H],
-                DragValue::new(&mut sigma)
-                    .speed(0.001)
-                    .range(0.0..=10.0)
-                    .clamp_existing_to_range(false)
-                    .fixed_decimals(3),
-            )
-            .on_hover_text(format!("{} survey sigma (m), 0 = not given", point.id));
-        if r.changed() {
-            edited.sigma_m = (sigma > 0.0).then_some(sigma);
-            changed = Some("sigma");
-        }
-        let mut role = point.role;
-        ui.allocate_ui(egui::vec2(W_ROLE, ROW_H), |ui| {
-            egui::ComboBox::from_id_salt(("role", i))
-                .width(W_ROLE - 10.0)
-                .selected_text(role_name(role))
-                .show_ui(ui, |ui| {
-                    ui.selectable_value(&mut role, Role::Calibration, "calibration");
-                    ui.selectable_value(&mut role, Role::Test, "test");
-                })
-                .response
-                .on_hover_text(format!("{} role", point.id));
-        });
-        if role != point.role {
-            edited.role = role;
-            changed = Some("role");
-        }
-        let (samples, sensors) = v.cache.point_samples.get(i).copied().unwrap_or((0, 0));
-        cell(ui, W_COUNT, format!("{samples} ({sensors})"));
-        if let Some(field) = changed {
-            v.commands.push(AppCommand::Edit {
-                edit: Edit::SetPoint {
-                    index: i,
-                    point: edited,
-                },
-                label: format!("edit point {} {field}", point.id),
-                merge: Some(MergeKey(format!("point {} {field}", point.id))),
+            let label = format!("{} survey sigma (m), 0 = not given", point.id);
+            let (_, edit) = NumberCell::new(point.sigma_m.unwrap_or(0.0), 3, &label)
+                .speed(0.001)
+                .range(0.0..=10.0)
+                .size(egui::vec2(W_NUM, ROW_H))
+                .show(ui);
+            if let Some(sigma) = take(edit, "sigma") {
+                edited.sigma_m = (sigma > 0.0).then_some(sigma);
+            }
+            let mut role = point.role;
+            ui.allocate_ui(egui::vec2(W_ROLE, ROW_H), |ui| {
+                egui::ComboBox::from_id_salt(("role", i))
+                    .width(W_ROLE - 10.0)
+                    .selected_text(role_name(role))
+                    .show_ui(ui, |ui| {
+                        ui.selectable_value(&mut role, Role::Calibration, "calibration");
+                        ui.selectable_value(&mut role, Role::Test, "test");
+                    })
+                    .response
+                    .on_hover_text(format!("{} role", point.id));
             });
-        }
-    });
+            if role != point.role {
+                edited.role = role;
+                changed = Some("role");
+                merge = false;
+            }
+            let (samples, sensors) = cache.point_samples.get(i).copied().unwrap_or((0, 0));
+            cell(ui, W_COUNT, format!("{samples} ({sensors})"));
+            if let Some(field) = changed {
+                commands.push(AppCommand::Edit {
+                    edit: Edit::SetPoint {
+                        index: i,
+                        point: edited,
+                    },
+                    label: format!("edit point {} {field}", point.id),
+                    merge: merge.then(|| MergeKey(format!("point {} {field}", point.id))),
+                });
+            }
+        },
+    );
+    if select.get() {
+        commands.push(AppCommand::Select(Selection::Point(point.id.clone())));
+    }
 }
 
 /// The CONVENTIONS word of a role.

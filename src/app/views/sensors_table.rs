@@ -1,17 +1,41 @@
 //! The sensors table: rough pose as drag values, solved pose ± 1 σ, status, RMS residual.
 //! Only the visible rows are laid out, so a 200-sensor site costs what 15 rows cost.
 
-use egui::{DragValue, RichText};
+use egui::RichText;
 
 use super::ViewCtx;
+use super::frozen_columns::FrozenColumns;
+use super::number_cell::{CellEdit, NumberCell};
 use crate::app::style;
 use crate::app::{AppCommand, Selection};
 use crate::geometry::PoseParam;
 use crate::session::{Edit, MergeKey};
 
-/// View state: none beyond egui's own scroll state.
+/// How the rows are ordered.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SensorSort {
+    /// As in the project.
+    #[default]
+    Project,
+    /// Untrustworthy first, then by id.
+    Status,
+    /// By id.
+    Id,
+    /// Largest RMS residual first (unsolved last).
+    Rms,
+}
+
+/// View state: sorting, filtering and the sideways scroll of the pose columns.
 #[derive(Debug, Default)]
-pub struct SensorsTable;
+pub struct SensorsTable {
+    /// Row order.
+    pub sort: SensorSort,
+    /// Show only sensors whose pose must not be used.
+    pub only_untrustworthy: bool,
+    /// Show only sensors whose id or label contains this (case-insensitive).
+    pub find: String,
+    columns: FrozenColumns,
+}
 
 const ROW_H: f32 = 22.0;
 const W_STATUS: f32 = 118.0;
@@ -54,10 +78,85 @@ fn cell(ui: &mut egui::Ui, width: f32, text: impl Into<egui::WidgetText>) {
     ui.add_sized([width, ROW_H], egui::Label::new(text).truncate());
 }
 
+const FROZEN_W: f32 = W_STATUS + W_ID + 2.0 * GAP;
+const SCROLLED_W: f32 = W_LABEL + 6.0 * W_ROUGH + 6.0 * W_SOLVED + W_RMS + 14.0 * GAP;
+
+/// Whether `sensor` passes the filter.
+fn shown(table: &SensorsTable, v: &ViewCtx<'_>, i: usize) -> bool {
+    let Some(sensor) = v.doc.project().sensors.get(i) else {
+        return false;
+    };
+    if table.only_untrustworthy
+        && v.doc
+            .report(i)
+            .is_none_or(|r| r.status() == crate::solve::Status::Ok)
+    {
+        return false;
+    }
+    let find = table.find.trim().to_lowercase();
+    find.is_empty()
+        || sensor.id.to_lowercase().contains(&find)
+        || sensor
+            .label
+            .as_deref()
+            .is_some_and(|l| l.to_lowercase().contains(&find))
+}
+
+/// A sortable column header; true when clicked.
+fn sort_header(
+    ui: &mut egui::Ui,
+    width: f32,
+    title: &str,
+    sort: SensorSort,
+    current: SensorSort,
+) -> bool {
+    let on = current == sort;
+    let text = if on {
+        format!("{title} ⏷")
+    } else {
+        title.to_owned()
+    };
+    ui.add_sized(
+        [width, ROW_H],
+        egui::Button::selectable(on, RichText::new(text).strong()).truncate(),
+    )
+    .on_hover_text(format!(
+        "Sort by {title} (click again for the project's order)"
+    ))
+    .clicked()
+}
+
 impl SensorsTable {
+    /// The project indices of the rows, in display order, after filtering.
+    pub fn rows(&self, v: &ViewCtx<'_>) -> Vec<usize> {
+        let p = v.doc.project();
+        let mut rows: Vec<usize> = (0..p.sensors.len())
+            .filter(|&i| shown(self, v, i))
+            .collect();
+        let rms = |i: usize| {
+            v.doc
+                .report(i)
+                .filter(|r| !r.used_points.is_empty())
+                .map_or(f64::NEG_INFINITY, |r| r.rms_rad())
+        };
+        match self.sort {
+            SensorSort::Project => {}
+            SensorSort::Id => rows.sort_by(|&a, &b| p.sensors[a].id.cmp(&p.sensors[b].id)),
+            SensorSort::Status => rows.sort_by_key(|&i| {
+                let ok = v
+                    .doc
+                    .report(i)
+                    .is_some_and(|r| r.status() == crate::solve::Status::Ok);
+                (ok, p.sensors[i].id.clone())
+            }),
+            SensorSort::Rms => rows.sort_by(|&a, &b| rms(b).total_cmp(&rms(a))),
+        }
+        rows
+    }
+
     /// Draws the table.
     pub fn ui(&mut self, ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
-        ui.horizontal(|ui| {
+        ui.horizontal_wrapped(|ui| {
             if ui.button("Add sensor").clicked() {
                 v.commands.push(AppCommand::AddSensor);
             }
@@ -79,56 +178,100 @@ impl SensorsTable {
             {
                 v.commands.push(AppCommand::DeleteSensor(i));
             }
-            ui.weak("Drag a value or double-click to type it; Ctrl+Z undoes.");
+            ui.separator();
+            let l = ui.label("Find");
+            ui.add(
+                egui::TextEdit::singleline(&mut self.find)
+                    .desired_width(90.0)
+                    .hint_text("id or label"),
+            )
+            .labelled_by(l.id);
+            ui.checkbox(&mut self.only_untrustworthy, "only NOT OK")
+                .on_hover_text("Show only the sensors whose pose must not be used");
+            ui.weak("Drag a value, or click it and type (Enter sets, Esc cancels)");
         });
-        let n = v.doc.project().sensors.len();
-        egui::ScrollArea::horizontal()
-            .id_salt("sensors-h")
-            .show(ui, |ui| {
-                ui.spacing_mut().item_spacing.x = GAP;
-                ui.horizontal(|ui| {
-                    ui.add_space(W_STATUS + W_ID + W_LABEL + 3.0 * GAP);
+        let rows = self.rows(v);
+        let total = v.doc.project().sensors.len();
+        if rows.len() != total {
+            ui.weak(format!("{} of {total} sensors shown", rows.len()));
+        }
+        ui.spacing_mut().item_spacing.x = GAP;
+        let columns = self.columns.clone();
+        columns.row(
+            ui,
+            FROZEN_W,
+            SCROLLED_W,
+            ROW_H,
+            |_| {},
+            |ui| {
+                ui.add_space(W_LABEL + GAP);
+                cell(
+                    ui,
+                    6.0 * W_ROUGH + 5.0 * GAP,
+                    RichText::new("rough pose (as entered, drag to edit)").weak(),
+                );
+                cell(
+                    ui,
+                    6.0 * W_SOLVED + 5.0 * GAP,
+                    RichText::new("solved pose ± 1σ").weak(),
+                );
+            },
+        );
+        let current = self.sort;
+        let clicked = std::cell::Cell::new(None);
+        let header = |ui: &mut egui::Ui, width: f32, title: &str, sort: SensorSort| {
+            if sort_header(ui, width, title, sort, current) {
+                clicked.set(Some(sort));
+            }
+        };
+        columns.row(
+            ui,
+            FROZEN_W,
+            SCROLLED_W,
+            ROW_H,
+            |ui| {
+                header(ui, W_STATUS, "status", SensorSort::Status);
+                header(ui, W_ID, "id", SensorSort::Id);
+            },
+            |ui| {
+                cell(ui, W_LABEL, RichText::new("label").strong());
+                for (_, name, unit, _) in PARAMS {
                     cell(
                         ui,
-                        6.0 * W_ROUGH + 5.0 * GAP,
-                        RichText::new("rough pose (as entered, drag to edit)").weak(),
+                        W_ROUGH,
+                        RichText::new(format!("{name} ({unit})")).strong(),
                     );
+                }
+                for (_, name, unit, _) in PARAMS {
                     cell(
                         ui,
-                        6.0 * W_SOLVED + 5.0 * GAP,
-                        RichText::new("solved pose ± 1σ").weak(),
+                        W_SOLVED,
+                        RichText::new(format!("{name} ±σ ({unit})")).strong(),
                     );
-                });
-                ui.horizontal(|ui| {
-                    cell(ui, W_STATUS, RichText::new("status").strong());
-                    cell(ui, W_ID, RichText::new("id").strong());
-                    cell(ui, W_LABEL, RichText::new("label").strong());
-                    for (_, name, unit, _) in PARAMS {
-                        cell(
-                            ui,
-                            W_ROUGH,
-                            RichText::new(format!("{name} ({unit})")).strong(),
-                        );
-                    }
-                    for (_, name, unit, _) in PARAMS {
-                        cell(
-                            ui,
-                            W_SOLVED,
-                            RichText::new(format!("{name} ±σ ({unit})")).strong(),
-                        );
-                    }
-                    cell(ui, W_RMS, RichText::new("RMS (°)").strong());
-                });
-                ui.separator();
-                egui::ScrollArea::vertical()
-                    .id_salt("sensors-v")
-                    .auto_shrink([false, false])
-                    .show_rows(ui, ROW_H, n, |ui, rows| {
-                        for i in rows {
-                            self.row(ui, v, i);
-                        }
-                    });
+                }
+                header(ui, W_RMS, "RMS (°)", SensorSort::Rms);
+            },
+        );
+        if let Some(sort) = clicked.get() {
+            self.sort = if sort == current {
+                SensorSort::Project
+            } else {
+                sort
+            };
+        }
+        ui.separator();
+        let bar_h = 16.0;
+        egui::ScrollArea::vertical()
+            .id_salt("sensors-v")
+            .auto_shrink([false, false])
+            .max_height((ui.available_height() - bar_h).max(ROW_H))
+            .show_rows(ui, ROW_H, rows.len(), |ui, range| {
+                for &i in &rows[range] {
+                    self.row(ui, v, i);
+                }
             });
+        self.columns
+            .scroll_bar(ui, "sensors-h", FROZEN_W, SCROLLED_W);
     }
 
     fn row(&mut self, ui: &mut egui::Ui, v: &mut ViewCtx<'_>, i: usize) {
@@ -137,91 +280,111 @@ impl SensorsTable {
         };
         let report = v.doc.report(i);
         let selected = v.selection.sensor() == Some(sensor.id.as_str());
-        ui.horizontal(|ui| {
-            let (badge, color) = match report {
-                // The CONVENTIONS word; the panel and the tooltip say why.
-                Some(r) => (
-                    r.status().name().to_owned(),
-                    style::status_color(r.status()),
-                ),
-                None => ("solving…".to_owned(), ui.visuals().weak_text_color()),
-            };
-            let r = ui
-                .add_sized(
-                    [W_STATUS, ROW_H],
-                    egui::Button::selectable(selected, RichText::new(badge).color(color))
-                        .truncate(),
-                )
-                .on_hover_text(match report {
-                    Some(r) => format!("{}: {}", sensor.id, r.termination.explain()),
-                    None => format!("{}: solving", sensor.id),
-                });
-            let id = ui.add_sized(
-                [W_ID, ROW_H],
-                egui::Button::selectable(selected, sensor.id.as_str()),
-            );
-            if r.clicked() || id.clicked() {
-                v.commands
-                    .push(AppCommand::Select(Selection::Sensor(sensor.id.clone())));
-            }
-            cell(ui, W_LABEL, sensor.label.as_deref().unwrap_or(""));
-            let pose = sensor.rough_pose.to_array();
-            for (k, (param, name, unit, speed)) in PARAMS.iter().enumerate() {
-                let mut value = display_value(*param, pose[k]);
-                let fixed = sensor.fixed.contains(*param);
-                let mut drag = DragValue::new(&mut value).speed(*speed);
-                if *param == PoseParam::Pitch {
-                    // CONVENTIONS: pitch lies in [-90°, 90°].
-                    drag = drag.range(-90.0..=90.0).clamp_existing_to_range(false);
-                }
-                let drag = drag.fixed_decimals(if param.is_angle() { 1 } else { 2 });
-                let tip = format!(
-                    "{} rough {name} ({unit}){}",
-                    sensor.id,
-                    if fixed {
-                        ", fixed: held at this value"
-                    } else {
-                        ""
-                    }
+        let commands = &mut *v.commands;
+        let select = std::cell::Cell::new(false);
+        self.columns.clone().row(
+            ui,
+            FROZEN_W,
+            SCROLLED_W,
+            ROW_H,
+            |ui| {
+                let (badge, color) = match report {
+                    // In words; the tooltip gives the CONVENTIONS word and why.
+                    Some(r) => (
+                        r.status().words().to_owned(),
+                        style::status_color(r.status()),
+                    ),
+                    None => ("solving…".to_owned(), ui.visuals().weak_text_color()),
+                };
+                let r = ui
+                    .add_sized(
+                        [W_STATUS, ROW_H],
+                        egui::Button::selectable(selected, RichText::new(badge).color(color))
+                            .truncate(),
+                    )
+                    .on_hover_text(match report {
+                        Some(r) => format!(
+                            "{}: {} (status {}): {}",
+                            sensor.id,
+                            r.status().words(),
+                            r.status().name(),
+                            r.termination.explain()
+                        ),
+                        None => format!("{}: solving", sensor.id),
+                    });
+                let id = ui.add_sized(
+                    [W_ID, ROW_H],
+                    egui::Button::selectable(selected, sensor.id.as_str()).truncate(),
                 );
-                let resp = ui.add_sized([W_ROUGH, ROW_H], drag).on_hover_text(tip);
-                if resp.changed() && value.is_finite() {
+                select.set(r.clicked() || id.clicked());
+            },
+            |ui| {
+                cell(ui, W_LABEL, sensor.label.as_deref().unwrap_or(""));
+                let pose = sensor.rough_pose.to_array();
+                for (k, (param, name, unit, speed)) in PARAMS.iter().enumerate() {
+                    let value = display_value(*param, pose[k]);
+                    let fixed = sensor.fixed.contains(*param);
+                    let label = format!("{} rough {name} ({unit})", sensor.id);
+                    let mut number =
+                        NumberCell::new(value, if param.is_angle() { 1 } else { 2 }, &label)
+                            .speed(*speed)
+                            .size(egui::vec2(W_ROUGH, ROW_H));
+                    if *param == PoseParam::Pitch {
+                        // CONVENTIONS: pitch lies in [-90°, 90°].
+                        number = number.range(-90.0..=90.0);
+                    }
+                    let (resp, edit) = number.show(ui);
+                    if fixed {
+                        resp.on_hover_text("fixed: held at this value by the solver");
+                    }
+                    let (new_value, merge) = match edit {
+                        CellEdit::None => continue,
+                        CellEdit::Invalid(why) => {
+                            commands.push(AppCommand::Notify(format!("Not changed: {why}")));
+                            continue;
+                        }
+                        CellEdit::Dragged(x) => (x, true),
+                        CellEdit::Typed(x) => (x, false),
+                    };
                     let mut a = pose;
-                    a[k] = from_display(*param, value);
+                    a[k] = from_display(*param, new_value);
                     let mut s = sensor.clone();
                     s.rough_pose = crate::geometry::Pose::from_array(a);
-                    v.commands.push(AppCommand::Edit {
+                    commands.push(AppCommand::Edit {
                         edit: Edit::SetSensor {
                             index: i,
                             sensor: Box::new(s),
                         },
                         label: format!("edit {} {name}", sensor.id),
-                        merge: Some(MergeKey(format!("sensor {} {name}", sensor.id))),
+                        merge: merge.then(|| MergeKey(format!("sensor {} {name}", sensor.id))),
                     });
                 }
-            }
-            let ok = report.filter(|r| r.status() == crate::solve::Status::Ok);
-            for (k, (param, _, _, _)) in PARAMS.iter().enumerate() {
-                let text = match ok {
-                    Some(r) => {
-                        let value = display_value(*param, r.pose.to_array()[k]);
-                        let sigma = display_value(*param, r.sigma()[k]);
-                        let d = if param.is_angle() { 2 } else { 3 };
-                        if sensor.fixed.contains(*param) {
-                            format!("{value:.d$} fixed")
-                        } else {
-                            format!("{value:.d$} ±{sigma:.d$}")
+                let ok = report.filter(|r| r.status() == crate::solve::Status::Ok);
+                for (k, (param, _, _, _)) in PARAMS.iter().enumerate() {
+                    let text = match ok {
+                        Some(r) => {
+                            let value = display_value(*param, r.pose.to_array()[k]);
+                            let sigma = display_value(*param, r.sigma()[k]);
+                            let d = if param.is_angle() { 2 } else { 3 };
+                            if sensor.fixed.contains(*param) {
+                                format!("{value:.d$} fixed")
+                            } else {
+                                format!("{value:.d$} ±{sigma:.d$}")
+                            }
                         }
-                    }
-                    None => "—".into(),
-                };
-                cell(ui, W_SOLVED, text);
-            }
-            let rms = report
-                .filter(|r| !r.used_points.is_empty())
-                .map(|r| format!("{:.2}", r.rms_rad().to_degrees()))
-                .unwrap_or_default();
-            cell(ui, W_RMS, rms);
-        });
+                        None => "—".into(),
+                    };
+                    cell(ui, W_SOLVED, text);
+                }
+                let rms = report
+                    .filter(|r| !r.used_points.is_empty())
+                    .map(|r| format!("{:.2}", r.rms_rad().to_degrees()))
+                    .unwrap_or_default();
+                cell(ui, W_RMS, rms);
+            },
+        );
+        if select.get() {
+            commands.push(AppCommand::Select(Selection::Sensor(sensor.id.clone())));
+        }
     }
 }

@@ -30,7 +30,10 @@ pub struct SiteView {
     /// Plan or elevation.
     pub projection: SiteProjection,
     last_transform: Option<PlotTransform>,
-    dragging: Option<String>,
+    /// The sensor being dragged, where the press was (screen) and the grab offset (sensor
+    /// position − press position, plot units): the sensor moves by what the pointer moved, so a
+    /// click without a drag changes nothing.
+    dragging: Option<(String, egui::Pos2, [f64; 2])>,
     /// Do not draw the Accuracy tab's fixes.
     pub hide_fixes: bool,
 }
@@ -100,8 +103,12 @@ impl SiteView {
         });
         if let (Some(press), Some(t), Some(s)) = (press, &self.last_transform, selected_sensor) {
             let at = t.position_from_point(&pp(s.rough[view].at));
-            if t.frame().contains(press) && at.distance(press) < PICK_PX {
-                self.dragging = Some(s.id.clone());
+            // Only a press on the plot itself, not on a window above it.
+            let on_plot = ui.ctx().layer_id_at(press) == Some(ui.layer_id());
+            if on_plot && t.frame().contains(press) && at.distance(press) < PICK_PX {
+                let q = t.value_from_position(press);
+                let grab = [s.rough[view].at[0] - q.x, s.rough[view].at[1] - q.y];
+                self.dragging = Some((s.id.clone(), press, grab));
             }
         }
         if !ui.input(|i| i.pointer.primary_down()) {
@@ -258,9 +265,17 @@ impl SiteView {
         let transform = response.transform;
         self.last_transform = Some(transform);
         // Drag the selected sensor's rough position.
-        if let (Some(id), Some(pointer)) = (&self.dragging, response.inner)
+        let moved = ui.input(|i| {
+            i.pointer
+                .interact_pos()
+                .zip(self.dragging.as_ref())
+                .is_some_and(|(now, (_, press, _))| now.distance(*press) > 2.0)
+        });
+        if let (Some((id, _, grab)), Some(pointer)) = (&self.dragging, response.inner)
+            && moved
             && let Some(i) = v.doc.project().sensor_index(id)
         {
+            let pointer = egui_plot::PlotPoint::new(pointer.x + grab[0], pointer.y + grab[1]);
             let sensor = &v.doc.project().sensors[i];
             let mut s = sensor.clone();
             let p = &mut s.rough_pose.position_m;
