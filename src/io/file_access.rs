@@ -15,7 +15,7 @@ thread_local! {
     static UI_THREAD: Cell<bool> = const { Cell::new(false) };
 }
 
-static ON_UI_THREAD: Mutex<Vec<String>> = Mutex::new(Vec::new());
+static ON_UI_THREAD: Mutex<Vec<(std::thread::ThreadId, String)>> = Mutex::new(Vec::new());
 
 /// Marks the calling thread as one that must not touch files (the app's UI thread).
 pub fn mark_ui_thread() {
@@ -27,15 +27,23 @@ pub fn note(what: &str, path: &Path) {
     if UI_THREAD.with(Cell::get)
         && let Ok(mut v) = ON_UI_THREAD.lock()
     {
-        v.push(format!("{what} {}", path.display()));
+        v.push((
+            std::thread::current().id(),
+            format!("{what} {}", path.display()),
+        ));
     }
 }
 
-/// The accesses made on a marked thread since the last call (and forgets them).
+/// The accesses the calling (marked) thread made since the last call, and forgets them.
 pub fn take_ui_thread_accesses() -> Vec<String> {
+    let me = std::thread::current().id();
     ON_UI_THREAD
         .lock()
-        .map(|mut v| std::mem::take(&mut *v))
+        .map(|mut v| {
+            let (mine, others): (Vec<_>, Vec<_>) = v.drain(..).partition(|(t, _)| *t == me);
+            *v = others;
+            mine.into_iter().map(|(_, a)| a).collect()
+        })
         .unwrap_or_default()
 }
 

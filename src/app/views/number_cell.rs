@@ -5,7 +5,7 @@
 //!   without changing the text is not an edit: the stored value keeps its full precision. The
 //!   editor shows the value with up to six decimals, not the table's rounded display.
 //! - **Typing replaces the value.** The whole text is selected when the editor opens, and again
-//!   if the second click of a double-click lands in it, so typing "3" gives 3, never "0.35".
+//!   while the second click of a double-click lands in it, so typing "3" gives 3, never "0.35".
 //! - **Bad input says so.** Text that is not a number, or a number outside the allowed range,
 //!   keeps the editor open with a red frame and the reason ([`CellEdit::Invalid`]); Escape, or
 //!   clicking elsewhere, leaves the value as it was.
@@ -262,8 +262,10 @@ impl<'a> NumberCell<'a> {
             select_all(ui, &state.text);
             state.focused = true;
             ui.ctx().request_repaint();
-        } else if (response.clicked() || response.double_clicked()) && now - state.opened_s < 0.6 {
-            // The second click of the double-click that opened the editor.
+        } else if state.text == state.original && now - state.opened_s < 0.6 {
+            // The second click of the double-click that opened the editor lands in it and
+            // would place the cursor (or select a word): until the user types, or the moment
+            // of a double-click has passed, the whole value stays selected.
             select_all(ui, &state.text);
         }
         let enter = ui.input(|i| i.key_pressed(egui::Key::Enter));
@@ -298,12 +300,16 @@ impl<'a> NumberCell<'a> {
         } else if response.changed() {
             state.error = None;
         }
+        // Named like the cell it replaces (screen readers, tests).
+        let label = self.label.to_owned();
+        ui.ctx()
+            .accesskit_node_builder(response.id, |b| b.set_label(label));
         if close {
             ui.data_mut(|d| d.remove::<Editing>(id));
         } else {
             let tip = match &state.error {
-                Some(e) => format!("{}\n{e}", self.label),
-                None => format!("{}\nEnter to set, Esc to cancel", self.label),
+                Some(e) => e.clone(),
+                None => "Enter to set, Esc to cancel".to_owned(),
             };
             ui.data_mut(|d| d.insert_temp(id, state));
             response = response.on_hover_text(tip);

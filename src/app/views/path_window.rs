@@ -13,7 +13,7 @@ pub fn show(ctx: &egui::Context, prompt: &mut PathPrompt, v: &mut ViewCtx<'_>) {
         ui.set_width(560.0_f32.min(ctx.content_rect().width() - 40.0));
         ui.heading(prompt.purpose.title());
         ui.add_space(4.0);
-        let l = ui.label("File");
+        let l = ui.label("Path");
         let before = prompt.text.clone();
         let r = ui
             .add(

@@ -111,14 +111,10 @@ fn sort_header(
     current: SensorSort,
 ) -> bool {
     let on = current == sort;
-    let text = if on {
-        format!("{title} ⏷")
-    } else {
-        title.to_owned()
-    };
     ui.add_sized(
         [width, ROW_H],
-        egui::Button::selectable(on, RichText::new(text).strong()).truncate(),
+        // The sorted column is highlighted.
+        egui::Button::selectable(on, RichText::new(title).strong()).truncate(),
     )
     .on_hover_text(format!(
         "Sort by {title} (click again for the project's order)"
