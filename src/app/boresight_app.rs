@@ -545,7 +545,7 @@ impl BoresightApp {
                 match result {
                     Ok(project) => {
                         self.replace_document(ctx, project, Some(path.clone()));
-                        self.status = format!("Opened {} — {}", path.display(), self.solve_summary());
+                        self.status = format!("Opened {}", path.display());
                     }
                     Err(e) => {
                         self.status = "Open failed: the open project is unchanged".into();
@@ -1272,5 +1272,8 @@ impl eframe::App for BoresightApp {
         if !self.doc.is_dirty() || self.allow_close {
             self.clear_recovery();
         }
+        // Let queued writes (a save just asked for, the recovery file) finish: the window is
+        // gone, so waiting blocks nothing.
+        let _ = self.jobs.wait();
     }
 }
