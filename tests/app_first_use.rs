@@ -227,7 +227,13 @@ fn no_frame_touches_a_file() {
     h.state_mut().autosave_now();
     h.run();
     files(&mut h);
-    assert!(dir.path("recovery").join("recovery.ron").exists());
+    assert!(
+        std::fs::read_dir(dir.path("recovery"))
+            .unwrap()
+            .filter_map(Result::ok)
+            .any(|e| e.path().extension().is_some_and(|x| x == "ron")),
+        "the recovery file was written"
+    );
     command(&mut h, AppCommand::SaveAs(site.clone()));
     files(&mut h);
     command(

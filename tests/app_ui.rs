@@ -749,7 +749,13 @@ fn an_unanswered_recovery_offer_keeps_the_file() {
         h.state_mut().autosave_now();
         files(&mut h);
     }
-    let file = recovery.join("recovery.ron");
+    // The crashed instance's own recovery file.
+    let file = std::fs::read_dir(&recovery)
+        .unwrap()
+        .filter_map(Result::ok)
+        .map(|e| e.path())
+        .find(|p| p.extension().is_some_and(|e| e == "ron"))
+        .unwrap();
     let before = std::fs::read_to_string(&file).unwrap();
     {
         let mut h = example_harness(&recovery);

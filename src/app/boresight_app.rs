@@ -115,7 +115,6 @@ pub struct BoresightApp {
     pub(super) import: Option<ImportDialog>,
     pub(super) prompt: Option<PathPrompt>,
     pub(super) jobs: FileJobs,
-    recovery_checked: bool,
     autosave_queued: bool,
     pub(super) status: String,
     pub(super) frame_ms: Option<f32>,
@@ -155,7 +154,6 @@ impl BoresightApp {
             import: None,
             prompt: None,
             jobs: FileJobs::new(),
-            recovery_checked: false,
             autosave_queued: false,
             status: String::new(),
             frame_ms: None,
@@ -171,16 +169,15 @@ impl BoresightApp {
             Some(p) => format!("Opened {}", p.display()),
             None => "The embedded example project (File > Open for a site of yours)".into(),
         };
-        match app.options.recovery.clone() {
-            Some(recovery) => app.jobs.spawn("Looking for unsaved work", move || {
+        if let Some(recovery) = app.options.recovery.clone() {
+            app.jobs.spawn("Looking for unsaved work", move || {
                 JobDone::RecoveryRead(recovery.read().map(|r| {
                     r.map_err(|e| match recovery.set_aside() {
                         Ok(p) => format!("{e}\nIt was kept as {}.", p.display()),
                         Err(m) => format!("{e}\n{m}"),
                     })
                 }))
-            }),
-            None => app.recovery_checked = true,
+            });
         }
         app
     }
@@ -319,15 +316,21 @@ impl BoresightApp {
         self.clear_recovery();
     }
 
-    /// Deletes the recovery file — unless the user has not yet answered whether to restore it
-    /// (or the last session's file has not been looked at yet).
+    /// Deletes this instance's recovery files (another instance's work is never touched).
     fn clear_recovery(&mut self) {
-        if self.recovered.is_none()
-            && self.recovery_checked
-            && let Some(r) = self.options.recovery.clone()
-        {
+        if let Some(r) = self.options.recovery.clone() {
             self.jobs.spawn("Deleting the recovery file", move || {
                 r.clear();
+                JobDone::Nothing
+            });
+        }
+    }
+
+    /// Deletes the files of recovered work (another, crashed instance's) on the worker.
+    fn forget_recovered(&mut self, files: Vec<PathBuf>) {
+        if let Some(r) = self.options.recovery.clone() {
+            self.jobs.spawn("Deleting the old recovery file", move || {
+                r.forget(&files);
                 JobDone::Nothing
             });
         }
@@ -518,8 +521,8 @@ impl BoresightApp {
         let Some(r) = self.options.recovery.clone() else {
             return;
         };
-        // Never overwrite a recovery file the user has not decided about (or not yet seen).
-        if self.recovered.is_some() || !self.recovery_checked || self.autosave_queued {
+        // Each instance writes its own files: another's work, offered or not, is never touched.
+        if self.autosave_queued {
             return;
         }
         if !self.doc.is_dirty() || self.autosaved_state == Some(self.doc.state()) {
@@ -629,7 +632,6 @@ impl BoresightApp {
                 Err(e) => self.status = format!("Cannot compare: {e}"),
             },
             JobDone::RecoveryRead(found) => {
-                self.recovery_checked = true;
                 match found {
                     Some(Ok(r)) => {
                         let age = r
@@ -1009,15 +1011,22 @@ impl BoresightApp {
                 self.modal = None;
                 if let Some(r) = self.recovered.take() {
                     let name = r.project.name.clone();
+                    let files = r.files().to_vec();
                     self.replace_document(ctx, r.project, r.path);
                     self.doc.mark_unsaved();
                     self.status = format!("Restored unsaved work on {name}: save it to keep it");
+                    // Adopt it: written as this instance's recovery state, then the crashed
+                    // instance's files go (in this order, on the worker).
+                    self.autosaved_state = None;
+                    self.autosave_now();
+                    self.forget_recovered(files);
                 }
             }
             AppCommand::DiscardRecovery => {
                 self.modal = None;
-                self.recovered = None;
-                self.clear_recovery();
+                if let Some(r) = self.recovered.take() {
+                    self.forget_recovered(r.files().to_vec());
+                }
             }
             AppCommand::ConfirmSave => {
                 if let Some(Modal::Unsaved(pending)) = self.modal.take() {

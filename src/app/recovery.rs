@@ -1,22 +1,45 @@
-//! The recovery file: unsaved work written every few seconds, offered on the next start.
+//! The recovery files: unsaved work written every few seconds, offered on the next start.
 //!
-//! `recovery.ron` is the project (same format as a saved project) and `recovery.txt` the path
-//! of the file it belongs to (empty for a project never saved). Both are written atomically;
-//! a clean exit, a save or "discard" deletes them.
+//! Every running instance of the app has files of its own in the recovery directory,
+//! `recovery-<id>.ron` (the project, in the project-file format) and `recovery-<id>.txt` (the
+//! path of the file it belongs to; empty for a project never saved), and holds an exclusive
+//! lock on `recovery-<id>.lock` for as long as it runs. So two windows never overwrite or
+//! delete each other's work, and at start an instance offers only the work of instances that
+//! are no longer running (their lock is free: they crashed or were killed), newest first. A
+//! save, a clean exit or "discard" deletes an instance's own files; restoring adopts the
+//! other's work (written as this instance's, then the old files deleted). Files written by
+//! older versions (`recovery.ron` / `recovery.txt`) are offered the same way. Every write is
+//! atomic.
+//!
+//! The directory: `$BORESIGHT_RECOVERY_DIR` if set, else the platform's state directory for
+//! the app (`directories`: `$XDG_STATE_HOME/boresight` or `~/.local/state/boresight` on Linux,
+//! the local application-data folder on Windows and macOS).
 
+use std::fs::File;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::time::SystemTime;
 
-use crate::io::{IoError, load_project, project_to_string, write_atomic};
+use crate::io::{IoError, commit_all, load_project, project_to_string, stage};
 use crate::model::Project;
 
-/// Where the recovery files live.
-#[derive(Debug, Clone, PartialEq)]
+/// This instance's recovery files in a directory.
+#[derive(Debug, Clone)]
 pub struct Recovery {
     dir: PathBuf,
+    id: String,
+    /// The lock that tells other instances this one is running (released when the last clone
+    /// is dropped, or by the OS when the process dies).
+    _lock: Option<Arc<File>>,
 }
 
-/// What a recovery file holds.
+impl PartialEq for Recovery {
+    fn eq(&self, other: &Self) -> bool {
+        self.dir == other.dir && self.id == other.id
+    }
+}
+
+/// What another instance's recovery files hold.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Recovered {
     /// The unsaved project.
@@ -25,91 +48,268 @@ pub struct Recovered {
     pub path: Option<PathBuf>,
     /// When it was written.
     pub written: Option<SystemTime>,
+    /// The files it came from (deleted once adopted or discarded).
+    files: Vec<PathBuf>,
+}
+
+impl Recovered {
+    /// The files the work was read from.
+    pub fn files(&self) -> &[PathBuf] {
+        &self.files
+    }
+}
+
+/// An instance's files: (project, path, lock) by id; `""` is the file name of older versions.
+fn names(dir: &Path, id: &str) -> (PathBuf, PathBuf, PathBuf) {
+    if id.is_empty() {
+        (
+            dir.join("recovery.ron"),
+            dir.join("recovery.txt"),
+            dir.join("recovery.lock"),
+        )
+    } else {
+        (
+            dir.join(format!("recovery-{id}.ron")),
+            dir.join(format!("recovery-{id}.txt")),
+            dir.join(format!("recovery-{id}.lock")),
+        )
+    }
+}
+
+/// True if the instance `id` still runs (its lock is held).
+fn running(dir: &Path, id: &str) -> bool {
+    let (_, _, lock) = names(dir, id);
+    match File::options().read(true).write(true).open(&lock) {
+        Ok(f) => f.try_lock().is_err(),
+        Err(_) => false,
+    }
 }
 
 impl Recovery {
-    /// Recovery files in `dir`.
+    /// This instance's recovery files in `dir` (created if needed; without a lock if the
+    /// directory cannot be created, in which case writes will say why).
     pub fn in_dir(dir: impl Into<PathBuf>) -> Self {
-        Self { dir: dir.into() }
+        let dir = dir.into();
+        let nanos = SystemTime::now()
+            .duration_since(SystemTime::UNIX_EPOCH)
+            .map(|d| d.as_nanos())
+            .unwrap_or(0);
+        let id = format!("{}-{nanos}", std::process::id());
+        let lock = std::fs::create_dir_all(&dir).ok().and_then(|()| {
+            let f = File::options()
+                .read(true)
+                .write(true)
+                .create(true)
+                .truncate(false)
+                .open(names(&dir, &id).2)
+                .ok()?;
+            f.try_lock().ok()?;
+            Some(Arc::new(f))
+        });
+        Self {
+            dir,
+            id,
+            _lock: lock,
+        }
     }
 
-    /// `$BORESIGHT_RECOVERY_DIR`, else `$XDG_STATE_HOME/boresight`, else
-    /// `~/.local/state/boresight`; `None` if none of them can be found.
+    /// `$BORESIGHT_RECOVERY_DIR`, else the platform's state directory for Boresight; `None`
+    /// if there is none (no home directory).
     pub fn default_location() -> Option<Self> {
-        let var = |name: &str| {
-            std::env::var_os(name)
-                .filter(|v| !v.is_empty())
-                .map(PathBuf::from)
-        };
-        var("BORESIGHT_RECOVERY_DIR")
-            .or_else(|| var("XDG_STATE_HOME").map(|p| p.join("boresight")))
-            .or_else(|| var("HOME").map(|p| p.join(".local/state/boresight")))
-            .map(Self::in_dir)
+        if let Some(dir) = std::env::var_os("BORESIGHT_RECOVERY_DIR").filter(|v| !v.is_empty()) {
+            return Some(Self::in_dir(PathBuf::from(dir)));
+        }
+        let dirs = directories::ProjectDirs::from("", "", "boresight")?;
+        let dir = dirs
+            .state_dir()
+            .map(Path::to_path_buf)
+            .unwrap_or_else(|| dirs.data_local_dir().to_path_buf());
+        Some(Self::in_dir(dir))
     }
 
-    /// The project file.
+    /// The directory.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// This instance's project file.
     pub fn project_file(&self) -> PathBuf {
-        self.dir.join("recovery.ron")
+        names(&self.dir, &self.id).0
     }
 
-    fn path_file(&self) -> PathBuf {
-        self.dir.join("recovery.txt")
-    }
-
-    /// Writes `project` (belonging to `path`) as the recovery state.
+    /// Writes `project` (belonging to `path`) as this instance's recovery state: both files or
+    /// neither.
     pub fn write(&self, project: &Project, path: Option<&Path>) -> Result<(), IoError> {
         crate::io::note_file_access("write", &self.dir);
         std::fs::create_dir_all(&self.dir).map_err(|e| IoError::io(&self.dir, e))?;
+        let (ron, txt, _) = names(&self.dir, &self.id);
         let text = project_to_string(project)?;
         let path_text = path.map(|p| p.display().to_string()).unwrap_or_default();
-        write_atomic(&self.path_file(), path_text.as_bytes())?;
-        write_atomic(&self.project_file(), text.as_bytes())
+        commit_all(vec![
+            stage(&txt, path_text.as_bytes())?,
+            stage(&ron, text.as_bytes())?,
+        ])
     }
 
-    /// The recovery state, if a previous run left one (`Err` if it is unreadable).
+    /// Ids (`""` for an older version's files) of the recovery files of instances that no
+    /// longer run, newest first.
+    fn orphans(&self) -> Vec<(String, SystemTime)> {
+        let Ok(entries) = std::fs::read_dir(&self.dir) else {
+            return Vec::new();
+        };
+        let mut found: Vec<(String, SystemTime)> = entries
+            .filter_map(Result::ok)
+            .filter_map(|e| {
+                let name = e.file_name().to_string_lossy().into_owned();
+                let id = if name == "recovery.ron" {
+                    String::new()
+                } else {
+                    name.strip_prefix("recovery-")?
+                        .strip_suffix(".ron")?
+                        .to_owned()
+                };
+                if id == self.id || id.starts_with("unreadable") || running(&self.dir, &id) {
+                    return None;
+                }
+                let written = e.metadata().and_then(|m| m.modified()).ok()?;
+                Some((id, written))
+            })
+            .collect();
+        found.sort_by(|a, b| b.1.cmp(&a.1));
+        found
+    }
+
+    /// The newest work left by an instance that no longer runs, if any (`Err` if it is
+    /// unreadable).
     pub fn read(&self) -> Option<Result<Recovered, IoError>> {
-        let file = self.project_file();
-        crate::io::note_file_access("read", &file);
-        if !file.exists() {
-            return None;
-        }
-        let written = std::fs::metadata(&file).and_then(|m| m.modified()).ok();
-        let path = std::fs::read_to_string(self.path_file())
+        crate::io::note_file_access("read", &self.dir);
+        let (id, written) = self.orphans().into_iter().next()?;
+        let (ron, txt, lock) = names(&self.dir, &id);
+        let path = std::fs::read_to_string(&txt)
             .ok()
             .map(|s| s.trim().to_owned())
             .filter(|s| !s.is_empty())
             .map(PathBuf::from);
-        Some(load_project(&file).map(|project| Recovered {
+        Some(load_project(&ron).map(|project| Recovered {
             project,
             path,
-            written,
+            written: Some(written),
+            files: vec![ron, txt, lock],
         }))
     }
 
-    /// Moves an unreadable recovery file aside (`recovery-unreadable-<unix time>.ron`), so it is
-    /// neither lost nor offered again; returns where it went.
+    /// The unreadable recovery file that [`Recovery::read`] returned an error for is moved
+    /// aside (`recovery-unreadable-<unix time>.ron`), so it is neither lost nor offered
+    /// again; returns where it went.
     pub fn set_aside(&self) -> Result<PathBuf, String> {
+        let Some((id, _)) = self.orphans().into_iter().next() else {
+            return Err("There is no recovery file to set aside".into());
+        };
+        let (ron, txt, lock) = names(&self.dir, &id);
         let secs = SystemTime::now()
             .duration_since(SystemTime::UNIX_EPOCH)
             .map(|d| d.as_secs())
             .unwrap_or(0);
         let to = self.dir.join(format!("recovery-unreadable-{secs}.ron"));
         crate::io::note_file_access("rename", &to);
-        std::fs::rename(self.project_file(), &to)
-            .map(|()| to)
+        std::fs::rename(&ron, &to)
+            .map(|()| {
+                let _ = std::fs::remove_file(txt);
+                let _ = std::fs::remove_file(lock);
+                to
+            })
             .map_err(|e| {
                 format!(
                     "It could not be moved aside ({e}); it is still at {}",
-                    self.project_file().display()
+                    ron.display()
                 )
             })
     }
 
-    /// Deletes the recovery state (after a save, a clean exit or "discard").
+    /// Deletes the files of recovered work ([`Recovered::files`], after it was adopted or
+    /// discarded).
+    pub fn forget(&self, files: &[PathBuf]) {
+        for f in files {
+            crate::io::note_file_access("delete", f);
+            // Missing files are fine: there is nothing to forget then.
+            let _ = std::fs::remove_file(f);
+        }
+    }
+
+    /// Deletes this instance's recovery state (after a save, a clean exit or "discard").
     pub fn clear(&self) {
-        crate::io::note_file_access("delete", &self.project_file());
-        // Missing files are fine: there is nothing to recover then.
-        let _ = std::fs::remove_file(self.project_file());
-        let _ = std::fs::remove_file(self.path_file());
+        let (ron, txt, _) = names(&self.dir, &self.id);
+        crate::io::note_file_access("delete", &ron);
+        let _ = std::fs::remove_file(ron);
+        let _ = std::fs::remove_file(txt);
+    }
+}
+
+impl Drop for Recovery {
+    fn drop(&mut self) {
+        // The last clone of a cleanly ending instance removes its lock file when it holds no
+        // recovery state; a crash leaves it (free) for the next start to find.
+        if let Some(lock) = &self._lock
+            && Arc::strong_count(lock) == 1
+        {
+            let (ron, _, lock_file) = names(&self.dir, &self.id);
+            if !ron.exists() {
+                let _ = std::fs::remove_file(lock_file);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn dir(name: &str) -> PathBuf {
+        let d =
+            std::env::temp_dir().join(format!("boresight-recovery-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        d
+    }
+
+    fn project(name: &str) -> Project {
+        Project {
+            name: name.into(),
+            ..Project::default()
+        }
+    }
+
+    /// Two running instances keep their own files: neither is offered the other's work, and
+    /// clearing one leaves the other's.
+    #[test]
+    fn running_instances_never_touch_each_others_work() {
+        let d = dir("two");
+        let a = Recovery::in_dir(&d);
+        let b = Recovery::in_dir(&d);
+        a.write(&project("a"), None).unwrap();
+        b.write(&project("b"), Some(Path::new("/x/b.ron"))).unwrap();
+        assert!(a.read().is_none(), "b still runs");
+        assert!(b.read().is_none(), "a still runs");
+        a.clear();
+        assert!(b.project_file().exists());
+        // b "crashes": its lock goes with it, and the next instance is offered its work.
+        drop(b);
+        let c = Recovery::in_dir(&d);
+        let found = c.read().unwrap().unwrap();
+        assert_eq!(found.project.name, "b");
+        assert_eq!(found.path.as_deref(), Some(Path::new("/x/b.ron")));
+        c.forget(found.files());
+        assert!(c.read().is_none());
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
+    /// The single recovery file of older versions is offered too.
+    #[test]
+    fn an_older_versions_file_is_offered() {
+        let d = dir("legacy");
+        std::fs::create_dir_all(&d).unwrap();
+        crate::io::save_project(&d.join("recovery.ron"), &project("old")).unwrap();
+        let r = Recovery::in_dir(&d);
+        assert_eq!(r.read().unwrap().unwrap().project.name, "old");
+        let _ = std::fs::remove_dir_all(&d);
     }
 }

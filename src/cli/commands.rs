@@ -6,8 +6,8 @@ use clap::CommandFactory;
 
 use crate::aggregate::Aggregator;
 use crate::io::{
-    IoError, SitePaths, Warning, import_run, import_site, load_project, project_to_string,
-    save_project, solved_csv, solved_json, stage, write_atomic,
+    IoError, SitePaths, Warning, commit_all, import_run, import_site, load_project,
+    project_to_string, save_project, solved_csv, solved_json, stage, write_atomic,
 };
 use crate::model::{FixedParams, Project};
 use crate::sim::{
@@ -217,9 +217,8 @@ fn calibrate(args: &CalibrateArgs) -> Result<u8, IoError> {
             .map_err(|e| IoError::parse(path, 1, 1, format!("refusing to save: {e}")))?;
         staged.push(stage(path, project_to_string(&project)?.as_bytes())?);
     }
-    for s in staged {
-        s.commit()?;
-    }
+    // Both files or neither: a failed rename puts back what was there.
+    commit_all(staged)?;
     write_output(None, &stdout_text)?;
     Ok(report_untrustworthy(&cal))
 }

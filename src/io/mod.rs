@@ -11,7 +11,7 @@ mod output;
 mod pose_set;
 mod project_file;
 
-pub use atomic::{Staged, stage, write_atomic};
+pub use atomic::{Staged, commit_all, stage, write_atomic};
 pub use csv::{CsvField, CsvRecord, CsvTable, parse_csv};
 pub use error::{IoError, Located, Warning};
 pub use file_access::{
