@@ -175,7 +175,7 @@ impl Recovery {
                 Some((id, written))
             })
             .collect();
-        found.sort_by(|a, b| b.1.cmp(&a.1));
+        found.sort_by_key(|f| std::cmp::Reverse(f.1));
         found
     }
 
