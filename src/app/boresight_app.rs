@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use egui::{Key, KeyboardShortcut, Modifiers, ViewportCommand};
+use egui::ViewportCommand;
 
 use crate::geometry::Pose;
 use crate::io::load_project;
@@ -881,39 +881,9 @@ impl BoresightApp {
         }
         // Shortcuts (not while a text field has the keyboard: it has its own undo).
         if !ctx.egui_wants_keyboard_input() && self.modal.is_none() {
-            let shift = Modifiers::COMMAND | Modifiers::SHIFT;
-            let shortcuts = [
-                (KeyboardShortcut::new(shift, Key::Z), AppCommand::Redo),
-                (
-                    KeyboardShortcut::new(Modifiers::COMMAND, Key::Y),
-                    AppCommand::Redo,
-                ),
-                (
-                    KeyboardShortcut::new(Modifiers::COMMAND, Key::Z),
-                    AppCommand::Undo,
-                ),
-                (
-                    KeyboardShortcut::new(shift, Key::S),
-                    AppCommand::SaveAsDialog,
-                ),
-                (
-                    KeyboardShortcut::new(Modifiers::COMMAND, Key::S),
-                    AppCommand::Save,
-                ),
-                (
-                    KeyboardShortcut::new(Modifiers::COMMAND, Key::O),
-                    AppCommand::OpenDialog,
-                ),
-                (
-                    KeyboardShortcut::new(Modifiers::COMMAND, Key::N),
-                    AppCommand::New,
-                ),
-            ];
-            for (shortcut, command) in shortcuts {
-                if ctx.input_mut(|i| i.consume_shortcut(&shortcut)) {
-                    self.commands.push(command);
-                }
-            }
+            // One table for the menus, the shortcuts window and these key presses.
+            let pressed = super::shortcuts::pressed(ctx);
+            self.commands.extend(pressed);
         }
         // A gesture (drag, typing) ends when nothing is held or focused.
         let idle = !ctx.input(|i| i.pointer.any_down()) && ctx.memory(|m| m.focused().is_none());

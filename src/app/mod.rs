@@ -16,6 +16,7 @@ mod files;
 mod plot_cache;
 mod recovery;
 mod selection;
+pub mod shortcuts;
 mod style;
 mod views;
 
@@ -27,9 +28,14 @@ pub use files::{ExportFormat, ImportKind, ImportMode, ImportPreview};
 pub use plot_cache::PlotCache;
 pub use recovery::Recovery;
 pub use selection::Selection;
+pub use shortcuts::UiCommand;
+pub use views::{HelpWindows, TableTab};
 
 use crate::io::load_project;
 use crate::session::Document;
+
+/// The smallest window the layout is made for (px): every panel, header and plot fits.
+pub const MIN_WINDOW_SIZE: [f32; 2] = [1024.0, 600.0];
 
 /// Runs the app: on `path`, or on the embedded example. Returns the process exit code (2 if
 /// the project cannot be read or no window can be opened).
@@ -53,7 +59,7 @@ pub fn run(path: Option<PathBuf>) -> u8 {
     let options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
             .with_inner_size([1366.0, 768.0])
-            .with_min_inner_size([960.0, 600.0])
+            .with_min_inner_size(MIN_WINDOW_SIZE)
             .with_drag_and_drop(true)
             .with_title("Boresight"),
         ..Default::default()

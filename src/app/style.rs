@@ -37,7 +37,160 @@ pub fn status_badge(status: Status) -> String {
     }
 }
 
-/// The plots' legend: small text on a translucent box in `corner`.
+/// How a series is drawn, for its legend entry.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Swatch {
+    /// A filled circle.
+    Dot,
+    /// A small filled circle (sample clouds).
+    SmallDot,
+    /// A filled square.
+    Square,
+    /// A filled diamond.
+    Diamond,
+    /// An × cross.
+    Cross,
+    /// A + cross.
+    Plus,
+    /// A six-armed star.
+    Asterisk,
+    /// A solid line.
+    Line,
+    /// A dashed line.
+    Dashed,
+    /// An arrow.
+    Arrow,
+    /// A bar.
+    Bar,
+    /// Coloured text (labels drawn in this colour).
+    Text,
+}
+
+/// One series in a legend row.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LegendEntry {
+    /// The series name, as shown.
+    pub name: String,
+    /// Its colour.
+    pub color: Color32,
+    /// Its marker.
+    pub swatch: Swatch,
+}
+
+impl LegendEntry {
+    /// An entry.
+    pub fn new(name: impl Into<String>, color: Color32, swatch: Swatch) -> Self {
+        Self {
+            name: name.into(),
+            color,
+            swatch,
+        }
+    }
+}
+
+/// A legend as a wrapped row of (marker, name) above a plot, so it never covers data. Each
+/// entry is drawn with its series' colour and marker.
+pub fn legend_row(ui: &mut egui::Ui, entries: &[LegendEntry]) {
+    ui.horizontal_wrapped(|ui| legend_entries(ui, entries));
+}
+
+/// The entries of [`legend_row`] into the current (wrapping) row: an entry's marker and name
+/// always stay on one line.
+pub fn legend_entries(ui: &mut egui::Ui, entries: &[LegendEntry]) {
+    {
+        ui.spacing_mut().item_spacing.x = 3.0;
+        let font = egui::TextStyle::Small.resolve(ui.style());
+        for e in entries {
+            let h = ui.text_style_height(&egui::TextStyle::Small);
+            let text_w = ui
+                .painter()
+                .layout_no_wrap(e.name.clone(), font.clone(), e.color)
+                .size()
+                .x;
+            if ui.available_width() < 16.0 + 3.0 + text_w {
+                ui.end_row();
+            }
+            let (rect, _) = ui.allocate_exact_size(egui::vec2(16.0, h), egui::Sense::hover());
+            paint_swatch(ui.painter(), rect, e.color, e.swatch);
+            ui.label(egui::RichText::new(&e.name).small());
+            ui.add_space(6.0);
+        }
+    }
+}
+
+fn paint_swatch(p: &egui::Painter, rect: egui::Rect, color: Color32, swatch: Swatch) {
+    use egui::{Pos2, Stroke, pos2, vec2};
+    let c = rect.center();
+    let r = 4.0;
+    let stroke = Stroke::new(1.5, color);
+    let left = pos2(rect.left() + 1.0, c.y);
+    let right = pos2(rect.right() - 1.0, c.y);
+    match swatch {
+        Swatch::Dot => {
+            p.circle_filled(c, r - 0.5, color);
+        }
+        Swatch::SmallDot => {
+            // Sample clouds are faint: draw a few dots, as the cloud looks.
+            let solid = color.to_opaque();
+            for d in [vec2(-4.0, 1.5), vec2(0.0, -2.0), vec2(3.5, 2.0)] {
+                p.circle_filled(c + d, 1.3, solid);
+            }
+        }
+        Swatch::Square => {
+            p.rect_filled(egui::Rect::from_center_size(c, vec2(7.0, 7.0)), 0.0, color);
+        }
+        Swatch::Diamond => {
+            let pts: Vec<Pos2> = [vec2(0.0, -r), vec2(r, 0.0), vec2(0.0, r), vec2(-r, 0.0)]
+                .iter()
+                .map(|d| c + *d)
+                .collect();
+            p.add(egui::Shape::convex_polygon(pts, color, Stroke::NONE));
+        }
+        Swatch::Cross => {
+            p.line_segment([c + vec2(-r, -r), c + vec2(r, r)], stroke);
+            p.line_segment([c + vec2(-r, r), c + vec2(r, -r)], stroke);
+        }
+        Swatch::Plus => {
+            p.line_segment([c + vec2(-r, 0.0), c + vec2(r, 0.0)], stroke);
+            p.line_segment([c + vec2(0.0, -r), c + vec2(0.0, r)], stroke);
+        }
+        Swatch::Asterisk => {
+            for k in 0..3 {
+                let a = std::f32::consts::PI * k as f32 / 3.0 + std::f32::consts::FRAC_PI_2;
+                let d = vec2(a.cos(), a.sin()) * r;
+                p.line_segment([c - d, c + d], stroke);
+            }
+        }
+        Swatch::Line => {
+            p.line_segment([left, right], stroke);
+        }
+        Swatch::Dashed => {
+            p.add(egui::Shape::dashed_line(&[left, right], stroke, 3.0, 2.0));
+        }
+        Swatch::Arrow => {
+            p.arrow(left, right - left, stroke);
+        }
+        Swatch::Bar => {
+            p.rect_filled(
+                egui::Rect::from_min_max(pos2(c.x - 3.0, c.y - r), pos2(c.x + 3.0, c.y + r)),
+                0.0,
+                color,
+            );
+        }
+        Swatch::Text => {
+            p.text(
+                c,
+                egui::Align2::CENTER_CENTER,
+                "Id",
+                egui::FontId::proportional(10.0),
+                color,
+            );
+        }
+    }
+}
+
+/// A legend inside a plot: small text on a translucent box in `corner` (only where the plot
+/// has no data there, as in a CDF's lower right).
 pub fn legend(corner: egui_plot::Corner) -> egui_plot::Legend {
     egui_plot::Legend::default()
         .text_style(egui::TextStyle::Small)

@@ -4,6 +4,9 @@
 //! solved pose that never saw them), and the field-of-view boundary. `u` grows to the left
 //! (CONVENTIONS: positive azimuth = left), so the axis is drawn inverted: the plot looks out of
 //! the sensor, as a camera image does. `u = tan az`, `v = √(1+u²)·tan el`.
+//!
+//! The header wraps in a narrow window, and the legend is a row above the plot (hidden with
+//! "key"), so neither is cut off nor covers a point.
 
 use egui_plot::{Arrows, Line, MarkerShape, Plot, PlotPoints, Points, Text};
 
@@ -19,7 +22,10 @@ pub struct ImagePlaneView {
     pub residual_scale: f64,
     /// Draw the test points and their held-out residuals.
     pub show_test: bool,
+    /// Show the legend row.
+    pub show_key: bool,
     fitted_to: Option<String>,
+    frame: Option<egui::Rect>,
 }
 
 impl Default for ImagePlaneView {
@@ -27,7 +33,9 @@ impl Default for ImagePlaneView {
         Self {
             residual_scale: 1.0,
             show_test: true,
+            show_key: true,
             fitted_to: None,
+            frame: None,
         }
     }
 }
@@ -82,7 +90,7 @@ impl ImagePlaneView {
             ui.label("Select a sensor to see its image plane.");
             return;
         };
-        ui.horizontal(|ui| {
+        ui.horizontal_wrapped(|ui| {
             ui.strong(format!("Image plane of {}", image.sensor));
             ui.weak("residuals ×");
             for k in [1.0, 10.0, 100.0] {
@@ -96,6 +104,12 @@ impl ImagePlaneView {
                          never saw them)",
                     );
             }
+            ui.toggle_value(&mut self.show_key, "key")
+                .on_hover_text("Show or hide the legend");
+            if self.show_key {
+                let weak = ui.visuals().weak_text_color();
+                style::legend_entries(ui, &self.legend_entries(image, weak));
+            }
         });
         let weak = ui.visuals().weak_text_color();
         let mut plot = Plot::new("image-plane");
@@ -108,11 +122,11 @@ impl ImagePlaneView {
             plot = plot.reset();
             self.fitted_to = Some(image.sensor.clone());
         }
-        plot.data_aspect(1.0)
+        let response = plot
+            .data_aspect(1.0)
             .invert_x(true)
             .x_axis_label("u (left +)")
             .y_axis_label("v (up +)")
-            .legend(style::legend(egui_plot::Corner::LeftTop))
             .width(ui.available_width())
             .height(ui.available_height())
             .show(ui, |plot| {
@@ -226,5 +240,49 @@ impl ImagePlaneView {
                     }
                 }
             });
+        self.frame = Some(*response.transform.frame());
+    }
+
+    /// The plot's screen rectangle in the last frame.
+    pub fn frame(&self) -> Option<egui::Rect> {
+        self.frame
+    }
+
+    /// The legend: only the series drawn, each with its own colour and marker.
+    fn legend_entries(
+        &self,
+        image: &crate::app::plot_cache::ImagePlane,
+        fov: egui::Color32,
+    ) -> Vec<style::LegendEntry> {
+        use style::{LegendEntry as E, Swatch};
+        let k = self.residual_scale;
+        let mut out = vec![
+            E::new("field of view", fov, Swatch::Line),
+            E::new("raw samples", style::SAMPLES, Swatch::SmallDot),
+            E::new("measured", style::CALIBRATION, Swatch::Dot),
+            E::new("predicted (solved)", style::PREDICTED, Swatch::Plus),
+            E::new("predicted (rough)", style::ROUGH, Swatch::Cross),
+            E::new(
+                if k == 1.0 {
+                    "residual".to_owned()
+                } else {
+                    format!("residual ×{k}")
+                },
+                style::PREDICTED,
+                Swatch::Arrow,
+            ),
+        ];
+        if self.show_test && !image.measured_test.is_empty() {
+            out.push(E::new("test point", style::TEST, Swatch::Diamond));
+            out.push(E::new("held-out residual", style::TEST, Swatch::Arrow));
+        }
+        if !image.unused.is_empty() {
+            out.push(E::new(
+                "not used",
+                style::status_color(crate::solve::Status::NotConverged),
+                Swatch::Asterisk,
+            ));
+        }
+        out
     }
 }

@@ -1,24 +1,51 @@
-//! The menu bar.
+//! The menu bar (File, Edit, Help) and the Help windows (About, Keyboard shortcuts).
+//!
+//! Menu labels and shortcut texts come from the one command table ([`UiCommand`]), so the menus,
+//! the shortcuts window and the keys the app reacts to always agree.
 
 use super::ViewCtx;
+use crate::app::shortcuts::UiCommand;
 use crate::app::{AppCommand, ExportFormat, ImportKind};
 
+/// Which Help windows are open (view state).
+#[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
+pub struct HelpWindows {
+    /// Help > About.
+    pub about: bool,
+    /// Help > Keyboard shortcuts.
+    pub shortcuts: bool,
+}
+
+/// A menu button for `command`, labelled and with its shortcut from the table.
+fn command_button(
+    ui: &mut egui::Ui,
+    v: &mut ViewCtx<'_>,
+    command: UiCommand,
+    label: Option<&str>,
+    enabled: bool,
+) {
+    let mut button = egui::Button::new(label.unwrap_or(command.label()));
+    if let Some(text) = command.shortcut_text(ui.ctx().os()) {
+        button = button.shortcut_text(text);
+    }
+    if ui.add_enabled(enabled, button).clicked() {
+        v.commands.push(command.app_command());
+        ui.close();
+    }
+}
+
 /// File, Edit and Help menus.
-pub fn menu_bar(ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
+pub fn menu_bar(ui: &mut egui::Ui, v: &mut ViewCtx<'_>, help: &mut HelpWindows) {
     egui::MenuBar::new().ui(ui, |ui| {
         ui.menu_button("File", |ui| {
-            let items = [
-                ("New", AppCommand::New),
-                ("Open…", AppCommand::OpenDialog),
-                ("Open example", AppCommand::OpenExample),
-                ("Save", AppCommand::Save),
-                ("Save as…", AppCommand::SaveAsDialog),
-            ];
-            for (label, command) in items {
-                if ui.button(label).clicked() {
-                    v.commands.push(command);
-                    ui.close();
-                }
+            for command in [
+                UiCommand::New,
+                UiCommand::Open,
+                UiCommand::OpenExample,
+                UiCommand::Save,
+                UiCommand::SaveAs,
+            ] {
+                command_button(ui, v, command, None, true);
             }
             ui.separator();
             for kind in [ImportKind::Points, ImportKind::Sensors, ImportKind::Samples] {
@@ -38,35 +65,13 @@ pub fn menu_bar(ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
                 }
             }
             ui.separator();
-            if ui.button("Quit").clicked() {
-                v.commands.push(AppCommand::Quit);
-                ui.close();
-            }
+            command_button(ui, v, UiCommand::Quit, None, true);
         });
         ui.menu_button("Edit", |ui| {
             let undo = v.doc.undo_label().map(|l| format!("Undo {l}"));
-            if ui
-                .add_enabled(
-                    undo.is_some(),
-                    egui::Button::new(undo.as_deref().unwrap_or("Undo")).shortcut_text("Ctrl+Z"),
-                )
-                .clicked()
-            {
-                v.commands.push(AppCommand::Undo);
-                ui.close();
-            }
+            command_button(ui, v, UiCommand::Undo, undo.as_deref(), undo.is_some());
             let redo = v.doc.redo_label().map(|l| format!("Redo {l}"));
-            if ui
-                .add_enabled(
-                    redo.is_some(),
-                    egui::Button::new(redo.as_deref().unwrap_or("Redo"))
-                        .shortcut_text("Ctrl+Shift+Z"),
-                )
-                .clicked()
-            {
-                v.commands.push(AppCommand::Redo);
-                ui.close();
-            }
+            command_button(ui, v, UiCommand::Redo, redo.as_deref(), redo.is_some());
             ui.separator();
             if ui.button("Add sensor").clicked() {
                 v.commands.push(AppCommand::AddSensor);
@@ -76,14 +81,26 @@ pub fn menu_bar(ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
                 v.commands.push(AppCommand::AddPoint);
                 ui.close();
             }
-            if ui.button("Re-solve all").clicked() {
-                v.commands.push(AppCommand::ResolveAll);
+            command_button(ui, v, UiCommand::ResolveAll, None, true);
+        });
+        ui.menu_button("Help", |ui| {
+            if ui.button("Keyboard shortcuts").clicked() {
+                help.shortcuts = true;
+                ui.close();
+            }
+            if ui.button("About Boresight").clicked() {
+                help.about = true;
                 ui.close();
             }
         });
         // Undo/redo also as buttons, where a laptop user looks for them.
         ui.separator();
-        let undo_tip = v.doc.undo_label().map(|l| format!("Undo {l} (Ctrl+Z)"));
+        let os = ui.ctx().os();
+        let key = |c: UiCommand| c.shortcut_text(os).unwrap_or_default();
+        let undo_tip = v
+            .doc
+            .undo_label()
+            .map(|l| format!("Undo {l} ({})", key(UiCommand::Undo)));
         if ui
             .add_enabled(v.doc.undo_label().is_some(), egui::Button::new("Undo"))
             .on_hover_text(undo_tip.as_deref().unwrap_or("Nothing to undo"))
@@ -94,7 +111,7 @@ pub fn menu_bar(ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
         let redo_tip = v
             .doc
             .redo_label()
-            .map(|l| format!("Redo {l} (Ctrl+Shift+Z)"));
+            .map(|l| format!("Redo {l} ({})", UiCommand::Redo.all_shortcuts_text(os)));
         if ui
             .add_enabled(v.doc.redo_label().is_some(), egui::Button::new("Redo"))
             .on_hover_text(redo_tip.as_deref().unwrap_or("Nothing to redo"))
@@ -104,16 +121,69 @@ pub fn menu_bar(ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
         }
         ui.separator();
         let p = v.doc.project();
-        ui.label(
-            egui::RichText::new(if p.name.is_empty() {
-                "untitled"
-            } else {
-                &p.name
-            })
-            .strong(),
-        );
+        let name = if p.name.is_empty() {
+            "untitled"
+        } else {
+            &p.name
+        };
+        // A long project name must not push the bar out of a small window.
+        ui.add(egui::Label::new(egui::RichText::new(name).strong()).truncate());
         if v.doc.is_dirty() {
             ui.label("(unsaved changes)");
         }
     });
+}
+
+/// The Help windows that are open.
+pub fn help_windows(ctx: &egui::Context, help: &mut HelpWindows) {
+    egui::Window::new("Keyboard shortcuts")
+        .open(&mut help.shortcuts)
+        .collapsible(false)
+        .resizable(false)
+        .show(ctx, |ui| {
+            let os = ctx.os();
+            egui::Grid::new("shortcuts")
+                .num_columns(3)
+                .striped(true)
+                .show(ui, |ui| {
+                    for command in UiCommand::ALL {
+                        if command.shortcuts().is_empty() {
+                            continue;
+                        }
+                        ui.strong(command.all_shortcuts_text(os));
+                        ui.label(command.label());
+                        ui.weak(command.description());
+                        ui.end_row();
+                    }
+                });
+            ui.separator();
+            ui.weak(
+                "In the site view: drag to pan, Ctrl + scroll (or pinch) to zoom, double-click \
+                 or Fit to see the whole site, click to select, drag the selected sensor to \
+                 move its rough pose. Shortcuts do not act while a text field has the keyboard.",
+            );
+        });
+    egui::Window::new("About Boresight")
+        .open(&mut help.about)
+        .collapsible(false)
+        .resizable(false)
+        .default_width(420.0)
+        .show(ctx, |ui| {
+            ui.heading(format!("Boresight {}", env!("CARGO_PKG_VERSION")));
+            ui.label(
+                "Boresight calibrates angle-of-arrival sensors (UWB, BLE AoA): from the angles \
+                 the sensors measured while a tag stood at a few surveyed points, it computes \
+                 each sensor's full pose — x, y, z, yaw, pitch, roll — starting from the rough \
+                 poses typed in, and says how far each number can be trusted.",
+            );
+            ui.add_space(4.0);
+            ui.label(
+                "The method is the flexible calibration of T. Koskinen, \"UWB in 3D indoor \
+                 positioning and base station calibration\", MSc thesis, University of Vaasa, \
+                 2010 (chapter 5.2), made statistically efficient and honest about its \
+                 uncertainty.",
+            );
+            ui.add_space(4.0);
+            ui.weak("The command line does the same without a window: boresight calibrate --help");
+        });
 }

@@ -4,6 +4,11 @@
 //! Layout: menu bar on top, status bar at the bottom, the sensors/points tables above it, the
 //! solver panel on the right, and in the middle the site view and the image plane over the
 //! residual plots.
+//!
+//! It works from 1024 × 600 up (the window's minimum): headers wrap, the status bar wraps, the
+//! tables panel keeps one height whatever tab it shows (its contents scroll inside it, they
+//! never resize it), the solver panel is resizable between a minimum that fits its controls and
+//! half the window, and the plots share what is left.
 
 mod accuracy;
 mod image_plane;
@@ -23,6 +28,7 @@ use super::{AppCommand, BoresightApp, PlotCache, Selection};
 
 pub use accuracy::AccuracyView;
 pub use image_plane::ImagePlaneView;
+pub use menu::HelpWindows;
 pub use points_table::PointsTable;
 pub use sensors_table::SensorsTable;
 pub use site_view::SiteView;
@@ -69,7 +75,15 @@ pub struct Views {
     pub image: ImagePlaneView,
     /// Accuracy tab.
     pub accuracy: AccuracyView,
+    /// The Help windows.
+    pub help: HelpWindows,
 }
+
+/// The solver panel's width range (px): narrow enough for a 1024-px window, at most half the
+/// window.
+pub const SOLVER_PANEL_MIN_PX: f32 = 240.0;
+/// The solver panel's default width (px).
+pub const SOLVER_PANEL_DEFAULT_PX: f32 = 300.0;
 
 /// Draws the whole window.
 pub fn draw(app: &mut BoresightApp, ui: &mut egui::Ui) {
@@ -94,17 +108,18 @@ pub fn draw(app: &mut BoresightApp, ui: &mut egui::Ui) {
         selection,
         commands,
     };
-    egui::Panel::top("menu").show(ui, |ui| menu::menu_bar(ui, &mut v));
+    egui::Panel::top("menu").show(ui, |ui| menu::menu_bar(ui, &mut v, &mut views.help));
     views.accuracy.update(ui.ctx(), &v, generation);
     let positioning = views.accuracy.summary(&v, generation);
     egui::Panel::bottom("status").show(ui, |ui| {
         status_bar::status_bar(ui, &v, status, positioning.as_ref(), *frame_ms)
     });
-    let table_height = (ui.available_height() * 0.34).clamp(160.0, 420.0);
+    let window_h = ui.available_height();
+    let table_height = (window_h * 0.32).clamp(150.0, 420.0);
     egui::Panel::bottom("tables")
         .resizable(true)
         .default_size(table_height)
-        .min_size(120.0)
+        .size_range(120.0..=(window_h * 0.6).max(160.0))
         .show(ui, |ui| {
             ui.horizontal(|ui| {
                 ui.selectable_value(&mut views.tab, TableTab::Sensors, "Sensors");
@@ -112,31 +127,55 @@ pub fn draw(app: &mut BoresightApp, ui: &mut egui::Ui) {
                 ui.selectable_value(&mut views.tab, TableTab::Accuracy, "Accuracy");
             });
             ui.separator();
+            // The tab's contents get exactly the rest of the panel: a tab that needs more
+            // scrolls (or is clipped), it never makes the panel taller, so the panel keeps one
+            // height across the tabs.
+            let rect = ui.available_rect_before_wrap();
+            let mut content = ui.new_child(
+                egui::UiBuilder::new()
+                    .max_rect(rect)
+                    .layout(egui::Layout::top_down(egui::Align::Min)),
+            );
+            content.shrink_clip_rect(rect);
             match views.tab {
-                TableTab::Sensors => views.sensors.ui(ui, &mut v),
-                TableTab::Points => views.points.ui(ui, &mut v),
-                TableTab::Accuracy => views.accuracy.ui(ui, &mut v, generation),
+                TableTab::Sensors => views.sensors.ui(&mut content, &mut v),
+                TableTab::Points => views.points.ui(&mut content, &mut v),
+                TableTab::Accuracy => {
+                    egui::ScrollArea::vertical()
+                        .id_salt("accuracy-scroll")
+                        .auto_shrink([false, false])
+                        .show(&mut content, |ui| views.accuracy.ui(ui, &mut v, generation));
+                }
             }
+            ui.allocate_rect(rect, egui::Sense::hover());
         });
+    let window_w = ui.available_width();
     egui::Panel::right("solver")
         .resizable(true)
-        .default_size(310.0)
-        .min_size(250.0)
+        .default_size(SOLVER_PANEL_DEFAULT_PX)
+        .size_range(SOLVER_PANEL_MIN_PX..=(window_w * 0.5).max(SOLVER_PANEL_MIN_PX + 60.0))
         .show(ui, |ui| {
-            egui::ScrollArea::vertical().show(ui, |ui| views.solver.ui(ui, &mut v));
+            egui::ScrollArea::vertical()
+                .auto_shrink([false, false])
+                .show(ui, |ui| views.solver.ui(ui, &mut v));
         });
     egui::CentralPanel::default().show(ui, |ui| {
         let full = ui.available_size();
-        let top_h = (full.y * 0.62).max(160.0);
-        let gap = ui.spacing().item_spacing.x;
-        let half_w = ((full.x - gap) / 2.0).max(100.0);
+        let gap = ui.spacing().item_spacing;
+        // The upper plots get 60 %, the residual row the rest (at least enough for a header
+        // and a readable plot).
+        let bottom_min = 110.0_f32.min(full.y * 0.45);
+        let top_h = (full.y * 0.6).min(full.y - bottom_min - gap.y).max(120.0);
+        let half_w = ((full.x - gap.x) / 2.0).max(100.0);
         let column = |ui: &mut egui::Ui, size: egui::Vec2, add: &mut dyn FnMut(&mut egui::Ui)| {
             ui.allocate_ui_with_layout(size, egui::Layout::top_down(egui::Align::Min), |ui| {
                 ui.set_min_size(size);
                 ui.set_max_size(size);
+                ui.shrink_clip_rect(egui::Rect::from_min_size(ui.max_rect().min, size));
                 add(ui);
             });
         };
+        views.site.sync_project(generation);
         ui.horizontal(|ui| {
             column(ui, egui::vec2(half_w, top_h), &mut |ui| {
                 views.site.ui(ui, &mut v, views.accuracy.arrows())
@@ -145,8 +184,8 @@ pub fn draw(app: &mut BoresightApp, ui: &mut egui::Ui) {
                 views.image.ui(ui, &mut v)
             });
         });
-        let bottom_h = ui.available_height().max(80.0);
-        let third_w = ((full.x - 2.0 * gap) / 3.0).max(80.0);
+        let bottom_h = ui.available_height().max(0.0);
+        let third_w = ((full.x - 2.0 * gap.x) / 3.0).max(80.0);
         ui.horizontal(|ui| {
             column(ui, egui::vec2(third_w, bottom_h), &mut |ui| {
                 residuals::per_point(ui, &mut v)
@@ -159,10 +198,58 @@ pub fn draw(app: &mut BoresightApp, ui: &mut egui::Ui) {
             });
         });
     });
+    menu::help_windows(ui.ctx(), &mut views.help);
     if let Some(dialog) = import.as_mut() {
         import_dialog::window(ui.ctx(), dialog, &mut v, blocked);
     }
     if let Some(m) = modal.as_ref() {
         modal::show(ui.ctx(), m, &mut v);
+    }
+}
+
+/// Where the views drew things in the last frame (layout tests, scripted demos).
+impl BoresightApp {
+    /// The site view's plot bounds in the last frame: (min, max) in metres.
+    pub fn site_view_bounds(&self) -> Option<([f64; 2], [f64; 2])> {
+        self.views.site.bounds()
+    }
+
+    /// The site view's plot rectangle in the last frame.
+    pub fn site_view_frame(&self) -> Option<egui::Rect> {
+        self.views.site.frame()
+    }
+
+    /// The labels the site view drew in the last frame, with their screen rectangles.
+    pub fn site_view_labels(&self) -> &[(String, egui::Rect)] {
+        self.views.site.labels_drawn()
+    }
+
+    /// Fits the site view to the whole site (as its Fit button does).
+    pub fn fit_site_view(&mut self) {
+        self.views.site.fit();
+    }
+
+    /// Switches the site view between plan and elevation.
+    pub fn set_site_elevation(&mut self, elevation: bool) {
+        self.views.site.projection = if elevation {
+            site_view::SiteProjection::Elevation
+        } else {
+            site_view::SiteProjection::Plan
+        };
+    }
+
+    /// The image plane's plot rectangle in the last frame.
+    pub fn image_plane_frame(&self) -> Option<egui::Rect> {
+        self.views.image.frame()
+    }
+
+    /// Which tab the bottom panel shows.
+    pub fn set_table_tab(&mut self, tab: TableTab) {
+        self.views.tab = tab;
+    }
+
+    /// The Help windows that are open.
+    pub fn help_windows(&self) -> HelpWindows {
+        self.views.help
     }
 }

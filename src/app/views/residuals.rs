@@ -3,6 +3,10 @@
 //! one), and the selected sensor's cost per Gauss-Newton iteration. Test points appear too, in
 //! their own colour: their residuals are held out (the solved pose never saw them), so a held-out
 //! CDF far right of the calibration one says the fit does not carry over.
+//!
+//! The legends sit in the header rows (never over a bar or a curve). The cost plot says which steps it shows, so it agrees
+//! with the solver panel's iteration count (a second pass, or per-point baseline solves, make
+//! the count larger than the plotted steps).
 
 use egui_plot::{Bar, BarChart, Line, Plot, PlotPoints, Points, VLine};
 
@@ -12,7 +16,20 @@ use crate::app::style;
 /// Bars of azimuth and elevation residual per point.
 pub fn per_point(ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
     let r = &v.cache.residuals;
-    ui.strong("Residual per point (°)");
+    let has_test = r.test_from < r.points.len();
+    ui.horizontal_wrapped(|ui| {
+        ui.strong("Residual per point (°)");
+        use style::{LegendEntry as E, Swatch};
+        let mut entries = vec![
+            E::new("az", style::SOLVED, Swatch::Bar),
+            E::new("el", style::CALIBRATION, Swatch::Bar),
+        ];
+        if has_test {
+            entries.push(E::new("az test", style::TEST, Swatch::Bar));
+            entries.push(E::new("el test", style::TEST_LIGHT, Swatch::Bar));
+        }
+        style::legend_entries(ui, &entries);
+    });
     let names = r.points.clone();
     let bars = |values: &[f64], offset: f64, test: bool| -> Vec<Bar> {
         values
@@ -35,7 +52,6 @@ pub fn per_point(ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
         bars(&r.elevation_deg, 0.18, true),
     );
     Plot::new("residual-bars")
-        .legend(style::legend(egui_plot::Corner::LeftTop))
         .width(ui.available_width())
         .height(ui.available_height())
         .y_axis_label("residual (°)")
@@ -67,18 +83,30 @@ pub fn per_point(ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
 /// CDF of residual magnitudes.
 pub fn cdf(ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
     let r = &v.cache.residuals;
-    ui.horizontal(|ui| {
+    ui.horizontal_wrapped(|ui| {
         ui.strong("CDF of |residual| (°)");
-        if let Some(p90) = r.p90_all_deg {
-            ui.weak(format!("90 %: {p90:.2}°"));
+        use style::{LegendEntry as E, Swatch};
+        let mut entries = vec![E::new("all", style::SOLVED, Swatch::Line)];
+        if !r.cdf_selected.is_empty() {
+            entries.push(E::new("selected", style::SELECTED, Swatch::Line));
         }
+        if !r.cdf_test.is_empty() {
+            entries.push(E::new("test", style::TEST, Swatch::Line));
+        }
+        if let Some(p90) = r.p90_all_deg {
+            entries.push(E::new(
+                format!("90 %: {p90:.2}°"),
+                style::ROUGH,
+                Swatch::Line,
+            ));
+        }
+        style::legend_entries(ui, &entries);
         if let Some(p90) = r.p90_test_deg {
             ui.weak(format!("90 % test: {p90:.2}°"))
                 .on_hover_text("90 % of the held-out residuals (test points, never used to solve)");
         }
     });
     Plot::new("residual-cdf")
-        .legend(style::legend(egui_plot::Corner::RightBottom))
         .width(ui.available_width())
         .height(ui.available_height())
         .x_axis_label("|residual| (°)")
@@ -117,7 +145,18 @@ pub fn cdf(ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
 /// Cost (sum of squared residuals) per iteration, log10.
 pub fn cost_history(ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
     let r = &v.cache.residuals;
-    ui.strong("Cost per iteration (log10)");
+    let report = v
+        .selection
+        .sensor()
+        .and_then(|id| v.doc.project().sensor_index(id))
+        .and_then(|i| v.doc.report(i));
+    ui.horizontal_wrapped(|ui| {
+        ui.strong("Cost per step (log10)");
+        if let Some(report) = report {
+            let (text, tip) = cost_steps_text(report);
+            ui.weak(text).on_hover_text(tip);
+        }
+    });
     Plot::new("cost-history")
         .width(ui.available_width())
         .height(ui.available_height())
@@ -133,4 +172,18 @@ pub fn cost_history(ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
                     .radius(3.0),
             );
         });
+}
+
+/// What the cost plot shows, in words that agree with the solver panel's iteration count.
+pub(super) fn cost_steps_text(report: &crate::solve::SolveReport) -> (String, String) {
+    let plotted = report.cost_history.len().saturating_sub(1);
+    let (_, tip) = super::solver_panel::iterations_text(report);
+    let text = if plotted == report.iterations {
+        format!("{plotted} steps")
+    } else if report.method == crate::solve::Method::Flexible {
+        format!("final pass: {plotted} of {} steps", report.iterations)
+    } else {
+        "rough pose → result".to_owned()
+    };
+    (text, tip)
 }

@@ -3,6 +3,12 @@
 //! 1 m boresight arrow, FOV wedge); points are orange (calibration) or purple (test).
 //! Click selects the nearest sensor or point; dragging the selected sensor's rough position
 //! moves it (one undo step per drag).
+//!
+//! The legend is a row above the plot, so it never covers data. Labels are decluttered: a label
+//! is drawn only where it does not overlap one already drawn (the selection first, then
+//! sensors, then points), so zooming in shows more of them. The view fits the site when a
+//! project is opened, on Fit and on double-click; otherwise it keeps the user's zoom and pan
+//! (an edit never re-fits it).
 
 use egui_plot::{
     Arrows, Line, MarkerShape, Plot, PlotPoint, PlotPoints, PlotTransform, Points, Text,
@@ -33,11 +39,84 @@ pub struct SiteView {
     dragging: Option<String>,
     /// Do not draw the Accuracy tab's fixes.
     pub hide_fixes: bool,
+    /// Hide the legend.
+    pub hide_key: bool,
+    /// Zoom state per view (plan, elevation).
+    zoom: [ZoomState; 2],
+    /// The project generation the zoom was fitted for.
+    generation: Option<u64>,
+    /// Labels drawn in the last frame: text and screen rectangle (estimated).
+    labels_drawn: Vec<(String, egui::Rect)>,
 }
 
-/// Labels are drawn for at most this many points (the 200-sensor site has 6 000).
-const MAX_LABELS: usize = 150;
+/// Whether a view still fits its bounds to the data, or keeps the user's.
+#[derive(Debug, Clone, Copy, Default)]
+struct ZoomState {
+    /// The bounds are the user's (or the last fit's): the plot must not re-fit them.
+    locked: bool,
+    /// Frames fitted since the fit was asked for.
+    fit_frames: u8,
+    /// Forget the plot's memory (zoom, pan) at the next frame.
+    reset: bool,
+}
+
+/// Frames a fit lasts (the first frame may still have a provisional size).
+const FIT_FRAMES: u8 = 2;
+
 const PICK_PX: f32 = 14.0;
+
+/// Greedy label placement: a label goes where it overlaps no label placed before it. Screen
+/// rectangles are bucketed in a coarse grid, so a 6 000-point site costs a few lookups per label.
+struct LabelPlacer {
+    frame: egui::Rect,
+    placed: Vec<egui::Rect>,
+    grid: std::collections::HashMap<(i32, i32), Vec<usize>>,
+}
+
+const LABEL_CELL_PX: f32 = 48.0;
+
+impl LabelPlacer {
+    fn new(frame: egui::Rect) -> Self {
+        Self {
+            frame,
+            placed: Vec::new(),
+            grid: std::collections::HashMap::new(),
+        }
+    }
+
+    fn cells(rect: egui::Rect) -> impl Iterator<Item = (i32, i32)> {
+        let c = |v: f32| (v / LABEL_CELL_PX).floor() as i32;
+        let (x0, x1, y0, y1) = (c(rect.min.x), c(rect.max.x), c(rect.min.y), c(rect.max.y));
+        (x0..=x1).flat_map(move |x| (y0..=y1).map(move |y| (x, y)))
+    }
+
+    /// Places `rect` if it is on screen and free; returns whether it was placed.
+    fn place(&mut self, rect: egui::Rect, force: bool) -> bool {
+        if !rect.is_finite() || !self.frame.intersects(rect) {
+            return false;
+        }
+        let free = Self::cells(rect).all(|cell| {
+            self.grid
+                .get(&cell)
+                .is_none_or(|ids| ids.iter().all(|&k| !self.placed[k].intersects(rect)))
+        });
+        if !(free || force) {
+            return false;
+        }
+        let k = self.placed.len();
+        self.placed.push(rect);
+        for cell in Self::cells(rect) {
+            self.grid.entry(cell).or_default().push(k);
+        }
+        true
+    }
+}
+
+/// The screen rectangle of a label of `chars` characters anchored at `at`.
+fn label_rect(at: egui::Pos2, chars: usize, glyph: egui::Vec2, anchor: egui::Align2) -> egui::Rect {
+    let size = egui::vec2(glyph.x * chars as f32, glyph.y);
+    anchor.anchor_size(at, size)
+}
 
 fn pp(a: [f64; 2]) -> PlotPoint {
     PlotPoint::new(a[0], a[1])
@@ -50,6 +129,39 @@ impl SiteView {
         self.last_transform
             .as_ref()
             .map(|t| t.position_from_point(&pp(at)))
+    }
+
+    /// The plot bounds of the shown view in the last frame: (min, max).
+    pub fn bounds(&self) -> Option<([f64; 2], [f64; 2])> {
+        self.last_transform
+            .as_ref()
+            .map(|t| (t.bounds().min(), t.bounds().max()))
+    }
+
+    /// The plot's screen rectangle in the last frame.
+    pub fn frame(&self) -> Option<egui::Rect> {
+        self.last_transform.as_ref().map(|t| *t.frame())
+    }
+
+    /// The labels drawn in the last frame, with their (estimated) screen rectangles.
+    pub fn labels_drawn(&self) -> &[(String, egui::Rect)] {
+        &self.labels_drawn
+    }
+
+    /// Fits both views to the site at the next frames (Fit, or another project).
+    pub fn fit(&mut self) {
+        self.zoom = [ZoomState {
+            reset: true,
+            ..ZoomState::default()
+        }; 2];
+    }
+
+    /// Re-fits when another project was opened (`generation` changed).
+    pub fn sync_project(&mut self, generation: u64) {
+        if self.generation != Some(generation) {
+            self.generation = Some(generation);
+            self.fit();
+        }
     }
 
     /// Which view is shown: 0 plan, 1 elevation.
@@ -67,7 +179,7 @@ impl SiteView {
         v: &mut ViewCtx<'_>,
         fixes: Option<&super::accuracy::FixArrows>,
     ) {
-        ui.horizontal(|ui| {
+        ui.horizontal_wrapped(|ui| {
             ui.strong("Site");
             ui.selectable_value(&mut self.projection, SiteProjection::Plan, "Plan (x, y)");
             ui.selectable_value(
@@ -75,11 +187,24 @@ impl SiteView {
                 SiteProjection::Elevation,
                 "Elevation (x, z)",
             );
-            ui.weak("grey: rough · colour: solved");
+            if ui
+                .button("Fit")
+                .on_hover_text("Zoom to the whole site (or double-click the plot)")
+                .clicked()
+            {
+                self.fit();
+            }
             if fixes.is_some() {
                 ui.checkbox(&mut self.hide_fixes, "hide fixes").on_hover_text(
                     "Arrows from the true to the located position of each fix (Accuracy tab, flexible poses)",
                 );
+            }
+            let mut show_key = !self.hide_key;
+            ui.toggle_value(&mut show_key, "key")
+                .on_hover_text("Show or hide the legend");
+            self.hide_key = !show_key;
+            if show_key {
+                style::legend_entries(ui, &legend_entries(fixes.filter(|_| !self.hide_fixes)));
             }
         });
         let view = match self.projection {
@@ -117,16 +242,111 @@ impl SiteView {
         let selected_id = v.selection.clone();
         let weak = ui.visuals().weak_text_color();
         let point_radius = if cache.points.len() > 500 { 1.2 } else { 3.0 };
-        let response = Plot::new(("site", view))
+        let zoom = &mut self.zoom[view];
+        let mut plot = Plot::new(("site", view));
+        if zoom.reset {
+            plot = plot.reset();
+            zoom.reset = false;
+        }
+        let fitting = !zoom.locked;
+        if fitting {
+            zoom.fit_frames += 1;
+            zoom.locked = zoom.fit_frames >= FIT_FRAMES;
+        }
+        // Label sizes: one measured glyph per style (ids are short; a wide glyph keeps the
+        // estimate on the safe side).
+        let glyph = |style: egui::TextStyle| {
+            let font = style.resolve(ui.style());
+            let g = ui.painter().layout_no_wrap("W0".into(), font, weak);
+            egui::vec2(g.size().x / 2.0, g.size().y)
+        };
+        let (sensor_glyph, point_glyph) =
+            (glyph(egui::TextStyle::Body), glyph(egui::TextStyle::Small));
+        let mut labels_drawn = std::mem::take(&mut self.labels_drawn);
+        labels_drawn.clear();
+        let mut placed_with: Option<PlotTransform> = None;
+        let response = plot
             .data_aspect(1.0)
             .x_axis_label(x_label)
             .y_axis_label(y_label)
-            .legend(style::legend(egui_plot::Corner::LeftTop))
             .width(ui.available_width())
             .height(ui.available_height())
             .allow_drag(self.dragging.is_none())
             .allow_boxed_zoom(false)
             .show(ui, |plot| {
+                // Keep the user's zoom: after the fit (or a double-click's re-fit) the bounds
+                // stay, whatever the edits do to the data.
+                if !fitting && plot.auto_bounds().any() {
+                    plot.set_auto_bounds(false);
+                }
+                // Labels: the selection first, then sensors, then points, each only where it
+                // overlaps no label placed before it.
+                let transform = *plot.transform();
+                placed_with = Some(transform);
+                let valid = transform.bounds().is_valid();
+                let mut placer = LabelPlacer::new(*transform.frame());
+                let mut label_at = |id: &str, at: [f64; 2], glyph: egui::Vec2, anchor, force| {
+                    if !valid {
+                        return force;
+                    }
+                    let pos = transform.position_from_point(&pp(at));
+                    let rect = label_rect(pos, id.chars().count(), glyph, anchor);
+                    let placed = placer.place(rect, force);
+                    if placed {
+                        labels_drawn.push((id.to_owned(), rect));
+                    }
+                    placed
+                };
+                let sensor_at = |s: &crate::app::plot_cache::SensorShape| {
+                    s.solved.as_ref().map_or(s.rough[view].at, |p| p[view].at)
+                };
+                let mut sensor_label = vec![false; cache.sensors.len()];
+                let mut point_label = vec![false; cache.points.len()];
+                if let Some(k) = cache
+                    .sensors
+                    .iter()
+                    .position(|s| selected_id.sensor() == Some(s.id.as_str()))
+                {
+                    let s = &cache.sensors[k];
+                    sensor_label[k] = label_at(
+                        &s.id,
+                        sensor_at(s),
+                        sensor_glyph,
+                        egui::Align2::LEFT_BOTTOM,
+                        true,
+                    );
+                }
+                if let Some(k) = cache
+                    .points
+                    .iter()
+                    .position(|p| selected_id.point() == Some(p.id.as_str()))
+                {
+                    let p = &cache.points[k];
+                    point_label[k] =
+                        label_at(&p.id, p.at[view], point_glyph, egui::Align2::LEFT_TOP, true);
+                }
+                for (k, s) in cache.sensors.iter().enumerate() {
+                    if !sensor_label[k] {
+                        sensor_label[k] = label_at(
+                            &s.id,
+                            sensor_at(s),
+                            sensor_glyph,
+                            egui::Align2::LEFT_BOTTOM,
+                            false,
+                        );
+                    }
+                }
+                for (k, p) in cache.points.iter().enumerate() {
+                    if !point_label[k] {
+                        point_label[k] = label_at(
+                            &p.id,
+                            p.at[view],
+                            point_glyph,
+                            egui::Align2::LEFT_TOP,
+                            false,
+                        );
+                    }
+                }
                 // Points first, so sensors draw over them on a dense site.
                 plot.add(
                     Points::new(
@@ -145,7 +365,7 @@ impl SiteView {
                         .filled(true)
                         .radius(point_radius + 0.5),
                 );
-                for s in &cache.sensors {
+                for (k, s) in cache.sensors.iter().enumerate() {
                     let selected = selected_id.sensor() == Some(s.id.as_str());
                     let rough = &s.rough[view];
                     plot.line(
@@ -172,14 +392,16 @@ impl SiteView {
                         Some(_) => style::status_color(Status::NotConverged),
                         None => style::ROUGH,
                     };
-                    plot.text(
-                        Text::new(
-                            "",
-                            PlotPoint::new(at[0], at[1]),
-                            egui::RichText::new(&s.id).color(color).strong(),
-                        )
-                        .anchor(egui::Align2::LEFT_BOTTOM),
-                    );
+                    if sensor_label[k] {
+                        plot.text(
+                            Text::new(
+                                "",
+                                PlotPoint::new(at[0], at[1]),
+                                egui::RichText::new(&s.id).color(color).strong(),
+                            )
+                            .anchor(egui::Align2::LEFT_BOTTOM),
+                        );
+                    }
                 }
                 plot.add(
                     Arrows::new(
@@ -203,10 +425,9 @@ impl SiteView {
                         .shape(MarkerShape::Square)
                         .radius(4.0),
                 );
-                let label_all = cache.points.len() <= MAX_LABELS;
-                for p in &cache.points {
+                for (k, p) in cache.points.iter().enumerate() {
                     let selected = selected_id.point() == Some(p.id.as_str());
-                    if label_all || selected {
+                    if point_label[k] {
                         let color = if selected { style::SELECTED } else { weak };
                         plot.text(
                             Text::new(
@@ -257,6 +478,14 @@ impl SiteView {
             });
         let transform = response.transform;
         self.last_transform = Some(transform);
+        self.labels_drawn = labels_drawn;
+        // Labels were placed with the last frame's transform: after a zoom or pan, place them
+        // again for the new one.
+        if placed_with
+            .is_some_and(|t| t.bounds() != transform.bounds() || t.frame() != transform.frame())
+        {
+            ui.ctx().request_repaint();
+        }
         // Drag the selected sensor's rough position.
         if let (Some(id), Some(pointer)) = (&self.dragging, response.inner)
             && let Some(i) = v.doc.project().sensor_index(id)
@@ -306,4 +535,36 @@ impl SiteView {
                 .push(AppCommand::Select(best.map(|(_, s)| s).unwrap_or_default()));
         }
     }
+}
+
+/// The legend row: every series with its own colour and marker (rough and solved poses
+/// differ in both), and the fix bins when fixes are drawn.
+fn legend_entries(fixes: Option<&super::accuracy::FixArrows>) -> Vec<style::LegendEntry> {
+    use style::{LegendEntry as E, Swatch};
+    let mut out = vec![
+        E::new("rough pose", style::ROUGH, Swatch::Dashed),
+        E::new("solved pose", style::SOLVED, Swatch::Square),
+        E::new("selected", style::SELECTED, Swatch::Line),
+        E::new(
+            "untrustworthy",
+            style::status_color(Status::NotConverged),
+            Swatch::Text,
+        ),
+        E::new("calibration points", style::CALIBRATION, Swatch::Dot),
+        E::new("test points", style::TEST, Swatch::Diamond),
+    ];
+    if let Some(f) = fixes {
+        out.push(E::new(
+            format!("fix ≤ {:.0} cm (p50)", 100.0 * f.limits_m[0]),
+            egui::Color32::from_rgb(0x30, 0xa0, 0x50),
+            Swatch::Arrow,
+        ));
+        out.push(E::new(
+            format!("fix ≤ {:.0} cm (p90)", 100.0 * f.limits_m[1]),
+            egui::Color32::from_rgb(0xd0, 0xb0, 0x30),
+            Swatch::Arrow,
+        ));
+        out.push(E::new("fix beyond p90", style::PREDICTED, Swatch::Arrow));
+    }
+    out
 }

@@ -41,6 +41,63 @@ fn aggregator_name(a: Aggregator) -> &'static str {
     }
 }
 
+const TIP_RMS: &str = "Root mean square of the angle residuals (predicted minus measured \
+    direction) over the points the solve used. Compare it with the sensors' angle noise: a few \
+    tenths of a degree is a good fit for UWB or BLE AoA; several degrees means a wrong point, \
+    multipath or a wrong fixed value.";
+const TIP_NOISE: &str = "How much larger the fit's residuals are than the scatter of the raw \
+    samples predicts. About 1× means the residuals are just measurement noise (good); up to 2–3× \
+    is usual indoors; far above 3× something systematic (multipath, a mis-surveyed point) \
+    dominates.";
+const TIP_POINTS: &str = "Surveyed points whose measurements entered the fit, and points left out \
+    (behind the sensor, outside its field of view, or without usable samples; listed below). \
+    More used points, spread across the field of view, give a firmer pose.";
+const TIP_CONDITION: &str = "How well the points pin down the free parameters: the ratio of the \
+    largest to the smallest singular value of the scaled Jacobian. Below about 100 is good; in \
+    the thousands two parameters can trade off against each other (points too few, too close \
+    together or all in one line), and the pose's uncertainty grows.";
+const TIP_DOF: &str = "Measurements minus free parameters (two angles per used point, minus the \
+    free parameters of the pose). Zero means the pose fits any data exactly and nothing checks \
+    it; a few or more lets the residuals reveal a bad point.";
+
+/// One row of the fit facts: the name and the value, both with the explanation as tooltip.
+fn fact(ui: &mut egui::Ui, name: &str, value: String, tip: &str) {
+    ui.label(name).on_hover_text(tip);
+    ui.label(value).on_hover_text(tip);
+    ui.end_row();
+}
+
+/// The iteration count as shown, and its tooltip. The cost plot shows the cost history of the
+/// final pass only: when points behind the rough pose rejoined for a second pass, or for the
+/// per-point baseline methods, the count covers more steps than the plot, and says so.
+pub(super) fn iterations_text(r: &crate::solve::SolveReport) -> (String, String) {
+    let plotted = r.cost_history.len().saturating_sub(1);
+    let base = "Accepted Gauss-Newton steps.";
+    match r.method {
+        Method::Flexible if plotted == r.iterations => (
+            r.iterations.to_string(),
+            format!("{base} The cost plot shows the cost before each one and after the last."),
+        ),
+        Method::Flexible => (
+            format!("{} ({plotted} in the final pass)", r.iterations),
+            format!(
+                "{base} {} in all: the solve ran a second pass once points that were behind the \
+                 rough pose came in front of the solved pose. The cost plot shows that final \
+                 pass, with every point ({plotted} steps).",
+                r.iterations
+            ),
+        ),
+        _ => (
+            format!("{} (largest per-point solve)", r.iterations),
+            format!(
+                "{base} This method solves each point on its own and combines the results; the \
+                 count is the largest of those solves. The cost plot shows the cost at the rough \
+                 pose and at the result."
+            ),
+        ),
+    }
+}
+
 impl SolverPanel {
     /// Draws the panel.
     pub fn ui(&mut self, ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
@@ -156,38 +213,44 @@ impl SolverPanel {
                         .color(style::status_color(status)),
                     );
                 }
+                let max_condition = v.doc.project().settings.max_condition;
                 egui::Grid::new("sensor-facts").num_columns(2).show(ui, |ui| {
-                    ui.label("RMS residual");
-                    if r.used_points.is_empty() {
-                        ui.label("—");
+                    let rms = if r.used_points.is_empty() {
+                        "—".to_owned()
                     } else {
-                        ui.label(format!("{:.3}°", r.rms_rad().to_degrees()));
-                    }
-                    ui.end_row();
+                        format!("{:.3}°", r.rms_rad().to_degrees())
+                    };
+                    fact(ui, "RMS residual", rms, TIP_RMS);
                     if let Some(ratio) = r.residual_to_sample_noise() {
-                        ui.label("residual / sample noise");
-                        let text = format!("{ratio:.1}×");
-                        if ratio > 3.0 {
-                            ui.label(text).on_hover_text(
-                                "The fit is much worse than the samples' own spread: multipath, a wrong point or a wrong fixed value is likely.",
-                            );
+                        let tip = if ratio > 3.0 {
+                            format!(
+                                "{TIP_NOISE}\n\nHere {ratio:.1}×: the fit is much worse than the \
+                                 samples' own spread: multipath, a wrong point or a wrong fixed \
+                                 value is likely."
+                            )
                         } else {
-                            ui.label(text);
-                        }
-                        ui.end_row();
+                            TIP_NOISE.to_owned()
+                        };
+                        fact(ui, "residual / sample noise", format!("{ratio:.1}×"), &tip);
                     }
-                    ui.label("points used / rejected");
-                    ui.label(format!("{} / {}", r.used_points.len(), r.rejected_points.len()));
-                    ui.end_row();
-                    ui.label("iterations");
-                    ui.label(r.iterations.to_string());
-                    ui.end_row();
-                    ui.label("condition number");
-                    ui.label(format!("{:.1}", r.condition_number));
-                    ui.end_row();
-                    ui.label("degrees of freedom");
-                    ui.label(r.dof.to_string());
-                    ui.end_row();
+                    fact(
+                        ui,
+                        "points used / rejected",
+                        format!("{} / {}", r.used_points.len(), r.rejected_points.len()),
+                        TIP_POINTS,
+                    );
+                    let (text, tip) = iterations_text(r);
+                    fact(ui, "iterations", text, &tip);
+                    fact(
+                        ui,
+                        "condition number",
+                        format!("{:.1}", r.condition_number),
+                        &format!(
+                            "{TIP_CONDITION} This project's limit is {max_condition:.0}: above it \
+                             the pose is reported as degenerate."
+                        ),
+                    );
+                    fact(ui, "degrees of freedom", r.dof.to_string(), TIP_DOF);
                 });
                 // Rejected points grouped by reason: one line per reason, not per point.
                 let mut by_reason: Vec<(&'static str, Vec<&str>)> = Vec::new();
@@ -264,7 +327,7 @@ impl SolverPanel {
         let mut az = fov.azimuth_rad.to_degrees();
         let mut el = fov.elevation_rad.to_degrees();
         let mut fov_changed = None;
-        ui.horizontal(|ui| {
+        ui.horizontal_wrapped(|ui| {
             let l = ui.label("azimuth ±");
             if ui
                 .add(
@@ -335,7 +398,7 @@ impl SolverPanel {
                 merge: None,
             });
         }
-        ui.horizontal(|ui| {
+        ui.horizontal_wrapped(|ui| {
             let l = ui.label("cable offset");
             let mut has = sensor.cable_offset_m.is_some();
             let mut c = sensor.cable_offset_m.unwrap_or(0.0);

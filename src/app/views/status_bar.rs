@@ -1,10 +1,12 @@
 //! The status bar: solve summary, the pose set the held-out fixes support, background progress,
 //! last message, frame time.
+//!
+//! The bar wraps onto a second line in a narrow window rather than cutting its text off.
 
 use super::ViewCtx;
 use crate::solve::Status;
 
-/// One line at the bottom of the window.
+/// One line at the bottom of the window (two if it does not fit).
 pub fn status_bar(
     ui: &mut egui::Ui,
     v: &ViewCtx<'_>,
@@ -12,7 +14,7 @@ pub fn status_bar(
     positioning: Option<&(String, bool)>,
     frame_ms: Option<f32>,
 ) {
-    ui.horizontal(|ui| {
+    ui.horizontal_wrapped(|ui| {
         let n = v.doc.project().sensors.len();
         let ok = (0..n)
             .filter(|&i| v.doc.report(i).is_some_and(|r| r.status() == Status::Ok))
@@ -41,9 +43,8 @@ pub fn status_bar(
         ui.separator();
         ui.label(message);
         if let Some(ms) = frame_ms {
-            ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
-                ui.weak(format!("frame {ms:.1} ms"));
-            });
+            ui.separator();
+            ui.weak(format!("frame {ms:.1} ms"));
         }
     });
 }

@@ -1,0 +1,230 @@
+//! The one table of menu commands and their keyboard shortcuts (as rerun's `UICommand`).
+//!
+//! Every entry is a [`UiCommand`]: a label, a one-line description, its shortcuts (the first is
+//! the one shown) and the [`AppCommand`] it stands for. The File and Edit menus take their
+//! labels and shortcut texts from here, [`crate::app::BoresightApp::logic_pass`] consumes the
+//! key presses from here ([`bindings`]), and Help > Keyboard shortcuts lists this table, so
+//! the three can never disagree.
+//!
+//! Shortcuts use [`Modifiers::COMMAND`]: Ctrl on Linux and Windows, Cmd on macOS; the texts
+//! say so ([`shortcut_text`]).
+
+use egui::os::OperatingSystem;
+use egui::{Key, KeyboardShortcut, ModifierNames, Modifiers};
+
+use super::AppCommand;
+
+/// A command of the menus, with its label and shortcuts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum UiCommand {
+    /// Start an empty project.
+    New,
+    /// Open a project file.
+    Open,
+    /// Open the embedded example.
+    OpenExample,
+    /// Save to the project's file.
+    Save,
+    /// Save to another file.
+    SaveAs,
+    /// Close the window.
+    Quit,
+    /// Undo the last edit.
+    Undo,
+    /// Redo the last undone edit.
+    Redo,
+    /// Re-solve every sensor.
+    ResolveAll,
+}
+
+const CMD: Modifiers = Modifiers::COMMAND;
+const CMD_SHIFT: Modifiers = Modifiers {
+    alt: false,
+    ctrl: false,
+    shift: true,
+    mac_cmd: false,
+    command: true,
+};
+
+impl UiCommand {
+    /// Every command, in menu order.
+    pub const ALL: [UiCommand; 9] = [
+        UiCommand::New,
+        UiCommand::Open,
+        UiCommand::OpenExample,
+        UiCommand::Save,
+        UiCommand::SaveAs,
+        UiCommand::Quit,
+        UiCommand::Undo,
+        UiCommand::Redo,
+        UiCommand::ResolveAll,
+    ];
+
+    /// The menu label.
+    pub fn label(self) -> &'static str {
+        match self {
+            UiCommand::New => "New",
+            UiCommand::Open => "Open…",
+            UiCommand::OpenExample => "Open example",
+            UiCommand::Save => "Save",
+            UiCommand::SaveAs => "Save as…",
+            UiCommand::Quit => "Quit",
+            UiCommand::Undo => "Undo",
+            UiCommand::Redo => "Redo",
+            UiCommand::ResolveAll => "Re-solve all",
+        }
+    }
+
+    /// What it does, in one line (the shortcuts window).
+    pub fn description(self) -> &'static str {
+        match self {
+            UiCommand::New => "Start an empty project (asks first about unsaved changes)",
+            UiCommand::Open => "Open a project file (.ron)",
+            UiCommand::OpenExample => "Open the embedded example site",
+            UiCommand::Save => "Save the project to its file (or ask for one)",
+            UiCommand::SaveAs => "Save the project to another file",
+            UiCommand::Quit => "Close Boresight (asks first about unsaved changes)",
+            UiCommand::Undo => "Undo the last edit",
+            UiCommand::Redo => "Redo the last undone edit",
+            UiCommand::ResolveAll => "Solve every sensor again from its rough pose",
+        }
+    }
+
+    /// Its shortcuts; the first is the one the menus show.
+    pub fn shortcuts(self) -> &'static [KeyboardShortcut] {
+        const NEW: [KeyboardShortcut; 1] = [KeyboardShortcut::new(CMD, Key::N)];
+        const OPEN: [KeyboardShortcut; 1] = [KeyboardShortcut::new(CMD, Key::O)];
+        const SAVE: [KeyboardShortcut; 1] = [KeyboardShortcut::new(CMD, Key::S)];
+        const SAVE_AS: [KeyboardShortcut; 1] = [KeyboardShortcut::new(CMD_SHIFT, Key::S)];
+        const QUIT: [KeyboardShortcut; 1] = [KeyboardShortcut::new(CMD, Key::Q)];
+        const UNDO: [KeyboardShortcut; 1] = [KeyboardShortcut::new(CMD, Key::Z)];
+        const REDO: [KeyboardShortcut; 2] = [
+            KeyboardShortcut::new(CMD_SHIFT, Key::Z),
+            KeyboardShortcut::new(CMD, Key::Y),
+        ];
+        match self {
+            UiCommand::New => &NEW,
+            UiCommand::Open => &OPEN,
+            UiCommand::Save => &SAVE,
+            UiCommand::SaveAs => &SAVE_AS,
+            UiCommand::Quit => &QUIT,
+            UiCommand::Undo => &UNDO,
+            UiCommand::Redo => &REDO,
+            UiCommand::OpenExample | UiCommand::ResolveAll => &[],
+        }
+    }
+
+    /// The command the app carries out.
+    pub fn app_command(self) -> AppCommand {
+        match self {
+            UiCommand::New => AppCommand::New,
+            UiCommand::Open => AppCommand::OpenDialog,
+            UiCommand::OpenExample => AppCommand::OpenExample,
+            UiCommand::Save => AppCommand::Save,
+            UiCommand::SaveAs => AppCommand::SaveAsDialog,
+            UiCommand::Quit => AppCommand::Quit,
+            UiCommand::Undo => AppCommand::Undo,
+            UiCommand::Redo => AppCommand::Redo,
+            UiCommand::ResolveAll => AppCommand::ResolveAll,
+        }
+    }
+
+    /// The shown shortcut as text for `os` ("Ctrl+S", or "Cmd+S" on macOS), if it has one.
+    pub fn shortcut_text(self, os: OperatingSystem) -> Option<String> {
+        self.shortcuts().first().map(|s| shortcut_text(s, os))
+    }
+
+    /// All its shortcuts as text for `os`, joined by " or ".
+    pub fn all_shortcuts_text(self, os: OperatingSystem) -> String {
+        self.shortcuts()
+            .iter()
+            .map(|s| shortcut_text(s, os))
+            .collect::<Vec<_>>()
+            .join(" or ")
+    }
+}
+
+/// A shortcut as text: "Ctrl" on Linux and Windows, "Cmd" on macOS (words, not symbols).
+pub fn shortcut_text(shortcut: &KeyboardShortcut, os: OperatingSystem) -> String {
+    shortcut.format(&ModifierNames::NAMES, os == OperatingSystem::Mac)
+}
+
+/// Every (shortcut, command) pair, the ones with more modifiers first: egui matches Ctrl+Z
+/// also when Shift is held, so Ctrl+Shift+Z must be tried before it.
+pub fn bindings() -> Vec<(KeyboardShortcut, UiCommand)> {
+    let mut out: Vec<(KeyboardShortcut, UiCommand)> = UiCommand::ALL
+        .iter()
+        .flat_map(|c| c.shortcuts().iter().map(move |s| (*s, *c)))
+        .collect();
+    let weight = |m: &Modifiers| usize::from(m.shift) + usize::from(m.alt);
+    out.sort_by_key(|(s, _)| std::cmp::Reverse(weight(&s.modifiers)));
+    out
+}
+
+/// The commands whose shortcut was pressed this frame (each press consumed, so no widget sees
+/// it too).
+pub fn pressed(ctx: &egui::Context) -> Vec<AppCommand> {
+    let mut out = Vec::new();
+    for (shortcut, command) in bindings() {
+        if ctx.input_mut(|i| i.consume_shortcut(&shortcut)) {
+            out.push(command.app_command());
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ctrl_on_linux_and_windows_cmd_on_mac() {
+        assert_eq!(
+            UiCommand::Save
+                .shortcut_text(OperatingSystem::Nix)
+                .as_deref(),
+            Some("Ctrl+S")
+        );
+        assert_eq!(
+            UiCommand::Save
+                .shortcut_text(OperatingSystem::Windows)
+                .as_deref(),
+            Some("Ctrl+S")
+        );
+        assert_eq!(
+            UiCommand::Save
+                .shortcut_text(OperatingSystem::Mac)
+                .as_deref(),
+            Some("Cmd+S")
+        );
+        assert_eq!(
+            UiCommand::Redo
+                .shortcut_text(OperatingSystem::Mac)
+                .as_deref(),
+            Some("Shift+Cmd+Z")
+        );
+        assert_eq!(
+            UiCommand::Redo.all_shortcuts_text(OperatingSystem::Nix),
+            "Ctrl+Shift+Z or Ctrl+Y"
+        );
+        assert_eq!(
+            UiCommand::OpenExample.shortcut_text(OperatingSystem::Nix),
+            None
+        );
+    }
+
+    #[test]
+    fn no_shortcut_is_bound_twice_and_shift_goes_first() {
+        let b = bindings();
+        for (k, (s, _)) in b.iter().enumerate() {
+            assert!(b[k + 1..].iter().all(|(t, _)| t != s), "{s:?} bound twice");
+        }
+        let first_plain_z = b
+            .iter()
+            .position(|(s, _)| s.logical_key == Key::Z && !s.modifiers.shift);
+        let shift_z = b
+            .iter()
+            .position(|(s, _)| s.logical_key == Key::Z && s.modifiers.shift);
+        assert!(shift_z < first_plain_z);
+    }
+}
