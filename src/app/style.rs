@@ -88,35 +88,44 @@ impl LegendEntry {
     }
 }
 
-/// A legend as a wrapped row of (marker, name) above a plot, so it never covers data. Each
-/// entry is drawn with its series' colour and marker.
+/// A legend as its own wrapped rows of (marker, name), rows as tight as their small text (see
+/// [`legend_entries`]).
 pub fn legend_row(ui: &mut egui::Ui, entries: &[LegendEntry]) {
-    ui.horizontal_wrapped(|ui| legend_entries(ui, entries));
+    ui.scope(|ui| {
+        ui.spacing_mut().interact_size.y = ui.text_style_height(&egui::TextStyle::Small) + 1.0;
+        ui.spacing_mut().item_spacing.y = 1.0;
+        ui.horizontal_wrapped(|ui| legend_entries(ui, entries));
+    });
 }
 
-/// The entries of [`legend_row`] into the current (wrapping) row: an entry's marker and name
-/// always stay on one line.
+/// A legend as entries of (marker, name) in the current wrapping row (a header above a plot),
+/// so it never covers data; each entry is drawn with its series' colour and marker and its
+/// marker and name always stay on one line.
 pub fn legend_entries(ui: &mut egui::Ui, entries: &[LegendEntry]) {
-    {
-        ui.spacing_mut().item_spacing.x = 3.0;
-        let font = egui::TextStyle::Small.resolve(ui.style());
-        for e in entries {
-            let h = ui.text_style_height(&egui::TextStyle::Small);
-            let text_w = ui
-                .painter()
-                .layout_no_wrap(e.name.clone(), font.clone(), e.color)
-                .size()
-                .x;
-            if ui.available_width() < 16.0 + 3.0 + text_w {
-                ui.end_row();
-            }
-            let (rect, _) = ui.allocate_exact_size(egui::vec2(16.0, h), egui::Sense::hover());
-            paint_swatch(ui.painter(), rect, e.color, e.swatch);
-            ui.label(egui::RichText::new(&e.name).small());
-            ui.add_space(6.0);
-        }
+    let font = egui::TextStyle::Small.resolve(ui.style());
+    let text_color = ui.visuals().text_color();
+    for e in entries {
+        // One widget per entry, so a wrap never separates a marker from its name.
+        let galley = ui
+            .painter()
+            .layout_no_wrap(e.name.clone(), font.clone(), text_color);
+        let h = galley.size().y.max(10.0);
+        let size = egui::vec2(SWATCH_W + 3.0 + galley.size().x + 4.0, h);
+        let (rect, response) = ui.allocate_exact_size(size, egui::Sense::hover());
+        response.widget_info(|| {
+            egui::WidgetInfo::labeled(egui::Role::Label, true, e.name.clone())
+        });
+        let swatch = egui::Rect::from_min_size(rect.min, egui::vec2(SWATCH_W, h));
+        paint_swatch(ui.painter(), swatch, e.color, e.swatch);
+        ui.painter().galley(
+            egui::pos2(swatch.right() + 3.0, rect.top()),
+            galley,
+            text_color,
+        );
     }
 }
+
+const SWATCH_W: f32 = 16.0;
 
 fn paint_swatch(p: &egui::Painter, rect: egui::Rect, color: Color32, swatch: Swatch) {
     use egui::{Pos2, Stroke, pos2, vec2};

@@ -25,6 +25,8 @@ pub struct ImagePlaneView {
     /// Show the legend row.
     pub show_key: bool,
     fitted_to: Option<String>,
+    /// Frames left in which the view re-fits (the first frame may not know the plot's shape).
+    refit_frames: u8,
     frame: Option<egui::Rect>,
 }
 
@@ -35,6 +37,7 @@ impl Default for ImagePlaneView {
             show_test: true,
             show_key: true,
             fitted_to: None,
+            refit_frames: 0,
             frame: None,
         }
     }
@@ -106,21 +109,36 @@ impl ImagePlaneView {
             }
             ui.toggle_value(&mut self.show_key, "key")
                 .on_hover_text("Show or hide the legend");
-            if self.show_key {
-                let weak = ui.visuals().weak_text_color();
-                style::legend_entries(ui, &self.legend_entries(image, weak));
-            }
         });
         let weak = ui.visuals().weak_text_color();
+        if self.show_key {
+            style::legend_row(ui, &self.legend_entries(image, weak));
+        }
         let mut plot = Plot::new("image-plane");
         if let Some(b) = fit_bounds(image) {
+            // Equal axes: the plot derives v's range from u's and the plot's shape, so widen u
+            // until that range holds every point (else points at the top or bottom are cut).
+            let (mut lo, mut hi) = (b.min(), b.max());
+            if let Some(f) = self.frame.filter(|f| f.height() > 1.0 && f.width() > 1.0) {
+                let need = (hi[1] - lo[1]) * f64::from(f.width() / f.height());
+                let have = hi[0] - lo[0];
+                if need > have {
+                    let grow = (need - have) / 2.0;
+                    lo[0] -= grow;
+                    hi[0] += grow;
+                }
+            }
             plot = plot
-                .default_x_bounds(b.min()[0], b.max()[0])
-                .default_y_bounds(b.min()[1], b.max()[1]);
+                .default_x_bounds(lo[0], hi[0])
+                .default_y_bounds(lo[1], hi[1]);
         }
         if self.fitted_to.as_deref() != Some(image.sensor.as_str()) {
-            plot = plot.reset();
             self.fitted_to = Some(image.sensor.clone());
+            self.refit_frames = 2;
+        }
+        if self.refit_frames > 0 {
+            plot = plot.reset();
+            self.refit_frames -= 1;
         }
         let response = plot
             .data_aspect(1.0)

@@ -162,10 +162,10 @@ pub fn draw(app: &mut BoresightApp, ui: &mut egui::Ui) {
     egui::CentralPanel::default().show(ui, |ui| {
         let full = ui.available_size();
         let gap = ui.spacing().item_spacing;
-        // The upper plots get 60 %, the residual row the rest (at least enough for a header
+        // The upper plots get 64 %, the residual row the rest (at least enough for a header
         // and a readable plot).
-        let bottom_min = 110.0_f32.min(full.y * 0.45);
-        let top_h = (full.y * 0.6).min(full.y - bottom_min - gap.y).max(120.0);
+        let bottom_min = 110.0_f32.min(full.y * 0.4);
+        let top_h = (full.y * 0.64).min(full.y - bottom_min - gap.y).max(120.0);
         let half_w = ((full.x - gap.x) / 2.0).max(100.0);
         let column = |ui: &mut egui::Ui, size: egui::Vec2, add: &mut dyn FnMut(&mut egui::Ui)| {
             ui.allocate_ui_with_layout(size, egui::Layout::top_down(egui::Align::Min), |ui| {

@@ -203,10 +203,10 @@ impl SiteView {
             ui.toggle_value(&mut show_key, "key")
                 .on_hover_text("Show or hide the legend");
             self.hide_key = !show_key;
-            if show_key {
-                style::legend_entries(ui, &legend_entries(fixes.filter(|_| !self.hide_fixes)));
-            }
         });
+        if !self.hide_key {
+            style::legend_row(ui, &legend_entries(fixes.filter(|_| !self.hide_fixes)));
+        }
         let view = match self.projection {
             SiteProjection::Plan => 0,
             SiteProjection::Elevation => 1,
