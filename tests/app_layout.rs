@@ -456,7 +456,15 @@ fn an_edit_keeps_the_site_zoom() {
     h.state_mut().document_mut().finish();
     h.run();
     let after = h.state().site_view_bounds().unwrap();
-    assert_eq!(before, after, "the edit changed the zoom");
+    // The x range and the centre stay; y may only follow the plot's shape (equal axes: the
+    // legend grows a row when the Accuracy tab's fixes arrive).
+    assert_eq!(
+        (before.0[0], before.1[0]),
+        (after.0[0], after.1[0]),
+        "the edit changed the zoom"
+    );
+    let centre_y = |b: ([f64; 2], [f64; 2])| (b.0[1] + b.1[1]) / 2.0;
+    assert!((centre_y(before) - centre_y(after)).abs() < 1e-9);
     h.get_by_label("Fit").click();
     h.run();
     let fitted = h.state().site_view_bounds().unwrap();

@@ -112,9 +112,7 @@ pub fn legend_entries(ui: &mut egui::Ui, entries: &[LegendEntry]) {
         let h = galley.size().y.max(10.0);
         let size = egui::vec2(SWATCH_W + 3.0 + galley.size().x + 4.0, h);
         let (rect, response) = ui.allocate_exact_size(size, egui::Sense::hover());
-        response.widget_info(|| {
-            egui::WidgetInfo::labeled(egui::Role::Label, true, e.name.clone())
-        });
+        response.widget_info(|| egui::WidgetInfo::labeled(egui::Role::Label, true, e.name.clone()));
         let swatch = egui::Rect::from_min_size(rect.min, egui::vec2(SWATCH_W, h));
         paint_swatch(ui.painter(), swatch, e.color, e.swatch);
         ui.painter().galley(
@@ -205,4 +203,63 @@ pub fn legend(corner: egui_plot::Corner) -> egui_plot::Legend {
         .text_style(egui::TextStyle::Small)
         .background_alpha(0.55)
         .position(corner)
+}
+
+/// Greedy label placement: a label goes where it overlaps no label placed before it. Screen
+/// rectangles are bucketed in a coarse grid, so a 6 000-point site costs a few lookups per label.
+pub struct LabelPlacer {
+    frame: egui::Rect,
+    placed: Vec<egui::Rect>,
+    grid: std::collections::HashMap<(i32, i32), Vec<usize>>,
+}
+
+const LABEL_CELL_PX: f32 = 48.0;
+
+impl LabelPlacer {
+    /// A placer for labels inside `frame` (screen coordinates).
+    pub fn new(frame: egui::Rect) -> Self {
+        Self {
+            frame,
+            placed: Vec::new(),
+            grid: std::collections::HashMap::new(),
+        }
+    }
+
+    fn cells(rect: egui::Rect) -> impl Iterator<Item = (i32, i32)> {
+        let c = |v: f32| (v / LABEL_CELL_PX).floor() as i32;
+        let (x0, x1, y0, y1) = (c(rect.min.x), c(rect.max.x), c(rect.min.y), c(rect.max.y));
+        (x0..=x1).flat_map(move |x| (y0..=y1).map(move |y| (x, y)))
+    }
+
+    /// Places `rect` if it is on screen and free; returns whether it was placed.
+    pub fn place(&mut self, rect: egui::Rect, force: bool) -> bool {
+        if !rect.is_finite() || !self.frame.intersects(rect) {
+            return false;
+        }
+        let free = Self::cells(rect).all(|cell| {
+            self.grid
+                .get(&cell)
+                .is_none_or(|ids| ids.iter().all(|&k| !self.placed[k].intersects(rect)))
+        });
+        if !(free || force) {
+            return false;
+        }
+        let k = self.placed.len();
+        self.placed.push(rect);
+        for cell in Self::cells(rect) {
+            self.grid.entry(cell).or_default().push(k);
+        }
+        true
+    }
+}
+
+/// The screen rectangle of a label of `chars` characters anchored at `at`.
+pub fn label_rect(
+    at: egui::Pos2,
+    chars: usize,
+    glyph: egui::Vec2,
+    anchor: egui::Align2,
+) -> egui::Rect {
+    let size = egui::vec2(glyph.x * chars as f32, glyph.y);
+    anchor.anchor_size(at, size)
 }

@@ -6,14 +6,13 @@
 //! the sensor, as a camera image does. `u = tan az`, `v = √(1+u²)·tan el`.
 //!
 //! The header wraps in a narrow window, and the legend is a row above the plot (hidden with
-//! "key"), so neither is cut off nor covers a point.
+//! "key"), so neither is cut off nor covers a point; point labels are drawn only where they
+//! overlap no label drawn before them.
 
 use egui_plot::{Arrows, Line, MarkerShape, Plot, PlotPoints, Points, Text};
 
 use super::ViewCtx;
 use crate::app::style;
-
-const MAX_LABELS: usize = 60;
 
 /// View state: residual magnification, and which sensor the view was last fitted to.
 #[derive(Debug)]
@@ -140,6 +139,11 @@ impl ImagePlaneView {
             plot = plot.reset();
             self.refit_frames -= 1;
         }
+        let glyph = {
+            let font = egui::TextStyle::Small.resolve(ui.style());
+            let g = ui.painter().layout_no_wrap("W0".into(), font, weak);
+            egui::vec2(g.size().x / 2.0, g.size().y)
+        };
         let response = plot
             .data_aspect(1.0)
             .invert_x(true)
@@ -249,12 +253,24 @@ impl ImagePlaneView {
                 } else {
                     &[]
                 };
-                if image.labels.len() + test_labels.len() <= MAX_LABELS {
+                // A label only where it overlaps no label drawn before it (zoom in for more).
+                let transform = *plot.transform();
+                if transform.bounds().is_valid() {
+                    let mut placer = style::LabelPlacer::new(*transform.frame());
                     for (id, at) in image.labels.iter().chain(test_labels) {
-                        plot.text(
-                            Text::new("", *at, egui::RichText::new(id).small())
-                                .anchor(egui::Align2::LEFT_BOTTOM),
+                        let pos = transform.position_from_point(at);
+                        let rect = style::label_rect(
+                            pos,
+                            id.chars().count(),
+                            glyph,
+                            egui::Align2::LEFT_BOTTOM,
                         );
+                        if placer.place(rect, false) {
+                            plot.text(
+                                Text::new("", *at, egui::RichText::new(id).small())
+                                    .anchor(egui::Align2::LEFT_BOTTOM),
+                            );
+                        }
                     }
                 }
             });

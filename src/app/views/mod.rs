@@ -8,7 +8,7 @@
 //! It works from 1024 × 600 up (the window's minimum): headers wrap, the status bar wraps, the
 //! tables panel keeps one height whatever tab it shows (its contents scroll inside it, they
 //! never resize it), the solver panel is resizable between a minimum that fits its controls and
-//! half the window, and the plots share what is left.
+//! 40 % of the window, and the plots share what is left.
 
 mod accuracy;
 mod image_plane;
@@ -79,8 +79,8 @@ pub struct Views {
     pub help: HelpWindows,
 }
 
-/// The solver panel's width range (px): narrow enough for a 1024-px window, at most half the
-/// window.
+/// The solver panel's minimum width (px): narrow enough for a 1024-px window (its maximum is
+/// 40 % of the window).
 pub const SOLVER_PANEL_MIN_PX: f32 = 240.0;
 /// The solver panel's default width (px).
 pub const SOLVER_PANEL_DEFAULT_PX: f32 = 300.0;
@@ -153,7 +153,7 @@ pub fn draw(app: &mut BoresightApp, ui: &mut egui::Ui) {
     egui::Panel::right("solver")
         .resizable(true)
         .default_size(SOLVER_PANEL_DEFAULT_PX)
-        .size_range(SOLVER_PANEL_MIN_PX..=(window_w * 0.5).max(SOLVER_PANEL_MIN_PX + 60.0))
+        .size_range(SOLVER_PANEL_MIN_PX..=(window_w * 0.4).max(SOLVER_PANEL_MIN_PX + 60.0))
         .show(ui, |ui| {
             egui::ScrollArea::vertical()
                 .auto_shrink([false, false])

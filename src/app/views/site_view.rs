@@ -65,59 +65,6 @@ const FIT_FRAMES: u8 = 2;
 
 const PICK_PX: f32 = 14.0;
 
-/// Greedy label placement: a label goes where it overlaps no label placed before it. Screen
-/// rectangles are bucketed in a coarse grid, so a 6 000-point site costs a few lookups per label.
-struct LabelPlacer {
-    frame: egui::Rect,
-    placed: Vec<egui::Rect>,
-    grid: std::collections::HashMap<(i32, i32), Vec<usize>>,
-}
-
-const LABEL_CELL_PX: f32 = 48.0;
-
-impl LabelPlacer {
-    fn new(frame: egui::Rect) -> Self {
-        Self {
-            frame,
-            placed: Vec::new(),
-            grid: std::collections::HashMap::new(),
-        }
-    }
-
-    fn cells(rect: egui::Rect) -> impl Iterator<Item = (i32, i32)> {
-        let c = |v: f32| (v / LABEL_CELL_PX).floor() as i32;
-        let (x0, x1, y0, y1) = (c(rect.min.x), c(rect.max.x), c(rect.min.y), c(rect.max.y));
-        (x0..=x1).flat_map(move |x| (y0..=y1).map(move |y| (x, y)))
-    }
-
-    /// Places `rect` if it is on screen and free; returns whether it was placed.
-    fn place(&mut self, rect: egui::Rect, force: bool) -> bool {
-        if !rect.is_finite() || !self.frame.intersects(rect) {
-            return false;
-        }
-        let free = Self::cells(rect).all(|cell| {
-            self.grid
-                .get(&cell)
-                .is_none_or(|ids| ids.iter().all(|&k| !self.placed[k].intersects(rect)))
-        });
-        if !(free || force) {
-            return false;
-        }
-        let k = self.placed.len();
-        self.placed.push(rect);
-        for cell in Self::cells(rect) {
-            self.grid.entry(cell).or_default().push(k);
-        }
-        true
-    }
-}
-
-/// The screen rectangle of a label of `chars` characters anchored at `at`.
-fn label_rect(at: egui::Pos2, chars: usize, glyph: egui::Vec2, anchor: egui::Align2) -> egui::Rect {
-    let size = egui::vec2(glyph.x * chars as f32, glyph.y);
-    anchor.anchor_size(at, size)
-}
-
 fn pp(a: [f64; 2]) -> PlotPoint {
     PlotPoint::new(a[0], a[1])
 }
@@ -284,13 +231,13 @@ impl SiteView {
                 let transform = *plot.transform();
                 placed_with = Some(transform);
                 let valid = transform.bounds().is_valid();
-                let mut placer = LabelPlacer::new(*transform.frame());
+                let mut placer = style::LabelPlacer::new(*transform.frame());
                 let mut label_at = |id: &str, at: [f64; 2], glyph: egui::Vec2, anchor, force| {
                     if !valid {
                         return force;
                     }
                     let pos = transform.position_from_point(&pp(at));
-                    let rect = label_rect(pos, id.chars().count(), glyph, anchor);
+                    let rect = style::label_rect(pos, id.chars().count(), glyph, anchor);
                     let placed = placer.place(rect, force);
                     if placed {
                         labels_drawn.push((id.to_owned(), rect));
