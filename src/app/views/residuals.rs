@@ -183,7 +183,7 @@ pub(super) fn cost_steps_text(report: &crate::solve::SolveReport) -> (String, St
     } else if report.method == crate::solve::Method::Flexible {
         format!("final pass: {plotted} of {} steps", report.iterations)
     } else {
-        "rough pose → result".to_owned()
+        "rough pose and result".to_owned()
     };
     (text, tip)
 }

@@ -502,12 +502,12 @@ fn legend_entries(fixes: Option<&super::accuracy::FixArrows>) -> Vec<style::Lege
     ];
     if let Some(f) = fixes {
         out.push(E::new(
-            format!("fix ≤ {:.0} cm (p50)", 100.0 * f.limits_m[0]),
+            format!("fix <= {:.0} cm (p50)", 100.0 * f.limits_m[0]),
             egui::Color32::from_rgb(0x30, 0xa0, 0x50),
             Swatch::Arrow,
         ));
         out.push(E::new(
-            format!("fix ≤ {:.0} cm (p90)", 100.0 * f.limits_m[1]),
+            format!("fix <= {:.0} cm (p90)", 100.0 * f.limits_m[1]),
             egui::Color32::from_rgb(0xd0, 0xb0, 0x30),
             Swatch::Arrow,
         ));
