@@ -163,8 +163,11 @@ pub fn help_windows(ctx: &egui::Context, help: &mut HelpWindows) {
                  move its rough pose. Shortcuts do not act while a text field has the keyboard.",
             );
         });
+    let centre = ctx.content_rect().center();
     egui::Window::new("About Boresight")
         .open(&mut help.about)
+        .pivot(egui::Align2::CENTER_CENTER)
+        .default_pos(centre)
         .collapsible(false)
         .resizable(false)
         .default_width(420.0)
