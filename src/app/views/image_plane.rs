@@ -4,13 +4,15 @@
 //! solved pose that never saw them), and the field-of-view boundary. `u` grows to the left
 //! (CONVENTIONS: positive azimuth = left), so the axis is drawn inverted: the plot looks out of
 //! the sensor, as a camera image does. `u = tan az`, `v = √(1+u²)·tan el`.
+//!
+//! The header wraps in a narrow window, and the legend is a row above the plot (hidden with
+//! "key"), so neither is cut off nor covers a point; point labels are drawn only where they
+//! overlap no label drawn before them.
 
 use egui_plot::{Arrows, Line, MarkerShape, Plot, PlotPoints, Points, Text};
 
 use super::ViewCtx;
 use crate::app::style;
-
-const MAX_LABELS: usize = 60;
 
 /// View state: residual magnification, and which sensor the view was last fitted to.
 #[derive(Debug)]
@@ -19,7 +21,12 @@ pub struct ImagePlaneView {
     pub residual_scale: f64,
     /// Draw the test points and their held-out residuals.
     pub show_test: bool,
+    /// Show the legend row.
+    pub show_key: bool,
     fitted_to: Option<String>,
+    /// Frames left in which the view re-fits (the first frame may not know the plot's shape).
+    refit_frames: u8,
+    frame: Option<egui::Rect>,
 }
 
 impl Default for ImagePlaneView {
@@ -27,7 +34,10 @@ impl Default for ImagePlaneView {
         Self {
             residual_scale: 1.0,
             show_test: true,
+            show_key: true,
             fitted_to: None,
+            refit_frames: 0,
+            frame: None,
         }
     }
 }
@@ -82,7 +92,7 @@ impl ImagePlaneView {
             ui.label("Select a sensor to see its image plane.");
             return;
         };
-        ui.horizontal(|ui| {
+        ui.horizontal_wrapped(|ui| {
             ui.strong(format!("Image plane of {}", image.sensor));
             ui.weak("residuals ×");
             for k in [1.0, 10.0, 100.0] {
@@ -96,23 +106,49 @@ impl ImagePlaneView {
                          never saw them)",
                     );
             }
+            ui.toggle_value(&mut self.show_key, "key")
+                .on_hover_text("Show or hide the legend");
         });
         let weak = ui.visuals().weak_text_color();
+        if self.show_key {
+            style::legend_row(ui, &self.legend_entries(image, weak));
+        }
         let mut plot = Plot::new("image-plane");
         if let Some(b) = fit_bounds(image) {
+            // Equal axes: the plot derives v's range from u's and the plot's shape, so widen u
+            // until that range holds every point (else points at the top or bottom are cut).
+            let (mut lo, mut hi) = (b.min(), b.max());
+            if let Some(f) = self.frame.filter(|f| f.height() > 1.0 && f.width() > 1.0) {
+                let need = (hi[1] - lo[1]) * f64::from(f.width() / f.height());
+                let have = hi[0] - lo[0];
+                if need > have {
+                    let grow = (need - have) / 2.0;
+                    lo[0] -= grow;
+                    hi[0] += grow;
+                }
+            }
             plot = plot
-                .default_x_bounds(b.min()[0], b.max()[0])
-                .default_y_bounds(b.min()[1], b.max()[1]);
+                .default_x_bounds(lo[0], hi[0])
+                .default_y_bounds(lo[1], hi[1]);
         }
         if self.fitted_to.as_deref() != Some(image.sensor.as_str()) {
-            plot = plot.reset();
             self.fitted_to = Some(image.sensor.clone());
+            self.refit_frames = 2;
         }
-        plot.data_aspect(1.0)
+        if self.refit_frames > 0 {
+            plot = plot.reset();
+            self.refit_frames -= 1;
+        }
+        let glyph = {
+            let font = egui::TextStyle::Small.resolve(ui.style());
+            let g = ui.painter().layout_no_wrap("W0".into(), font, weak);
+            egui::vec2(g.size().x / 2.0, g.size().y)
+        };
+        let response = plot
+            .data_aspect(1.0)
             .invert_x(true)
             .x_axis_label("u (left +)")
             .y_axis_label("v (up +)")
-            .legend(style::legend(egui_plot::Corner::LeftTop))
             .width(ui.available_width())
             .height(ui.available_height())
             .show(ui, |plot| {
@@ -217,14 +253,70 @@ impl ImagePlaneView {
                 } else {
                     &[]
                 };
-                if image.labels.len() + test_labels.len() <= MAX_LABELS {
+                // A label only where it overlaps no label drawn before it (zoom in for more).
+                let transform = *plot.transform();
+                if transform.bounds().is_valid() {
+                    let mut placer = style::LabelPlacer::new(*transform.frame());
                     for (id, at) in image.labels.iter().chain(test_labels) {
-                        plot.text(
-                            Text::new("", *at, egui::RichText::new(id).small())
-                                .anchor(egui::Align2::LEFT_BOTTOM),
+                        let pos = transform.position_from_point(at);
+                        let rect = style::label_rect(
+                            pos,
+                            id.chars().count(),
+                            glyph,
+                            egui::Align2::LEFT_BOTTOM,
                         );
+                        if placer.place(rect, false) {
+                            plot.text(
+                                Text::new("", *at, egui::RichText::new(id).small())
+                                    .anchor(egui::Align2::LEFT_BOTTOM),
+                            );
+                        }
                     }
                 }
             });
+        self.frame = Some(*response.transform.frame());
+    }
+
+    /// The plot's screen rectangle in the last frame.
+    pub fn frame(&self) -> Option<egui::Rect> {
+        self.frame
+    }
+
+    /// The legend: only the series drawn, each with its own colour and marker.
+    fn legend_entries(
+        &self,
+        image: &crate::app::plot_cache::ImagePlane,
+        fov: egui::Color32,
+    ) -> Vec<style::LegendEntry> {
+        use style::{LegendEntry as E, Swatch};
+        let k = self.residual_scale;
+        let mut out = vec![
+            E::new("field of view", fov, Swatch::Line),
+            E::new("raw samples", style::SAMPLES, Swatch::SmallDot),
+            E::new("measured", style::CALIBRATION, Swatch::Dot),
+            E::new("predicted (solved)", style::PREDICTED, Swatch::Plus),
+            E::new("predicted (rough)", style::ROUGH, Swatch::Cross),
+            E::new(
+                if k == 1.0 {
+                    "residual".to_owned()
+                } else {
+                    format!("residual ×{k}")
+                },
+                style::PREDICTED,
+                Swatch::Arrow,
+            ),
+        ];
+        if self.show_test && !image.measured_test.is_empty() {
+            out.push(E::new("test point", style::TEST, Swatch::Diamond));
+            out.push(E::new("held-out residual", style::TEST, Swatch::Arrow));
+        }
+        if !image.unused.is_empty() {
+            out.push(E::new(
+                "not used",
+                style::status_color(crate::solve::Status::NotConverged),
+                Swatch::Asterisk,
+            ));
+        }
+        out
     }
 }

@@ -3,6 +3,12 @@
 //! 1 m boresight arrow, FOV wedge); points are orange (calibration) or purple (test).
 //! Click selects the nearest sensor or point; dragging the selected sensor's rough position
 //! moves it (one undo step per drag).
+//!
+//! The legend is a row above the plot, so it never covers data. Labels are decluttered: a label
+//! is drawn only where it does not overlap one already drawn (the selection first, then
+//! sensors, then points), so zooming in shows more of them. The view fits the site when a
+//! project is opened, on Fit and on double-click; otherwise it keeps the user's zoom and pan
+//! (an edit never re-fits it).
 
 use egui_plot::{
     Arrows, Line, MarkerShape, Plot, PlotPoint, PlotPoints, PlotTransform, Points, Text,
@@ -36,10 +42,30 @@ pub struct SiteView {
     dragging: Option<(String, egui::Pos2, [f64; 2])>,
     /// Do not draw the Accuracy tab's fixes.
     pub hide_fixes: bool,
+    /// Hide the legend.
+    pub hide_key: bool,
+    /// Zoom state per view (plan, elevation).
+    zoom: [ZoomState; 2],
+    /// The project generation the zoom was fitted for.
+    generation: Option<u64>,
+    /// Labels drawn in the last frame: text and screen rectangle (estimated).
+    labels_drawn: Vec<(String, egui::Rect)>,
 }
 
-/// Labels are drawn for at most this many points (the 200-sensor site has 6 000).
-const MAX_LABELS: usize = 150;
+/// Whether a view still fits its bounds to the data, or keeps the user's.
+#[derive(Debug, Clone, Copy, Default)]
+struct ZoomState {
+    /// The bounds are the user's (or the last fit's): the plot must not re-fit them.
+    locked: bool,
+    /// Frames fitted since the fit was asked for.
+    fit_frames: u8,
+    /// Forget the plot's memory (zoom, pan) at the next frame.
+    reset: bool,
+}
+
+/// Frames a fit lasts (the first frame may still have a provisional size).
+const FIT_FRAMES: u8 = 2;
+
 const PICK_PX: f32 = 14.0;
 
 fn pp(a: [f64; 2]) -> PlotPoint {
@@ -53,6 +79,39 @@ impl SiteView {
         self.last_transform
             .as_ref()
             .map(|t| t.position_from_point(&pp(at)))
+    }
+
+    /// The plot bounds of the shown view in the last frame: (min, max).
+    pub fn bounds(&self) -> Option<([f64; 2], [f64; 2])> {
+        self.last_transform
+            .as_ref()
+            .map(|t| (t.bounds().min(), t.bounds().max()))
+    }
+
+    /// The plot's screen rectangle in the last frame.
+    pub fn frame(&self) -> Option<egui::Rect> {
+        self.last_transform.as_ref().map(|t| *t.frame())
+    }
+
+    /// The labels drawn in the last frame, with their (estimated) screen rectangles.
+    pub fn labels_drawn(&self) -> &[(String, egui::Rect)] {
+        &self.labels_drawn
+    }
+
+    /// Fits both views to the site at the next frames (Fit, or another project).
+    pub fn fit(&mut self) {
+        self.zoom = [ZoomState {
+            reset: true,
+            ..ZoomState::default()
+        }; 2];
+    }
+
+    /// Re-fits when another project was opened (`generation` changed).
+    pub fn sync_project(&mut self, generation: u64) {
+        if self.generation != Some(generation) {
+            self.generation = Some(generation);
+            self.fit();
+        }
     }
 
     /// Which view is shown: 0 plan, 1 elevation.
@@ -70,7 +129,7 @@ impl SiteView {
         v: &mut ViewCtx<'_>,
         fixes: Option<&super::accuracy::FixArrows>,
     ) {
-        ui.horizontal(|ui| {
+        ui.horizontal_wrapped(|ui| {
             ui.strong("Site");
             ui.selectable_value(&mut self.projection, SiteProjection::Plan, "Plan (x, y)");
             ui.selectable_value(
@@ -78,13 +137,26 @@ impl SiteView {
                 SiteProjection::Elevation,
                 "Elevation (x, z)",
             );
-            ui.weak("grey: rough · colour: solved");
+            if ui
+                .button("Fit")
+                .on_hover_text("Zoom to the whole site (or double-click the plot)")
+                .clicked()
+            {
+                self.fit();
+            }
             if fixes.is_some() {
                 ui.checkbox(&mut self.hide_fixes, "hide fixes").on_hover_text(
                     "Arrows from the true to the located position of each fix (Accuracy tab, flexible poses)",
                 );
             }
+            let mut show_key = !self.hide_key;
+            ui.toggle_value(&mut show_key, "key")
+                .on_hover_text("Show or hide the legend");
+            self.hide_key = !show_key;
         });
+        if !self.hide_key {
+            style::legend_row(ui, &legend_entries(fixes.filter(|_| !self.hide_fixes)));
+        }
         let view = match self.projection {
             SiteProjection::Plan => 0,
             SiteProjection::Elevation => 1,
@@ -124,16 +196,111 @@ impl SiteView {
         let selected_id = v.selection.clone();
         let weak = ui.visuals().weak_text_color();
         let point_radius = if cache.points.len() > 500 { 1.2 } else { 3.0 };
-        let response = Plot::new(("site", view))
+        let zoom = &mut self.zoom[view];
+        let mut plot = Plot::new(("site", view));
+        if zoom.reset {
+            plot = plot.reset();
+            zoom.reset = false;
+        }
+        let fitting = !zoom.locked;
+        if fitting {
+            zoom.fit_frames += 1;
+            zoom.locked = zoom.fit_frames >= FIT_FRAMES;
+        }
+        // Label sizes: one measured glyph per style (ids are short; a wide glyph keeps the
+        // estimate on the safe side).
+        let glyph = |style: egui::TextStyle| {
+            let font = style.resolve(ui.style());
+            let g = ui.painter().layout_no_wrap("W0".into(), font, weak);
+            egui::vec2(g.size().x / 2.0, g.size().y)
+        };
+        let (sensor_glyph, point_glyph) =
+            (glyph(egui::TextStyle::Body), glyph(egui::TextStyle::Small));
+        let mut labels_drawn = std::mem::take(&mut self.labels_drawn);
+        labels_drawn.clear();
+        let mut placed_with: Option<PlotTransform> = None;
+        let response = plot
             .data_aspect(1.0)
             .x_axis_label(x_label)
             .y_axis_label(y_label)
-            .legend(style::legend(egui_plot::Corner::LeftTop))
             .width(ui.available_width())
             .height(ui.available_height())
             .allow_drag(self.dragging.is_none())
             .allow_boxed_zoom(false)
             .show(ui, |plot| {
+                // Keep the user's zoom: after the fit (or a double-click's re-fit) the bounds
+                // stay, whatever the edits do to the data.
+                if !fitting && plot.auto_bounds().any() {
+                    plot.set_auto_bounds(false);
+                }
+                // Labels: the selection first, then sensors, then points, each only where it
+                // overlaps no label placed before it.
+                let transform = *plot.transform();
+                placed_with = Some(transform);
+                let valid = transform.bounds().is_valid();
+                let mut placer = style::LabelPlacer::new(*transform.frame());
+                let mut label_at = |id: &str, at: [f64; 2], glyph: egui::Vec2, anchor, force| {
+                    if !valid {
+                        return force;
+                    }
+                    let pos = transform.position_from_point(&pp(at));
+                    let rect = style::label_rect(pos, id.chars().count(), glyph, anchor);
+                    let placed = placer.place(rect, force);
+                    if placed {
+                        labels_drawn.push((id.to_owned(), rect));
+                    }
+                    placed
+                };
+                let sensor_at = |s: &crate::app::plot_cache::SensorShape| {
+                    s.solved.as_ref().map_or(s.rough[view].at, |p| p[view].at)
+                };
+                let mut sensor_label = vec![false; cache.sensors.len()];
+                let mut point_label = vec![false; cache.points.len()];
+                if let Some(k) = cache
+                    .sensors
+                    .iter()
+                    .position(|s| selected_id.sensor() == Some(s.id.as_str()))
+                {
+                    let s = &cache.sensors[k];
+                    sensor_label[k] = label_at(
+                        &s.id,
+                        sensor_at(s),
+                        sensor_glyph,
+                        egui::Align2::LEFT_BOTTOM,
+                        true,
+                    );
+                }
+                if let Some(k) = cache
+                    .points
+                    .iter()
+                    .position(|p| selected_id.point() == Some(p.id.as_str()))
+                {
+                    let p = &cache.points[k];
+                    point_label[k] =
+                        label_at(&p.id, p.at[view], point_glyph, egui::Align2::LEFT_TOP, true);
+                }
+                for (k, s) in cache.sensors.iter().enumerate() {
+                    if !sensor_label[k] {
+                        sensor_label[k] = label_at(
+                            &s.id,
+                            sensor_at(s),
+                            sensor_glyph,
+                            egui::Align2::LEFT_BOTTOM,
+                            false,
+                        );
+                    }
+                }
+                for (k, p) in cache.points.iter().enumerate() {
+                    if !point_label[k] {
+                        point_label[k] = label_at(
+                            &p.id,
+                            p.at[view],
+                            point_glyph,
+                            egui::Align2::LEFT_TOP,
+                            false,
+                        );
+                    }
+                }
                 // Points first, so sensors draw over them on a dense site.
                 plot.add(
                     Points::new(
@@ -152,7 +319,7 @@ impl SiteView {
                         .filled(true)
                         .radius(point_radius + 0.5),
                 );
-                for s in &cache.sensors {
+                for (k, s) in cache.sensors.iter().enumerate() {
                     let selected = selected_id.sensor() == Some(s.id.as_str());
                     let rough = &s.rough[view];
                     plot.line(
@@ -179,14 +346,16 @@ impl SiteView {
                         Some(_) => style::status_color(Status::NotConverged),
                         None => style::ROUGH,
                     };
-                    plot.text(
-                        Text::new(
-                            "",
-                            PlotPoint::new(at[0], at[1]),
-                            egui::RichText::new(&s.id).color(color).strong(),
-                        )
-                        .anchor(egui::Align2::LEFT_BOTTOM),
-                    );
+                    if sensor_label[k] {
+                        plot.text(
+                            Text::new(
+                                "",
+                                PlotPoint::new(at[0], at[1]),
+                                egui::RichText::new(&s.id).color(color).strong(),
+                            )
+                            .anchor(egui::Align2::LEFT_BOTTOM),
+                        );
+                    }
                 }
                 plot.add(
                     Arrows::new(
@@ -210,10 +379,9 @@ impl SiteView {
                         .shape(MarkerShape::Square)
                         .radius(4.0),
                 );
-                let label_all = cache.points.len() <= MAX_LABELS;
-                for p in &cache.points {
+                for (k, p) in cache.points.iter().enumerate() {
                     let selected = selected_id.point() == Some(p.id.as_str());
-                    if label_all || selected {
+                    if point_label[k] {
                         let color = if selected { style::SELECTED } else { weak };
                         plot.text(
                             Text::new(
@@ -264,6 +432,14 @@ impl SiteView {
             });
         let transform = response.transform;
         self.last_transform = Some(transform);
+        self.labels_drawn = labels_drawn;
+        // Labels were placed with the last frame's transform: after a zoom or pan, place them
+        // again for the new one.
+        if placed_with
+            .is_some_and(|t| t.bounds() != transform.bounds() || t.frame() != transform.frame())
+        {
+            ui.ctx().request_repaint();
+        }
         // Drag the selected sensor's rough position.
         let moved = ui.input(|i| {
             i.pointer
@@ -321,4 +497,36 @@ impl SiteView {
                 .push(AppCommand::Select(best.map(|(_, s)| s).unwrap_or_default()));
         }
     }
+}
+
+/// The legend row: every series with its own colour and marker (rough and solved poses
+/// differ in both), and the fix bins when fixes are drawn.
+fn legend_entries(fixes: Option<&super::accuracy::FixArrows>) -> Vec<style::LegendEntry> {
+    use style::{LegendEntry as E, Swatch};
+    let mut out = vec![
+        E::new("rough pose", style::ROUGH, Swatch::Dashed),
+        E::new("solved pose", style::SOLVED, Swatch::Square),
+        E::new("selected", style::SELECTED, Swatch::Line),
+        E::new(
+            "untrustworthy",
+            style::status_color(Status::NotConverged),
+            Swatch::Text,
+        ),
+        E::new("calibration points", style::CALIBRATION, Swatch::Dot),
+        E::new("test points", style::TEST, Swatch::Diamond),
+    ];
+    if let Some(f) = fixes {
+        out.push(E::new(
+            format!("fix <= {:.0} cm (p50)", 100.0 * f.limits_m[0]),
+            egui::Color32::from_rgb(0x30, 0xa0, 0x50),
+            Swatch::Arrow,
+        ));
+        out.push(E::new(
+            format!("fix <= {:.0} cm (p90)", 100.0 * f.limits_m[1]),
+            egui::Color32::from_rgb(0xd0, 0xb0, 0x30),
+            Swatch::Arrow,
+        ));
+        out.push(E::new("fix beyond p90", style::PREDICTED, Swatch::Arrow));
+    }
+    out
 }
