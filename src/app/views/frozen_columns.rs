@@ -4,7 +4,7 @@
 //!
 //! Each row is split at `frozen_w`: the frozen cells are laid out at the row's left edge, the
 //! other cells start at `frozen_w − offset` and are clipped to the right part. One horizontal
-//! scroll bar under the table ([`FrozenColumns::scroll_bar`]) sets `offset` for every row, so
+//! scroll bar under the table ([`FrozenColumns::body`]) sets `offset` for every row, so
 //! the header and all rows scroll together.
 
 use egui::{Rect, Sense, UiBuilder, Vec2, pos2, vec2};
@@ -45,24 +45,50 @@ impl FrozenColumns {
         scrolled(&mut right);
     }
 
-    /// The scroll bar for the scrolled part (`scrolled_w` wide, shown in what is left of the
-    /// row after `frozen_w`); it only appears when the columns do not fit.
-    pub fn scroll_bar(&mut self, ui: &mut egui::Ui, id: &str, frozen_w: f32, scrolled_w: f32) {
-        let visible_w = (ui.available_width() - frozen_w).max(1.0);
-        if scrolled_w <= visible_w {
+    /// Lays the table body out in the rest of `ui`: `rows` in the space above, and under it,
+    /// when the columns do not fit, the one scroll bar that moves the scrolled part of every
+    /// row (`scrolled_w` wide, shown right of `frozen_w`).
+    pub fn body(
+        &mut self,
+        ui: &mut egui::Ui,
+        id: &str,
+        frozen_w: f32,
+        scrolled_w: f32,
+        rows: impl FnOnce(&mut egui::Ui, &FrozenColumns),
+    ) {
+        let full = ui.available_rect_before_wrap();
+        let visible_w = (full.width() - frozen_w).max(1.0);
+        let needs_bar = scrolled_w > visible_w;
+        if !needs_bar {
             self.offset = 0.0;
-            return;
         }
-        ui.horizontal(|ui| {
-            ui.add_space(frozen_w);
+        let bar_h = if needs_bar { 14.0 } else { 0.0 };
+        let rows_rect = Rect::from_min_max(
+            full.min,
+            pos2(full.max.x, (full.max.y - bar_h).max(full.min.y)),
+        );
+        let mut rows_ui = ui.new_child(
+            UiBuilder::new()
+                .max_rect(rows_rect)
+                .layout(egui::Layout::top_down(egui::Align::Min)),
+        );
+        rows_ui.shrink_clip_rect(rows_rect);
+        rows(&mut rows_ui, self);
+        if needs_bar {
+            let bar_rect =
+                Rect::from_min_max(pos2(full.min.x + frozen_w, full.max.y - bar_h), full.max);
+            let mut bar_ui = ui.new_child(UiBuilder::new().max_rect(bar_rect));
+            // A solid bar, always drawn: it is the only way to the hidden columns.
+            bar_ui.spacing_mut().scroll = egui::style::ScrollStyle::solid();
             let out = egui::ScrollArea::horizontal()
                 .id_salt(id)
-                .max_width(visible_w)
+                .auto_shrink([false, true])
                 .scroll_bar_visibility(egui::scroll_area::ScrollBarVisibility::AlwaysVisible)
-                .show(ui, |ui| {
+                .show(&mut bar_ui, |ui| {
                     ui.allocate_exact_size(Vec2::new(scrolled_w, 1.0), Sense::hover());
                 });
             self.offset = out.state.clamped_offset().x;
-        });
+        }
+        ui.allocate_rect(full, Sense::hover());
     }
 }

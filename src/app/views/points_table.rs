@@ -111,18 +111,17 @@ impl PointsTable {
             },
         );
         ui.separator();
-        let bar_h = 16.0;
-        egui::ScrollArea::vertical()
-            .id_salt("points-v")
-            .auto_shrink([false, false])
-            .max_height((ui.available_height() - bar_h).max(ROW_H))
-            .show_rows(ui, ROW_H, rows.len(), |ui, range| {
-                for &i in &rows[range] {
-                    row(ui, v, &self.columns, i);
-                }
-            });
         self.columns
-            .scroll_bar(ui, "points-h", W_ID + GAP, SCROLLED_W);
+            .body(ui, "points-h", W_ID + GAP, SCROLLED_W, |ui, columns| {
+                egui::ScrollArea::vertical()
+                    .id_salt("points-v")
+                    .auto_shrink([false, false])
+                    .show_rows(ui, ROW_H, rows.len(), |ui, range| {
+                        for &i in &rows[range] {
+                            row(ui, v, columns, i);
+                        }
+                    });
+            });
     }
 }
 

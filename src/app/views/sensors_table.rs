@@ -43,7 +43,7 @@ const W_ID: f32 = 56.0;
 const W_LABEL: f32 = 74.0;
 const W_ROUGH: f32 = 60.0;
 const W_SOLVED: f32 = 94.0;
-const W_RMS: f32 = 54.0;
+const W_RMS: f32 = 64.0;
 const GAP: f32 = 4.0;
 
 /// `(parameter, header, unit, drag speed)` of the six pose columns.
@@ -193,26 +193,6 @@ impl SensorsTable {
         }
         ui.spacing_mut().item_spacing.x = GAP;
         let columns = self.columns.clone();
-        columns.row(
-            ui,
-            FROZEN_W,
-            SCROLLED_W,
-            ROW_H,
-            |_| {},
-            |ui| {
-                ui.add_space(W_LABEL + GAP);
-                cell(
-                    ui,
-                    6.0 * W_ROUGH + 5.0 * GAP,
-                    RichText::new("rough pose (as entered, drag to edit)").weak(),
-                );
-                cell(
-                    ui,
-                    6.0 * W_SOLVED + 5.0 * GAP,
-                    RichText::new("solved pose ± 1σ").weak(),
-                );
-            },
-        );
         let current = self.sort;
         let clicked = std::cell::Cell::new(None);
         let header = |ui: &mut egui::Ui, width: f32, title: &str, sort: SensorSort| {
@@ -232,18 +212,22 @@ impl SensorsTable {
             |ui| {
                 cell(ui, W_LABEL, RichText::new("label").strong());
                 for (_, name, unit, _) in PARAMS {
-                    cell(
-                        ui,
-                        W_ROUGH,
-                        RichText::new(format!("{name} ({unit})")).strong(),
-                    );
+                    ui.add_sized(
+                        [W_ROUGH, ROW_H],
+                        egui::Label::new(RichText::new(format!("{name} ({unit})")).strong())
+                            .truncate(),
+                    )
+                    .on_hover_text(format!(
+                        "Rough {name} ({unit}), as entered: drag it, or click and type"
+                    ));
                 }
                 for (_, name, unit, _) in PARAMS {
-                    cell(
-                        ui,
-                        W_SOLVED,
-                        RichText::new(format!("{name} ±σ ({unit})")).strong(),
-                    );
+                    ui.add_sized(
+                        [W_SOLVED, ROW_H],
+                        egui::Label::new(RichText::new(format!("{name} ±σ ({unit})")).strong())
+                            .truncate(),
+                    )
+                    .on_hover_text(format!("Solved {name} ({unit}) ± 1σ"));
                 }
                 header(ui, W_RMS, "RMS (°)", SensorSort::Rms);
             },
@@ -256,21 +240,20 @@ impl SensorsTable {
             };
         }
         ui.separator();
-        let bar_h = 16.0;
-        egui::ScrollArea::vertical()
-            .id_salt("sensors-v")
-            .auto_shrink([false, false])
-            .max_height((ui.available_height() - bar_h).max(ROW_H))
-            .show_rows(ui, ROW_H, rows.len(), |ui, range| {
-                for &i in &rows[range] {
-                    self.row(ui, v, i);
-                }
-            });
         self.columns
-            .scroll_bar(ui, "sensors-h", FROZEN_W, SCROLLED_W);
+            .body(ui, "sensors-h", FROZEN_W, SCROLLED_W, |ui, columns| {
+                egui::ScrollArea::vertical()
+                    .id_salt("sensors-v")
+                    .auto_shrink([false, false])
+                    .show_rows(ui, ROW_H, rows.len(), |ui, range| {
+                        for &i in &rows[range] {
+                            Self::row(ui, v, columns, i);
+                        }
+                    });
+            });
     }
 
-    fn row(&mut self, ui: &mut egui::Ui, v: &mut ViewCtx<'_>, i: usize) {
+    fn row(ui: &mut egui::Ui, v: &mut ViewCtx<'_>, columns: &FrozenColumns, i: usize) {
         let Some(sensor) = v.doc.project().sensors.get(i) else {
             return;
         };
@@ -278,7 +261,7 @@ impl SensorsTable {
         let selected = v.selection.sensor() == Some(sensor.id.as_str());
         let commands = &mut *v.commands;
         let select = std::cell::Cell::new(false);
-        self.columns.clone().row(
+        columns.row(
             ui,
             FROZEN_W,
             SCROLLED_W,
