@@ -199,6 +199,16 @@ impl CsvTable {
             .position(|f| f.text.eq_ignore_ascii_case(name))
     }
 
+    /// Where the first row whose `column` holds `value` has it: `(line, column)` of that field.
+    /// Columns are found by name, so their order in the file does not matter (CONVENTIONS).
+    pub fn locate(&self, column: &str, value: &str) -> Option<(usize, usize)> {
+        let c = self.column(column)?;
+        self.rows.iter().find_map(|row| {
+            let f = self.field(row, c);
+            (f.text.trim() == value).then_some((f.line, f.column))
+        })
+    }
+
     /// The index of a required column, or an error at the header.
     pub fn required(&self, name: &str) -> Result<usize, IoError> {
         self.column(name).ok_or_else(|| {

@@ -464,12 +464,9 @@ pub fn import_run(
 ) -> Result<Imported, IoError> {
     let (new_points, mut warnings) = read_points(points)?;
     let text = super::read_text(points).map_err(|e| IoError::io(points, e))?;
-    // The line of a point's row (the first whose first field is its id).
-    let line_of = |id: &str| {
-        text.lines()
-            .position(|l| l.split(',').next().map(str::trim) == Some(id))
-            .map_or(1, |k| k + 1)
-    };
+    let table = parse_csv(points, &text)?;
+    // Where a point's id stands in the file (by the `point` column, wherever it is).
+    let at = |id: &str| table.locate("point", id).unwrap_or((1, 1));
     let mut out = project.clone();
     for mut p in new_points {
         if let Some(role) = role {
@@ -480,10 +477,11 @@ pub fn import_run(
                 let old = &out.points[i];
                 let has_samples = out.samples.iter().any(|s| s.point == p.id && !s.is_empty());
                 if old.role != p.role && has_samples {
+                    let (line, column) = at(&p.id);
                     return Err(IoError::parse(
                         points,
-                        line_of(&p.id),
-                        1,
+                        line,
+                        column,
                         format!(
                             "point '{}' is already in the project as a {} point with samples; \
                              a {} walk needs ids of its own",
@@ -495,11 +493,12 @@ pub fn import_run(
                 }
                 let moved_m = (old.point_in_world - p.point_in_world).norm();
                 if moved_m > 1e-3 {
+                    let (line, column) = at(&p.id);
                     warnings.push(Warning {
                         at: Located {
                             file: points.to_path_buf(),
-                            line: line_of(&p.id),
-                            column: 1,
+                            line,
+                            column,
                         },
                         message: format!(
                             "point '{}' moves {:.3} m from where the project had it",

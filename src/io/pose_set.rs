@@ -15,24 +15,28 @@ pub fn read_pose_set(path: &Path, project: &Project) -> Result<PoseSet, IoError>
     let (sensors, _) = read_sensors(path)?;
     let text = super::read_text(path).map_err(|e| IoError::io(path, e))?;
     let table = parse_csv(path, &text)?;
+    // Columns by name, in any order (CONVENTIONS): the id is the `sensor` column's.
+    let id_col = table.required("sensor")?;
     let status_col = table.column("status");
     let mut ok = std::collections::HashMap::new();
     for row in &table.rows {
-        let id = table.field(row, 0).text.trim().to_owned();
+        let id = table.field(row, id_col).text.trim().to_owned();
         let good = status_col.is_none_or(|c| table.field(row, c).text.trim() == "ok");
         ok.insert(id, good);
     }
     let mut poses: Vec<Option<Pose>> = vec![None; project.sensors.len()];
     for s in sensors {
         let Some(i) = project.sensor_index(&s.id) else {
+            let (line, column) = table.locate("sensor", &s.id).unwrap_or((1, 1));
             return Err(IoError::parse(
                 path,
-                1,
-                1,
+                line,
+                column,
                 format!("sensor '{}' is not in the project", s.id),
             ));
         };
-        if ok.get(&s.id).copied().unwrap_or(true) {
+        // A sensor whose status the file does not give as `ok` is not used.
+        if ok.get(&s.id).copied().unwrap_or(false) {
             poses[i] = Some(s.rough_pose);
         }
     }
@@ -64,6 +68,32 @@ pub fn name_pose_sets(sets: &mut [PoseSet]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn temp(name: &str, text: &str) -> std::path::PathBuf {
+        let dir = std::env::temp_dir().join(format!("boresight-pose-set-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    }
+
+    /// The column order is free (CONVENTIONS): with `sensor` not first, an untrusted sensor is
+    /// still left out, and an unknown one is reported at its own field.
+    #[test]
+    fn columns_are_read_by_name() {
+        let project = crate::sim::example_project().unwrap();
+        let text = "status,x,y,z,yaw,pitch,roll,sensor\n\
+                    ok,0.4,0.3,2.0,26,-13,3,S1\n\
+                    not_converged,0.3,4.4,2.3,-25,-20,-2,S2\n";
+        let set = read_pose_set(&temp("reordered.csv", text), &project).unwrap();
+        assert!(set.poses[0].is_some());
+        assert!(set.poses[1].is_none(), "S2 is not ok");
+        assert!(set.poses[2].is_none(), "S3 is not in the file");
+        let bad = "x,y,z,yaw,pitch,roll,status,sensor\n0,0,2,0,0,0,ok,S1\n0,0,2,0,0,0,ok,Z9\n";
+        let e = read_pose_set(&temp("unknown.csv", bad), &project).unwrap_err();
+        let e = e.to_string();
+        assert!(e.contains(":3:16") && e.contains("Z9"), "{e}");
+    }
 
     #[test]
     fn colliding_names_are_made_unique() {
