@@ -17,7 +17,7 @@ use boresight::session::Document;
 use boresight::sim::example_project;
 use common::TempDir;
 use egui_kittest::Harness;
-use egui_kittest::kittest::Queryable;
+use egui_kittest::kittest::{NodeT, Queryable};
 
 fn harness(doc: Document, recovery: &Path, size: egui::Vec2) -> Harness<'static, BoresightApp> {
     let options = AppOptions::with_recovery_dir(recovery);
@@ -423,4 +423,50 @@ fn a_narrow_window_keeps_the_id_and_status_in_view() {
     // The last column is beyond the window: the scroll bar is what reaches it.
     let rms = h.get_by_label("RMS (°)").rect();
     assert!(rms.left() > 1024.0, "{rms:?}");
+}
+
+/// The app's import follows the command line's policy (one merge in the core): a point that
+/// has samples cannot change its role, and a point that moves is a warning.
+#[test]
+fn the_app_imports_points_by_the_command_lines_rules() {
+    let dir = TempDir::new("first-use-import-policy");
+    let mut h = example(&dir.path("recovery"));
+    let p01 = h.state().document().project().points[0].clone();
+    let re_role = dir.file(
+        "walk.csv",
+        &format!(
+            "point,x,y,z,role\n{},{},{},{},test\n",
+            p01.id, p01.point_in_world.x, p01.point_in_world.y, p01.point_in_world.z
+        ),
+    );
+    let before = h.state().document().project().clone();
+    command(
+        &mut h,
+        AppCommand::PreviewImport {
+            kind: boresight::app::ImportKind::Points,
+            path: re_role,
+        },
+    );
+    h.get_by_label_contains("already in the project as a calibration point with samples");
+    assert!(h.get_by_label("Import").accesskit_node().is_disabled());
+    command(&mut h, AppCommand::CancelImport);
+    let moved = dir.file(
+        "moved.csv",
+        &format!(
+            "point,x,y,z\n{},{},{},{}\n",
+            p01.id,
+            p01.point_in_world.x + 0.25,
+            p01.point_in_world.y,
+            p01.point_in_world.z
+        ),
+    );
+    command(
+        &mut h,
+        AppCommand::PreviewImport {
+            kind: boresight::app::ImportKind::Points,
+            path: moved,
+        },
+    );
+    h.get_by_label_contains("moves 0.250 m");
+    assert_eq!(h.state().document().project(), &before);
 }

@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::io::{
-    IoError, read_aoa, read_points, read_sensors, read_visits, solved_csv, solved_json,
+    IoError, MergeMode, merge_points, read_aoa, read_sensors, read_visits, solved_csv, solved_json,
 };
 use crate::model::{Project, Role};
 use crate::session::Document;
@@ -165,12 +165,15 @@ fn build(
     let mut out = project.clone();
     match kind {
         ImportKind::Points => {
-            let (mut points, w) = read_points(path)?;
-            warnings.extend(w.iter().map(ToString::to_string));
+            // The command line's merge (io::merge_points): the same refusals and warnings.
+            let merge_mode = match mode {
+                ImportMode::Merge => MergeMode::Merge,
+                ImportMode::Replace => MergeMode::Replace,
+            };
+            let before = out.points.len();
+            let merged = merge_points(&out, path, role, merge_mode)?;
+            warnings.extend(merged.warnings.iter().map(ToString::to_string));
             if let Some(role) = role {
-                for p in &mut points {
-                    p.role = role;
-                }
                 summary.push(format!(
                     "every point of the file becomes a {} point",
                     role.name()
@@ -178,37 +181,23 @@ fn build(
             }
             match mode {
                 ImportMode::Merge => {
-                    let (mut added, mut updated, mut re_roled) = (0, 0, 0);
-                    for p in points {
-                        match out.point_index(&p.id) {
-                            Some(i) => {
-                                re_roled += usize::from(out.points[i].role != p.role);
-                                out.points[i] = p;
-                                updated += 1;
-                            }
-                            None => {
-                                out.points.push(p);
-                                added += 1;
-                            }
-                        }
-                    }
-                    summary.push(format!("{added} points added, {updated} updated"));
-                    if re_roled > 0 {
+                    summary.push(format!(
+                        "{} points added, {} updated",
+                        merged.added, merged.updated
+                    ));
+                    if merged.re_roled > 0 {
                         summary.push(format!(
-                            "{re_roled} points already there change role, and their samples \
-                             with them"
+                            "{} points already there change role (they have no samples)",
+                            merged.re_roled
                         ));
                     }
                 }
-                ImportMode::Replace => {
-                    summary.push(format!(
-                        "{} points replace the {} there",
-                        points.len(),
-                        out.points.len()
-                    ));
-                    out.points = points;
-                }
+                ImportMode::Replace => summary.push(format!(
+                    "{} points replace the {before} there",
+                    merged.added + merged.updated
+                )),
             }
+            out = merged.project;
         }
         ImportKind::Sensors => {
             let (sensors, w) = read_sensors(path)?;

@@ -34,7 +34,12 @@ pub use selection::Selection;
 pub use shortcuts::UiCommand;
 pub use views::{HelpWindows, TableTab};
 
+use crate::io::load_project;
 use crate::session::Document;
+
+/// Project files up to this size are read before the window opens (a fraction of a second);
+/// larger ones on the file worker with the window showing that it is opening.
+const READ_BEFORE_WINDOW_BYTES: u64 = 4 << 20;
 
 /// The smallest window the layout is made for (px): every panel, header and plot fits.
 pub const MIN_WINDOW_SIZE: [f32; 2] = [1024.0, 600.0];
@@ -42,24 +47,38 @@ pub const MIN_WINDOW_SIZE: [f32; 2] = [1024.0, 600.0];
 /// Runs the app: on `path`, or on the embedded example. Returns the process exit code (2 if
 /// the project cannot be read or no window can be opened).
 pub fn run(path: Option<PathBuf>) -> u8 {
-    // A project file is read on the app's worker once the window is up (a large one takes
-    // seconds: the window shows that it is opening rather than nothing at all). A file that
-    // is not there at all is said at once, without a window.
+    // A small project file is read here, before any window, so a bad one is reported on the
+    // terminal (exit 2) at once. A large one (a site of millions of samples takes seconds) is
+    // read on the app's file worker once the window is up, which says that it is opening; a
+    // file that is not there at all is said at once, without a window.
     let (document, open) = match &path {
         Some(p) => {
-            if !p.is_file() {
-                eprintln!("boresight: {}: no such file", p.display());
-                return 2;
-            }
-            let name = p
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_default();
-            let placeholder = crate::model::Project {
-                name,
-                ..Default::default()
+            let size = match std::fs::metadata(p) {
+                Ok(m) if m.is_file() => m.len(),
+                _ => {
+                    eprintln!("boresight: {}: no such file", p.display());
+                    return 2;
+                }
             };
-            (Document::new(placeholder, None), Some(p.clone()))
+            if size <= READ_BEFORE_WINDOW_BYTES {
+                match load_project(p) {
+                    Ok(project) => (Document::new(project, Some(p.clone())), None),
+                    Err(e) => {
+                        eprintln!("boresight: {e}");
+                        return 2;
+                    }
+                }
+            } else {
+                let name = p
+                    .file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_default();
+                let placeholder = crate::model::Project {
+                    name,
+                    ..Default::default()
+                };
+                (Document::new(placeholder, None), Some(p.clone()))
+            }
         }
         None => match crate::sim::example_project() {
             Ok(project) => (Document::new(project, None), None),

@@ -448,35 +448,63 @@ pub fn import_site(paths: &SitePaths, name: &str) -> Result<Imported, IoError> {
     Ok(Imported { project, warnings })
 }
 
-/// Adds one more recording (a "run": its points, AOA log and visits) to `project`: points with
-/// an id already there are updated, the rest added, all given `role` if set (e.g. a walk
-/// recorded to test the calibration); the samples are added to those there. The project's
-/// sensors are used as they are. A point that would change role while it has samples is an
-/// error (a test walk must not turn calibration data into test data, or back); one that moves
-/// is a warning. `project` itself is never changed: the merged copy is returned,
-/// checked as a project file would be.
-pub fn import_run(
+/// Merge into the points there, or replace them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum MergeMode {
+    /// Points with the same id are updated, the others added.
+    #[default]
+    Merge,
+    /// The file's points replace the project's.
+    Replace,
+}
+
+/// What [`merge_points`] did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointMerge {
+    /// The project with the file's points (samples untouched: in replace mode, samples of
+    /// points no longer there are the caller's to drop).
+    pub project: Project,
+    /// Warnings: the file's, and points that move.
+    pub warnings: Vec<Warning>,
+    /// Points added.
+    pub added: usize,
+    /// Points already there, updated.
+    pub updated: usize,
+    /// Points already there (without samples) whose role changed.
+    pub re_roled: usize,
+}
+
+/// Reads `points` (points.csv) into a copy of `project` — the one merge the command line's
+/// `import --into` and the app's import share. `role` gives every point of the file that role
+/// (a test walk). A point already in the project with samples may not change its role (a test
+/// walk must not turn calibration data into test data, or back): that is an error at its id; a
+/// point that moves more than 1 mm is a warning.
+pub fn merge_points(
     project: &Project,
     points: &Path,
-    aoa: &Path,
-    visits: Option<&Path>,
     role: Option<Role>,
-) -> Result<Imported, IoError> {
-    let (new_points, mut warnings) = read_points(points)?;
-    let text = super::read_text(points).map_err(|e| IoError::io(points, e))?;
-    let table = parse_csv(points, &text)?;
+    mode: MergeMode,
+) -> Result<PointMerge, IoError> {
+    let table = read_table(points)?;
+    let (new_points, mut warnings) = points_from_table(&table)?;
     // Where a point's id stands in the file (by the `point` column, wherever it is).
     let at = |id: &str| table.locate("point", id).unwrap_or((1, 1));
     let mut out = project.clone();
+    if mode == MergeMode::Replace {
+        out.points.clear();
+    }
+    let (mut added, mut updated, mut re_roled) = (0, 0, 0);
     for mut p in new_points {
         if let Some(role) = role {
             p.role = role;
         }
-        match out.point_index(&p.id) {
-            Some(i) => {
-                let old = &out.points[i];
-                let has_samples = out.samples.iter().any(|s| s.point == p.id && !s.is_empty());
-                if old.role != p.role && has_samples {
+        if let Some(old) = project.points.iter().find(|q| q.id == p.id) {
+            let has_samples = project
+                .samples
+                .iter()
+                .any(|s| s.point == p.id && !s.is_empty());
+            if old.role != p.role {
+                if has_samples {
                     let (line, column) = at(&p.id);
                     return Err(IoError::parse(
                         points,
@@ -491,26 +519,65 @@ pub fn import_run(
                         ),
                     ));
                 }
-                let moved_m = (old.point_in_world - p.point_in_world).norm();
-                if moved_m > 1e-3 {
-                    let (line, column) = at(&p.id);
-                    warnings.push(Warning {
-                        at: Located {
-                            file: points.to_path_buf(),
-                            line,
-                            column,
-                        },
-                        message: format!(
-                            "point '{}' moves {:.3} m from where the project had it",
-                            p.id, moved_m
-                        ),
-                    });
-                }
-                out.points[i] = p;
+                re_roled += 1;
             }
-            None => out.points.push(p),
+            let moved_m = (old.point_in_world - p.point_in_world).norm();
+            if moved_m > 1e-3 {
+                let (line, column) = at(&p.id);
+                warnings.push(Warning {
+                    at: Located {
+                        file: points.to_path_buf(),
+                        line,
+                        column,
+                    },
+                    message: format!(
+                        "point '{}' moves {:.3} m from where the project had it",
+                        p.id, moved_m
+                    ),
+                });
+            }
+        }
+        match out.point_index(&p.id) {
+            Some(i) => {
+                out.points[i] = p;
+                updated += 1;
+            }
+            None => {
+                if project.point_index(&p.id).is_some() {
+                    updated += 1;
+                } else {
+                    added += 1;
+                }
+                out.points.push(p);
+            }
         }
     }
+    Ok(PointMerge {
+        project: out,
+        warnings,
+        added,
+        updated,
+        re_roled,
+    })
+}
+
+/// Adds one more recording (a "run": its points, AOA log and visits) to `project`: points with
+/// an id already there are updated, the rest added, all given `role` if set (e.g. a walk
+/// recorded to test the calibration); the samples are added to those there. The project's
+/// sensors are used as they are. A point that would change role while it has samples is an
+/// error (a test walk must not turn calibration data into test data, or back); one that moves
+/// is a warning. `project` itself is never changed: the merged copy is returned,
+/// checked as a project file would be.
+pub fn import_run(
+    project: &Project,
+    points: &Path,
+    aoa: &Path,
+    visits: Option<&Path>,
+    role: Option<Role>,
+) -> Result<Imported, IoError> {
+    let merged = merge_points(project, points, role, MergeMode::Merge)?;
+    let mut warnings = merged.warnings;
+    let mut out = merged.project;
     let visits = match visits {
         Some(v) => {
             let (visits, w) = read_visits(v, &out.points)?;

@@ -18,8 +18,8 @@ pub use file_access::{
     mark_ui_thread, note as note_file_access, read_text, take_ui_thread_accesses,
 };
 pub use import::{
-    Imported, SitePaths, Visit, import_run, import_site, read_aoa, read_points, read_sensors,
-    read_visits,
+    Imported, MergeMode, PointMerge, SitePaths, Visit, import_run, import_site, merge_points,
+    read_aoa, read_points, read_sensors, read_visits,
 };
 pub use output::{solved_csv, solved_json, solved_json_value};
 pub use pose_set::{name_pose_sets, read_pose_set};
