@@ -248,3 +248,24 @@ fn a_point_moved_during_background_aggregation_is_not_lost() {
         );
     }
 }
+
+/// A superseded aggregation stops: cancelled right after it started on the 200-sensor site, its
+/// worker aggregates only the chunk it was on, not the whole site (jobs do not pile up under
+/// fast edits).
+#[test]
+fn a_superseded_aggregation_stops_early() {
+    let mut doc = Document::new(boresight::sim::large_site(200, 30, 100, 2), None);
+    doc.finish();
+    let mut settings = doc.project().settings;
+    settings.aggregation.aggregator = boresight::aggregate::Aggregator::Median;
+    doc.live_mut().background_samples = 0;
+    doc.apply(Edit::SetSettings(settings), "median", None)
+        .unwrap();
+    let (_, total) = doc.live().progress().expect("the worker runs");
+    assert_eq!(total, 200);
+    let aggregated = doc.live_mut().cancel_and_join().unwrap();
+    assert!(
+        aggregated < total,
+        "the cancelled worker aggregated {aggregated} of {total} sensors"
+    );
+}

@@ -7,7 +7,7 @@
 //! worker thread otherwise, with progress. Results of a worker that an edit overtook are
 //! discarded (per-sensor generations and a structure epoch), so a stale result never shows.
 
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, mpsc};
 
 use crate::model::{Project, SolvedPose};
@@ -21,12 +21,22 @@ pub type Notify = Arc<dyn Fn() + Send + Sync>;
 /// Default: aggregate on the caller's thread up to this many samples (a few milliseconds).
 pub const DEFAULT_BACKGROUND_SAMPLES: usize = 50_000;
 
+/// A running aggregation. Dropping it (an edit overtook it, another project was opened) tells
+/// the worker to stop after the chunk it is on: superseded jobs never pile up.
 struct Job {
     epoch: u64,
     /// (sensor index, data generation) the worker computes.
     sensors: Vec<(usize, u64)>,
     done: Arc<AtomicUsize>,
+    cancel: Arc<AtomicBool>,
+    worker: Option<std::thread::JoinHandle<()>>,
     result: mpsc::Receiver<Vec<SensorData>>,
+}
+
+impl Drop for Job {
+    fn drop(&mut self) {
+        self.cancel.store(true, Ordering::Relaxed);
+    }
 }
 
 /// Aggregated data and reports per sensor, in project order.
@@ -194,6 +204,16 @@ impl LiveSolve {
         }
     }
 
+    /// Cancels the running aggregation, waits for its worker to stop and returns how many
+    /// sensors it had aggregated (tests: a superseded job stops early).
+    #[doc(hidden)]
+    pub fn cancel_and_join(&mut self) -> Option<usize> {
+        let mut job = self.job.take()?;
+        job.cancel.store(true, Ordering::Relaxed);
+        let _ = job.worker.take()?.join();
+        Some(job.done.load(Ordering::Relaxed))
+    }
+
     /// Forgets everything (another project was opened).
     pub fn restart(&mut self, project: &Project) {
         self.job = None;
@@ -211,7 +231,9 @@ impl LiveSolve {
                 Err(mpsc::TryRecvError::Disconnected) => None,
             }
         };
-        let Some(job) = self.job.take() else { return };
+        let Some(mut job) = self.job.take() else {
+            return;
+        };
         if let Some(result) = result
             && job.epoch == self.epoch
         {
@@ -222,7 +244,9 @@ impl LiveSolve {
                 .iter()
                 .map(|p| (p.id.as_str(), p.point_in_world))
                 .collect();
-            for ((i, generation), mut data) in job.sensors.into_iter().zip(result) {
+            for ((i, generation), mut data) in
+                std::mem::take(&mut job.sensors).into_iter().zip(result)
+            {
                 if self.generation.get(i) == Some(&generation) {
                     for o in data
                         .observations
@@ -337,16 +361,23 @@ impl LiveSolve {
         };
         let (tx, rx) = mpsc::channel();
         let done = Arc::new(AtomicUsize::new(0));
-        let job = Job {
+        let cancel = Arc::new(AtomicBool::new(false));
+        let mut job = Job {
             epoch: self.epoch,
             sensors: missing.iter().map(|&i| (i, self.generation[i])).collect(),
             done: Arc::clone(&done),
+            cancel: Arc::clone(&cancel),
+            worker: None,
             result: rx,
         };
         let notify = self.notify.clone();
-        std::thread::spawn(move || {
+        job.worker = Some(std::thread::spawn(move || {
             let mut out = Vec::with_capacity(missing.len());
             for chunk in missing.chunks(8) {
+                if cancel.load(Ordering::Relaxed) {
+                    // Superseded: nobody wants the result.
+                    return;
+                }
                 out.extend(SiteData::aggregate_sensors(&subset, chunk));
                 done.fetch_add(chunk.len(), Ordering::Relaxed);
                 if let Some(n) = &notify {
@@ -358,7 +389,7 @@ impl LiveSolve {
             if let Some(n) = &notify {
                 n();
             }
-        });
+        }));
         self.job = Some(job);
     }
 }
