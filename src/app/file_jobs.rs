@@ -11,7 +11,7 @@ use crate::io::IoError;
 use crate::model::Project;
 
 use super::ImportPreview;
-use super::boresight_app::Pending;
+use super::Pending;
 use super::recovery::Recovered;
 
 /// A finished piece of file work.

@@ -12,6 +12,7 @@
 
 mod boresight_app;
 mod command;
+mod dialogs;
 mod file_jobs;
 mod files;
 mod path_prompt;
@@ -24,8 +25,9 @@ mod views;
 
 use std::path::PathBuf;
 
-pub use boresight_app::{AppOptions, BoresightApp, ImportDialog, Modal, Pending};
+pub use boresight_app::{AppOptions, BoresightApp};
 pub use command::AppCommand;
+pub use dialogs::{ImportDialog, Modal, Pending};
 pub use files::{ExportFormat, ImportKind, ImportMode, ImportPreview};
 pub use path_prompt::{PathPrompt, PathPurpose};
 pub use plot_cache::PlotCache;

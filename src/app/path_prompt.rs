@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 use std::sync::mpsc::{Receiver, channel};
 
 use super::ExportFormat;
-use super::boresight_app::Pending;
+use super::Pending;
 
 /// What the path is for.
 #[derive(Debug, Clone, PartialEq)]

@@ -5,12 +5,16 @@
 /// The speed of light, for time ↔ range conversions (CONVENTIONS: once, at import).
 pub const SPEED_OF_LIGHT_M_PER_S: f64 = 299_792_458.0;
 
+mod aggregate_settings;
 mod error;
 mod fixed;
+mod method;
 mod point;
 mod project;
 mod samples;
 mod sensor;
+mod settings;
+mod status;
 
 pub use error::ModelError;
 pub use fixed::FixedParams;
@@ -18,3 +22,9 @@ pub use point::{Role, SurveyPoint};
 pub use project::Project;
 pub use samples::SampleSeries;
 pub use sensor::{Sensor, SolvedPose};
+
+// Value types the solver and the app share (the project holds them; `solve` re-exports them).
+pub use aggregate_settings::{AggregateSettings, Aggregator};
+pub use method::Method;
+pub use settings::{Residuals, SolverSettings};
+pub use status::Status;

@@ -1,6 +1,6 @@
 use std::collections::HashSet;
 
-use crate::solve::SolverSettings;
+use super::SolverSettings;
 
 use super::{ModelError, SampleSeries, Sensor, SurveyPoint};
 

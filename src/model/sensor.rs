@@ -1,5 +1,5 @@
+use super::{Method, Status};
 use crate::geometry::{Fov, Pose};
-use crate::solve::{Method, Status};
 
 use super::{FixedParams, ModelError};
 

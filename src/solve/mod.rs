@@ -67,19 +67,16 @@
 mod baselines;
 mod gauss_newton;
 mod jacobian;
-mod method;
 mod observation;
 mod report;
-mod settings;
 mod site;
 mod status;
 
+pub use crate::model::{Method, Residuals, SolverSettings};
 pub use baselines::{solve_multi_point_median, solve_single_point};
 pub use gauss_newton::solve_flexible;
 pub use jacobian::{PointTerms, RotationParams, point_terms};
-pub use method::Method;
 pub use observation::Observation;
 pub use report::{PointResidual, RejectReason, RejectedPoint, SolveReport};
-pub use settings::{Residuals, SolverSettings};
 pub use site::{SensorCalibration, SensorData, SiteCalibration, SiteData, solve_sensor};
 pub use status::{Degeneracy, Status, Termination};

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use super::ViewCtx;
-use crate::app::boresight_app::ImportDialog;
+use crate::app::ImportDialog;
 use crate::app::{AppCommand, ImportKind, ImportMode};
 use crate::model::Role;
 

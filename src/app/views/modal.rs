@@ -1,7 +1,7 @@
 //! Modal windows: messages, the unsaved-changes question, the recovery offer.
 
 use super::ViewCtx;
-use crate::app::boresight_app::Pending;
+use crate::app::Pending;
 use crate::app::{AppCommand, Modal};
 
 /// Shows `modal` over everything.

@@ -1,3 +1,5 @@
+//! Which calibration method produced a pose.
+
 use serde::{Deserialize, Serialize};
 
 /// Which calibration method produced a pose.

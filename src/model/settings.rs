@@ -1,8 +1,8 @@
+//! Everything that controls aggregation and solving: the settings a project holds.
+
 use serde::{Deserialize, Serialize};
 
-use crate::aggregate::AggregateSettings;
-
-use super::Method;
+use super::{AggregateSettings, Method};
 
 /// What the flexible calibration minimises.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]

@@ -1,0 +1,49 @@
+//! The layers stay in order (geometry → model → aggregate → solve → io → session/sim → locate →
+//! app/cli): the lower layers name nothing above them, so the value types both layers use
+//! live in `model` and the core never needs the app.
+
+use std::path::Path;
+
+/// `use`/path references to `crate::<module>` in the Rust files under `dir`, outside comments.
+fn references(dir: &Path, modules: &[&str]) -> Vec<String> {
+    let mut found = Vec::new();
+    for entry in std::fs::read_dir(dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display())) {
+        let path = entry.unwrap().path();
+        if path.extension().is_none_or(|e| e != "rs") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).unwrap();
+        for (n, line) in text.lines().enumerate() {
+            let code = line.split("//").next().unwrap_or("");
+            for m in modules {
+                if code.contains(&format!("crate::{m}")) {
+                    found.push(format!("{}:{}: {}", path.display(), n + 1, line.trim()));
+                }
+            }
+        }
+    }
+    found
+}
+
+#[test]
+fn lower_layers_name_nothing_above_them() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let above_model = [
+        "aggregate",
+        "solve",
+        "io",
+        "session",
+        "sim",
+        "locate",
+        "app",
+        "cli",
+    ];
+    let mut bad = references(&src.join("geometry"), &above_model);
+    bad.extend(references(&src.join("model"), &above_model));
+    bad.extend(references(
+        &src.join("solve"),
+        &["io", "session", "sim", "locate", "app", "cli"],
+    ));
+    bad.extend(references(&src.join("locate"), &["app", "cli", "session"]));
+    assert!(bad.is_empty(), "layer violations:\n{}", bad.join("\n"));
+}
