@@ -61,7 +61,10 @@ fn the_example_is_evaluated_on_its_test_points_for_every_method() {
         "one fix per epoch: {}",
         flexible.fixes
     );
-    assert_eq!(flexible.failed, 0);
+    // Only the few degenerate fixes fail (a multipath epoch whose fit collapses onto a sensor:
+    // the fix rule of docs/accuracy.md; the true poses lose the same ones).
+    assert!(flexible.failed * 100 <= flexible.fixes, "{flexible:?}");
+    assert_eq!(flexible.failed, truth.failed);
     // The calibrated poses locate as well as the true ones (within 10 %), and far better than
     // the rough poses as typed.
     assert!(
@@ -130,7 +133,8 @@ fn leave_one_out_is_honest() {
     // And they differ from the poses calibrated with q (so the test can fail).
     assert_ne!(pose_sets(&project, &data, None)[0], held_out[0]);
     let flexible = &e.methods[0];
-    assert_eq!(flexible.failed, 0);
+    // Only the few degenerate fixes fail (the fix rule of docs/accuracy.md).
+    assert!(flexible.failed * 100 <= flexible.fixes, "{flexible:?}");
     assert!(flexible.fixes >= 100 * project.points.len());
 }
 

@@ -372,9 +372,14 @@ fn simulate(what: SimulateCommand) -> Result<u8, IoError> {
             points,
             samples,
             seed,
+            shared,
             out,
         } => {
-            let project = crate::sim::large_site(sensors, points, samples, seed);
+            let project = if shared {
+                crate::sim::large_site_shared(sensors, points, samples, seed)
+            } else {
+                crate::sim::large_site(sensors, points, samples, seed)
+            };
             write_output(out.as_deref(), &project_to_string(&project)?)?;
             Ok(OK)
         }

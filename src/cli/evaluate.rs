@@ -28,7 +28,11 @@ pub fn evaluation_json(e: &Evaluation) -> Value {
             "failed": m.failed,
             "xy_m": q(&m.xy_m),
             "xyz_m": q(&m.xyz_m),
+            // The largest error; null when a fix failed (or there were none).
+            "xy_max_m": finite(m.xy_max_m),
+            "xyz_max_m": finite(m.xyz_max_m),
         })).collect::<Vec<_>>(),
+        "not_evaluated": e.not_evaluated.map(|r| r.explain()),
         "not_held_out": e.not_held_out,
         "versus_manual": e.comparisons().iter().map(|c| json!({
             "name": c.name,
@@ -71,8 +75,14 @@ pub fn evaluation_table(project: &Project, e: &Evaluation) -> String {
                 "each calibration point, left out of the calibration (leave-one-out)",
         }
     );
+    if let Some(reason) = e.not_evaluated {
+        out.push_str(&format!("{}\n", reason.explain()));
+        if e.methods.iter().all(|m| m.fixes == 0) {
+            return out;
+        }
+    }
     out.push_str(&format!(
-        "{:<22} {:>6} {:>6} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}\n",
+        "{:<22} {:>6} {:>6} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}\n",
         "method",
         "fixes",
         "failed",
@@ -81,11 +91,12 @@ pub fn evaluation_table(project: &Project, e: &Evaluation) -> String {
         "xy95 cm",
         "3d50 cm",
         "3d90 cm",
-        "3d95 cm"
+        "3d95 cm",
+        "3dmax cm"
     ));
     for m in &e.methods {
         out.push_str(&format!(
-            "{:<22} {:>6} {:>6} {} {} {} {} {} {}\n",
+            "{:<22} {:>6} {:>6} {} {} {} {} {} {} {}\n",
             m.name,
             m.fixes,
             m.failed,
@@ -94,7 +105,8 @@ pub fn evaluation_table(project: &Project, e: &Evaluation) -> String {
             cm(m.xy_m[2]),
             cm(m.xyz_m[0]),
             cm(m.xyz_m[1]),
-            cm(m.xyz_m[2])
+            cm(m.xyz_m[2]),
+            cm(m.xyz_max_m)
         ));
     }
     for name in &e.not_held_out {

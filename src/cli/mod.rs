@@ -238,6 +238,10 @@ pub enum SimulateCommand {
         /// Seed.
         #[arg(long, default_value_t = 2)]
         seed: u64,
+        /// Every sensor that sees a point observes it (points shared by several sensors, so
+        /// that tag fixes and `evaluate` are possible); default: each point seen by one sensor.
+        #[arg(long)]
+        shared: bool,
         /// Output file (default: stdout).
         #[arg(long, value_name = "FILE")]
         out: Option<PathBuf>,

@@ -1,4 +1,29 @@
 //! The fix: triangulation start, robust Gauss-Newton, covariance and DOP (see the module docs).
+//!
+//! **When a fix is a fix** (one rule, applied to every fix this crate makes; docs/accuracy.md).
+//! Gauss-Newton always ends somewhere; the place is a tag position only if all of these hold,
+//! otherwise the fix *fails* ([`FixReport::position_m`] is `None`, and an evaluation counts it
+//! as an error larger than any other, never as a number in the percentiles):
+//!
+//! 1. **It descended.** The last step was accepted by the line search, or the full step was
+//!    already negligible: below 1 µm ([`CONVERGED_STEP_M`]), or with a Gauss-Newton decrement
+//!    `gᵀH⁻¹g` (the normalised cost it could still gain) below [`NEGLIGIBLE_DECREMENT`]. A line
+//!    search that refuses every halving of a step that still promised more ends as
+//!    [`FixTermination::NoDescent`], not as converged.
+//! 2. **It is not at a sensor.** At least [`FixOptions::min_range_m`] (0.3 m: where an array a
+//!    few centimetres wide no longer sees a far-field bearing, and where the bearing of a
+//!    point collapses to undefined at 0) from every sensor it used. A fix that collapses onto a
+//!    sensor satisfies that sensor's angles trivially — a degenerate solution.
+//! 3. **Every sensor it used can see it.** In front of the sensor, and inside its field of view
+//!    widened by [`FixOptions::reject_sigmas`] × the sensor's σ (noise may put a measurement
+//!    near the edge; a prediction far outside means the rays met behind or beside it).
+//! 4. **It is plausibly near.** Within [`FixOptions::max_range_m`] (50 m: beyond the range of
+//!    indoor AOA sensors) of every sensor it used, and inside [`FixOptions::site_bounds_m`]
+//!    when given (an evaluation passes the box of all sensors and surveyed points grown by
+//!    [`SITE_MARGIN_M`] = 10 m on every side).
+//! 5. **It is determined.** Its 1-σ position uncertainty `√trace(Σ)` is at most
+//!    [`FixOptions::max_sigma_m`] (5 m): a near-horizontal ray cut with a known tag height
+//!    lands anywhere along it.
 
 use nalgebra::{Matrix3, Vector3};
 
@@ -61,6 +86,18 @@ impl Term {
     }
 }
 
+/// A full Gauss-Newton step below this (m) is convergence even if the line search cannot
+/// lower the cost further (rounding at the minimum).
+pub const CONVERGED_STEP_M: f64 = 1e-6;
+
+/// A refused step whose Gauss-Newton decrement (normalised cost still to gain) is below this
+/// is convergence: the fix is within a thousandth of its σ of the minimum.
+pub const NEGLIGIBLE_DECREMENT: f64 = 1e-6;
+
+/// The margin (m) by which an evaluation grows the box of sensors and surveyed points to bound
+/// plausible fixes (rule 4 of the module docs).
+pub const SITE_MARGIN_M: f64 = 10.0;
+
 /// Options of a fix.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FixOptions {
@@ -72,6 +109,14 @@ pub struct FixOptions {
     pub reject_sigmas: f64,
     /// Gauss-Newton iteration limit.
     pub max_iterations: usize,
+    /// A fix nearer than this (m) to a sensor it used is degenerate (rule 2).
+    pub min_range_m: f64,
+    /// A fix farther than this (m) from a sensor it used is implausible (rule 4).
+    pub max_range_m: f64,
+    /// A fix outside this box (min and max corner, m) is implausible (rule 4).
+    pub site_bounds_m: Option<[Vector3<f64>; 2]>,
+    /// A fix whose 1-σ position uncertainty `√trace(Σ)` exceeds this (m) fails (rule 5).
+    pub max_sigma_m: f64,
 }
 
 impl Default for FixOptions {
@@ -81,6 +126,10 @@ impl Default for FixOptions {
             huber_k: 1.345,
             reject_sigmas: 5.0,
             max_iterations: 30,
+            min_range_m: 0.3,
+            max_range_m: 50.0,
+            site_bounds_m: None,
+            max_sigma_m: 5.0,
         }
     }
 }
@@ -126,6 +175,48 @@ pub enum FixTermination {
     },
     /// The rays do not determine the position (parallel, or a singular normal matrix).
     Degenerate,
+    /// The line search accepted no step (rule 1 of the module docs): not converged.
+    NoDescent,
+    /// Gauss-Newton ended where the tag cannot be (rules 2–5 of the module docs).
+    Implausible(Implausible),
+}
+
+impl FixTermination {
+    /// Whether a fix that ended so has a position.
+    pub const fn succeeded(self) -> bool {
+        matches!(self, Self::Converged | Self::MaxIterations)
+    }
+}
+
+/// Why the place where Gauss-Newton ended is not a tag position (module docs, rules 2–5).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Implausible {
+    /// Within [`FixOptions::min_range_m`] of a sensor it used (index, distance in m).
+    AtSensor {
+        /// Sensor index.
+        sensor: usize,
+        /// Distance (m).
+        range_m: f64,
+    },
+    /// Behind, or outside the (widened) field of view of, a sensor it used.
+    OutsideFov {
+        /// Sensor index.
+        sensor: usize,
+    },
+    /// Farther than [`FixOptions::max_range_m`] from a sensor it used.
+    BeyondRange {
+        /// Sensor index.
+        sensor: usize,
+        /// Distance (m).
+        range_m: f64,
+    },
+    /// Outside [`FixOptions::site_bounds_m`].
+    OutsideSite,
+    /// `√trace(Σ)` above [`FixOptions::max_sigma_m`].
+    Uncertain {
+        /// The 1-σ uncertainty (m).
+        sigma_m: f64,
+    },
 }
 
 /// The result of one fix.
@@ -298,6 +389,19 @@ fn huber_weight(norm: f64, k: f64) -> f64 {
     if norm <= k { 1.0 } else { k / norm }
 }
 
+/// The Huber loss of a term's normalised residual norm `n`: `n²/2` up to `k`, `k n − k²/2`
+/// beyond. Its gradient is the IRLS one, `w(n) Σ r J` with `w = min(1, k/n)`, so the
+/// Gauss-Newton step on the weighted normal equations descends it and the line search tests
+/// the objective the step minimises (a weighted sum `w n²` is not that objective: mixing
+/// inliers and down-weighted terms, its steps were refused away from the minimum).
+fn huber_cost(n: f64, k: f64) -> f64 {
+    if n <= k {
+        0.5 * n * n
+    } else {
+        k * n - 0.5 * k * k
+    }
+}
+
 /// Locates the tag from `terms` (each naming a sensor of `sensors`).
 pub fn locate(sensors: &[LocatorSensor], terms: &[Term], options: &FixOptions) -> FixReport {
     let mut rejected = Vec::new();
@@ -420,8 +524,7 @@ pub fn locate(sensors: &[LocatorSensor], terms: &[Term], options: &FixOptions) -
                             h += w * j * j.transpose();
                             g += w * j * r;
                         }
-                        // Summed per term, then weighted (the step test compares it exactly).
-                        cost += w * l.rows().map(|(r, _)| r * r).sum::<f64>();
+                        cost += huber_cost(l.sigmas(), options.huber_k);
                     }
                     Err(reason) => bad = Some((k, reason)),
                 }
@@ -447,10 +550,9 @@ pub fn locate(sensors: &[LocatorSensor], terms: &[Term], options: &FixOptions) -
             for _ in 0..10 {
                 let trial = x + step * scale;
                 let c: Option<f64> = active.iter().try_fold(0.0, |acc, t| {
-                    linearise(sensors, t, &trial).ok().map(|l| {
-                        let w = huber_weight(l.sigmas(), options.huber_k);
-                        acc + w * l.rows().map(|(r, _)| r * r).sum::<f64>()
-                    })
+                    linearise(sensors, t, &trial)
+                        .ok()
+                        .map(|l| acc + huber_cost(l.sigmas(), options.huber_k))
                 });
                 if c.is_some_and(|c| c <= cost * (1.0 + 1e-12) + 1e-300) {
                     x = trial;
@@ -459,7 +561,20 @@ pub fn locate(sensors: &[LocatorSensor], terms: &[Term], options: &FixOptions) -
                 }
                 scale *= 0.5;
             }
-            if !accepted || (step * scale).norm() < 1e-9 {
+            if !accepted {
+                // Rule 1: a refused step is convergence only if it was negligible anyway: a
+                // step under 1 µm, or a Gauss-Newton decrement `gᵀH⁻¹g = −g·step` (the cost
+                // it could still gain, in units of σ²) below `NEGLIGIBLE_DECREMENT`.
+                let decrement = -g.dot(&step);
+                termination = if step.norm() < CONVERGED_STEP_M || decrement < NEGLIGIBLE_DECREMENT
+                {
+                    FixTermination::Converged
+                } else {
+                    FixTermination::NoDescent
+                };
+                break;
+            }
+            if (step * scale).norm() < 1e-9 {
                 termination = FixTermination::Converged;
                 break;
             }
@@ -492,8 +607,66 @@ pub fn locate(sensors: &[LocatorSensor], terms: &[Term], options: &FixOptions) -
             });
             continue;
         }
-        return finish(sensors, &active, x, termination, rejected, iterations, free);
+        if termination == FixTermination::NoDescent {
+            let mut r = FixReport::failed(termination, rejected);
+            r.iterations = iterations;
+            return r;
+        }
+        let report = finish(sensors, &active, x, termination, rejected, iterations, free);
+        return match implausible(sensors, &report, x, options) {
+            Some(why) => {
+                let mut r = FixReport::failed(FixTermination::Implausible(why), report.rejected);
+                r.iterations = iterations;
+                r
+            }
+            None => report,
+        };
     }
+}
+
+/// Rules 2–5 of the module docs on a finished fix at `x` (`None`: it is a fix).
+fn implausible(
+    sensors: &[LocatorSensor],
+    report: &FixReport,
+    x: Vector3<f64>,
+    options: &FixOptions,
+) -> Option<Implausible> {
+    report.position_m?;
+    for &k in &report.used {
+        let s = &sensors[k];
+        let range_m = (x - s.pose.position_m).norm();
+        if !(range_m >= options.min_range_m) {
+            return Some(Implausible::AtSensor { sensor: k, range_m });
+        }
+        if range_m > options.max_range_m {
+            return Some(Implausible::BeyondRange { sensor: k, range_m });
+        }
+    }
+    for &(k, _) in &report.residuals_rad {
+        let s = &sensors[k];
+        let widen = options.reject_sigmas * s.sigma_rad;
+        let fov = Fov {
+            azimuth_rad: s.fov.azimuth_rad + widen,
+            elevation_rad: s.fov.elevation_rad + widen,
+        };
+        let p = s.pose.point_in_sensor(&x);
+        let visible = p.x > 0.0 && Aoa::from_point_in_sensor(&p).is_ok_and(|a| a.within(&fov));
+        if !visible {
+            return Some(Implausible::OutsideFov { sensor: k });
+        }
+    }
+    if let Some([lo, hi]) = options.site_bounds_m
+        && (0..3).any(|i| !(x[i] >= lo[i] && x[i] <= hi[i]))
+    {
+        return Some(Implausible::OutsideSite);
+    }
+    let sigma_m = report
+        .covariance_m2
+        .map_or(f64::INFINITY, |c| c.trace().max(0.0).sqrt());
+    if !(sigma_m <= options.max_sigma_m) {
+        return Some(Implausible::Uncertain { sigma_m });
+    }
+    None
 }
 
 fn finish(
@@ -572,6 +745,110 @@ fn finish(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Two sensors 10 m apart at 2.5 m height facing each other (σ 0.01 rad).
+    fn facing_pair(sigma_rad: f64) -> Vec<LocatorSensor> {
+        [([0.0, 0.0, 2.5], 0.0), ([10.0, 0.0, 2.5], 180.0)]
+            .iter()
+            .enumerate()
+            .map(|(i, (at, yaw))| LocatorSensor {
+                id: format!("S{i}"),
+                pose: Pose::from_deg(*at, *yaw, 0.0, 0.0),
+                sigma_rad,
+                fov: Fov::default(),
+            })
+            .collect()
+    }
+
+    /// The exact measurements of `x` by each sensor.
+    fn seen(sensors: &[LocatorSensor], x: &Vector3<f64>) -> Vec<Term> {
+        sensors
+            .iter()
+            .enumerate()
+            .map(|(k, s)| Term::Aoa {
+                sensor: k,
+                measured: Aoa::from_point_in_sensor(&s.pose.point_in_sensor(x)).unwrap(),
+            })
+            .collect()
+    }
+
+    /// Rules 2–4 on places Gauss-Newton may end at: the same fix is accepted in the room and
+    /// refused at a sensor, outside a sensor's view, beyond the range or outside the site.
+    #[test]
+    fn a_place_at_a_sensor_or_out_of_view_is_not_a_fix() {
+        let sensors = facing_pair(0.01);
+        let terms = seen(&sensors, &Vector3::new(5.0, 1.0, 1.0));
+        let options = FixOptions::default();
+        let at = |x: Vector3<f64>, options: &FixOptions| {
+            let r = finish(&sensors, &terms, x, FixTermination::Converged, vec![], 1, 3);
+            implausible(&sensors, &r, x, options)
+        };
+        assert_eq!(at(Vector3::new(5.0, 1.0, 1.0), &options), None);
+        assert!(matches!(
+            at(Vector3::new(0.1, 0.05, 2.5), &options),
+            Some(Implausible::AtSensor { sensor: 0, .. })
+        ));
+        // In front of both, but 80° to the side of S1 (its view is ±65°).
+        assert!(matches!(
+            at(Vector3::new(9.0, 6.0, 2.5), &options),
+            Some(Implausible::OutsideFov { sensor: 1 })
+        ));
+        let bounded = FixOptions {
+            site_bounds_m: Some([Vector3::new(-1.0, -1.0, 0.0), Vector3::new(11.0, 0.5, 3.0)]),
+            ..options
+        };
+        assert_eq!(
+            at(Vector3::new(5.0, 1.0, 1.0), &bounded),
+            Some(Implausible::OutsideSite)
+        );
+    }
+
+    /// Rays that meet 80 m away, and rays too noisy to place the tag, fail the fix through
+    /// `locate` itself; the same geometry with the tag in the room is a fix.
+    #[test]
+    fn far_or_undetermined_fixes_fail() {
+        let options = FixOptions::default();
+        let sensors = facing_pair(0.01);
+        let room = locate(
+            &sensors,
+            &seen(&sensors, &Vector3::new(5.0, 1.0, 1.0)),
+            &options,
+        );
+        assert_eq!(room.termination, FixTermination::Converged);
+        // Two sensors side by side, looking the same way: their rays cross far ahead.
+        let side: Vec<LocatorSensor> = [[0.0, 0.0, 2.5], [0.0, 2.0, 2.5]]
+            .iter()
+            .enumerate()
+            .map(|(i, at)| LocatorSensor {
+                id: format!("S{i}"),
+                pose: Pose::from_deg(*at, 0.0, 0.0, 0.0),
+                sigma_rad: 0.001,
+                fov: Fov::default(),
+            })
+            .collect();
+        let far = locate(&side, &seen(&side, &Vector3::new(80.0, 1.0, 2.0)), &options);
+        assert!(
+            matches!(
+                far.termination,
+                FixTermination::Implausible(Implausible::BeyondRange { .. })
+            ),
+            "{far:?}"
+        );
+        assert_eq!(far.position_m, None);
+        let noisy = facing_pair(0.5);
+        let vague = locate(
+            &noisy,
+            &seen(&noisy, &Vector3::new(5.0, 1.0, 1.0)),
+            &options,
+        );
+        assert!(
+            matches!(
+                vague.termination,
+                FixTermination::Implausible(Implausible::Uncertain { sigma_m }) if sigma_m > 5.0
+            ),
+            "{vague:?}"
+        );
+    }
 
     /// The analytic Jacobian rows of both kinds of term equal central finite differences of
     /// their residuals.

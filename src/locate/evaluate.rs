@@ -9,13 +9,30 @@
 //! `failed`. A sensor is used only where its pose is trustworthy (status `ok`); the rough poses
 //! as entered ("manual") are always used. Every pose set is located on the same epochs (formed
 //! from all sensors' samples), so one that loses sensors loses fixes, counted as failures.
+//! A fix is a fix only by the rule of [`super::locate`] (module docs of the engine): one that
+//! collapses onto a sensor, lies outside a used sensor's view, outside the site's box (sensors
+//! and surveyed points, grown by [`super::SITE_MARGIN_M`]) or is undetermined is failed.
+//!
+//! **Leave-one-out, cheaply.** Leaving point `q` out changes only the calibration of the
+//! sensors that observed `q`: the others' poses equal those of the all-points solve, which is
+//! computed once. Points that form no epoch (seen by too few sensors at once) are skipped before
+//! any solving. So the solves are `3 × (sensors + Σ_q observers(q))`, not
+//! `3 × sensors × points`; the results are the same as re-solving every sensor.
+//!
+//! **Nothing to judge.** When no fix can be formed (no point seen by enough sensors at once,
+//! no held-out point), when every fix failed, or when the run was cancelled or ran out of its
+//! time budget, the evaluation says so ([`Evaluation::not_evaluated`], with the reason) and
+//! makes no comparison and no recommendation.
+
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
 
 use nalgebra::Vector3;
 
 use crate::geometry::Pose;
 use crate::model::{Project, Role};
 use crate::sim::percentile;
-use crate::solve::{Method, SiteData, Status, solve_sensor};
+use crate::solve::{Method, SensorData, SiteData, Status, solve_sensor};
 
 use super::{Epoch, FixOptions, LocatorSensor, Term, form_epochs, locate};
 
@@ -73,6 +90,10 @@ pub struct MethodAccuracy {
     pub xy_m: [f64; 3],
     /// 3D error at 50, 90, 95 % (m).
     pub xyz_m: [f64; 3],
+    /// The largest XY error (m): infinite when any fix failed, NaN without fixes.
+    pub xy_max_m: f64,
+    /// The largest 3D error (m): infinite when any fix failed, NaN without fixes.
+    pub xyz_max_m: f64,
 }
 
 /// Which points were located.
@@ -100,6 +121,120 @@ pub struct Evaluation {
     /// leave-one-out: they were calibrated with every point), so never compared or
     /// recommended.
     pub not_held_out: Vec<String>,
+    /// Why nothing can be judged from this evaluation (then `versus_manual` is empty and
+    /// nothing is recommended); `None` when it is complete and has fixes.
+    pub not_evaluated: Option<NotEvaluated>,
+}
+
+/// Why an evaluation cannot judge any pose set.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum NotEvaluated {
+    /// No test point and no calibration point has samples.
+    NoPoints,
+    /// No held-out point was seen by `needed` or more sensors at once, so no fix can be formed.
+    NoEpochs {
+        /// Held-out points with samples.
+        points: usize,
+        /// Bearings a fix needs (2 in 3D, 1 with the tag height known).
+        needed: usize,
+    },
+    /// Every fix of every pose set failed.
+    EveryFixFailed {
+        /// Fixes attempted per pose set.
+        fixes: usize,
+    },
+    /// Cancelled after `done` of `total` points.
+    Cancelled {
+        /// Points evaluated.
+        done: usize,
+        /// Points to evaluate.
+        total: usize,
+    },
+    /// The time budget ran out after `done` of `total` points.
+    OutOfTime {
+        /// Points evaluated.
+        done: usize,
+        /// Points to evaluate.
+        total: usize,
+        /// The budget (s).
+        budget_s: f64,
+    },
+}
+
+impl NotEvaluated {
+    /// The sentence for the installer: that it could not evaluate, and why.
+    pub fn explain(&self) -> String {
+        match *self {
+            Self::NoPoints => "could not evaluate: no test point and no calibration point has \
+                               samples"
+                .to_owned(),
+            Self::NoEpochs { points, needed } => format!(
+                "could not evaluate: none of the {points} held-out points was seen by {needed} or \
+                 more sensors at once; a 3D fix needs 2 bearings (1 with the tag height known)"
+            ),
+            Self::EveryFixFailed { fixes } => format!(
+                "could not evaluate: all {fixes} fixes of every pose set failed (see the fix \
+                 rules in docs/accuracy.md)"
+            ),
+            Self::Cancelled { done, total } => {
+                format!("not evaluated: cancelled after {done} of {total} points")
+            }
+            Self::OutOfTime {
+                done,
+                total,
+                budget_s,
+            } => format!(
+                "not evaluated: the time budget of {budget_s:.0} s ran out after {done} of \
+                 {total} points"
+            ),
+        }
+    }
+}
+
+/// Progress of, and control over, a running [`evaluate_with`]: shared between the worker and
+/// whoever watches it (counters are only ever increased by the worker).
+#[derive(Debug, Default)]
+pub struct EvalProgress {
+    /// Set to stop the evaluation at the next point (or pose set).
+    pub cancel: AtomicBool,
+    /// Held-out points that form epochs (known once the epochs are formed).
+    pub points_total: AtomicUsize,
+    /// Points located so far.
+    pub points_done: AtomicUsize,
+    /// Fixes made so far, per pose set (one per epoch).
+    pub fixes: AtomicUsize,
+    /// Sensor calibrations solved so far (the evaluation's main cost).
+    pub solves: AtomicUsize,
+    /// Stop after this long (`None`: no limit).
+    pub budget: Option<Duration>,
+}
+
+impl EvalProgress {
+    /// A progress with a time budget.
+    pub fn with_budget(budget: Duration) -> Self {
+        Self {
+            budget: Some(budget),
+            ..Self::default()
+        }
+    }
+
+    /// `(points done, points total, fixes so far)`.
+    pub fn counts(&self) -> (usize, usize, usize) {
+        (
+            self.points_done.load(Ordering::Relaxed),
+            self.points_total.load(Ordering::Relaxed),
+            self.fixes.load(Ordering::Relaxed),
+        )
+    }
+
+    /// Asks the evaluation to stop.
+    pub fn cancel(&self) {
+        self.cancel.store(true, Ordering::Relaxed);
+    }
+
+    fn cancelled(&self) -> bool {
+        self.cancel.load(Ordering::Relaxed)
+    }
 }
 
 /// Evaluation options.
@@ -143,45 +278,113 @@ fn sensor_sigmas(data: &SiteData) -> Vec<f64> {
         .collect()
 }
 
+const METHODS: [Method; 3] = [
+    Method::Flexible,
+    Method::SinglePoint,
+    Method::MultiPointMedian,
+];
+
+/// One sensor's pose by `method` (`None` unless its status is `ok`).
+fn solve_one(
+    project: &Project,
+    i: usize,
+    d: &SensorData,
+    method: Method,
+    progress: &EvalProgress,
+) -> Option<Pose> {
+    let mut settings = project.settings;
+    settings.method = method;
+    progress.solves.fetch_add(1, Ordering::Relaxed);
+    let r = solve_sensor(&project.sensors[i], d, &settings);
+    (r.status() == Status::Ok).then_some(r.pose)
+}
+
+/// The rough poses as entered.
+fn manual_set(project: &Project) -> PoseSet {
+    PoseSet {
+        name: "manual".into(),
+        poses: project.sensors.iter().map(|s| Some(s.rough_pose)).collect(),
+    }
+}
+
 /// The calibrated pose sets (flexible, single point, multi-point median) with `holdout` left
 /// out of every sensor's calibration, then the rough poses ("manual").
 pub fn pose_sets(project: &Project, data: &SiteData, holdout: Option<&str>) -> Vec<PoseSet> {
-    let mut sets = Vec::new();
-    for method in [
-        Method::Flexible,
-        Method::SinglePoint,
-        Method::MultiPointMedian,
-    ] {
-        let mut settings = project.settings;
-        settings.method = method;
-        let poses = project
-            .sensors
-            .iter()
-            .zip(&data.sensors)
-            .map(|(sensor, d)| {
-                // Copied only to leave a point out.
-                let d = match holdout {
-                    Some(q) => {
-                        let mut without = d.clone();
-                        without.observations.retain(|o| &*o.point != q);
-                        std::borrow::Cow::Owned(without)
-                    }
-                    None => std::borrow::Cow::Borrowed(d),
-                };
-                let r = solve_sensor(sensor, &d, &settings);
-                (r.status() == Status::Ok).then_some(r.pose)
-            })
-            .collect();
-        sets.push(PoseSet {
-            name: method.name().into(),
-            poses,
-        });
+    let all = all_point_sets(project, data, &EvalProgress::default());
+    match holdout {
+        Some(q) => held_out_sets(project, data, &all, q, &EvalProgress::default()),
+        None => all,
     }
-    sets.push(PoseSet {
-        name: "manual".into(),
-        poses: project.sensors.iter().map(|s| Some(s.rough_pose)).collect(),
-    });
+}
+
+/// [`pose_sets`] with every point: every sensor solved once per method.
+fn all_point_sets(project: &Project, data: &SiteData, progress: &EvalProgress) -> Vec<PoseSet> {
+    let mut sets: Vec<PoseSet> = METHODS
+        .iter()
+        .map(|&method| PoseSet {
+            name: method.name().into(),
+            poses: data
+                .sensors
+                .iter()
+                .enumerate()
+                .take(project.sensors.len())
+                .map(|(i, d)| solve_one(project, i, d, method, progress))
+                .collect(),
+        })
+        .collect();
+    sets.push(manual_set(project));
     sets
+}
+
+/// [`pose_sets`] with point `q` left out, from those with every point (`all`): only the
+/// sensors that observed `q` are solved again, the others' poses are the same.
+fn held_out_sets(
+    project: &Project,
+    data: &SiteData,
+    all: &[PoseSet],
+    q: &str,
+    progress: &EvalProgress,
+) -> Vec<PoseSet> {
+    let observers: Vec<usize> = data
+        .sensors
+        .iter()
+        .enumerate()
+        .take(project.sensors.len())
+        .filter(|(_, d)| d.observations.iter().any(|o| &*o.point == q))
+        .map(|(i, _)| i)
+        .collect();
+    let without: Vec<(usize, SensorData)> = observers
+        .iter()
+        .map(|&i| {
+            let mut d = data.sensors[i].clone();
+            d.observations.retain(|o| &*o.point != q);
+            (i, d)
+        })
+        .collect();
+    let mut sets = all.to_vec();
+    for (set, &method) in sets.iter_mut().zip(&METHODS) {
+        for (i, d) in &without {
+            if let Some(slot) = set.poses.get_mut(*i) {
+                *slot = solve_one(project, *i, d, method, progress);
+            }
+        }
+    }
+    sets
+}
+
+/// The box (min, max corner) of the project's sensors (rough positions) and surveyed points,
+/// grown by [`super::SITE_MARGIN_M`]; `None` for an empty project.
+pub fn site_bounds_m(project: &Project) -> Option<[Vector3<f64>; 2]> {
+    let mut it = project
+        .sensors
+        .iter()
+        .map(|s| s.rough_pose.position_m)
+        .chain(project.points.iter().map(|p| p.point_in_world))
+        .filter(|p| p.iter().all(|v| v.is_finite()));
+    let first = it.next()?;
+    let (lo, hi) = it.fold((first, first), |(lo, hi), p| (lo.inf(&p), hi.sup(&p)));
+    let m = Vector3::repeat(super::SITE_MARGIN_M);
+    Some([lo - m, hi + m])
 }
 
 /// The epochs of point `point_index`, from every sensor's samples whatever a pose set can use:
@@ -269,10 +472,13 @@ pub fn summarize(name: &str, fixes: &[EvalFix]) -> MethodAccuracy {
             [percentile(v, 0.5), percentile(v, 0.9), percentile(v, 0.95)]
         }
     };
+    let max = |v: &[f64]| v.iter().copied().reduce(f64::max).unwrap_or(f64::NAN);
     MethodAccuracy {
         name: name.to_owned(),
         fixes: fixes.len(),
         failed: fixes.iter().filter(|f| f.estimate.is_none()).count(),
+        xy_max_m: max(&xy),
+        xyz_max_m: max(&xyz),
         xy_m: q(&mut xy),
         xyz_m: q(&mut xyz),
     }
@@ -286,6 +492,25 @@ pub fn evaluate(
     extra: &[PoseSet],
     options: &EvalOptions,
 ) -> Evaluation {
+    evaluate_with(project, data, extra, options, &EvalProgress::default())
+}
+
+/// [`evaluate`], reporting progress into `progress` and stopping (with
+/// [`NotEvaluated::Cancelled`] or [`NotEvaluated::OutOfTime`], keeping the fixes made so far)
+/// when it is cancelled or its budget runs out.
+pub fn evaluate_with(
+    project: &Project,
+    data: &SiteData,
+    extra: &[PoseSet],
+    options: &EvalOptions,
+    progress: &EvalProgress,
+) -> Evaluation {
+    let started = Instant::now();
+    let mut options = *options;
+    if options.fix.site_bounds_m.is_none() {
+        options.fix.site_bounds_m = site_bounds_m(project);
+    }
+    let options = &options;
     let sigmas = sensor_sigmas(data);
     let has_samples = |id: &str| {
         project
@@ -296,48 +521,76 @@ pub fn evaluate(
     let tests: Vec<usize> = (0..project.points.len())
         .filter(|&i| project.points[i].role == Role::Test && has_samples(&project.points[i].id))
         .collect();
-    let mut fixes = Vec::new();
-    let mut names: Vec<String> = Vec::new();
     let holdout = if tests.is_empty() {
         Holdout::LeaveOneOut
     } else {
         Holdout::TestPoints
     };
-    match holdout {
-        Holdout::TestPoints => {
-            let mut sets = pose_sets(project, data, None);
+    let candidates: Vec<usize> = match holdout {
+        Holdout::TestPoints => tests,
+        Holdout::LeaveOneOut => (0..project.points.len())
+            .filter(|&i| {
+                project.points[i].role == Role::Calibration && has_samples(&project.points[i].id)
+            })
+            .collect(),
+    };
+    // Epochs first: a point that forms none costs no solve.
+    let located: Vec<(usize, Vec<Epoch>)> = candidates
+        .iter()
+        .map(|&i| (i, point_epochs(project, i, options)))
+        .filter(|(_, e)| !e.is_empty())
+        .collect();
+    let total = located.len();
+    progress.points_total.store(total, Ordering::Relaxed);
+    let mut names: Vec<String> = Vec::new();
+    let mut fixes = Vec::new();
+    let mut stopped = None;
+    if !located.is_empty() {
+        let all = all_point_sets(project, data, progress);
+        let with_extra = |mut sets: Vec<PoseSet>| {
+            // Saved pose sets (in leave-one-out made with every point) are evaluated as they are.
             sets.extend(extra.iter().cloned());
-            let epochs: Vec<Vec<Epoch>> = tests
-                .iter()
-                .map(|&i| point_epochs(project, i, options))
-                .collect();
-            for set in &sets {
-                names.push(set.name.clone());
-                for (&i, epochs) in tests.iter().zip(&epochs) {
-                    fixes.extend(locate_epochs(project, set, &sigmas, i, epochs, options));
-                }
-            }
-        }
-        Holdout::LeaveOneOut => {
-            let calibration: Vec<usize> = (0..project.points.len())
-                .filter(|&i| {
-                    project.points[i].role == Role::Calibration
-                        && has_samples(&project.points[i].id)
-                })
-                .collect();
-            for &i in &calibration {
-                let mut sets = pose_sets(project, data, Some(&project.points[i].id));
-                // Saved pose sets were made with every point: they are evaluated as they are.
-                sets.extend(extra.iter().cloned());
-                let epochs = point_epochs(project, i, options);
-                for set in &sets {
-                    if !names.contains(&set.name) {
-                        names.push(set.name.clone());
+            sets
+        };
+        let all_sets = with_extra(all.clone());
+        names = all_sets.iter().map(|s| s.name.clone()).collect();
+        // Per pose set, so that the fixes are grouped by method as the tables read them.
+        let mut per_set: Vec<Vec<EvalFix>> = vec![Vec::new(); names.len()];
+        'points: for (done, (i, epochs)) in located.iter().enumerate() {
+            let budget_over = progress.budget.is_some_and(|b| started.elapsed() > b);
+            if progress.cancelled() || budget_over {
+                stopped = Some(if budget_over {
+                    NotEvaluated::OutOfTime {
+                        done,
+                        total,
+                        budget_s: progress.budget.map_or(0.0, |b| b.as_secs_f64()),
                     }
-                    fixes.extend(locate_epochs(project, set, &sigmas, i, &epochs, options));
-                }
+                } else {
+                    NotEvaluated::Cancelled { done, total }
+                });
+                break 'points;
             }
+            let held_out;
+            let sets = match holdout {
+                Holdout::TestPoints => &all_sets,
+                Holdout::LeaveOneOut => {
+                    held_out = with_extra(held_out_sets(
+                        project,
+                        data,
+                        &all,
+                        &project.points[*i].id,
+                        progress,
+                    ));
+                    &held_out
+                }
+            };
+            for (set, out) in sets.iter().zip(&mut per_set) {
+                out.extend(locate_epochs(project, set, &sigmas, *i, epochs, options));
+            }
+            progress.points_done.store(done + 1, Ordering::Relaxed);
+            progress.fixes.fetch_add(epochs.len(), Ordering::Relaxed);
         }
+        fixes = per_set.into_iter().flatten().collect();
     }
     let methods: Vec<MethodAccuracy> = names
         .iter()
@@ -346,21 +599,46 @@ pub fn evaluate(
             summarize(n, &own)
         })
         .collect();
+    let not_evaluated = if candidates.is_empty() {
+        Some(NotEvaluated::NoPoints)
+    } else if located.is_empty() {
+        Some(NotEvaluated::NoEpochs {
+            points: candidates.len(),
+            needed: if options.fix.known_z_m.is_some() {
+                1
+            } else {
+                2
+            },
+        })
+    } else if stopped.is_some() {
+        stopped
+    } else if fixes.iter().all(|f| f.estimate.is_none()) {
+        Some(NotEvaluated::EveryFixFailed {
+            fixes: methods.first().map_or(0, |m| m.fixes),
+        })
+    } else {
+        None
+    };
     let not_held_out: Vec<String> = match holdout {
         Holdout::TestPoints => Vec::new(),
         Holdout::LeaveOneOut => extra.iter().map(|p| p.name.clone()).collect(),
     };
-    let compared: Vec<MethodAccuracy> = methods
-        .iter()
-        .filter(|m| !not_held_out.contains(&m.name))
-        .cloned()
-        .collect();
-    let versus_manual = super::verdict::compare_with_manual(&compared, &fixes);
+    let versus_manual = if not_evaluated.is_some() {
+        Vec::new()
+    } else {
+        let compared: Vec<MethodAccuracy> = methods
+            .iter()
+            .filter(|m| !not_held_out.contains(&m.name))
+            .cloned()
+            .collect();
+        super::verdict::compare_with_manual(&compared, &fixes)
+    };
     Evaluation {
         holdout,
         fixes,
         methods,
         versus_manual,
         not_held_out,
+        not_evaluated,
     }
 }

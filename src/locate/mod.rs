@@ -27,6 +27,10 @@
 //! The angles start the fit; with too few angles to triangulate, it starts at the sensors'
 //! centroid. A fix needs as many equations (2 per angle pair, 1 per time difference) as
 //! unknowns; the DOP is that of the angles alone.
+//!
+//! A place where Gauss-Newton ends is a fix only when it descended, is not at a sensor it used,
+//! is seen by every sensor it used, is plausibly near and is determined (the rule in the
+//! engine's module docs and docs/accuracy.md); otherwise the fix fails.
 
 mod engine;
 mod epochs;
@@ -34,12 +38,12 @@ mod evaluate;
 mod verdict;
 
 pub use engine::{
-    FixOptions, FixReport, FixTermination, LocatorSensor, RejectedSensor, SensorRejection, Term,
-    locate, triangulate,
+    CONVERGED_STEP_M, FixOptions, FixReport, FixTermination, Implausible, LocatorSensor,
+    RejectedSensor, SITE_MARGIN_M, SensorRejection, Term, locate, triangulate,
 };
 pub use epochs::{Epoch, form_epochs};
 pub use evaluate::{
-    EvalFix, EvalOptions, Evaluation, Holdout, MethodAccuracy, PoseSet, evaluate, locate_epochs,
-    point_epochs, pose_sets, summarize,
+    EvalFix, EvalOptions, EvalProgress, Evaluation, Holdout, MethodAccuracy, NotEvaluated, PoseSet,
+    evaluate, evaluate_with, locate_epochs, point_epochs, pose_sets, site_bounds_m, summarize,
 };
 pub use verdict::{Comparison, MIN_POINTS, RESAMPLES, Verdict, compare, compare_with_manual};

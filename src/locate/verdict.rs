@@ -260,6 +260,9 @@ impl Evaluation {
     /// `Some(places)` when there are comparisons and every one had too few held-out places to
     /// tell anything (then "keep the rough poses" would be a guess too: add test points).
     pub fn too_few_places(&self) -> Option<usize> {
+        if self.not_evaluated.is_some() {
+            return None;
+        }
         let c = self.comparisons();
         (!c.is_empty() && c.iter().all(|c| c.verdict == Verdict::TooFewPlaces))
             .then(|| c.iter().map(|c| c.points).max().unwrap_or(0))
@@ -267,8 +270,12 @@ impl Evaluation {
 
     /// The pose set to use: among those [`Verdict::Better`] than the rough poses, the one with
     /// the lowest 3D p90 (ties: lower p50); the rough poses ("manual") when none is better.
-    /// `None` without rough poses to compare with.
+    /// `None` without rough poses to compare with, and when nothing could be evaluated
+    /// ([`Evaluation::not_evaluated`]): no fixes are no evidence for the rough poses either.
     pub fn recommended(&self) -> Option<&MethodAccuracy> {
+        if self.not_evaluated.is_some() {
+            return None;
+        }
         let manual = self.methods.iter().find(|m| m.name == "manual")?;
         let better: Vec<String> = self
             .comparisons()

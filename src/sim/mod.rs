@@ -17,7 +17,7 @@ pub use example::{
     EXAMPLE_PROJECT_RON, EXAMPLE_SEED, example_project, example_true_poses,
     generate_example_project,
 };
-pub use large_site::large_site;
+pub use large_site::{SHARED_RANGE_M, large_site, large_site_shared};
 pub use monte_carlo::{McConfig, McRow, McStats, format_table, percentile, run_monte_carlo};
 pub use rng::Rng;
 pub use scenario::{Scenario, thesis_scenario};

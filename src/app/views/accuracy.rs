@@ -2,19 +2,27 @@
 //! percentile table of XY and 3D error (thesis Table 4.4), each calibrated set's verdict
 //! against the rough poses on the held-out fixes (only a better one is ever recommended), and
 //! the CDFs of XY and 3D error per method with the 90 % line (Figure 5.14). Recomputed when the project or a solve changes; on large
-//! sites only on request. The evaluation (leave-one-out re-solves every sensor per point, and
-//! every epoch is a fix) runs on a worker thread; the tab shows a spinner meanwhile.
+//! sites only on request. The evaluation (leave-one-out re-solves the sensors that saw each
+//! point, and every epoch is a fix) runs on a worker thread; the tab shows the points done, the
+//! fixes so far and a Cancel button meanwhile, and a superseded evaluation is cancelled. When
+//! nothing could be evaluated (e.g. no point seen by two sensors at once) the tab and the status
+//! bar say so and why, and recommend nothing.
 
 use egui_plot::{HLine, Line, Plot, PlotPoint, PlotPoints};
 
 use super::ViewCtx;
 use crate::app::AppCommand;
-use crate::locate::{EvalOptions, Evaluation, Holdout, Verdict, evaluate};
+use std::sync::Arc;
+
+use crate::locate::{EvalOptions, EvalProgress, Evaluation, Holdout, Verdict, evaluate_with};
 use crate::solve::SiteData;
 
 /// Above this many samples the evaluation runs only when asked (leave-one-out re-solves
 /// every sensor once per point).
 const AUTO_SAMPLES: usize = 50_000;
+
+/// An evaluation stops after this long (then it reports how far it got, and judges nothing).
+const BUDGET: std::time::Duration = std::time::Duration::from_secs(600);
 
 /// What an evaluation was computed from: document generation, edit state, solve version, and
 /// the known tag height (bits of the f64).
@@ -31,6 +39,35 @@ pub struct FixArrows {
     pub bins: [[(Vec<PlotPoint>, Vec<PlotPoint>); 3]; 2],
     /// The bin limits (m): p50 and p90 of the 3D error.
     pub limits_m: [f64; 2],
+    /// Per arrow (every bin): per view its tail and head, and what hovering it tells.
+    pub arrows: Vec<ArrowInfo>,
+}
+
+/// One fix arrow, for hovering.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ArrowInfo {
+    /// Per view (plan, elevation): `[tail at the truth, head at the fix]`.
+    pub ends: [[[f64; 2]; 2]; 2],
+    /// E.g. "fix at T3, epoch 17 (t = 12.30 s): 3D error 12.4 cm, XY 8.1 cm".
+    pub text: String,
+}
+
+impl FixArrows {
+    /// The arrow nearest to `at` in `view` by `distance` (e.g. screen pixels from a point to a
+    /// segment), if within `limit`.
+    pub fn nearest(
+        &self,
+        view: usize,
+        limit: f32,
+        distance: impl Fn([f64; 2], [f64; 2]) -> f32,
+    ) -> Option<&ArrowInfo> {
+        self.arrows
+            .iter()
+            .map(|a| (distance(a.ends[view][0], a.ends[view][1]), a))
+            .filter(|(d, _)| *d <= limit)
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map(|(_, a)| a)
+    }
 }
 
 fn fix_arrows(e: &Evaluation) -> Option<FixArrows> {
@@ -40,9 +77,36 @@ fn fix_arrows(e: &Evaluation) -> Option<FixArrows> {
         limits_m,
         ..FixArrows::default()
     };
+    let mut epoch_of: Vec<(&str, usize)> = Vec::new();
     for f in e.fixes.iter().filter(|f| f.method == "flexible") {
+        // The epoch's index within its point (fixes are in epoch order per point).
+        let epoch = match epoch_of.iter_mut().find(|(p, _)| *p == f.point) {
+            Some((_, n)) => {
+                *n += 1;
+                *n - 1
+            }
+            None => {
+                epoch_of.push((&f.point, 1));
+                0
+            }
+        };
         let Some(est) = f.estimate else { continue };
         let err = f.error_xyz_m();
+        let when = f
+            .time_s
+            .map_or(String::new(), |t| format!(" (t = {t:.2} s)"));
+        out.arrows.push(ArrowInfo {
+            ends: [
+                [[f.truth.x, f.truth.y], [est.x, est.y]],
+                [[f.truth.x, f.truth.z], [est.x, est.z]],
+            ],
+            text: format!(
+                "fix at {}, epoch {epoch}{when}: 3D error {} cm, XY {} cm",
+                f.point,
+                cm(err),
+                cm(f.error_xy_m())
+            ),
+        });
         let bin = if err <= limits_m[0] {
             0
         } else if err <= limits_m[1] {
@@ -80,8 +144,9 @@ pub struct AccuracyView {
     refit: bool,
     /// The tab has been shown (the site view draws the fixes from then on).
     shown: bool,
-    /// The evaluation being computed, and why pose files could not be read for it.
-    pending: Option<(Key, std::sync::mpsc::Receiver<Outcome>)>,
+    /// The evaluation being computed (its progress and cancel flag), and why pose files could
+    /// not be read for it.
+    pending: Option<Pending>,
     arrows: Option<FixArrows>,
     /// Saved pose files (solved-pose CSV) compared with the methods, re-read at each
     /// evaluation so that they follow the project's sensors.
@@ -89,6 +154,14 @@ pub struct AccuracyView {
     files_version: u64,
     /// Why a pose file could not be read at the last evaluation.
     file_errors: Vec<String>,
+}
+
+/// A running evaluation.
+#[derive(Debug)]
+struct Pending {
+    key: Key,
+    rx: std::sync::mpsc::Receiver<Outcome>,
+    progress: Arc<EvalProgress>,
 }
 
 fn curves(e: &Evaluation) -> Vec<(String, [Vec<PlotPoint>; 2])> {
@@ -135,10 +208,10 @@ impl AccuracyView {
 
     /// Waits for the evaluation being computed, if any (tests, scripts).
     pub fn wait(&mut self) {
-        if let Some((key, rx)) = self.pending.take()
-            && let Ok((e, errors)) = rx.recv()
+        if let Some(p) = self.pending.take()
+            && let Ok((e, errors)) = p.rx.recv()
         {
-            self.accept(key, e, errors);
+            self.accept(p.key, e, errors);
         }
     }
 
@@ -166,13 +239,25 @@ impl AccuracyView {
         self.key = Some(key);
     }
 
+    /// `(points done, points total, fixes so far)` of the evaluation being computed.
+    pub fn progress(&self) -> Option<(usize, usize, usize)> {
+        self.pending.as_ref().map(|p| p.progress.counts())
+    }
+
+    /// Stops the evaluation being computed (it reports what it did so far, and judges nothing).
+    pub fn cancel(&mut self) {
+        if let Some(p) = &self.pending {
+            p.progress.cancel();
+        }
+    }
+
     fn poll(&mut self) {
-        let Some((key, rx)) = &self.pending else {
+        let Some(p) = &self.pending else {
             return;
         };
-        match rx.try_recv() {
+        match p.rx.try_recv() {
             Ok((e, errors)) => {
-                let key = *key;
+                let key = p.key;
                 self.pending = None;
                 self.accept(key, e, errors);
             }
@@ -182,7 +267,7 @@ impl AccuracyView {
     }
 
     fn compute(&mut self, ctx: &egui::Context, v: &ViewCtx<'_>, key: Key) {
-        if self.pending.as_ref().is_some_and(|(k, _)| *k == key) {
+        if self.pending.as_ref().is_some_and(|p| p.key == key) {
             return;
         }
         let project = v.doc.project().clone();
@@ -194,7 +279,13 @@ impl AccuracyView {
         if data.sensors.len() != project.sensors.len() {
             return; // still aggregating
         }
+        // A superseded evaluation stops at its next point.
+        if let Some(old) = self.pending.take() {
+            old.progress.cancel();
+        }
         let (tx, rx) = std::sync::mpsc::channel();
+        let progress = Arc::new(EvalProgress::with_budget(BUDGET));
+        let worker_progress = Arc::clone(&progress);
         let ctx = ctx.clone();
         let known_z_m = self.known_height_m;
         let pose_files = self.pose_files.clone();
@@ -211,12 +302,12 @@ impl AccuracyView {
             crate::io::name_pose_sets(&mut extra);
             let mut options = EvalOptions::default();
             options.fix.known_z_m = known_z_m;
-            let e = evaluate(&project, &data, &extra, &options);
+            let e = evaluate_with(&project, &data, &extra, &options, &worker_progress);
             // The tab may be gone (another project): then nobody listens, which is fine.
             let _ = tx.send((e, errors));
             ctx.request_repaint();
         });
-        self.pending = Some((key, rx));
+        self.pending = Some(Pending { key, rx, progress });
     }
 
     /// Compares the poses of a solved-pose CSV too (from the next evaluation on).
@@ -256,7 +347,7 @@ impl AccuracyView {
     pub fn update(&mut self, ctx: &egui::Context, v: &ViewCtx<'_>, generation: u64) {
         self.poll();
         let key = self.key(v, generation);
-        let stale = self.key != Some(key) && self.pending.as_ref().is_none_or(|(k, _)| *k != key);
+        let stale = self.key != Some(key) && self.pending.as_ref().is_none_or(|p| p.key != key);
         if stale
             && v.doc.project().sample_count() <= AUTO_SAMPLES
             && v.doc.live().is_current()
@@ -270,9 +361,23 @@ impl AccuracyView {
     /// it is a warning (no calibration beats the rough poses); `None` before an evaluation or
     /// when it is out of date.
     pub fn summary(&self, v: &ViewCtx<'_>, generation: u64) -> Option<(String, bool)> {
+        if let Some(p) = &self.pending {
+            let (done, total, fixes) = p.progress.counts();
+            return Some((
+                format!("evaluating accuracy: {done}/{total} points, {fixes} fixes"),
+                false,
+            ));
+        }
         let e = self.evaluation.as_ref()?;
         if self.key != Some(self.key(v, generation)) {
             return None;
+        }
+        // Nothing evaluated: say so, as information (no fixes are no evidence of a problem).
+        if let Some(reason) = e.not_evaluated {
+            return Some((
+                format!("held-out fixes: {} (Accuracy tab)", reason.explain()),
+                false,
+            ));
         }
         if e.too_few_places().is_some() {
             return Some((
@@ -338,9 +443,22 @@ impl AccuracyView {
             {
                 v.commands.push(AppCommand::ComparePoseFileDialog);
             }
-            if self.pending.is_some() {
+            if let Some(p) = &self.pending {
+                let (done, total, fixes) = p.progress.counts();
                 ui.spinner();
-                ui.label("evaluating…");
+                ui.label(format!(
+                    "evaluating: {done}/{total} points, {fixes} fixes so far"
+                ));
+                if ui
+                    .button("Cancel")
+                    .on_hover_text("Stop the evaluation (nothing is judged from a part of it)")
+                    .clicked()
+                {
+                    p.progress.cancel();
+                }
+                // The counters move on the worker: show them as they do.
+                ui.ctx()
+                    .request_repaint_after(std::time::Duration::from_millis(250));
             }
             match &self.evaluation {
                 Some(e) => {
@@ -413,8 +531,14 @@ impl AccuracyView {
 }
 
 /// The percentile table, each calibrated set's verdict against the rough poses, and the
-/// recommendation.
+/// recommendation — or, when nothing could be evaluated, why.
 fn table(ui: &mut egui::Ui, e: &Evaluation) {
+    if let Some(reason) = e.not_evaluated {
+        ui.strong(capitalised(&reason.explain()));
+        if e.methods.iter().all(|m| m.fixes == 0) {
+            return;
+        }
+    }
     egui::Grid::new("accuracy-table")
         .striped(true)
         .show(ui, |ui| {
@@ -428,6 +552,7 @@ fn table(ui: &mut egui::Ui, e: &Evaluation) {
                 "3D p50",
                 "3D p90",
                 "3D p95",
+                "3D max",
                 "vs manual",
             ] {
                 ui.strong(h);
@@ -438,8 +563,12 @@ fn table(ui: &mut egui::Ui, e: &Evaluation) {
                 ui.label(&m.name);
                 ui.label(m.fixes.to_string());
                 ui.label(m.failed.to_string());
-                for q in m.xy_m.iter().chain(&m.xyz_m) {
-                    ui.label(format!("{} cm", cm(*q)));
+                for q in m.xy_m.iter().chain(&m.xyz_m).chain([&m.xyz_max_m]) {
+                    ui.label(if q.is_finite() {
+                        format!("{} cm", cm(*q))
+                    } else {
+                        cm(*q)
+                    });
                 }
                 match comparisons.iter().find(|c| c.name == m.name) {
                     Some(c) => {
@@ -528,6 +657,13 @@ fn cdf_plot(
             }
             plot.hline(HLine::new("90 %", 0.9).color(crate::app::style::ROUGH));
         });
+}
+
+fn capitalised(s: &str) -> String {
+    let mut c = s.chars();
+    c.next()
+        .map(|f| f.to_uppercase().chain(c).collect())
+        .unwrap_or_default()
 }
 
 fn verdict_color(v: Verdict) -> egui::Color32 {

@@ -282,6 +282,24 @@ impl SiteView {
                 });
             }
         }
+        // Hovering a fix arrow names its point, epoch and error.
+        if let Some(f) = fixes.filter(|_| !self.hide_fixes)
+            && let Some(hover) = response.response.hover_pos()
+            && let Some(a) = f.nearest(view, PICK_PX, |tail, head| {
+                let (a, b) = (
+                    transform.position_from_point(&pp(tail)),
+                    transform.position_from_point(&pp(head)),
+                );
+                let ab = b - a;
+                let t = ((hover - a).dot(ab) / ab.length_sq().max(1e-6)).clamp(0.0, 1.0);
+                (a + t * ab).distance(hover)
+            })
+        {
+            response
+                .response
+                .clone()
+                .on_hover_text_at_pointer(a.text.clone());
+        }
         // Click: select the nearest sensor or point.
         if response.response.clicked()
             && let Some(click) = response.response.interact_pointer_pos()

@@ -1,0 +1,154 @@
+//! The Accuracy tab headless (egui_kittest): it says when it cannot evaluate and why (never a
+//! verdict from zero fixes), shows progress with counts and can cancel, has a max column, and a
+//! fix arrow on the site view names its point, epoch and error when hovered.
+#![cfg(feature = "gui")]
+#![allow(clippy::unwrap_used)] // test helpers fail loudly
+
+mod common;
+
+use boresight::app::{AppOptions, BoresightApp};
+use boresight::model::Project;
+use boresight::session::Document;
+use boresight::sim::{example_project, large_site, large_site_shared};
+use common::TempDir;
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+
+fn harness(project: Project, dir: &TempDir) -> Harness<'static, BoresightApp> {
+    let options = AppOptions::with_recovery_dir(&dir.path("recovery"));
+    let doc = Document::new(project, None);
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(1366.0, 768.0))
+        .with_max_steps(40)
+        .build_eframe(move |cc| BoresightApp::new(&cc.egui_ctx, doc, options));
+    h.run();
+    h
+}
+
+/// Lets the evaluation start on its worker, waits for it, and settles.
+fn settle(h: &mut Harness<'_, BoresightApp>) {
+    h.step();
+    h.step();
+    h.state_mut().wait_for_accuracy();
+    h.run();
+}
+
+/// A site where every point is seen by one sensor (as `simulate site`): the tab and the status
+/// bar say it could not evaluate and why, and nothing is recommended — the issue saw 0 fixes,
+/// "keep the rough poses" in red and an orange status bar.
+#[test]
+fn a_site_without_shared_points_says_it_cannot_evaluate() {
+    let dir = TempDir::new("ui-acc-none");
+    let mut h = harness(large_site(6, 3, 5, 1), &dir);
+    h.get_by_label("Accuracy").click();
+    settle(&mut h);
+    let e = h.state().accuracy().unwrap();
+    assert!(e.not_evaluated.is_some());
+    h.get_by_label_contains(
+        "Could not evaluate: none of the 18 held-out points was seen by 2 or more sensors at once",
+    );
+    h.get_by_label_contains("held-out fixes: could not evaluate");
+    for verdict in [
+        "keep the rough poses",
+        "no calibration beats",
+        "Recommended",
+    ] {
+        assert!(
+            h.query_by_label_contains(verdict).is_none(),
+            "no verdict from zero fixes: {verdict}"
+        );
+    }
+    assert!(
+        h.query_by_label("3D max").is_none(),
+        "no table without fixes"
+    );
+}
+
+/// While it runs, the tab shows points done / total and the fixes so far, and Cancel stops the
+/// worker: the result says it was cancelled and judges nothing.
+#[test]
+fn a_running_evaluation_shows_counts_and_can_be_cancelled() {
+    let dir = TempDir::new("ui-acc-cancel");
+    // Above the automatic limit (50 000 samples): evaluated only on request.
+    let mut h = harness(large_site_shared(200, 6, 25, 3), &dir);
+    assert!(h.state().document().project().sample_count() > 50_000);
+    // The site aggregates and solves on its worker first.
+    h.state_mut().document_mut().finish();
+    h.run();
+    h.get_by_label("Accuracy").click();
+    h.run();
+    h.get_by_label("Evaluate").click();
+    h.step();
+    h.step();
+    h.get_by_label_contains("fixes so far");
+    h.get_by_label_contains("evaluating accuracy:");
+    h.get_by_label("Cancel").click();
+    h.step();
+    h.state_mut().wait_for_accuracy();
+    h.run();
+    let e = h.state().accuracy().unwrap();
+    assert!(
+        matches!(
+            e.not_evaluated,
+            Some(boresight::locate::NotEvaluated::Cancelled { .. })
+        ),
+        "{:?}",
+        e.not_evaluated
+    );
+    assert!(e.recommended().is_none());
+    h.get_by_label_contains("Not evaluated: cancelled after");
+    assert!(h.query_by_label("Cancel").is_none());
+}
+
+/// On the example the table has a "3D max" column, and hovering a fix arrow's head on the site
+/// view names the point, the epoch and the error.
+#[test]
+fn hovering_a_fix_arrow_names_its_point_epoch_and_error() {
+    let dir = TempDir::new("ui-acc-hover");
+    let mut h = harness(example_project().unwrap(), &dir);
+    h.get_by_label("Accuracy").click();
+    settle(&mut h);
+    h.get_by_label("3D max");
+    // The plan view's transform, from two sensors' plot and screen positions.
+    let (a, b) = {
+        let app = h.state();
+        let s = &app.plots().sensors;
+        let (s1, s2) = (&s[0], &s[2]);
+        let (p1, p2) = (
+            app.site_view_position_of_sensor(&s1.id).unwrap(),
+            app.site_view_position_of_sensor(&s2.id).unwrap(),
+        );
+        ((s1.rough[0].at, p1), (s2.rough[0].at, p2))
+    };
+    let scale = |k: usize| {
+        let screen = |p: egui::Pos2| if k == 0 { p.x } else { p.y };
+        (screen(b.1) - screen(a.1)) / (b.0[k] - a.0[k]) as f32
+    };
+    let to_screen = |x: f64, y: f64| {
+        egui::pos2(
+            a.1.x + scale(0) * (x - a.0[0]) as f32,
+            a.1.y + scale(1) * (y - a.0[1]) as f32,
+        )
+    };
+    // The flexible fix with the largest error: its head stands out from the cluster.
+    let (point, head) = {
+        let e = h.state().accuracy().unwrap();
+        let f = e
+            .fixes
+            .iter()
+            .filter(|f| f.method == "flexible" && f.estimate.is_some())
+            .max_by(|a, b| a.error_xyz_m().total_cmp(&b.error_xyz_m()))
+            .unwrap();
+        let x = f.estimate.unwrap();
+        (f.point.clone(), to_screen(x.x, x.y))
+    };
+    assert!(h.query_by_label_contains("fix at ").is_none());
+    for _ in 0..3 {
+        h.hover_at(head);
+        h.step();
+    }
+    h.run();
+    let tip = h.get_by_label_contains(&format!("fix at {point}, epoch "));
+    let text = format!("{tip:?}");
+    assert!(text.contains("3D error") && text.contains(" cm"), "{text}");
+}
