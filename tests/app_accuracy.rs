@@ -15,7 +15,7 @@ use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 
 fn harness(project: Project, dir: &TempDir) -> Harness<'static, BoresightApp> {
-    let options = AppOptions::with_recovery_dir(&dir.path("recovery"));
+    let options = AppOptions::with_recovery_dir(dir.path("recovery"));
     let doc = Document::new(project, None);
     let mut h = Harness::builder()
         .with_size(egui::vec2(1366.0, 768.0))
@@ -109,27 +109,35 @@ fn hovering_a_fix_arrow_names_its_point_epoch_and_error() {
     h.get_by_label("Accuracy").click();
     settle(&mut h);
     h.get_by_label("3D max");
-    // The plan view's transform, from two sensors' plot and screen positions.
-    let (a, b) = {
+    // The plan view's transform, per axis from the two sensors farthest apart along it.
+    let known: Vec<([f64; 2], egui::Pos2)> = {
         let app = h.state();
-        let s = &app.plots().sensors;
-        let (s1, s2) = (&s[0], &s[2]);
-        let (p1, p2) = (
-            app.site_view_position_of_sensor(&s1.id).unwrap(),
-            app.site_view_position_of_sensor(&s2.id).unwrap(),
-        );
-        ((s1.rough[0].at, p1), (s2.rough[0].at, p2))
+        app.plots()
+            .sensors
+            .iter()
+            .map(|s| {
+                (
+                    s.rough[0].at,
+                    app.site_view_position_of_sensor(&s.id).unwrap(),
+                )
+            })
+            .collect()
     };
-    let scale = |k: usize| {
-        let screen = |p: egui::Pos2| if k == 0 { p.x } else { p.y };
-        (screen(b.1) - screen(a.1)) / (b.0[k] - a.0[k]) as f32
+    let axis = |k: usize| {
+        let screen = move |p: egui::Pos2| if k == 0 { p.x } else { p.y };
+        let lo = known
+            .iter()
+            .min_by(|a, b| a.0[k].total_cmp(&b.0[k]))
+            .unwrap();
+        let hi = known
+            .iter()
+            .max_by(|a, b| a.0[k].total_cmp(&b.0[k]))
+            .unwrap();
+        let scale = (screen(hi.1) - screen(lo.1)) / (hi.0[k] - lo.0[k]) as f32;
+        move |v: f64| screen(lo.1) + scale * (v - lo.0[k]) as f32
     };
-    let to_screen = |x: f64, y: f64| {
-        egui::pos2(
-            a.1.x + scale(0) * (x - a.0[0]) as f32,
-            a.1.y + scale(1) * (y - a.0[1]) as f32,
-        )
-    };
+    let (sx, sy) = (axis(0), axis(1));
+    let to_screen = |x: f64, y: f64| egui::pos2(sx(x), sy(y));
     // The flexible fix with the largest error: its head stands out from the cluster.
     let (point, head) = {
         let e = h.state().accuracy().unwrap();
@@ -148,7 +156,9 @@ fn hovering_a_fix_arrow_names_its_point_epoch_and_error() {
         h.step();
     }
     h.run();
-    let tip = h.get_by_label_contains(&format!("fix at {point}, epoch "));
+    let wanted = format!("fix at {point}, epoch ");
+    // The tooltip (its label and the tooltip's own node carry the text).
+    let tip = h.get_all_by_label_contains(&wanted).next().unwrap();
     let text = format!("{tip:?}");
     assert!(text.contains("3D error") && text.contains(" cm"), "{text}");
 }

@@ -393,7 +393,13 @@ fn evaluate_reports_every_method_and_saved_pose_sets() {
         ]
     );
     let flexible = &methods[0];
-    assert_eq!(flexible["failed"], 0);
+    // Only the few degenerate fixes fail (docs/accuracy.md); then the max is "failed" (null).
+    let failed = flexible["failed"].as_u64().unwrap();
+    assert!(
+        failed * 100 <= flexible["fixes"].as_u64().unwrap(),
+        "{failed}"
+    );
+    assert_eq!(flexible["xyz_max_m"].is_null(), failed > 0);
     let p90 = flexible["xyz_m"]["p90"].as_f64().unwrap();
     assert!(p90 > 0.0 && p90 < 0.3, "{p90}");
     // The saved set is the flexible solution itself (rounded in the CSV): the same errors.

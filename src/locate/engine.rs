@@ -635,7 +635,7 @@ fn implausible(
     for &k in &report.used {
         let s = &sensors[k];
         let range_m = (x - s.pose.position_m).norm();
-        if !(range_m >= options.min_range_m) {
+        if range_m.is_nan() || range_m < options.min_range_m {
             return Some(Implausible::AtSensor { sensor: k, range_m });
         }
         if range_m > options.max_range_m {
@@ -663,7 +663,7 @@ fn implausible(
     let sigma_m = report
         .covariance_m2
         .map_or(f64::INFINITY, |c| c.trace().max(0.0).sqrt());
-    if !(sigma_m <= options.max_sigma_m) {
+    if sigma_m.is_nan() || sigma_m > options.max_sigma_m {
         return Some(Implausible::Uncertain { sigma_m });
     }
     None

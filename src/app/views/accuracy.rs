@@ -239,18 +239,6 @@ impl AccuracyView {
         self.key = Some(key);
     }
 
-    /// `(points done, points total, fixes so far)` of the evaluation being computed.
-    pub fn progress(&self) -> Option<(usize, usize, usize)> {
-        self.pending.as_ref().map(|p| p.progress.counts())
-    }
-
-    /// Stops the evaluation being computed (it reports what it did so far, and judges nothing).
-    pub fn cancel(&mut self) {
-        if let Some(p) = &self.pending {
-            p.progress.cancel();
-        }
-    }
-
     fn poll(&mut self) {
         let Some(p) = &self.pending else {
             return;
