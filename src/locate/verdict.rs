@@ -17,7 +17,7 @@
 //! poses.
 
 use super::{EvalFix, Evaluation, MethodAccuracy};
-use crate::sim::{Rng, percentile};
+use crate::sim::Rng;
 
 /// Bootstrap resamples of the points.
 pub const RESAMPLES: usize = 400;
@@ -118,7 +118,7 @@ fn difference(a: f64, b: f64) -> f64 {
     if a == b { 0.0 } else { a - b }
 }
 
-/// [`percentile`] (linear interpolation between order statistics; an infinite upper one
+/// [`crate::sim::percentile`] (linear interpolation between order statistics; an infinite upper one
 /// gives infinity) by selection instead of sorting: O(n), for the bootstrap's many resamples.
 fn quantile(v: &mut [f64], q: f64) -> f64 {
     if v.is_empty() {
@@ -208,9 +208,11 @@ pub fn compare(a: (&str, &[EvalFix]), reference: (&str, &[EvalFix])) -> Comparis
         }
         for k in 0..2 {
             if !deltas[k].is_empty() {
+                // `quantile`, not `sim::percentile`: a −∞ end (a resample whose reference p90
+                // failed) is the answer, not a NaN interpolated towards it.
                 interval_m[k] = [
-                    percentile(&mut deltas[k], 0.025),
-                    percentile(&mut deltas[k], 0.975),
+                    quantile(&mut deltas[k], 0.025),
+                    quantile(&mut deltas[k], 0.975),
                 ];
             }
         }
@@ -301,6 +303,7 @@ impl Evaluation {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sim::percentile;
     use nalgebra::Vector3;
 
     /// `n` fixes at each of `points` points with errors `error(point, k)` along x.
@@ -418,6 +421,38 @@ mod tests {
         let mut d = vec![f64::NEG_INFINITY, -1.0, 0.5, 2.0];
         assert_eq!(quantile(&mut d, 0.025), f64::NEG_INFINITY);
         assert!((quantile(&mut d, 0.975) - 1.8875).abs() < 1e-12);
+    }
+
+    /// A resample where the reference's p90 is a failed fix gives a difference of −∞; the
+    /// interval's quantile must not interpolate between −∞ and a finite value (NaN), which read
+    /// as "too few places" though there were enough (issue 8 item 3). Scans failure patterns so
+    /// that some put the 2.5 % quantile exactly on that boundary.
+    #[test]
+    fn failed_reference_fixes_never_make_the_interval_nan() {
+        let mut boundary_hit = false;
+        for failing_places in 1..=4 {
+            for failing in 1..=20 {
+                let m = fixes("manual", 12, 20, |p, k| {
+                    if p < failing_places && k < failing {
+                        f64::INFINITY
+                    } else {
+                        site(p, k)
+                    }
+                });
+                let a = fixes("a", 12, 20, |p, k| 0.9 * site(p, k));
+                let c = verdict(&a, &m);
+                assert_ne!(
+                    c.verdict,
+                    Verdict::TooFewPlaces,
+                    "{failing_places} places with {failing} failures: {c:?}"
+                );
+                for [lo, hi] in c.difference_interval_m {
+                    assert!(!lo.is_nan() && !hi.is_nan(), "{c:?}");
+                    boundary_hit |= lo == f64::NEG_INFINITY;
+                }
+            }
+        }
+        assert!(boundary_hit, "some pattern reaches a −∞ end");
     }
 
     #[test]
