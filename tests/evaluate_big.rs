@@ -258,3 +258,43 @@ fn far_single_anchor_fixes_on_real_data_are_failed_fixes() {
         check_max(&e);
     }
 }
+
+/// `boresight evaluate` on a site with no shared point prints why it could not evaluate, no
+/// table and no recommendation; the JSON says it in `not_evaluated`; the exit code is 1.
+#[test]
+fn the_cli_says_it_could_not_evaluate() {
+    let dir = std::env::temp_dir().join(format!("boresight-eval-big-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("plain.ron");
+    let text = boresight::io::project_to_string(&large_site(6, 3, 5, 1)).unwrap();
+    std::fs::write(&path, text).unwrap();
+    let run = |json: bool| {
+        let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_boresight"));
+        c.arg("evaluate").arg(&path);
+        if json {
+            c.arg("--json");
+        }
+        c.output().unwrap()
+    };
+    let table = run(false);
+    let out = String::from_utf8_lossy(&table.stdout);
+    assert_eq!(table.status.code(), Some(1), "{out}");
+    assert!(
+        out.contains("could not evaluate: none of the 18 held-out points was seen by 2 or more"),
+        "{out}"
+    );
+    assert!(
+        !out.contains("recommended") && !out.contains("3d50"),
+        "{out}"
+    );
+    let json: serde_json::Value = serde_json::from_slice(&run(true).stdout).unwrap();
+    assert!(
+        json["not_evaluated"]
+            .as_str()
+            .unwrap()
+            .starts_with("could not evaluate")
+    );
+    assert!(json["recommended"].is_null());
+    assert_eq!(json["versus_manual"].as_array().unwrap().len(), 0);
+    let _ = std::fs::remove_dir_all(&dir);
+}
