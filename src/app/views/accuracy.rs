@@ -41,18 +41,42 @@ pub struct FixArrows {
     pub limits_m: [f64; 2],
     /// Per arrow (every bin): per view its tail and head, and what hovering it tells.
     pub arrows: Vec<ArrowInfo>,
+    /// The point ids the arrows refer to.
+    pub points: Vec<String>,
 }
 
-/// One fix arrow, for hovering.
+/// One fix arrow, for hovering (the text is made only for the arrow hovered: a big site has
+/// hundreds of thousands).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ArrowInfo {
     /// Per view (plan, elevation): `[tail at the truth, head at the fix]`.
     pub ends: [[[f64; 2]; 2]; 2],
-    /// E.g. "fix at T3, epoch 17 (t = 12.30 s): 3D error 12.4 cm, XY 8.1 cm".
-    pub text: String,
+    /// Index into [`FixArrows::points`].
+    pub point: usize,
+    /// The epoch's index within its point.
+    pub epoch: usize,
+    /// The epoch's time, if the samples have times.
+    pub time_s: Option<f64>,
+    /// 3D and XY error (m).
+    pub error_m: [f64; 2],
 }
 
 impl FixArrows {
+    /// What hovering an arrow tells, e.g. "fix at T3, epoch 17 (t = 12.30 s): 3D error
+    /// 12.4 cm, XY 8.1 cm".
+    pub fn describe(&self, a: &ArrowInfo) -> String {
+        let when = a
+            .time_s
+            .map_or(String::new(), |t| format!(" (t = {t:.2} s)"));
+        format!(
+            "fix at {}, epoch {}{when}: 3D error {} cm, XY {} cm",
+            self.points.get(a.point).map_or("?", String::as_str),
+            a.epoch,
+            cm(a.error_m[0]),
+            cm(a.error_m[1])
+        )
+    }
+
     /// The arrow nearest to `at` in `view` by `distance` (e.g. screen pixels from a point to a
     /// segment), if within `limit`.
     pub fn nearest(
@@ -77,35 +101,29 @@ fn fix_arrows(e: &Evaluation) -> Option<FixArrows> {
         limits_m,
         ..FixArrows::default()
     };
-    let mut epoch_of: Vec<(&str, usize)> = Vec::new();
+    // Per point: its index in `out.points` and the epochs seen so far (fixes are in epoch
+    // order per point, one point's fixes together).
+    let mut current: Option<(usize, usize)> = None;
     for f in e.fixes.iter().filter(|f| f.method == "flexible") {
-        // The epoch's index within its point (fixes are in epoch order per point).
-        let epoch = match epoch_of.iter_mut().find(|(p, _)| *p == f.point) {
-            Some((_, n)) => {
-                *n += 1;
-                *n - 1
-            }
-            None => {
-                epoch_of.push((&f.point, 1));
-                0
+        let (point, epoch) = match current {
+            Some((k, n)) if out.points.get(k) == Some(&f.point) => (k, n),
+            _ => {
+                out.points.push(f.point.clone());
+                (out.points.len() - 1, 0)
             }
         };
+        current = Some((point, epoch + 1));
         let Some(est) = f.estimate else { continue };
         let err = f.error_xyz_m();
-        let when = f
-            .time_s
-            .map_or(String::new(), |t| format!(" (t = {t:.2} s)"));
         out.arrows.push(ArrowInfo {
             ends: [
                 [[f.truth.x, f.truth.y], [est.x, est.y]],
                 [[f.truth.x, f.truth.z], [est.x, est.z]],
             ],
-            text: format!(
-                "fix at {}, epoch {epoch}{when}: 3D error {} cm, XY {} cm",
-                f.point,
-                cm(err),
-                cm(f.error_xy_m())
-            ),
+            point,
+            epoch,
+            time_s: f.time_s,
+            error_m: [err, f.error_xy_m()],
         });
         let bin = if err <= limits_m[0] {
             0

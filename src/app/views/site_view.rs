@@ -298,7 +298,7 @@ impl SiteView {
             response
                 .response
                 .clone()
-                .on_hover_text_at_pointer(a.text.clone());
+                .on_hover_text_at_pointer(f.describe(a));
         }
         // Click: select the nearest sensor or point.
         if response.response.clicked()
