@@ -17,7 +17,7 @@
 //! poses.
 
 use super::{EvalFix, Evaluation, MethodAccuracy};
-use crate::sim::{Rng, percentile};
+use crate::sim::Rng;
 
 /// Bootstrap resamples of the points.
 pub const RESAMPLES: usize = 400;
@@ -118,7 +118,7 @@ fn difference(a: f64, b: f64) -> f64 {
     if a == b { 0.0 } else { a - b }
 }
 
-/// [`percentile`] (linear interpolation between order statistics; an infinite upper one
+/// [`crate::sim::percentile`] (linear interpolation between order statistics; an infinite upper one
 /// gives infinity) by selection instead of sorting: O(n), for the bootstrap's many resamples.
 fn quantile(v: &mut [f64], q: f64) -> f64 {
     if v.is_empty() {
@@ -208,9 +208,11 @@ pub fn compare(a: (&str, &[EvalFix]), reference: (&str, &[EvalFix])) -> Comparis
         }
         for k in 0..2 {
             if !deltas[k].is_empty() {
+                // `quantile`, not `sim::percentile`: a −∞ end (a resample whose reference p90
+                // failed) is the answer, not a NaN interpolated towards it.
                 interval_m[k] = [
-                    percentile(&mut deltas[k], 0.025),
-                    percentile(&mut deltas[k], 0.975),
+                    quantile(&mut deltas[k], 0.025),
+                    quantile(&mut deltas[k], 0.975),
                 ];
             }
         }
@@ -260,6 +262,9 @@ impl Evaluation {
     /// `Some(places)` when there are comparisons and every one had too few held-out places to
     /// tell anything (then "keep the rough poses" would be a guess too: add test points).
     pub fn too_few_places(&self) -> Option<usize> {
+        if self.not_evaluated.is_some() {
+            return None;
+        }
         let c = self.comparisons();
         (!c.is_empty() && c.iter().all(|c| c.verdict == Verdict::TooFewPlaces))
             .then(|| c.iter().map(|c| c.points).max().unwrap_or(0))
@@ -267,8 +272,12 @@ impl Evaluation {
 
     /// The pose set to use: among those [`Verdict::Better`] than the rough poses, the one with
     /// the lowest 3D p90 (ties: lower p50); the rough poses ("manual") when none is better.
-    /// `None` without rough poses to compare with.
+    /// `None` without rough poses to compare with, and when nothing could be evaluated
+    /// ([`Evaluation::not_evaluated`]): no fixes are no evidence for the rough poses either.
     pub fn recommended(&self) -> Option<&MethodAccuracy> {
+        if self.not_evaluated.is_some() {
+            return None;
+        }
         let manual = self.methods.iter().find(|m| m.name == "manual")?;
         let better: Vec<String> = self
             .comparisons()
@@ -294,6 +303,7 @@ impl Evaluation {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sim::percentile;
     use nalgebra::Vector3;
 
     /// `n` fixes at each of `points` points with errors `error(point, k)` along x.
@@ -411,6 +421,38 @@ mod tests {
         let mut d = vec![f64::NEG_INFINITY, -1.0, 0.5, 2.0];
         assert_eq!(quantile(&mut d, 0.025), f64::NEG_INFINITY);
         assert!((quantile(&mut d, 0.975) - 1.8875).abs() < 1e-12);
+    }
+
+    /// A resample where the reference's p90 is a failed fix gives a difference of −∞; the
+    /// interval's quantile must not interpolate between −∞ and a finite value (NaN), which read
+    /// as "too few places" though there were enough (issue 8 item 3). Scans failure patterns so
+    /// that some put the 2.5 % quantile exactly on that boundary.
+    #[test]
+    fn failed_reference_fixes_never_make_the_interval_nan() {
+        let mut boundary_hit = false;
+        for failing_places in 1..=4 {
+            for failing in 1..=20 {
+                let m = fixes("manual", 12, 20, |p, k| {
+                    if p < failing_places && k < failing {
+                        f64::INFINITY
+                    } else {
+                        site(p, k)
+                    }
+                });
+                let a = fixes("a", 12, 20, |p, k| 0.9 * site(p, k));
+                let c = verdict(&a, &m);
+                assert_ne!(
+                    c.verdict,
+                    Verdict::TooFewPlaces,
+                    "{failing_places} places with {failing} failures: {c:?}"
+                );
+                for [lo, hi] in c.difference_interval_m {
+                    assert!(!lo.is_nan() && !hi.is_nan(), "{c:?}");
+                    boundary_hit |= lo == f64::NEG_INFINITY;
+                }
+            }
+        }
+        assert!(boundary_hit, "some pattern reaches a −∞ end");
     }
 
     #[test]
