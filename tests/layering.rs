@@ -1,6 +1,7 @@
 //! The layers stay in order (geometry → model → aggregate → solve → io → session/sim → locate →
 //! app/cli): the lower layers name nothing above them, so the value types both layers use
 //! live in `model` and the core never needs the app.
+#![allow(clippy::unwrap_used)] // test helpers fail loudly
 
 use std::path::Path;
 
