@@ -30,3 +30,4 @@ pub mod model;
 pub mod session;
 pub mod sim;
 pub mod solve;
+pub mod stats;

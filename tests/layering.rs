@@ -45,6 +45,11 @@ fn lower_layers_name_nothing_above_them() {
         &src.join("solve"),
         &["io", "session", "sim", "locate", "app", "cli"],
     ));
-    bad.extend(references(&src.join("locate"), &["app", "cli", "session"]));
+    // The statistics (quantiles, the seeded RNG) are `stats`, not the simulation's.
+    bad.extend(references(
+        &src.join("locate"),
+        &["app", "cli", "session", "sim"],
+    ));
+    bad.extend(references(&src.join("stats"), &above_model));
     assert!(bad.is_empty(), "layer violations:\n{}", bad.join("\n"));
 }

@@ -1,24 +1,6 @@
 //! Robust one-dimensional estimators on sample slices.
 
-/// The median of `values` (reorders the slice). `None` if empty.
-pub fn median(values: &mut [f64]) -> Option<f64> {
-    let n = values.len();
-    if n == 0 {
-        return None;
-    }
-    let mid = n / 2;
-    let (_, upper, _) = values.select_nth_unstable_by(mid, f64::total_cmp);
-    let upper = *upper;
-    if n % 2 == 1 {
-        Some(upper)
-    } else {
-        let lower = values[..mid]
-            .iter()
-            .copied()
-            .fold(f64::NEG_INFINITY, f64::max);
-        Some(0.5 * (lower + upper))
-    }
-}
+pub use crate::stats::median;
 
 /// A robust standard deviation about `centre`: `1.4826 · MAD`, or `1.2533 · mean |x − centre|`
 /// when the MAD is zero (more than half the values identical). `scratch` is overwritten.

@@ -225,15 +225,6 @@ pub fn cdf_of(values: &mut Vec<f64>, total: usize) -> Vec<PlotPoint> {
     out
 }
 
-/// The `q` quantile of sorted values (the smallest value with at least `q` of them at or below).
-fn quantile(values: &[f64], q: f64) -> Option<f64> {
-    if values.is_empty() {
-        return None;
-    }
-    let k = ((q * values.len() as f64).ceil() as usize).clamp(1, values.len()) - 1;
-    Some(values[k])
-}
-
 impl PlotCache {
     /// Recomputes if the document, its reports or the selection changed since the last call.
     /// Returns true if it recomputed.
@@ -437,9 +428,9 @@ fn residuals(doc: &Document, selected: Option<usize>) -> Residuals {
         }
     }
     out.cdf_all = cdf(&mut all);
-    out.p90_all_deg = quantile(&all, 0.9);
+    out.p90_all_deg = crate::stats::nearest_rank(&all, 0.9);
     out.cdf_test = cdf(&mut test);
-    out.p90_test_deg = quantile(&test, 0.9);
+    out.p90_test_deg = crate::stats::nearest_rank(&test, 0.9);
     if let Some(i) = selected
         && let Some(report) = doc.report(i)
     {
@@ -526,8 +517,7 @@ mod tests {
         assert_eq!(v, vec![1.0, 2.0, 3.0, 4.0]);
         assert_eq!(c.first().map(|p| (p.x, p.y)), Some((0.0, 0.0)));
         assert_eq!(c.last().map(|p| (p.x, p.y)), Some((4.0, 1.0)));
-        assert_eq!(quantile(&v, 0.5), Some(2.0));
-        assert_eq!(quantile(&v, 0.9), Some(4.0));
-        assert_eq!(quantile(&[], 0.9), None);
+        assert_eq!(crate::stats::nearest_rank(&v, 0.5), Some(2.0));
+        assert_eq!(crate::stats::nearest_rank(&v, 0.9), Some(4.0));
     }
 }

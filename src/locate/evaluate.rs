@@ -31,8 +31,8 @@ use nalgebra::Vector3;
 
 use crate::geometry::Pose;
 use crate::model::{Project, Role};
-use crate::sim::percentile;
 use crate::solve::{Method, SensorData, SiteData, Status, solve_sensor};
+use crate::stats::quantile;
 
 use super::{Epoch, FixOptions, LocatorSensor, Term, form_epochs, locate};
 
@@ -272,7 +272,7 @@ fn sensor_sigmas(data: &SiteData) -> Vec<f64> {
             if spreads.is_empty() {
                 0.01
             } else {
-                percentile(&mut spreads, 0.5)
+                quantile(&mut spreads, 0.5).unwrap_or(0.01)
             }
         })
         .collect()
@@ -466,11 +466,8 @@ pub fn summarize(name: &str, fixes: &[EvalFix]) -> MethodAccuracy {
     let mut xy: Vec<f64> = fixes.iter().map(EvalFix::error_xy_m).collect();
     let mut xyz: Vec<f64> = fixes.iter().map(EvalFix::error_xyz_m).collect();
     let q = |v: &mut Vec<f64>| {
-        if v.is_empty() {
-            [f64::NAN; 3]
-        } else {
-            [percentile(v, 0.5), percentile(v, 0.9), percentile(v, 0.95)]
-        }
+        // No fixes: no percentiles (NaN, shown as "—"; the evaluation says why).
+        [0.5, 0.9, 0.95].map(|p| quantile(v, p).unwrap_or(f64::NAN))
     };
     let max = |v: &[f64]| v.iter().copied().reduce(f64::max).unwrap_or(f64::NAN);
     MethodAccuracy {

@@ -17,7 +17,7 @@
 //! poses.
 
 use super::{EvalFix, Evaluation, MethodAccuracy};
-use crate::sim::Rng;
+use crate::stats::Rng;
 
 /// Bootstrap resamples of the points.
 pub const RESAMPLES: usize = 400;
@@ -118,29 +118,9 @@ fn difference(a: f64, b: f64) -> f64 {
     if a == b { 0.0 } else { a - b }
 }
 
-/// [`crate::sim::percentile`] (linear interpolation between order statistics; an infinite upper one
-/// gives infinity) by selection instead of sorting: O(n), for the bootstrap's many resamples.
+/// The ±∞-safe interpolating quantile of [`crate::stats`] (NaN only for no values).
 fn quantile(v: &mut [f64], q: f64) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    let h = q.clamp(0.0, 1.0) * (v.len() - 1) as f64;
-    let lo = h.floor() as usize;
-    let (_, a, right) = v.select_nth_unstable_by(lo, f64::total_cmp);
-    let a = *a;
-    if h == lo as f64 || right.is_empty() {
-        return a;
-    }
-    let b = right.iter().copied().fold(f64::INFINITY, f64::min);
-    // An infinite end (a failed fix, or a difference against one) is the answer: interpolating
-    // towards it would give NaN (−∞ + t·∞).
-    if a.is_infinite() {
-        return a;
-    }
-    if b.is_infinite() {
-        return b;
-    }
-    a + (h - lo as f64) * (b - a)
+    crate::stats::quantile(v, q).unwrap_or(f64::NAN)
 }
 
 /// `-1`: the interval lies below 0; `+1`: above; `0`: it holds 0.
@@ -208,7 +188,7 @@ pub fn compare(a: (&str, &[EvalFix]), reference: (&str, &[EvalFix])) -> Comparis
         }
         for k in 0..2 {
             if !deltas[k].is_empty() {
-                // `quantile`, not `sim::percentile`: a −∞ end (a resample whose reference p90
+                // The ±∞-safe quantile: a −∞ end (a resample whose reference p90
                 // failed) is the answer, not a NaN interpolated towards it.
                 interval_m[k] = [
                     quantile(&mut deltas[k], 0.025),
@@ -303,7 +283,6 @@ impl Evaluation {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sim::percentile;
     use nalgebra::Vector3;
 
     /// `n` fixes at each of `points` points with errors `error(point, k)` along x.
@@ -400,24 +379,7 @@ mod tests {
     }
 
     #[test]
-    fn selection_quantile_equals_the_sorting_one() {
-        let mut rng = Rng::new(3);
-        for n in [1, 2, 3, 10, 101] {
-            let v: Vec<f64> = (0..n)
-                .map(|k| {
-                    if k % 7 == 6 {
-                        f64::INFINITY
-                    } else {
-                        rng.normal()
-                    }
-                })
-                .collect();
-            for q in [0.0, 0.025, 0.5, 0.9, 0.975, 1.0] {
-                let (a, b) = (quantile(&mut v.clone(), q), percentile(&mut v.clone(), q));
-                assert!(a == b || (a - b).abs() < 1e-12, "n {n} q {q}: {a} vs {b}");
-            }
-        }
-        // Differences against failed fixes are −∞: an end, never NaN.
+    fn differences_against_failed_fixes_are_ends_never_nan() {
         let mut d = vec![f64::NEG_INFINITY, -1.0, 0.5, 2.0];
         assert_eq!(quantile(&mut d, 0.025), f64::NEG_INFINITY);
         assert!((quantile(&mut d, 0.975) - 1.8875).abs() < 1e-12);

@@ -106,7 +106,8 @@ pub fn norm_quantile(covariance: &Matrix3<f64>, q: f64, draws: usize, seed: u64)
                 .sqrt()
         })
         .collect();
-    super::percentile(&mut norms, q)
+    // `draws.max(1)` values, all finite: never empty.
+    crate::stats::quantile(&mut norms, q).unwrap_or(f64::NAN)
 }
 
 #[cfg(test)]

@@ -9,17 +9,16 @@ mod crlb;
 mod example;
 mod large_site;
 mod monte_carlo;
-mod rng;
 mod scenario;
 
+pub use crate::stats::Rng;
 pub use crlb::{Crlb, fisher_information, norm_quantile};
 pub use example::{
     EXAMPLE_PROJECT_RON, EXAMPLE_SEED, example_project, example_true_poses,
     generate_example_project,
 };
 pub use large_site::{SHARED_RANGE_M, large_site, large_site_shared};
-pub use monte_carlo::{McConfig, McRow, McStats, format_table, percentile, run_monte_carlo};
-pub use rng::Rng;
+pub use monte_carlo::{McConfig, McRow, McStats, format_table, run_monte_carlo};
 pub use scenario::{Scenario, thesis_scenario};
 
 use crate::geometry::{Aoa, Fov, Pose};

@@ -12,6 +12,7 @@ use crate::aggregate::{AggregateSettings, Aggregator, aggregate_pair};
 use crate::geometry::{Pose, log_so3};
 use crate::model::FixedParams;
 use crate::solve::{Observation, SolverSettings, Status, solve_flexible};
+use crate::stats::quantile;
 
 use super::{Crlb, Rng, simulate_samples, thesis_scenario};
 
@@ -111,21 +112,6 @@ fn thesis_values(points: usize, noise_rad: f64) -> Option<(f64, f64)> {
         .map(|r| (r.1[col] / 1000.0, r.2[col].to_radians()))
 }
 
-/// The `q`-quantile (linear interpolation between order statistics) of `values` (reorders).
-pub fn percentile(values: &mut [f64], q: f64) -> f64 {
-    if values.is_empty() {
-        return f64::NAN;
-    }
-    values.sort_by(f64::total_cmp);
-    let h = q.clamp(0.0, 1.0) * (values.len() - 1) as f64;
-    let lo = h.floor() as usize;
-    let hi = h.ceil() as usize;
-    if values[hi].is_infinite() {
-        return values[hi];
-    }
-    values[lo] + (h - lo as f64) * (values[hi] - values[lo])
-}
-
 struct Acc {
     pos: Vec<f64>,
     ori: Vec<f64>,
@@ -166,8 +152,8 @@ impl Acc {
         let mean = self.err_x.iter().sum::<f64>() / n;
         let var = self.err_x.iter().map(|e| (e - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
         McStats {
-            position_p95_m: percentile(&mut self.pos, 0.95),
-            orientation_p95_rad: percentile(&mut self.ori, 0.95),
+            position_p95_m: quantile(&mut self.pos, 0.95).unwrap_or(f64::NAN),
+            orientation_p95_rad: quantile(&mut self.ori, 0.95).unwrap_or(f64::NAN),
             failures: self.failures,
             mean_reported_sigma_x_m: self.sigma_x.iter().sum::<f64>() / n,
             std_x_error_m: var.sqrt(),

@@ -206,7 +206,7 @@ fn typical_height_m(project: &crate::model::Project) -> f64 {
     if z.is_empty() {
         1.0
     } else {
-        crate::sim::percentile(&mut z, 0.5)
+        crate::stats::median(&mut z).unwrap_or(1.0)
     }
 }
 
