@@ -128,7 +128,7 @@ fn files_are_saved_exported_and_opened_without_a_file_dialog() {
     let text = h.state().path_prompt().unwrap().text.clone();
     assert_eq!(
         text,
-        dir.path("Thesis-external-experiment-(simulated)-sensors.csv")
+        dir.path("Thesis-external-experiment-simulated-sensors.csv")
             .display()
             .to_string()
     );

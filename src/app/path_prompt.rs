@@ -83,23 +83,22 @@ pub struct PathPrompt {
     native: Option<(Receiver<Option<PathBuf>>, std::time::Instant)>,
 }
 
-/// A file name from the project name (spaces and slashes become dashes).
+/// A file name from the project name: letters, digits, `.`, `_` and `-` are kept, every other
+/// run of characters becomes one dash.
 pub fn file_stem(project_name: &str) -> String {
-    let stem: String = project_name
-        .trim()
-        .chars()
-        .map(|c| {
-            if c.is_whitespace() || c == '/' || c == '\\' {
-                '-'
-            } else {
-                c
-            }
-        })
-        .collect();
+    let mut stem = String::new();
+    for c in project_name.trim().chars() {
+        if c.is_alphanumeric() || matches!(c, '.' | '_' | '-') {
+            stem.push(c);
+        } else if !stem.ends_with('-') {
+            stem.push('-');
+        }
+    }
+    let stem = stem.trim_matches('-');
     if stem.is_empty() {
         "untitled".into()
     } else {
-        stem
+        stem.into()
     }
 }
 
@@ -255,6 +254,10 @@ mod tests {
     #[test]
     fn stems_have_no_spaces_or_slashes() {
         assert_eq!(file_stem("Hall 3/north"), "Hall-3-north");
+        assert_eq!(
+            file_stem("Thesis external experiment (simulated)"),
+            "Thesis-external-experiment-simulated"
+        );
         assert_eq!(file_stem("  "), "untitled");
     }
 }
