@@ -77,12 +77,7 @@ impl BoresightApp {
         let repaint = ctx.clone();
         doc.live_mut()
             .set_notify(Arc::new(move || repaint.request_repaint()));
-        let selection = doc
-            .project()
-            .sensors
-            .first()
-            .map(|s| Selection::Sensor(s.id.clone()))
-            .unwrap_or_default();
+        let selection = first_sensor(doc.project());
         // Files are read and written on the worker; this thread only draws (and tests check
         // that it never touches a file).
         crate::io::mark_ui_thread();
@@ -247,13 +242,7 @@ impl BoresightApp {
         // Nothing drawn or previewed for the old project may reach the new one.
         self.cache = PlotCache::default();
         self.import = None;
-        self.selection = self
-            .doc
-            .project()
-            .sensors
-            .first()
-            .map(|s| Selection::Sensor(s.id.clone()))
-            .unwrap_or_default();
+        self.selection = first_sensor(self.doc.project());
         self.autosaved_state = None;
         self.clear_recovery();
     }
@@ -654,13 +643,7 @@ impl BoresightApp {
                 None,
             );
             if self.doc.project().sensors.len() == 1 || self.selection == Selection::None {
-                self.selection = self
-                    .doc
-                    .project()
-                    .sensors
-                    .first()
-                    .map(|s| Selection::Sensor(s.id.clone()))
-                    .unwrap_or_default();
+                self.selection = first_sensor(self.doc.project());
             }
             self.keep_selection_valid();
             return;
@@ -1155,6 +1138,14 @@ impl BoresightApp {
         self.apply_pending(&ctx);
         self.cache.refresh(&self.doc, &self.selection);
     }
+}
+
+/// The first sensor, selected when a project opens (nothing without sensors).
+fn first_sensor(p: &Project) -> Selection {
+    p.sensors
+        .first()
+        .map(|s| Selection::Sensor(s.id.clone()))
+        .unwrap_or_default()
 }
 
 fn site_centre(p: &Project) -> nalgebra::Vector3<f64> {
