@@ -45,6 +45,10 @@ fn lower_layers_name_nothing_above_them() {
         &src.join("solve"),
         &["io", "session", "sim", "locate", "app", "cli"],
     ));
+    bad.extend(references(
+        &src.join("io"),
+        &["session", "locate", "app", "cli"],
+    ));
     // The statistics (quantiles, the seeded RNG) are `stats`, not the simulation's.
     bad.extend(references(
         &src.join("locate"),

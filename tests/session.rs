@@ -269,3 +269,34 @@ fn a_superseded_aggregation_stops_early() {
         "the cancelled worker aggregated {aggregated} of {total} sensors"
     );
 }
+
+/// Workers (saves, autosave, export, the accuracy evaluation) take the project as a shared
+/// snapshot, not a copy: the snapshot is the document's own allocation until an edit, which
+/// copies it once and leaves the snapshot as it was (copy on write).
+#[test]
+fn workers_share_the_project_and_edits_copy_on_write() {
+    let mut doc = example();
+    let a = doc.shared();
+    let b = doc.shared();
+    assert!(std::sync::Arc::ptr_eq(&a, &b), "no copy for a snapshot");
+    let before = a.sensors[0].rough_pose;
+    let mut s = doc.project().sensors[0].clone();
+    s.rough_pose.yaw_rad += 0.1;
+    doc.apply(
+        Edit::SetSensor {
+            index: 0,
+            sensor: Box::new(s),
+        },
+        "yaw",
+        None,
+    )
+    .unwrap();
+    assert_eq!(a.sensors[0].rough_pose, before, "the snapshot is unchanged");
+    assert_ne!(doc.project().sensors[0].rough_pose, before);
+    assert!(!std::sync::Arc::ptr_eq(&a, &doc.shared()));
+    // With no snapshot held, an edit does not copy.
+    drop((a, b));
+    let p0 = std::sync::Arc::as_ptr(&doc.shared());
+    doc.undo().unwrap();
+    assert_eq!(std::sync::Arc::as_ptr(&doc.shared()), p0);
+}

@@ -393,7 +393,7 @@ impl BoresightApp {
         let (kind, mode) = (dialog.kind, dialog.mode);
         let role = dialog.role.filter(|_| kind == ImportKind::Points);
         dialog.reading = true;
-        let project = self.doc.project().clone();
+        let project = self.doc.shared();
         let against = (self.doc_generation, self.doc.state());
         self.jobs
             .spawn(format!("Reading {}", path.display()), move || {
@@ -416,7 +416,7 @@ impl BoresightApp {
     /// status bar, and nothing changes.
     pub fn compare_pose_file(&mut self, path: &Path) {
         let path = path.to_path_buf();
-        let project = self.doc.project().clone();
+        let project = self.doc.shared();
         self.jobs
             .spawn(format!("Reading {}", path.display()), move || {
                 JobDone::PoseFile {
@@ -433,7 +433,7 @@ impl BoresightApp {
 
     fn start_export(&mut self, path: PathBuf, format: ExportFormat, replace: bool) {
         let (cal, data) = files::calibration(&mut self.doc);
-        let project = self.doc.project().clone();
+        let project = self.doc.shared();
         self.status = format!("Exporting to {}…", path.display());
         self.jobs
             .spawn(format!("Exporting to {}", path.display()), move || {
@@ -459,7 +459,7 @@ impl BoresightApp {
         if !self.doc.is_dirty() || self.autosaved_state == Some(self.doc.state()) {
             return;
         }
-        let (project, state) = (self.doc.project().clone(), self.doc.state());
+        let (project, state) = (self.doc.shared(), self.doc.state());
         let path = self.doc.path().map(Path::to_path_buf);
         self.autosave_queued = true;
         self.jobs
@@ -1100,7 +1100,7 @@ impl BoresightApp {
             "ron" => self.commands.push(AppCommand::Open(path)),
             "csv" => {
                 // The header says what the file holds: read on the worker.
-                let project = self.doc.project().clone();
+                let project = self.doc.shared();
                 let against = (self.doc_generation, self.doc.state());
                 self.jobs
                     .spawn(

@@ -4,8 +4,7 @@
 use std::path::Path;
 
 use crate::geometry::Pose;
-use crate::locate::PoseSet;
-use crate::model::Project;
+use crate::model::{PoseSet, Project};
 
 use super::{IoError, parse_csv, read_sensors};
 

@@ -36,14 +36,7 @@ use crate::stats::quantile;
 
 use super::{Epoch, FixOptions, LocatorSensor, Term, form_epochs, locate};
 
-/// One set of sensor poses to evaluate (per project sensor; `None` = not usable).
-#[derive(Debug, Clone, PartialEq)]
-pub struct PoseSet {
-    /// `flexible`, `single-point`, `multi-point-median`, `manual` or a file stem.
-    pub name: String,
-    /// Per sensor, in project order.
-    pub poses: Vec<Option<Pose>>,
-}
+pub use crate::model::PoseSet;
 
 /// One evaluated fix.
 #[derive(Debug, Clone, PartialEq)]

@@ -10,6 +10,7 @@ mod error;
 mod fixed;
 mod method;
 mod point;
+mod pose_set;
 mod project;
 mod samples;
 mod sensor;
@@ -26,5 +27,6 @@ pub use sensor::{Sensor, SolvedPose};
 // Value types the solver and the app share (the project holds them; `solve` re-exports them).
 pub use aggregate_settings::{AggregateSettings, Aggregator};
 pub use method::Method;
+pub use pose_set::PoseSet;
 pub use settings::{Residuals, SolverSettings};
 pub use status::Status;

@@ -2,6 +2,7 @@
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use crate::geometry::Pose;
 use crate::io::{IoError, save_project};
@@ -13,7 +14,9 @@ use super::{Edit, EditError, History, LiveSolve, MergeKey};
 /// One open project.
 #[derive(Debug)]
 pub struct Document {
-    project: Project,
+    /// Shared with workers (saves, evaluations, aggregation) as a snapshot: an edit while one
+    /// runs copies the project once (copy on write), so no worker ever needs a deep copy.
+    project: Arc<Project>,
     path: Option<PathBuf>,
     history: History,
     /// History state at the last save or open; `None` if never saved.
@@ -34,7 +37,7 @@ impl Document {
             .map(|s| (s.id.clone(), s.rough_pose))
             .collect();
         let mut doc = Self {
-            project,
+            project: Arc::new(project),
             path,
             history,
             saved_state,
@@ -49,6 +52,11 @@ impl Document {
     /// The project as edited.
     pub fn project(&self) -> &Project {
         &self.project
+    }
+
+    /// The project as it is now, shared (a worker's snapshot: no copy is made).
+    pub fn shared(&self) -> Arc<Project> {
+        Arc::clone(&self.project)
     }
 
     /// The file it was opened from or last saved to.
@@ -102,7 +110,7 @@ impl Document {
         if edit.is_noop(&self.project) {
             return Ok(());
         }
-        let (inverse, changes) = edit.apply(&mut self.project)?;
+        let (inverse, changes) = edit.apply(Arc::make_mut(&mut self.project))?;
         self.live.invalidate(&changes, &self.project);
         self.history.push(inverse, label.into(), merge);
         self.live.update(&mut self.project);
@@ -122,7 +130,7 @@ impl Document {
             return Ok(None);
         };
         let (edit, label) = (edit.clone(), label.to_owned());
-        let (redo, changes) = edit.apply(&mut self.project)?;
+        let (redo, changes) = edit.apply(Arc::make_mut(&mut self.project))?;
         self.live.invalidate(&changes, &self.project);
         self.history.undone(redo);
         self.live.update(&mut self.project);
@@ -135,7 +143,7 @@ impl Document {
             return Ok(None);
         };
         let (edit, label) = (edit.clone(), label.to_owned());
-        let (undo, changes) = edit.apply(&mut self.project)?;
+        let (undo, changes) = edit.apply(Arc::make_mut(&mut self.project))?;
         self.live.invalidate(&changes, &self.project);
         self.history.redone(undo);
         self.live.update(&mut self.project);
@@ -170,9 +178,9 @@ impl Document {
 
     /// The project with its current solutions (waits for background solves) and the history
     /// state it is at: what a save on another thread writes.
-    pub fn snapshot(&mut self) -> (Project, u64) {
+    pub fn snapshot(&mut self) -> (Arc<Project>, u64) {
         self.finish();
-        (self.project.clone(), self.history.state())
+        (self.shared(), self.history.state())
     }
 
     /// Records that the project as it was at `state` was saved to `path` (see

@@ -266,13 +266,13 @@ impl LiveSolve {
 
     /// Brings data and reports up to date and copies each new solution into `project`'s
     /// sensors. Returns true if any report changed. Never blocks on a worker.
-    pub fn update(&mut self, project: &mut Project) -> bool {
+    pub fn update(&mut self, project: &mut Arc<Project>) -> bool {
         self.step(project, false)
     }
 
     /// Like [`LiveSolve::update`], but waits for any worker: afterwards every sensor has a
     /// report.
-    pub fn finish(&mut self, project: &mut Project) -> bool {
+    pub fn finish(&mut self, project: &mut Arc<Project>) -> bool {
         let mut changed = false;
         loop {
             changed |= self.step(project, true);
@@ -282,7 +282,7 @@ impl LiveSolve {
         }
     }
 
-    fn step(&mut self, project: &mut Project, wait: bool) -> bool {
+    fn step(&mut self, project: &mut Arc<Project>, wait: bool) -> bool {
         if self.data.len() != project.sensors.len() {
             self.reset(project.sensors.len());
             self.job = None;
@@ -305,8 +305,10 @@ impl LiveSolve {
                 continue;
             }
             let Some(data) = &self.data[i] else { continue };
-            let sensor = &mut project.sensors[i];
-            let report = solve_sensor(sensor, data, &project.settings);
+            // Copies the project only if a worker still holds the previous snapshot.
+            let p = Arc::make_mut(project);
+            let sensor = &mut p.sensors[i];
+            let report = solve_sensor(sensor, data, &p.settings);
             sensor.solved = Some(SolvedPose {
                 pose: report.pose,
                 status: report.status(),

@@ -276,7 +276,7 @@ impl AccuracyView {
         if self.pending.as_ref().is_some_and(|p| p.key == key) {
             return;
         }
-        let project = v.doc.project().clone();
+        let project = v.doc.shared();
         let data = SiteData {
             sensors: (0..project.sensors.len())
                 .filter_map(|i| v.doc.live().data(i).cloned())
