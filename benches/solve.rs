@@ -138,8 +138,8 @@ fn site(c: &mut Criterion) {
 fn locate_bench(c: &mut Criterion) {
     use boresight::geometry::Fov;
     use boresight::locate::{
-        EvalFix, FixOptions, LocatorSensor, Term, compare_with_manual, locate, summarize,
-        triangulate,
+        EvalFix, FixOptions, FixTermination, LocatorSensor, Term, compare_with_manual, locate,
+        summarize, triangulate,
     };
     use nalgebra::Vector3;
     let mut rng = Rng::new(7);
@@ -201,6 +201,11 @@ fn locate_bench(c: &mut Criterion) {
                 )
             }),
             sensors_used: Vec::new(),
+            termination: if k % 100 != 0 {
+                FixTermination::Converged
+            } else {
+                FixTermination::NoDescent
+            },
         })
         .collect();
     // Two pose sets' 10 000 fixes each at 50 places, for the verdict's bootstrap.
@@ -215,6 +220,7 @@ fn locate_bench(c: &mut Criterion) {
                     truth,
                     estimate: Some(truth + Vector3::new(scale * rng.normal(), 0.0, 0.0)),
                     sensors_used: Vec::new(),
+                    termination: FixTermination::Converged,
                 }
             })
             .collect()

@@ -9,7 +9,8 @@ use std::sync::atomic::Ordering;
 use std::time::Duration;
 
 use boresight::locate::{
-    EvalOptions, EvalProgress, Evaluation, NotEvaluated, evaluate, evaluate_with, pose_sets,
+    EvalOptions, EvalProgress, Evaluation, FixTermination, NotEvaluated, evaluate, evaluate_with,
+    pose_sets,
 };
 use boresight::model::{Project, Role};
 use boresight::sim::{example_project, large_site, large_site_shared};
@@ -297,4 +298,31 @@ fn the_cli_says_it_could_not_evaluate() {
     assert!(json["recommended"].is_null());
     assert_eq!(json["versus_manual"].as_array().unwrap().len(), 0);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Issue 8 item 2: a fix whose line search accepts no step (and whose step was not negligible)
+/// ends "no descent", not "converged", and is a failed fix. The example has such a fix (at the
+/// flexible poses as at others); before, it ended as converged with its position counted.
+#[test]
+fn a_fix_whose_line_search_accepts_no_step_is_a_failed_fix() {
+    let project = example_project().unwrap();
+    let data = SiteData::aggregate(&project);
+    let e = evaluate(&project, &data, &[], &EvalOptions::default());
+    let stalled: Vec<_> = e
+        .fixes
+        .iter()
+        .filter(|f| f.termination == FixTermination::NoDescent)
+        .collect();
+    assert!(!stalled.is_empty(), "the example has a stalled fix");
+    assert!(stalled.iter().all(|f| f.estimate.is_none()), "{stalled:?}");
+    // And every fix with a position ended converged (or at the iteration limit).
+    assert!(
+        e.fixes
+            .iter()
+            .filter(|f| f.estimate.is_some())
+            .all(|f| matches!(
+                f.termination,
+                FixTermination::Converged | FixTermination::MaxIterations
+            ))
+    );
 }

@@ -67,16 +67,15 @@ fn trials(n: usize, seed: u64) {
             );
             new_seen += 1;
         }
-        // No temporary left behind is ever taken for the project (they have their own names).
-        let stray: Vec<_> = std::fs::read_dir(&dir.0)
-            .unwrap()
-            .filter_map(Result::ok)
-            .map(|e| e.file_name().to_string_lossy().into_owned())
-            .filter(|n| {
-                n.ends_with(".ron") && !["old.ron", "site.ron", "timing.ron"].contains(&n.as_str())
-            })
-            .collect();
-        assert!(stray.is_empty(), "{stray:?}");
+        // A kill can leave a temporary behind (nothing runs after SIGKILL), but only under a
+        // hidden name of its own, never as a project file.
+        for e in std::fs::read_dir(&dir.0).unwrap().filter_map(Result::ok) {
+            let name = e.file_name().to_string_lossy().into_owned();
+            let expected = ["old.ron", "site.ron", "timing.ron"].contains(&name.as_str())
+                || (name.starts_with(".site.ron.")
+                    && (name.ends_with(".tmp") || name.ends_with(".old")));
+            assert!(expected, "trial {k}: unexpected file {name}");
+        }
     }
     eprintln!("{n} trials: old {old_seen}, new {new_seen} (one save ≈ {full:?})");
 }

@@ -263,7 +263,7 @@ fn a_superseded_aggregation_stops_early() {
         .unwrap();
     let (_, total) = doc.live().progress().expect("the worker runs");
     assert_eq!(total, 200);
-    let aggregated = doc.live_mut().cancel_and_join().unwrap();
+    let aggregated = doc.live_mut().supersede_and_join().unwrap();
     assert!(
         aggregated < total,
         "the cancelled worker aggregated {aggregated} of {total} sensors"

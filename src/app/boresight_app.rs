@@ -109,7 +109,7 @@ impl BoresightApp {
         if let Some(recovery) = app.options.recovery.clone() {
             app.jobs.spawn("Looking for unsaved work", move || {
                 JobDone::RecoveryRead(recovery.read().map(|r| {
-                    r.map_err(|e| match recovery.set_aside() {
+                    r.map_err(|e| match recovery.set_aside(&e) {
                         Ok(p) => format!("{e}\nIt was kept as {}.", p.display()),
                         Err(m) => format!("{e}\n{m}"),
                     })
@@ -326,8 +326,10 @@ impl BoresightApp {
         let name = path.display().to_string();
         self.modal = Some(Modal::Busy(format!("Opening {name}…")));
         self.status = format!("Opening {name}…");
+        let generation = self.doc_generation;
         self.jobs
             .spawn(format!("Opening {name}"), move || JobDone::Opened {
+                generation,
                 result: load_project(&path),
                 path,
             });
@@ -341,6 +343,7 @@ impl BoresightApp {
 
     fn start_save(&mut self, path: PathBuf, then: Option<Pending>, replace: bool) {
         let (project, state) = self.doc.snapshot();
+        let generation = self.doc_generation;
         self.status = format!("Saving {}…", path.display());
         self.jobs
             .spawn(format!("Saving {}", path.display()), move || {
@@ -350,6 +353,7 @@ impl BoresightApp {
                     crate::io::save_project(&path, &project).map_err(SaveError::Io)
                 };
                 JobDone::Saved {
+                    generation,
                     path,
                     state,
                     then,
@@ -461,9 +465,11 @@ impl BoresightApp {
         }
         let (project, state) = (self.doc.shared(), self.doc.state());
         let path = self.doc.path().map(Path::to_path_buf);
+        let generation = self.doc_generation;
         self.autosave_queued = true;
         self.jobs
             .spawn("Writing the recovery file", move || JobDone::Autosaved {
+                generation,
                 state,
                 result: r.write(&project, path.as_deref()),
             });
@@ -472,9 +478,21 @@ impl BoresightApp {
     /// Takes in one finished piece of file work.
     fn job_done(&mut self, ctx: &egui::Context, done: JobDone) {
         match done {
-            JobDone::Opened { path, result } => {
+            JobDone::Opened {
+                generation,
+                path,
+                result,
+            } => {
                 if matches!(self.modal, Some(Modal::Busy(_))) {
                     self.modal = None;
+                }
+                if generation != self.doc_generation {
+                    // Another project (New, the example, restored work) came first: it stays.
+                    self.status = format!(
+                        "{} was not opened: another project was opened meanwhile",
+                        path.display()
+                    );
+                    return;
                 }
                 match result {
                     Ok(project) => {
@@ -491,15 +509,20 @@ impl BoresightApp {
                 }
             }
             JobDone::Saved {
+                generation,
                 path,
                 state,
                 then,
                 result,
             } => match result {
+                // The document it was saved from is gone (New, Open…): nothing to mark.
+                Ok(()) if generation != self.doc_generation => {
+                    self.status = format!("Saved {} (the project then open)", path.display());
+                }
                 Ok(()) => {
                     self.doc.mark_saved(path.clone(), state);
                     self.status = format!("Saved {}", path.display());
-                    if self.prompt.as_ref().is_some_and(|p| p.purpose.writes()) {
+                    if self.prompt_for(&path).is_some() {
                         self.prompt = None;
                     }
                     self.autosaved_state = None;
@@ -507,21 +530,31 @@ impl BoresightApp {
                         self.clear_recovery();
                     }
                     if let Some(pending) = then {
-                        self.go_on(ctx, pending);
+                        // Edits made while it saved are asked about again, never dropped.
+                        if self.doc.is_dirty() {
+                            self.guarded(ctx, pending);
+                        } else {
+                            self.go_on(ctx, pending);
+                        }
                     }
                 }
                 Err(e) => self.write_failed(&path, e, "save", "the project still has its unsaved changes"),
             },
-            JobDone::Autosaved { state, result } => {
+            JobDone::Autosaved {
+                generation,
+                state,
+                result,
+            } => {
                 self.autosave_queued = false;
                 match result {
+                    Ok(()) if generation != self.doc_generation => {}
                     Ok(()) => self.autosaved_state = Some(state),
                     Err(e) => self.status = format!("Could not write the recovery file: {e}"),
                 }
             }
             JobDone::Exported { path, result } => match result {
                 Ok(()) => {
-                    if self.prompt.as_ref().is_some_and(|p| p.purpose.writes()) {
+                    if self.prompt_for(&path).is_some() {
                         self.prompt = None;
                     }
                     self.status =
@@ -535,7 +568,11 @@ impl BoresightApp {
                 open_window,
                 preview,
             } => {
-                if open_window && self.import.is_none() {
+                // A dropped file opens its own import window (over one showing another file).
+                let other_file = self.import.as_ref().is_some_and(|d| {
+                    d.path_text.trim() != preview.path.display().to_string().trim()
+                });
+                if open_window && (self.import.is_none() || other_file) {
                     self.import = Some(ImportDialog {
                         kind: preview.kind,
                         path_text: preview.path.display().to_string(),
@@ -582,15 +619,35 @@ impl BoresightApp {
                 }
             }
             JobDone::Nothing => {}
+            JobDone::Crashed(what) => {
+                self.autosave_queued = false;
+                if let Some(p) = self.prompt.as_mut() {
+                    p.busy = false;
+                }
+                if matches!(self.modal, Some(Modal::Busy(_))) {
+                    self.modal = None;
+                }
+                self.message(
+                    "Something went wrong",
+                    format!("{what} failed unexpectedly (a bug in Boresight). The project is as it was; save it under another name to be safe."),
+                );
+            }
         }
     }
 
     /// A save or export that did not happen: said in the path prompt if it is open (so the
     /// user can correct the path), else in a message.
+    /// The path prompt waiting for the result of writing `path`, if it is still open.
+    fn prompt_for(&mut self, path: &Path) -> Option<&mut PathPrompt> {
+        self.prompt
+            .as_mut()
+            .filter(|p| p.busy && p.purpose.writes() && p.path().ok().as_deref() == Some(path))
+    }
+
     fn write_failed(&mut self, path: &Path, e: SaveError, verb: &str, consequence: &str) {
         let text = match e {
             SaveError::Exists => {
-                if let Some(prompt) = self.prompt.as_mut() {
+                if let Some(prompt) = self.prompt_for(path) {
                     prompt.busy = false;
                     prompt.replace = true;
                     prompt.error = Some(format!(
@@ -605,12 +662,12 @@ impl BoresightApp {
             SaveError::Io(e) => format!("{e}\n\nNothing was written; {consequence}."),
         };
         self.status = format!("Could not {verb} {}", path.display());
-        match self.prompt.as_mut() {
-            Some(prompt) if prompt.purpose.writes() => {
+        match self.prompt_for(path) {
+            Some(prompt) => {
                 prompt.busy = false;
                 prompt.error = Some(text);
             }
-            _ => self.message(&format!("Cannot {verb}"), text),
+            None => self.message(&format!("Cannot {verb}"), text),
         }
     }
 
@@ -943,6 +1000,7 @@ impl BoresightApp {
                     // Adopt it: written as this instance's recovery state, then the crashed
                     // instance's files go (in this order, on the worker).
                     self.autosaved_state = None;
+                    self.autosave_queued = false;
                     self.autosave_now();
                     self.forget_recovered(files);
                 }
@@ -1184,8 +1242,13 @@ impl eframe::App for BoresightApp {
         if !self.doc.is_dirty() || self.allow_close {
             self.clear_recovery();
         }
-        // Let queued writes (a save just asked for, the recovery file) finish: the window is
-        // gone, so waiting blocks nothing.
+        // A forced exit with unsaved changes keeps them in the recovery file; then queued
+        // writes (a save just asked for, the recovery file) finish: the window is gone, so
+        // waiting blocks nothing.
+        if self.doc.is_dirty() && !self.allow_close {
+            self.autosave_queued = false;
+            self.autosave_now();
+        }
         let _ = self.jobs.wait();
     }
 }

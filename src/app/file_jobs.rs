@@ -19,6 +19,9 @@ use super::recovery::Recovered;
 pub enum JobDone {
     /// A project file was read.
     Opened {
+        /// The document generation it was asked in (a result for a document since replaced is
+        /// not applied).
+        generation: u64,
         /// The file.
         path: PathBuf,
         /// The project, or why not.
@@ -26,6 +29,8 @@ pub enum JobDone {
     },
     /// A project was written.
     Saved {
+        /// The document generation it was asked in.
+        generation: u64,
         /// The file.
         path: PathBuf,
         /// The document state that was written.
@@ -37,6 +42,8 @@ pub enum JobDone {
     },
     /// The recovery file was written.
     Autosaved {
+        /// The document generation it was asked in.
+        generation: u64,
         /// The document state written.
         state: u64,
         /// Done, or why not.
@@ -73,6 +80,8 @@ pub enum JobDone {
     RecoveryRead(Option<Result<Recovered, String>>),
     /// Nothing to report (a recovery file deleted).
     Nothing,
+    /// A job failed unexpectedly (a bug): what it was doing.
+    Crashed(String),
 }
 
 /// Why a save did not happen.
@@ -118,8 +127,12 @@ impl FileJobs {
         let spawned = std::thread::Builder::new()
             .name("boresight-files".into())
             .spawn(move || {
-                for (_, job) in rx {
-                    if results.send(job()).is_err() {
+                for (what, job) in rx {
+                    // A job that panics (a bug) is reported, and the worker goes on: the UI
+                    // never waits for a result that cannot come.
+                    let done = std::panic::catch_unwind(std::panic::AssertUnwindSafe(job))
+                        .unwrap_or(JobDone::Crashed(what));
+                    if results.send(done).is_err() {
                         break;
                     }
                 }

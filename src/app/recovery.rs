@@ -52,6 +52,20 @@ pub struct Recovered {
     files: Vec<PathBuf>,
 }
 
+/// Recovery files that could not be read, and why.
+#[derive(Debug)]
+pub struct Unreadable {
+    /// Why.
+    pub error: IoError,
+    files: Vec<PathBuf>,
+}
+
+impl std::fmt::Display for Unreadable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.error.fmt(f)
+    }
+}
+
 impl Recovered {
     /// The files the work was read from.
     pub fn files(&self) -> &[PathBuf] {
@@ -96,15 +110,22 @@ impl Recovery {
             .unwrap_or(0);
         let id = format!("{}-{nanos}", std::process::id());
         let lock = std::fs::create_dir_all(&dir).ok().and_then(|()| {
+            let path = names(&dir, &id).2;
             let f = File::options()
                 .read(true)
                 .write(true)
                 .create(true)
                 .truncate(false)
-                .open(names(&dir, &id).2)
+                .open(&path)
                 .ok()?;
-            f.try_lock().ok()?;
-            Some(Arc::new(f))
+            match f.try_lock() {
+                Ok(()) => Some(Arc::new(f)),
+                Err(_) => {
+                    // No locking here (some network file systems): no recovery files either.
+                    let _ = std::fs::remove_file(&path);
+                    None
+                }
+            }
         });
         Self {
             dir,
@@ -141,7 +162,14 @@ impl Recovery {
     /// neither.
     pub fn write(&self, project: &Project, path: Option<&Path>) -> Result<(), IoError> {
         crate::io::note_file_access("write", &self.dir);
-        std::fs::create_dir_all(&self.dir).map_err(|e| IoError::io(&self.dir, e))?;
+        if self._lock.is_none() {
+            // Without the lock another instance would take these files for a crashed one's
+            // and could delete them: better no recovery file than one that is not safe.
+            return Err(IoError::io(
+                &self.dir,
+                std::io::Error::other("the recovery directory cannot be locked"),
+            ));
+        }
         let (ron, txt, _) = names(&self.dir, &self.id);
         let text = project_to_string(project)?;
         let path_text = path.map(|p| p.display().to_string()).unwrap_or_default();
@@ -180,8 +208,8 @@ impl Recovery {
     }
 
     /// The newest work left by an instance that no longer runs, if any (`Err` if it is
-    /// unreadable).
-    pub fn read(&self) -> Option<Result<Recovered, IoError>> {
+    /// unreadable: give it to [`Recovery::set_aside`]).
+    pub fn read(&self) -> Option<Result<Recovered, Unreadable>> {
         crate::io::note_file_access("read", &self.dir);
         let (id, written) = self.orphans().into_iter().next()?;
         let (ron, txt, lock) = names(&self.dir, &id);
@@ -190,32 +218,37 @@ impl Recovery {
             .map(|s| s.trim().to_owned())
             .filter(|s| !s.is_empty())
             .map(PathBuf::from);
-        Some(load_project(&ron).map(|project| Recovered {
-            project,
-            path,
-            written: Some(written),
-            files: vec![ron, txt, lock],
-        }))
+        let files = vec![ron.clone(), txt, lock];
+        Some(
+            load_project(&ron)
+                .map(|project| Recovered {
+                    project,
+                    path,
+                    written: Some(written),
+                    files: files.clone(),
+                })
+                .map_err(|error| Unreadable { error, files }),
+        )
     }
 
-    /// The unreadable recovery file that [`Recovery::read`] returned an error for is moved
-    /// aside (`recovery-unreadable-<unix time>.ron`), so it is neither lost nor offered
-    /// again; returns where it went.
-    pub fn set_aside(&self) -> Result<PathBuf, String> {
-        let Some((id, _)) = self.orphans().into_iter().next() else {
+    /// Moves the unreadable recovery file that [`Recovery::read`] returned aside
+    /// (`recovery-unreadable-<unix time ns>.ron`), so it is neither lost nor offered again;
+    /// returns where it went.
+    pub fn set_aside(&self, unreadable: &Unreadable) -> Result<PathBuf, String> {
+        let nanos = SystemTime::now()
+            .duration_since(SystemTime::UNIX_EPOCH)
+            .map(|d| d.as_nanos())
+            .unwrap_or(0);
+        let to = self.dir.join(format!("recovery-unreadable-{nanos}.ron"));
+        crate::io::note_file_access("rename", &to);
+        let [ron, others @ ..] = unreadable.files.as_slice() else {
             return Err("There is no recovery file to set aside".into());
         };
-        let (ron, txt, lock) = names(&self.dir, &id);
-        let secs = SystemTime::now()
-            .duration_since(SystemTime::UNIX_EPOCH)
-            .map(|d| d.as_secs())
-            .unwrap_or(0);
-        let to = self.dir.join(format!("recovery-unreadable-{secs}.ron"));
-        crate::io::note_file_access("rename", &to);
-        std::fs::rename(&ron, &to)
+        std::fs::rename(ron, &to)
             .map(|()| {
-                let _ = std::fs::remove_file(txt);
-                let _ = std::fs::remove_file(lock);
+                for f in others {
+                    let _ = std::fs::remove_file(f);
+                }
                 to
             })
             .map_err(|e| {

@@ -55,10 +55,16 @@ pub fn stage(path: &Path, contents: &[u8]) -> Result<Staged, IoError> {
     super::note_file_access("write", path);
     let dir = dir_of(path);
     let result = (|| {
-        let mut file = tempfile::Builder::new()
-            .prefix(&temp_prefix(path))
-            .suffix(".tmp")
-            .tempfile_in(&dir)?;
+        let prefix = temp_prefix(path);
+        let mut builder = tempfile::Builder::new();
+        builder.prefix(&prefix).suffix(".tmp");
+        // A new file gets the usual permissions (0666 less the umask), not a temporary's 0600.
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            builder.permissions(std::fs::Permissions::from_mode(0o666));
+        }
+        let mut file = builder.tempfile_in(&dir)?;
         file.write_all(contents)?;
         // Keep the permissions of the file being replaced (a new file gets the default).
         if let Ok(meta) = std::fs::metadata(path) {
@@ -143,11 +149,32 @@ pub fn commit_all(staged: Vec<Staged>) -> Result<(), IoError> {
         let target = s.target.clone();
         if let Err(e) = s.file.persist(&target) {
             // Undo, newest first. (The failed temporary is removed when `e` is dropped.)
+            let mut not_undone = Vec::new();
             for d in done.iter().rev() {
-                let _ = match &d.old {
+                let undone = match &d.old {
                     Some(old) => std::fs::rename(old, &d.target),
                     None => std::fs::remove_file(&d.target),
                 };
+                if undone.is_err() {
+                    not_undone.push(d.target.display().to_string());
+                }
+            }
+            if !not_undone.is_empty() {
+                // Keep every previous version on disk (they are not deleted) and say so.
+                for k in kept {
+                    if let Some(old) = k.old {
+                        let _ = old.keep();
+                    }
+                }
+                return Err(IoError::io(
+                    &target,
+                    std::io::Error::other(format!(
+                        "{}; and {} could not be put back (their previous versions are kept \
+                         beside them as .<name>.*.old)",
+                        e.error,
+                        not_undone.join(", ")
+                    )),
+                ));
             }
             return Err(IoError::io(&target, e.error));
         }
@@ -203,18 +230,27 @@ mod tests {
         let a = dir.join("a.csv");
         let fresh = dir.join("fresh.csv");
         std::fs::write(&a, "old a").unwrap();
-        // A non-empty directory cannot be renamed over: the last commit fails.
-        let blocked = dir.join("blocked");
-        std::fs::create_dir_all(blocked.join("inside")).unwrap();
+        // The last file's folder disappears after it was staged: its rename fails after the
+        // first two renames were made.
+        let sub = dir.join("sub");
+        std::fs::create_dir_all(&sub).unwrap();
         let set = vec![
             stage(&a, b"new a").unwrap(),
             stage(&fresh, b"new fresh").unwrap(),
-            stage(&blocked, b"new blocked").unwrap(),
+            stage(&sub.join("c.csv"), b"new c").unwrap(),
         ];
+        std::fs::remove_dir_all(&sub).unwrap();
         assert!(commit_all(set).is_err());
         assert_eq!(std::fs::read_to_string(&a).unwrap(), "old a");
-        assert!(!fresh.exists());
-        assert_eq!(entries(&dir), 2, "a.csv and blocked/ only");
+        assert!(
+            !fresh.exists(),
+            "a file that was not there before is gone again"
+        );
+        assert_eq!(
+            entries(&dir),
+            1,
+            "a.csv only: no temporaries, no kept versions"
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
@@ -235,6 +271,19 @@ mod tests {
         write_atomic(&target, b"data").unwrap();
         assert_eq!(std::fs::read_to_string(&victim).unwrap(), "keep me");
         assert_eq!(std::fs::read_to_string(&target).unwrap(), "data");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// A new file gets the usual permissions (not a temporary's 0600).
+    #[cfg(unix)]
+    #[test]
+    fn a_new_file_is_readable_by_others_as_usual() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = temp_dir("newperm");
+        let path = dir.join("new.ron");
+        write_atomic(&path, b"x").unwrap();
+        let mode = std::fs::metadata(&path).unwrap().permissions().mode() & 0o777;
+        assert_ne!(mode & 0o044, 0, "mode {mode:o}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

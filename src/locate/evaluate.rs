@@ -53,6 +53,8 @@ pub struct EvalFix {
     pub estimate: Option<Vector3<f64>>,
     /// Sensors the fix used.
     pub sensors_used: Vec<String>,
+    /// How the fix ended (why it failed, when it did).
+    pub termination: super::FixTermination,
 }
 
 impl EvalFix {
@@ -449,6 +451,7 @@ pub fn locate_epochs(
                 truth: point.point_in_world,
                 estimate: fix.position_m,
                 sensors_used: fix.used.iter().map(|&k| locators[k].id.clone()).collect(),
+                termination: fix.termination,
             }
         })
         .collect()

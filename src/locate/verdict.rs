@@ -303,6 +303,11 @@ mod tests {
                     truth: Vector3::new(p as f64, 0.0, 0.0),
                     estimate: e.is_finite().then(|| Vector3::new(p as f64 + e, 0.0, 0.0)),
                     sensors_used: Vec::new(),
+                    termination: if e.is_finite() {
+                        crate::locate::FixTermination::Converged
+                    } else {
+                        crate::locate::FixTermination::NoDescent
+                    },
                 });
             }
         }

@@ -204,14 +204,17 @@ impl LiveSolve {
         }
     }
 
-    /// Cancels the running aggregation, waits for its worker to stop and returns how many
-    /// sensors it had aggregated (tests: a superseded job stops early).
+    /// Drops the running aggregation as an overtaking edit does (which cancels it), waits for
+    /// its worker to stop and returns how many sensors it had aggregated (tests: a superseded
+    /// job stops early).
     #[doc(hidden)]
-    pub fn cancel_and_join(&mut self) -> Option<usize> {
+    pub fn supersede_and_join(&mut self) -> Option<usize> {
         let mut job = self.job.take()?;
-        job.cancel.store(true, Ordering::Relaxed);
-        let _ = job.worker.take()?.join();
-        Some(job.done.load(Ordering::Relaxed))
+        let worker = job.worker.take()?;
+        let done = Arc::clone(&job.done);
+        drop(job);
+        let _ = worker.join();
+        Some(done.load(Ordering::Relaxed))
     }
 
     /// Forgets everything (another project was opened).

@@ -274,7 +274,12 @@ impl<'a> NumberCell<'a> {
         let mut close = false;
         if escape {
             close = true;
-        } else if response.lost_focus() || (enter && response.has_focus()) {
+        } else if response.lost_focus()
+            || (enter && response.has_focus())
+            || (state.focused && !response.has_focus() && !response.gained_focus())
+        {
+            // The last case: the editor lost the keyboard without a "lost focus" event (its
+            // row scrolled out of view, focus moved elsewhere): like clicking away.
             if state.text.trim() == state.original.trim() {
                 // Looked at, not changed: no edit.
                 close = true;

@@ -15,8 +15,10 @@ pub fn show(ctx: &egui::Context, prompt: &mut PathPrompt, v: &mut ViewCtx<'_>) {
         ui.add_space(4.0);
         let l = ui.label("Path");
         let before = prompt.text.clone();
+        // While the file is being written the path stays as it was confirmed.
         let r = ui
-            .add(
+            .add_enabled(
+                !prompt.busy,
                 egui::TextEdit::singleline(&mut prompt.text)
                     .desired_width(f32::INFINITY)
                     .hint_text("/path/to/file"),
