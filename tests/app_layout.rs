@@ -320,6 +320,9 @@ fn the_tables_panel_keeps_one_height_across_tabs() {
         let mut h = harness_sized(doc, &dir.path("recovery"), MIN_WINDOW_SIZE);
         h.state_mut().document_mut().finish();
         h.run();
+        // The status bar (which wraps on a narrow window) settles once the evaluation is done.
+        h.state_mut().wait_for_accuracy();
+        h.run();
         let mut tops = Vec::new();
         for tab in [
             TableTab::Sensors,
