@@ -320,9 +320,6 @@ fn the_tables_panel_keeps_one_height_across_tabs() {
         let mut h = harness_sized(doc, &dir.path("recovery"), MIN_WINDOW_SIZE);
         h.state_mut().document_mut().finish();
         h.run();
-        // The status bar (which wraps on a narrow window) settles once the evaluation is done.
-        h.state_mut().wait_for_accuracy();
-        h.run();
         let mut tops = Vec::new();
         for tab in [
             TableTab::Sensors,
@@ -334,11 +331,15 @@ fn the_tables_panel_keeps_one_height_across_tabs() {
             h.run();
             h.state_mut().wait_for_accuracy();
             h.run();
-            tops.push(h.get_by_label("Points").rect().top());
+            // The panel's height: from its tab row to the status bar under it (the status bar
+            // itself may wrap to another line when its text grows; the panel then moves up
+            // whole, it does not change size).
+            let status_top = h.get_by_label_contains(" ok, ").rect().top();
+            tops.push(status_top - h.get_by_label("Points").rect().top());
         }
         assert!(
             tops.iter().all(|t| (t - tops[0]).abs() < 0.5),
-            "the tab row moved between tabs: {tops:?}"
+            "the tables panel changed height between tabs: {tops:?}"
         );
     }
 }
