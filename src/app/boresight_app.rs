@@ -347,11 +347,9 @@ impl BoresightApp {
         self.status = format!("Saving {}…", path.display());
         self.jobs
             .spawn(format!("Saving {}", path.display()), move || {
-                let result = if !replace && path.exists() {
-                    Err(SaveError::Exists)
-                } else {
-                    crate::io::save_project(&path, &project).map_err(SaveError::Io)
-                };
+                let result = write_unless_exists(&path, replace, || {
+                    crate::io::save_project(&path, &project)
+                });
                 JobDone::Saved {
                     generation,
                     path,
@@ -441,12 +439,10 @@ impl BoresightApp {
         self.status = format!("Exporting to {}…", path.display());
         self.jobs
             .spawn(format!("Exporting to {}", path.display()), move || {
-                let result = if !replace && path.exists() {
-                    Err(SaveError::Exists)
-                } else {
+                let result = write_unless_exists(&path, replace, || {
                     let text = files::export_text_of(&project, &cal, &data, format);
-                    crate::io::write_atomic(&path, text.as_bytes()).map_err(SaveError::Io)
-                };
+                    crate::io::write_atomic(&path, text.as_bytes())
+                });
                 JobDone::Exported { path, result }
             });
     }
@@ -1195,6 +1191,19 @@ impl BoresightApp {
         let ctx = ui.ctx().clone();
         self.apply_pending(&ctx);
         self.cache.refresh(&self.doc, &self.selection);
+    }
+}
+
+/// Runs `write` (on the worker) unless `path` exists and replacing it was not confirmed.
+fn write_unless_exists(
+    path: &Path,
+    replace: bool,
+    write: impl FnOnce() -> Result<(), crate::io::IoError>,
+) -> Result<(), SaveError> {
+    if !replace && path.exists() {
+        Err(SaveError::Exists)
+    } else {
+        write().map_err(SaveError::Io)
     }
 }
 
