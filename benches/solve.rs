@@ -116,7 +116,7 @@ fn site(c: &mut Criterion) {
             black_box(&project)
                 .samples
                 .iter()
-                .map(|s| s.azimuth_rad.iter().chain(&s.elevation_rad).sum::<f64>())
+                .map(|s| s.azimuth_rad().iter().chain(s.elevation_rad()).sum::<f64>())
                 .sum::<f64>()
         })
     });

@@ -75,7 +75,7 @@ fn example_csvs(dir: &TempDir) -> (String, String, String) {
     }
     let mut aoa = String::from("sensor,point,azimuth,elevation\n");
     for s in &project.samples {
-        for (a, e) in s.azimuth_rad.iter().zip(&s.elevation_rad) {
+        for (a, e) in s.azimuth_rad().iter().zip(s.elevation_rad()) {
             aoa.push_str(&format!(
                 "{},{},{},{}\n",
                 s.sensor,

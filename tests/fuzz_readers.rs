@@ -175,9 +175,9 @@ fn run_all(bytes: &[u8]) {
     let path = write("aoa.csv", bytes);
     match read_aoa(&path, &project.sensors, &project.points, None) {
         Ok((series, _)) => assert!(series.iter().all(|s| {
-            s.azimuth_rad
+            s.azimuth_rad()
                 .iter()
-                .chain(&s.elevation_rad)
+                .chain(s.elevation_rad())
                 .all(|v| v.is_finite())
         })),
         Err(e) => check_error(&path, &e),

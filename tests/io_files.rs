@@ -47,11 +47,11 @@ fn samples_by_point_column() {
         ("S1", "P01", 2)
     );
     assert!(
-        (p.samples[0].azimuth_rad[0] - 12.31f64.to_radians()).abs() < 1e-15,
+        (p.samples[0].azimuth_rad()[0] - 12.31f64.to_radians()).abs() < 1e-15,
         "degrees become radians once"
     );
-    assert_eq!(p.samples[0].time_s, vec![1712.25, 1712.35]);
-    assert!(p.samples[1].time_s.is_empty());
+    assert_eq!(p.samples[0].time_s(), vec![1712.25, 1712.35]);
+    assert!(p.samples[1].time_s().is_empty());
     assert!(imported.warnings.is_empty());
 }
 
@@ -67,7 +67,7 @@ fn samples_by_visits_and_radians() {
         (p.samples[0].point.as_str(), p.samples[0].len()),
         ("P01", 2)
     );
-    assert_eq!(p.samples[0].azimuth_rad, vec![0.2, 0.21]);
+    assert_eq!(p.samples[0].azimuth_rad(), vec![0.2, 0.21]);
     assert_eq!(
         (p.samples[1].sensor.as_str(), p.samples[1].point.as_str()),
         ("S2", "P02")

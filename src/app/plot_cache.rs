@@ -344,7 +344,7 @@ fn image_plane(doc: &Document, index: usize) -> ImagePlane {
         ..ImagePlane::default()
     };
     for series in project.samples.iter().filter(|s| s.sensor == sensor.id) {
-        for (az, el) in series.azimuth_rad.iter().zip(&series.elevation_rad) {
+        for (az, el) in series.azimuth_rad().iter().zip(series.elevation_rad()) {
             let aoa = Aoa::new(*az, *el);
             if aoa.within(&Fov {
                 azimuth_rad: 80f64.to_radians(),

@@ -66,6 +66,12 @@ pub enum IoError {
         /// What to do.
         hint: &'static str,
     },
+    /// The work was cancelled (see [`super::Progress`]); nothing was changed.
+    #[error("{}: cancelled", file.display())]
+    Cancelled {
+        /// The file being read or written.
+        file: PathBuf,
+    },
 }
 
 impl IoError {

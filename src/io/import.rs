@@ -13,7 +13,7 @@ use crate::geometry::{Pose, wrap_angle_rad};
 use crate::model::{FixedParams, Project, Role, SampleSeries, Sensor, SurveyPoint};
 
 use super::csv::{CsvTable, parse_csv};
-use super::{IoError, Located, Warning};
+use super::{IoError, Located, Progress, Warning};
 
 fn read_table(path: &Path) -> Result<CsvTable, IoError> {
     let text = super::read_text(path).map_err(|e| IoError::io(path, e))?;
@@ -268,6 +268,23 @@ pub fn read_aoa(
     points: &[SurveyPoint],
     visits: Option<&[Visit]>,
 ) -> Result<(Vec<SampleSeries>, Vec<Warning>), IoError> {
+    read_aoa_with(path, sensors, points, visits, &Progress::new())
+}
+
+/// [`read_aoa`], reporting bytes read to `progress` and stopping with
+/// [`IoError::Cancelled`] when it is cancelled.
+pub fn read_aoa_with(
+    path: &Path,
+    sensors: &[Sensor],
+    points: &[SurveyPoint],
+    visits: Option<&[Visit]>,
+    progress: &Progress,
+) -> Result<(Vec<SampleSeries>, Vec<Warning>), IoError> {
+    if progress.is_cancelled() {
+        return Err(IoError::Cancelled {
+            file: path.to_path_buf(),
+        });
+    }
     let t = read_table(path)?;
     let mut warnings = t.unknown_columns(&[
         "sensor",

@@ -9,6 +9,7 @@ mod file_access;
 mod import;
 mod output;
 mod pose_set;
+mod progress;
 mod project_file;
 
 pub use atomic::{Staged, commit_all, stage, write_atomic};
@@ -19,10 +20,12 @@ pub use file_access::{
 };
 pub use import::{
     Imported, MergeMode, PointMerge, SitePaths, Visit, import_run, import_site, merge_points,
-    read_aoa, read_points, read_sensors, read_visits,
+    read_aoa, read_aoa_with, read_points, read_sensors, read_visits,
 };
 pub use output::{solved_csv, solved_json, solved_json_value};
 pub use pose_set::{name_pose_sets, read_pose_set};
+pub use progress::Progress;
 pub use project_file::{
-    FORMAT_VERSION, load_project, parse_project, project_to_string, save_project,
+    FORMAT_VERSION, load_project, load_project_with, parse_project, project_to_string,
+    save_project, save_project_with,
 };

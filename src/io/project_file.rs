@@ -24,11 +24,12 @@ use serde::{Deserialize, Serialize};
 use crate::aggregate::{AggregateSettings, Aggregator};
 use crate::geometry::{Fov, Pose};
 use crate::model::{
-    FixedParams, ModelError, Project, Role, SampleSeries, Sensor, SolvedPose, SurveyPoint,
+    FixedParams, ModelError, Project, Role, SampleColumns, SampleSeries, Sensor, SolvedPose,
+    SurveyPoint,
 };
 use crate::solve::{Method, Residuals, SolverSettings, Status};
 
-use super::{IoError, write_atomic};
+use super::{IoError, Progress, write_atomic};
 
 /// The format version this build reads and writes.
 pub const FORMAT_VERSION: u32 = 1;
@@ -278,12 +279,12 @@ fn to_file(project: &Project) -> ProjectFile {
                 sensor: s.sensor.clone(),
                 point: s.point.clone(),
                 aoa_deg: s
-                    .azimuth_rad
+                    .azimuth_rad()
                     .iter()
-                    .zip(&s.elevation_rad)
+                    .zip(s.elevation_rad())
                     .map(|(a, e)| (deg(*a), deg(*e)))
                     .collect(),
-                time_s: s.time_s.clone(),
+                time_s: s.time_s().to_vec(),
             })
             .collect(),
     }
@@ -339,12 +340,16 @@ fn from_file(file: ProjectFile) -> Result<Project, ModelError> {
     let samples = file
         .samples
         .into_iter()
-        .map(|s| SampleSeries {
-            sensor: s.sensor,
-            point: s.point,
-            azimuth_rad: s.aoa_deg.iter().map(|(a, _)| a.to_radians()).collect(),
-            elevation_rad: s.aoa_deg.iter().map(|(_, e)| e.to_radians()).collect(),
-            time_s: s.time_s,
+        .map(|s| {
+            SampleSeries::with_columns(
+                s.sensor,
+                s.point,
+                SampleColumns {
+                    azimuth_rad: s.aoa_deg.iter().map(|(a, _)| a.to_radians()).collect(),
+                    elevation_rad: s.aoa_deg.iter().map(|(_, e)| e.to_radians()).collect(),
+                    time_s: s.time_s,
+                },
+            )
         })
         .collect();
     let project = Project {
@@ -454,6 +459,17 @@ pub fn parse_project(file: &Path, text: &str) -> Result<Project, IoError> {
 
 /// Reads a project file.
 pub fn load_project(path: &Path) -> Result<Project, IoError> {
+    load_project_with(path, &Progress::new())
+}
+
+/// [`load_project`], reporting bytes to `progress` and stopping with [`IoError::Cancelled`]
+/// when it is cancelled.
+pub fn load_project_with(path: &Path, progress: &Progress) -> Result<Project, IoError> {
+    if progress.is_cancelled() {
+        return Err(IoError::Cancelled {
+            file: path.to_path_buf(),
+        });
+    }
     let text = super::read_text(path).map_err(|e| IoError::io(path, e))?;
     parse_project(path, &text)
 }
@@ -484,6 +500,21 @@ pub fn project_to_string(project: &Project) -> Result<String, IoError> {
 
 /// Writes a project file atomically.
 pub fn save_project(path: &Path, project: &Project) -> Result<(), IoError> {
+    save_project_with(path, project, &Progress::new())
+}
+
+/// [`save_project`], reporting bytes written to `progress`; a cancelled save leaves the file
+/// as it was.
+pub fn save_project_with(
+    path: &Path,
+    project: &Project,
+    progress: &Progress,
+) -> Result<(), IoError> {
+    if progress.is_cancelled() {
+        return Err(IoError::Cancelled {
+            file: path.to_path_buf(),
+        });
+    }
     project.validate().map_err(|e| {
         IoError::parse(
             path,

@@ -28,15 +28,15 @@ pub fn form_epochs(
     tolerance_s: f64,
     min_bearings: usize,
 ) -> Vec<Epoch> {
-    let timed = series.iter().all(|s| s.time_s.len() == s.len());
+    let timed = series.iter().all(|s| s.time_s().len() == s.len());
     let mut epochs = Vec::new();
     if timed {
         let mut samples: Vec<(f64, &str, Aoa)> = series
             .iter()
             .flat_map(|s| {
-                s.time_s
+                s.time_s()
                     .iter()
-                    .zip(s.azimuth_rad.iter().zip(&s.elevation_rad))
+                    .zip(s.azimuth_rad().iter().zip(s.elevation_rad()))
                     .map(move |(t, (a, e))| (*t, s.sensor.as_str(), Aoa::new(*a, *e)))
             })
             .filter(|(t, _, _)| t.is_finite())
@@ -76,7 +76,7 @@ pub fn form_epochs(
                 bearings: Vec::new(),
             };
             for s in series {
-                if let (Some(a), Some(el)) = (s.azimuth_rad.get(k), s.elevation_rad.get(k))
+                if let (Some(a), Some(el)) = (s.azimuth_rad().get(k), s.elevation_rad().get(k))
                     && !e.bearings.iter().any(|(id, _)| id == &s.sensor)
                 {
                     e.bearings.push((s.sensor.clone(), Aoa::new(*a, *el)));

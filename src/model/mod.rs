@@ -21,7 +21,7 @@ pub use error::ModelError;
 pub use fixed::FixedParams;
 pub use point::{Role, SurveyPoint};
 pub use project::Project;
-pub use samples::SampleSeries;
+pub use samples::{SampleColumns, SampleSeries};
 pub use sensor::{Sensor, SolvedPose};
 
 // Value types the solver and the app share (the project holds them; `solve` re-exports them).

@@ -70,26 +70,26 @@ impl Project {
                 point: series.point.clone(),
                 detail,
             };
-            if series.elevation_rad.len() != series.azimuth_rad.len() {
+            if series.elevation_rad().len() != series.azimuth_rad().len() {
                 return Err(bad("azimuth and elevation lists differ in length".into()));
             }
-            if !series.time_s.is_empty() && series.time_s.len() != series.azimuth_rad.len() {
+            if !series.time_s().is_empty() && series.time_s().len() != series.azimuth_rad().len() {
                 return Err(bad(
                     "time list must be empty or as long as the samples".into()
                 ));
             }
             let all = series
-                .azimuth_rad
+                .azimuth_rad()
                 .iter()
-                .chain(&series.elevation_rad)
-                .chain(&series.time_s);
+                .chain(series.elevation_rad())
+                .chain(series.time_s());
             if let Some(i) = all.clone().position(|v| !v.is_finite()) {
                 return Err(bad(format!("value #{} is not finite", i + 1)));
             }
             for (i, (az, el)) in series
-                .azimuth_rad
+                .azimuth_rad()
                 .iter()
-                .zip(&series.elevation_rad)
+                .zip(series.elevation_rad())
                 .enumerate()
             {
                 if az.abs() > std::f64::consts::PI + 1e-12

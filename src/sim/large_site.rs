@@ -5,7 +5,7 @@
 use nalgebra::Vector3;
 
 use crate::geometry::{Aoa, Fov, Pose};
-use crate::model::{Project, SampleSeries, Sensor, SurveyPoint};
+use crate::model::{Project, SampleColumns, SampleSeries, Sensor, SurveyPoint};
 
 use super::{Rng, simulate_samples};
 
@@ -47,13 +47,15 @@ pub fn large_site(sensors: usize, points: usize, samples: usize, seed: u64) -> P
                 Some(s) => s,
                 None => continue,
             };
-            project.samples.push(SampleSeries {
-                sensor: id.clone(),
-                point: pid,
-                azimuth_rad: az,
-                elevation_rad: el,
-                time_s: Vec::new(),
-            });
+            project.samples.push(SampleSeries::with_columns(
+                id.clone(),
+                pid,
+                SampleColumns {
+                    azimuth_rad: az,
+                    elevation_rad: el,
+                    time_s: Vec::new(),
+                },
+            ));
         }
     }
     project
@@ -124,13 +126,15 @@ pub fn large_site_shared(sensors: usize, points: usize, samples: usize, seed: u6
                 else {
                     continue;
                 };
-                project.samples.push(SampleSeries {
-                    sensor: format!("S{j:03}"),
-                    point: pid.clone(),
-                    azimuth_rad: az,
-                    elevation_rad: el,
-                    time_s: Vec::new(),
-                });
+                project.samples.push(SampleSeries::with_columns(
+                    format!("S{j:03}"),
+                    pid.clone(),
+                    SampleColumns {
+                        azimuth_rad: az,
+                        elevation_rad: el,
+                        time_s: Vec::new(),
+                    },
+                ));
             }
         }
     }

@@ -108,19 +108,19 @@ fn sensor_data(
         let point = &project.points[*index];
         let aggregate = if list.len() == 1 {
             crate::aggregate::aggregate_pair(
-                &list[0].azimuth_rad,
-                &list[0].elevation_rad,
+                &list[0].azimuth_rad(),
+                &list[0].elevation_rad(),
                 &sensor.fov,
                 &project.settings.aggregation,
             )
         } else {
             let az: Vec<f64> = list
                 .iter()
-                .flat_map(|s| s.azimuth_rad.iter().copied())
+                .flat_map(|s| s.azimuth_rad().iter().copied())
                 .collect();
             let el: Vec<f64> = list
                 .iter()
-                .flat_map(|s| s.elevation_rad.iter().copied())
+                .flat_map(|s| s.elevation_rad().iter().copied())
                 .collect();
             crate::aggregate::aggregate_pair(&az, &el, &sensor.fov, &project.settings.aggregation)
         };
