@@ -108,8 +108,8 @@ fn sensor_data(
         let point = &project.points[*index];
         let aggregate = if list.len() == 1 {
             crate::aggregate::aggregate_pair(
-                &list[0].azimuth_rad(),
-                &list[0].elevation_rad(),
+                list[0].azimuth_rad(),
+                list[0].elevation_rad(),
                 &sensor.fov,
                 &project.settings.aggregation,
             )
