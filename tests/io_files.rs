@@ -222,7 +222,9 @@ fn project_round_trips_exactly() {
     assert_eq!(project_to_string(&back).unwrap(), text);
     // Readable: units in field names, one sensor per block, comments allowed.
     assert!(
-        text.contains("position_m: (") && text.contains("yaw_deg:") && text.contains("aoa_deg: [(")
+        text.contains("position_m: (")
+            && text.contains("yaw_deg:")
+            && text.contains("azimuth_rad: \"")
     );
     let commented = text.replacen("sensors: [", "// the base stations\n    sensors: [", 1);
     assert_eq!(parse_project(Path::new("x.ron"), &commented).unwrap(), back);
@@ -233,19 +235,19 @@ fn bad_project_files_are_clear() {
     let text = project_to_string(&generate_example_project(1)).unwrap();
     let e = parse_project(
         Path::new("p.ron"),
-        &text.replace("format_version: 1", "format_version: 2"),
+        &text.replace("format_version: 2", "format_version: 3"),
     )
     .unwrap_err();
     assert!(
-        e.to_string().contains("version 2") && e.to_string().contains("newer"),
+        e.to_string().contains("version 3") && e.to_string().contains("newer"),
         "{e}"
     );
-    let e = parse_project(Path::new("p.ron"), &text.replace("format_version: 1,", "")).unwrap_err();
+    let e = parse_project(Path::new("p.ron"), &text.replace("format_version: 2,", "")).unwrap_err();
     assert!(e.to_string().contains("no 'format_version'"), "{e}");
     let e = parse_project(Path::new("p.ron"), &text.replacen("yaw_deg", "yow_deg", 1))
         .unwrap_err()
         .to_string();
-    assert!(e.starts_with("p.ron:22:") && e.contains("yow_deg"), "{e}");
+    assert!(e.starts_with("p.ron:24:") && e.contains("yow_deg"), "{e}");
     let dup = text.replacen("id: \"S2\"", "id: \"S1\"", 1);
     let second = dup.match_indices("id: \"S1\"").nth(1).unwrap().0;
     let line = dup[..second].matches('\n').count() + 1;
@@ -263,19 +265,19 @@ fn bad_project_files_are_clear() {
             .to_string()
     };
     let e = bad("pitch_deg: -25.0", "pitch_deg: -95.0");
-    assert!(e.contains("pitch") && e.starts_with("p.ron:20:"), "{e}");
+    assert!(e.contains("pitch") && e.starts_with("p.ron:22:"), "{e}");
     let e = bad("fixed: \"\"", "fixed: \"x q\"");
     assert!(
-        e.contains("'q' is not a pose parameter") && e.starts_with("p.ron:23:"),
+        e.contains("'q' is not a pose parameter") && e.starts_with("p.ron:25:"),
         "{e}"
     );
     let e = bad("huber_k_sigma: 1.345", "huber_k_sigma: 0.0");
     assert!(
-        e.contains("huber_k_sigma must be a positive number") && e.starts_with("p.ron:7:"),
+        e.contains("huber_k_sigma must be a positive number") && e.starts_with("p.ron:9:"),
         "{e}"
     );
     let e = bad("fov_azimuth_deg: 65.0", "fov_azimuth_deg: 90.0");
-    assert!(e.contains("(0, 90)") && e.starts_with("p.ron:20:"), "{e}");
+    assert!(e.contains("(0, 90)") && e.starts_with("p.ron:22:"), "{e}");
     let e = parse_project(
         Path::new("p.ron"),
         &text.replacen("point: \"P01\"", "point: \"P99\"", 1),
@@ -288,7 +290,7 @@ fn bad_project_files_are_clear() {
     );
     let e = parse_project(
         Path::new("p.ron"),
-        "(format_version: 1, name: \"x\", sensors: [",
+        "(format_version: 2, name: \"x\", sensors: [",
     )
     .unwrap_err()
     .to_string();

@@ -7,7 +7,8 @@ use clap::CommandFactory;
 use crate::aggregate::Aggregator;
 use crate::io::{
     IoError, SitePaths, Warning, commit_all, import_run, import_site, load_project,
-    project_to_string, save_project, solved_csv, solved_json, stage, write_atomic,
+    project_to_string, save_project, solved_csv, solved_json, stage, stage_with, write_atomic,
+    write_project,
 };
 use crate::model::{FixedParams, Project};
 use crate::sim::{
@@ -215,7 +216,7 @@ fn calibrate(args: &CalibrateArgs) -> Result<u8, IoError> {
         project
             .validate()
             .map_err(|e| IoError::parse(path, 1, 1, format!("refusing to save: {e}")))?;
-        staged.push(stage(path, project_to_string(&project)?.as_bytes())?);
+        staged.push(stage_with(path, &mut |w| write_project(w, &project))?);
     }
     // Both files or neither: a failed rename puts back what was there.
     commit_all(staged)?;

@@ -52,6 +52,16 @@ fn temp_prefix(path: &Path) -> String {
 /// Writes `contents` next to `path` under a temporary name (the first half of
 /// [`write_atomic`]).
 pub fn stage(path: &Path, contents: &[u8]) -> Result<Staged, IoError> {
+    stage_with(path, &mut |w| w.write_all(contents))
+}
+
+/// [`stage`] for contents produced while writing: `write` gets a buffered writer on the
+/// temporary file (so a large file is never held in memory); its error (or a failed flush)
+/// removes the temporary and is returned.
+pub fn stage_with(
+    path: &Path,
+    write: &mut dyn FnMut(&mut dyn Write) -> std::io::Result<()>,
+) -> Result<Staged, IoError> {
     super::note_file_access("write", path);
     let dir = dir_of(path);
     let result = (|| {
@@ -65,7 +75,11 @@ pub fn stage(path: &Path, contents: &[u8]) -> Result<Staged, IoError> {
             builder.permissions(std::fs::Permissions::from_mode(0o666));
         }
         let mut file = builder.tempfile_in(&dir)?;
-        file.write_all(contents)?;
+        {
+            let mut buffered = std::io::BufWriter::with_capacity(1 << 20, &mut file);
+            write(&mut buffered)?;
+            buffered.flush()?;
+        }
         // Keep the permissions of the file being replaced (a new file gets the default).
         if let Ok(meta) = std::fs::metadata(path) {
             file.as_file().set_permissions(meta.permissions())?;

@@ -12,7 +12,7 @@ mod pose_set;
 mod progress;
 mod project_file;
 
-pub use atomic::{Staged, commit_all, stage, write_atomic};
+pub use atomic::{Staged, commit_all, stage, stage_with, write_atomic};
 pub use csv::{CsvField, CsvRecord, CsvTable, parse_csv};
 pub use error::{IoError, Located, Warning};
 pub use file_access::{
@@ -26,6 +26,6 @@ pub use output::{solved_csv, solved_json, solved_json_value};
 pub use pose_set::{name_pose_sets, read_pose_set};
 pub use progress::Progress;
 pub use project_file::{
-    FORMAT_VERSION, load_project, load_project_with, parse_project, project_to_string,
-    save_project, save_project_with,
+    FORMAT_VERSION, OLDEST_FORMAT_VERSION, load_project, load_project_with, parse_project,
+    project_to_string, save_project, save_project_with, write_project,
 };

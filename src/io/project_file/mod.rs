@@ -2,21 +2,31 @@
 //!
 //! ```text
 //! (
-//!     format_version: 1,
+//!     format_version: 2,
 //!     name: "thesis external experiment",
-//!     settings: (method: "flexible", aggregator: "huber", ...),
+//!     settings: (method: flexible, aggregator: huber, ...),
 //!     sensors: [
 //!         (id: "S1", label: None, rough: (position_m: (0.5, 0.4, 2.3), yaw_deg: 25.0, pitch_deg: -15.0, roll_deg: 0.0),
 //!          fixed: "", cable_offset_m: None, fov_azimuth_deg: 65.0, fov_elevation_deg: 50.0, solved: None),
 //!     ],
 //!     points: [(id: "P01", position_m: (1.0, 1.0, 0.91), sigma_m: Some(0.005), role: calibration)],
-//!     samples: [(sensor: "S1", point: "P01", aoa_deg: [(12.31, -21.07), ...], time_s: [])],
+//!     samples: [(sensor: "S1", point: "P01", count: 30, azimuth_rad: "<base64>", elevation_rad: "<base64>", crc32: 1234)],
 //! )
 //! ```
 //!
-//! `//` comments are allowed anywhere. A file of another `format_version` is refused with a
+//! Everything a person reads or edits (sensors, points, settings, solutions) is plain RON. The
+//! raw samples, which on a large site are millions of numbers, are packed binary columns
+//! (see [`packed`]): 8 bytes a value plus a third for base64, read and written at memory speed,
+//! bit-exact, with a length and a checksum per series.
+//!
+//! Version 1 (samples as decimal degree tuples, `aoa_deg: [(az, el), …]`) is still read; a
+//! project is always written as the current version, so saving upgrades an old file.
+//! `//` comments are allowed anywhere. A file of a newer `format_version` is refused with a
 //! message saying which version it is; unknown fields are errors (they are usually typos).
 
+mod packed;
+
+use std::io::Read;
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
@@ -29,10 +39,14 @@ use crate::model::{
 };
 use crate::solve::{Method, Residuals, SolverSettings, Status};
 
-use super::{IoError, Progress, write_atomic};
+use super::{IoError, Progress, stage_with};
+use packed::{PackedList, PackedSeries};
 
-/// The format version this build reads and writes.
-pub const FORMAT_VERSION: u32 = 1;
+/// The format version this build writes (and the newest it reads).
+pub const FORMAT_VERSION: u32 = 2;
+
+/// The oldest format version this build still reads.
+pub const OLDEST_FORMAT_VERSION: u32 = 1;
 
 /// Reads only `format_version` (0 when missing), ignoring everything else.
 #[derive(Deserialize)]
@@ -41,17 +55,24 @@ struct VersionProbe {
     format_version: u32,
 }
 
+/// A project file of either version; `S` is how its samples are written.
 #[derive(Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct ProjectFile {
+#[serde(
+    deny_unknown_fields,
+    bound(
+        deserialize = "S: Deserialize<'de> + Default",
+        serialize = "S: Serialize"
+    )
+)]
+struct ProjectFile<S> {
     format_version: u32,
     name: String,
     #[serde(default)]
     settings: SettingsFile,
     sensors: Vec<SensorFile>,
     points: Vec<PointFile>,
-    #[serde(default)]
-    samples: Vec<SeriesFile>,
+    #[serde(default = "Default::default")]
+    samples: S,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -185,9 +206,10 @@ struct PointFile {
     role: Role,
 }
 
-#[derive(Serialize, Deserialize)]
+/// A series in a version-1 file.
+#[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
-struct SeriesFile {
+struct SeriesFileV1 {
     sensor: String,
     point: String,
     /// (azimuth, elevation) in degrees, one pair per sample.
@@ -233,7 +255,7 @@ fn deg(rad: f64) -> f64 {
     best
 }
 
-fn to_file(project: &Project) -> ProjectFile {
+fn to_file(project: &Project) -> ProjectFile<PackedList<'_>> {
     ProjectFile {
         format_version: FORMAT_VERSION,
         name: project.name.clone(),
@@ -272,25 +294,12 @@ fn to_file(project: &Project) -> ProjectFile {
                 role: p.role,
             })
             .collect(),
-        samples: project
-            .samples
-            .iter()
-            .map(|s| SeriesFile {
-                sensor: s.sensor.clone(),
-                point: s.point.clone(),
-                aoa_deg: s
-                    .azimuth_rad()
-                    .iter()
-                    .zip(s.elevation_rad())
-                    .map(|(a, e)| (deg(*a), deg(*e)))
-                    .collect(),
-                time_s: s.time_s().to_vec(),
-            })
-            .collect(),
+        samples: PackedList(&project.samples),
     }
 }
 
-fn from_file(file: ProjectFile) -> Result<Project, ModelError> {
+/// The project of a parsed file whose samples are already decoded (`samples`); checked.
+fn from_file<S>(file: ProjectFile<S>, samples: Vec<SampleSeries>) -> Result<Project, ModelError> {
     let mut sensors = Vec::with_capacity(file.sensors.len());
     for s in file.sensors {
         let fixed = FixedParams::parse(&s.fixed).map_err(|message| ModelError::BadFixed {
@@ -337,8 +346,20 @@ fn from_file(file: ProjectFile) -> Result<Project, ModelError> {
             role: p.role,
         })
         .collect();
-    let samples = file
-        .samples
+    let project = Project {
+        name: file.name,
+        sensors,
+        points,
+        samples,
+        settings: SolverSettings::from(&file.settings),
+    };
+    project.validate()?;
+    Ok(project)
+}
+
+/// The samples of a version-1 file (decimal degrees).
+fn samples_v1(samples: Vec<SeriesFileV1>) -> Vec<SampleSeries> {
+    samples
         .into_iter()
         .map(|s| {
             SampleSeries::with_columns(
@@ -351,16 +372,7 @@ fn from_file(file: ProjectFile) -> Result<Project, ModelError> {
                 },
             )
         })
-        .collect();
-    let project = Project {
-        name: file.name,
-        sensors,
-        points,
-        samples,
-        settings: SolverSettings::from(&file.settings),
-    };
-    project.validate()?;
-    Ok(project)
+        .collect()
 }
 
 /// The 1-based line and column of byte `offset` in `text`.
@@ -412,8 +424,36 @@ fn locate(text: &str, error: &ModelError) -> (usize, usize) {
     offset.map_or((1, 1), |o| line_col(text, o))
 }
 
+/// The `format_version` of a file written the usual way (a header comment, `(`, then
+/// `format_version: N` as the first field), read without parsing the rest; `None` when the
+/// file starts otherwise (then the full parse finds it, or says why not).
+fn quick_version(text: &str) -> Option<u32> {
+    let mut rest = text.strip_prefix('\u{feff}').unwrap_or(text);
+    loop {
+        rest = rest.trim_start();
+        if let Some(r) = rest.strip_prefix("//") {
+            rest = r.split_once('\n').map_or("", |(_, after)| after);
+        } else {
+            break;
+        }
+    }
+    let rest = rest.strip_prefix('(')?.trim_start();
+    let rest = rest.strip_prefix("format_version")?.trim_start();
+    let rest = rest.strip_prefix(':')?.trim_start();
+    let digits = rest.bytes().take_while(u8::is_ascii_digit).count();
+    let after = rest[digits..].trim_start();
+    if !(after.starts_with(',') || after.starts_with(')')) {
+        return None;
+    }
+    rest[..digits].parse().ok()
+}
+
 /// Parses project text; `file` is used in messages.
 pub fn parse_project(file: &Path, text: &str) -> Result<Project, IoError> {
+    parse_project_with(file, text, &Progress::new())
+}
+
+fn parse_project_with(file: &Path, text: &str, progress: &Progress) -> Result<Project, IoError> {
     let spanned = |e: ron::error::SpannedError| {
         IoError::parse(
             file,
@@ -422,8 +462,15 @@ pub fn parse_project(file: &Path, text: &str) -> Result<Project, IoError> {
             e.code.to_string(),
         )
     };
-    let probe: VersionProbe = ron::from_str(text).map_err(spanned)?;
-    match probe.format_version {
+    let version = match quick_version(text) {
+        Some(v) => v,
+        None => {
+            ron::from_str::<VersionProbe>(text)
+                .map_err(spanned)?
+                .format_version
+        }
+    };
+    match version {
         0 => {
             return Err(IoError::parse(
                 file,
@@ -440,7 +487,7 @@ pub fn parse_project(file: &Path, text: &str) -> Result<Project, IoError> {
                 hint: ": it was written by a newer Boresight; update Boresight to open it",
             });
         }
-        v if v < FORMAT_VERSION => {
+        v if v < OLDEST_FORMAT_VERSION => {
             return Err(IoError::Version {
                 file: file.to_path_buf(),
                 found: v,
@@ -450,11 +497,59 @@ pub fn parse_project(file: &Path, text: &str) -> Result<Project, IoError> {
         }
         _ => {}
     }
-    let parsed: ProjectFile = ron::from_str(text).map_err(spanned)?;
-    from_file(parsed).map_err(|e| {
+    let semantic = |e: ModelError| {
         let (line, column) = locate(text, &e);
         IoError::parse(file, line, column, e.to_string())
-    })
+    };
+    let cancelled = || IoError::Cancelled {
+        file: file.to_path_buf(),
+    };
+    if version == 1 {
+        let mut parsed: ProjectFile<Vec<SeriesFileV1>> = ron::from_str(text).map_err(spanned)?;
+        if progress.is_cancelled() {
+            return Err(cancelled());
+        }
+        let samples = samples_v1(std::mem::take(&mut parsed.samples));
+        return from_file(parsed, samples).map_err(semantic);
+    }
+    let mut parsed: ProjectFile<Vec<PackedSeries<'_>>> = ron::from_str(text).map_err(spanned)?;
+    let packed = std::mem::take(&mut parsed.samples);
+    let mut samples = Vec::with_capacity(packed.len());
+    let mut scratch = Vec::new();
+    for p in &packed {
+        if progress.is_cancelled() {
+            return Err(cancelled());
+        }
+        let series = packed::unpack(p, &mut scratch).map_err(|e| {
+            let place = e
+                .address
+                .and_then(|addr| addr.checked_sub(text.as_ptr() as usize))
+                .filter(|&offset| offset <= text.len() && text.is_char_boundary(offset))
+                .map(|offset| line_col(text, offset))
+                .unwrap_or_else(|| {
+                    locate(
+                        text,
+                        &ModelError::BadSeries {
+                            sensor: p.sensor.clone(),
+                            point: p.point.clone(),
+                            detail: String::new(),
+                        },
+                    )
+                });
+            IoError::parse(
+                file,
+                place.0,
+                place.1,
+                format!(
+                    "samples of sensor '{}' at point '{}': {}: {}",
+                    p.sensor, p.point, e.field, e.detail
+                ),
+            )
+        })?;
+        progress.advance((p.azimuth_rad.len() + p.elevation_rad.len() + p.time_s.len()) as u64);
+        samples.push(series);
+    }
+    from_file(parsed, samples).map_err(semantic)
 }
 
 /// Reads a project file.
@@ -462,26 +557,75 @@ pub fn load_project(path: &Path) -> Result<Project, IoError> {
     load_project_with(path, &Progress::new())
 }
 
-/// [`load_project`], reporting bytes to `progress` and stopping with [`IoError::Cancelled`]
-/// when it is cancelled.
+/// [`load_project`], reporting progress (bytes read, then bytes of samples decoded: the total
+/// is twice the file's size) and stopping with [`IoError::Cancelled`] when it is cancelled.
 pub fn load_project_with(path: &Path, progress: &Progress) -> Result<Project, IoError> {
+    let cancelled = || IoError::Cancelled {
+        file: path.to_path_buf(),
+    };
     if progress.is_cancelled() {
-        return Err(IoError::Cancelled {
-            file: path.to_path_buf(),
-        });
+        return Err(cancelled());
     }
-    let text = super::read_text(path).map_err(|e| IoError::io(path, e))?;
-    parse_project(path, &text)
+    super::note_file_access("read", path);
+    let io = |e| IoError::io(path, e);
+    let mut f = std::fs::File::open(path).map_err(io)?;
+    let size = f.metadata().map(|m| m.len()).unwrap_or(0);
+    progress.set_total(2 * size);
+    let mut bytes = Vec::with_capacity(usize::try_from(size).unwrap_or(0).saturating_add(1));
+    const CHUNK: u64 = 8 << 20;
+    loop {
+        if progress.is_cancelled() {
+            return Err(cancelled());
+        }
+        let n = (&mut f).take(CHUNK).read_to_end(&mut bytes).map_err(io)?;
+        if n == 0 {
+            break;
+        }
+        progress.advance(n as u64);
+    }
+    let text = String::from_utf8(bytes).map_err(|e| {
+        let valid = &e.as_bytes()[..e.utf8_error().valid_up_to()];
+        let text = String::from_utf8_lossy(valid);
+        let (line, column) = line_col(&text, text.len());
+        IoError::parse(path, line, column, "the file is not UTF-8 text")
+    })?;
+    let project = parse_project_with(path, &text, progress)?;
+    progress.set_done(2 * size);
+    Ok(project)
+}
+
+/// The header comment of a project file.
+const HEADER: &str = "\
+// Boresight project. Lengths in metres, angles in degrees, time in seconds.
+// Pose: R = Rz(yaw) * Ry(-pitch) * Rx(roll), pitch < 0 points down (see CONVENTIONS.md).
+// `fixed` lists parameters held while solving. Samples: per (sensor, point) series, `count`
+// values per column, each column little-endian f64 in base64 (azimuth and elevation in radians,
+// time in seconds) and a CRC-32 of the column bytes (docs/file-formats.md).
+";
+
+/// Writes the project as RON text into `out`, streaming: samples are packed one series at a
+/// time, so the file's text is never held in memory (see [`project_to_string`] for a string).
+pub fn write_project(out: &mut dyn std::io::Write, project: &Project) -> std::io::Result<()> {
+    super::note_file_access("serialise", std::path::Path::new(&project.name));
+    out.write_all(HEADER.as_bytes())?;
+    let config = ron::ser::PrettyConfig::new()
+        .depth_limit(3)
+        .struct_names(false)
+        .separate_tuple_members(false)
+        // Strings are written as they are: the base64 columns are most of a large file, and
+        // escaping them character by character is what made saving slow. A name holding a
+        // quote or backslash becomes a raw string (`r#"…"#`), which RON reads back the same.
+        .escape_strings(false);
+    ron::Options::default()
+        .to_io_writer_pretty(&mut *out, &to_file(project), config)
+        .map_err(std::io::Error::other)?;
+    out.write_all(b"\n")
 }
 
 /// The project as RON text, with a header comment.
 pub fn project_to_string(project: &Project) -> Result<String, IoError> {
-    super::note_file_access("serialise", std::path::Path::new(&project.name));
-    let config = ron::ser::PrettyConfig::new()
-        .depth_limit(3)
-        .struct_names(false)
-        .separate_tuple_members(false);
-    let body = ron::ser::to_string_pretty(&to_file(project), config).map_err(|e| {
+    let mut out = Vec::with_capacity(4096 + project.sample_count() * 24);
+    write_project(&mut out, project).map_err(|e| {
         IoError::parse(
             "<project>",
             1,
@@ -489,13 +633,14 @@ pub fn project_to_string(project: &Project) -> Result<String, IoError> {
             format!("cannot serialise the project: {e}"),
         )
     })?;
-    let mut out = String::with_capacity(body.len() + 400);
-    out.push_str("// Boresight project. Lengths in metres, angles in degrees, time in seconds.\n");
-    out.push_str("// Pose: R = Rz(yaw) * Ry(-pitch) * Rx(roll), pitch < 0 points down (see CONVENTIONS.md).\n");
-    out.push_str("// aoa_deg lists one (azimuth, elevation) pair per raw sample; `fixed` lists parameters held while solving.\n");
-    out.push_str(&body);
-    out.push('\n');
-    Ok(out)
+    String::from_utf8(out).map_err(|e| {
+        IoError::parse(
+            "<project>",
+            1,
+            1,
+            format!("cannot serialise the project: {e}"),
+        )
+    })
 }
 
 /// Writes a project file atomically.
@@ -503,8 +648,8 @@ pub fn save_project(path: &Path, project: &Project) -> Result<(), IoError> {
     save_project_with(path, project, &Progress::new())
 }
 
-/// [`save_project`], reporting bytes written to `progress`; a cancelled save leaves the file
-/// as it was.
+/// [`save_project`], streaming into the temporary file and reporting bytes written to
+/// `progress`; a cancelled or failed save leaves the file as it was.
 pub fn save_project_with(
     path: &Path,
     project: &Project,
@@ -523,5 +668,63 @@ pub fn save_project_with(
             format!("refusing to save an invalid project: {e}"),
         )
     })?;
-    write_atomic(path, project_to_string(project)?.as_bytes())
+    // About 4/3 · 8 bytes per value, two or three columns per sample.
+    progress.set_total((project.sample_count() as u64) * 22 + 4096);
+    let staged = stage_with(path, &mut |w| {
+        let mut counted = ProgressWriter {
+            inner: w,
+            progress,
+            since: 0,
+        };
+        write_project(&mut counted, project)?;
+        counted.flush_progress();
+        Ok(())
+    })
+    .map_err(|e| {
+        if progress.is_cancelled() {
+            IoError::Cancelled {
+                file: path.to_path_buf(),
+            }
+        } else {
+            e
+        }
+    })?;
+    if progress.is_cancelled() {
+        return Err(IoError::Cancelled {
+            file: path.to_path_buf(),
+        });
+    }
+    staged.commit()
+}
+
+/// Counts bytes into a [`Progress`] (every MiB) and stops the write when it is cancelled.
+struct ProgressWriter<'a> {
+    inner: &'a mut dyn std::io::Write,
+    progress: &'a Progress,
+    since: u64,
+}
+
+impl ProgressWriter<'_> {
+    fn flush_progress(&mut self) {
+        self.progress.advance(self.since);
+        self.since = 0;
+    }
+}
+
+impl std::io::Write for ProgressWriter<'_> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let n = self.inner.write(buf)?;
+        self.since += n as u64;
+        if self.since >= 1 << 20 {
+            self.flush_progress();
+            if self.progress.is_cancelled() {
+                return Err(std::io::Error::other("cancelled"));
+            }
+        }
+        Ok(n)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.inner.flush()
+    }
 }

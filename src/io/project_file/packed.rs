@@ -1,0 +1,267 @@
+//! The sample block of a format-2 project file: each (sensor, point) series is one RON struct
+//! whose sample columns are packed binary.
+//!
+//! ```text
+//! (sensor: "S1", point: "P01", count: 3, azimuth_rad: "<base64>", elevation_rad: "<base64>",
+//!  time_s: "<base64>", crc32: 2864434397)
+//! ```
+//!
+//! A column is its `count` values as IEEE-754 binary64, little-endian, one after the other
+//! (`8 · count` bytes), written in standard base64 with padding (RFC 4648 §4, no line breaks).
+//! `time_s` is absent (or `""`) when the log had no times. `crc32` is the CRC-32 (IEEE 802.3,
+//! as zlib's `crc32`) of the azimuth bytes, then the elevation bytes, then the time bytes.
+//! The values are the radians and seconds the project holds, bit for bit, so a project saved
+//! and opened again is the same project, and nothing is rounded to decimal.
+//!
+//! Reading checks, per series: valid base64, a byte length of exactly `8 · count` per column,
+//! and the checksum; a failure names the sensor, the point, the column and the place in the
+//! file. Values (finite, in range) are checked afterwards with the rest of the project.
+
+use std::borrow::Cow;
+
+use base64::Engine;
+use base64::engine::general_purpose::STANDARD;
+use serde::{Deserialize, Serialize, Serializer};
+
+use crate::model::{SampleColumns, SampleSeries};
+
+/// One series as it stands in the file; the column strings borrow from the file's text.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct PackedSeries<'a> {
+    pub sensor: String,
+    pub point: String,
+    pub count: usize,
+    #[serde(borrow)]
+    pub azimuth_rad: Cow<'a, str>,
+    #[serde(borrow)]
+    pub elevation_rad: Cow<'a, str>,
+    #[serde(default, borrow, skip_serializing_if = "str::is_empty")]
+    pub time_s: Cow<'a, str>,
+    pub crc32: u32,
+}
+
+/// What is wrong with a packed series: the column (or "checksum") and the detail, plus the
+/// byte offset in the column's text where it was found, when known.
+#[derive(Debug)]
+pub(super) struct PackedError {
+    /// The column's field name, or `crc32`.
+    pub field: &'static str,
+    /// The memory address of the bad character, when the error is in a column's text (the text
+    /// borrows from the file's, so the caller can turn it into a line and column).
+    pub address: Option<usize>,
+    /// What is wrong.
+    pub detail: String,
+}
+
+fn pack_column(values: &[f64], bytes: &mut Vec<u8>) -> String {
+    bytes.clear();
+    bytes.reserve(values.len() * 8);
+    for v in values {
+        bytes.extend_from_slice(&v.to_le_bytes());
+    }
+    STANDARD.encode(&bytes[..])
+}
+
+/// The packed form of a series (the strings are new).
+pub(super) fn pack(series: &SampleSeries, scratch: &mut Vec<u8>) -> PackedSeries<'static> {
+    let mut crc = crc32fast::Hasher::new();
+    let mut column = |values: &[f64]| {
+        let text = pack_column(values, scratch);
+        crc.update(scratch);
+        Cow::Owned(text)
+    };
+    let azimuth_rad = column(series.azimuth_rad());
+    let elevation_rad = column(series.elevation_rad());
+    let time_s = column(series.time_s());
+    PackedSeries {
+        sensor: series.sensor.clone(),
+        point: series.point.clone(),
+        count: series.len(),
+        azimuth_rad,
+        elevation_rad,
+        time_s,
+        crc32: crc.finalize(),
+    }
+}
+
+/// Decodes one column of `count` values (or none, for an optional empty column).
+fn unpack_column(
+    field: &'static str,
+    text: &str,
+    count: usize,
+    optional: bool,
+    bytes: &mut Vec<u8>,
+    crc: &mut crc32fast::Hasher,
+) -> Result<Vec<f64>, PackedError> {
+    let err = |offset: usize, detail: String| PackedError {
+        field,
+        address: Some(text.as_ptr() as usize + offset),
+        detail,
+    };
+    if optional && text.is_empty() {
+        return Ok(Vec::new());
+    }
+    bytes.clear();
+    if let Err(e) = STANDARD.decode_vec(text.as_bytes(), bytes) {
+        let offset = match e {
+            base64::DecodeError::InvalidByte(at, _) => at,
+            base64::DecodeError::InvalidLastSymbol(at, _) => at,
+            _ => text.len(),
+        };
+        let shown = text
+            .get(offset..)
+            .and_then(|rest| rest.chars().next())
+            .map_or_else(String::new, |c| format!(" ('{}')", c.escape_debug()));
+        return Err(err(
+            offset,
+            format!(
+                "not valid base64 at character {}{shown}: {e}",
+                text[..offset.min(text.len())].chars().count() + 1
+            ),
+        ));
+    }
+    if bytes.len() != count * 8 {
+        let whole = bytes.len() / 8;
+        let detail = if bytes.len() % 8 == 0 {
+            format!("holds {whole} values, but count says {count} (truncated or extended?)")
+        } else {
+            format!(
+                "holds {} bytes, not a whole number of 8-byte values (count says {count}; truncated?)",
+                bytes.len()
+            )
+        };
+        return Err(err(text.len(), detail));
+    }
+    crc.update(bytes);
+    Ok(bytes
+        .chunks_exact(8)
+        .map(|b| {
+            let mut le = [0u8; 8];
+            le.copy_from_slice(b);
+            f64::from_le_bytes(le)
+        })
+        .collect())
+}
+
+/// Decodes a packed series, checking lengths and the checksum.
+pub(super) fn unpack(
+    packed: &PackedSeries<'_>,
+    scratch: &mut Vec<u8>,
+) -> Result<SampleSeries, PackedError> {
+    let mut crc = crc32fast::Hasher::new();
+    let n = packed.count;
+    let azimuth_rad = unpack_column(
+        "azimuth_rad",
+        &packed.azimuth_rad,
+        n,
+        false,
+        scratch,
+        &mut crc,
+    )?;
+    let elevation_rad = unpack_column(
+        "elevation_rad",
+        &packed.elevation_rad,
+        n,
+        false,
+        scratch,
+        &mut crc,
+    )?;
+    let time_s = unpack_column("time_s", &packed.time_s, n, true, scratch, &mut crc)?;
+    let sum = crc.finalize();
+    if sum != packed.crc32 {
+        return Err(PackedError {
+            field: "crc32",
+            address: None,
+            detail: format!(
+                "checksum mismatch (file says {}, the data gives {sum}): the sample data was changed or damaged",
+                packed.crc32
+            ),
+        });
+    }
+    Ok(SampleSeries::with_columns(
+        packed.sensor.clone(),
+        packed.point.clone(),
+        SampleColumns {
+            azimuth_rad,
+            elevation_rad,
+            time_s,
+        },
+    ))
+}
+
+/// Serialises a project's series one at a time (each packed just before it is written), so a
+/// save never holds the whole file's text in memory.
+pub(super) struct PackedList<'p>(pub &'p [SampleSeries]);
+
+impl Serialize for PackedList<'_> {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeSeq;
+        let mut seq = serializer.serialize_seq(Some(self.0.len()))?;
+        let mut scratch = Vec::new();
+        for series in self.0 {
+            seq.serialize_element(&pack(series, &mut scratch))?;
+        }
+        seq.end()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn series() -> SampleSeries {
+        let mut s = SampleSeries::new("S1", "P1");
+        s.push(0.1, -0.2, Some(1.5));
+        s.push(1.0f64.next_up(), -0.0, Some(1.6));
+        s
+    }
+
+    #[test]
+    fn round_trip_is_bit_exact() {
+        let s = series();
+        let mut scratch = Vec::new();
+        let p = pack(&s, &mut scratch);
+        assert_eq!(p.count, 2);
+        // 16 bytes -> 24 base64 characters.
+        assert_eq!(p.azimuth_rad.len(), 24);
+        let back = unpack(&p, &mut scratch).unwrap();
+        assert_eq!(back, s);
+        assert_eq!(back.elevation_rad()[1].to_bits(), (-0.0f64).to_bits());
+    }
+
+    #[test]
+    fn damage_is_found() {
+        let s = series();
+        let mut scratch = Vec::new();
+        let good = pack(&s, &mut scratch);
+        // A changed character that is still valid base64: the checksum catches it.
+        let mut p = pack(&s, &mut scratch);
+        let mut t = good.azimuth_rad.to_string();
+        t.replace_range(3..4, if &t[3..4] == "A" { "B" } else { "A" });
+        p.azimuth_rad = Cow::Owned(t);
+        let e = unpack(&p, &mut scratch).unwrap_err();
+        assert_eq!(e.field, "crc32");
+        // A character outside the alphabet.
+        let mut p = pack(&s, &mut scratch);
+        p.elevation_rad = Cow::Owned(format!("AB*{}", &good.elevation_rad[3..]));
+        let e = unpack(&p, &mut scratch).unwrap_err();
+        assert_eq!(e.field, "elevation_rad");
+        assert_eq!(e.address, Some(p.elevation_rad.as_ptr() as usize + 2));
+        assert!(e.detail.contains("character 3 ('*')"), "{}", e.detail);
+        // Truncated by a whole value / by a few bytes.
+        let mut p = pack(&s, &mut scratch);
+        p.count = 3;
+        let e = unpack(&p, &mut scratch).unwrap_err();
+        assert!(
+            e.detail.contains("holds 2 values, but count says 3"),
+            "{}",
+            e.detail
+        );
+        let mut p = pack(&s, &mut scratch);
+        p.time_s = Cow::Owned(STANDARD.encode([0u8; 12]));
+        let e = unpack(&p, &mut scratch).unwrap_err();
+        assert_eq!(e.field, "time_s");
+        assert!(e.detail.contains("12 bytes"), "{}", e.detail);
+    }
+}
