@@ -123,7 +123,7 @@ fn unpack_column(
     }
     if bytes.len() != count * 8 {
         let whole = bytes.len() / 8;
-        let detail = if bytes.len() % 8 == 0 {
+        let detail = if bytes.len().is_multiple_of(8) {
             format!("holds {whole} values, but count says {count} (truncated or extended?)")
         } else {
             format!(
