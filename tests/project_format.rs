@@ -2,6 +2,7 @@
 //! as little-endian f64 base64 columns with a count and a CRC-32 per series; format 1 (decimal
 //! degree tuples) still opens and is upgraded on save; damaged sample blocks are refused with
 //! the sensor, point, column and place; nothing half-read is returned.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::path::{Path, PathBuf};
 
