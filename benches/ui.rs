@@ -33,6 +33,7 @@ fn app_harness(doc: Document) -> Harness<'static, BoresightApp> {
                 AppOptions {
                     recovery: None,
                     autosave_interval_s: 1e9,
+                    frame_log: None,
                 },
             )
         });

@@ -824,6 +824,8 @@ fn build_a_site_from_the_real_csv_files() {
     );
     h.get_by_label_contains("samples in");
     click(&mut h, "Import");
+    // The import reads the file again on the worker (its spinner does not keep frames going).
+    files(&mut h);
     let doc = h.state().document();
     assert!(
         doc.project().sample_count() > 1000,

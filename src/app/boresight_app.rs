@@ -2,17 +2,20 @@
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
+use std::sync::mpsc::Receiver;
 
 use egui::ViewportCommand;
 
 use crate::geometry::Pose;
-use crate::io::load_project;
+use crate::io::{IoError, load_project_with, save_project_with};
 use crate::model::{Project, Role, Sensor, SurveyPoint};
 use crate::session::{Document, Edit};
 use crate::sim::example_project;
 
 pub use super::dialogs::{ImportDialog, Modal, Pending};
+use super::file_activity::{FileActivity, JobKind};
 use super::file_jobs::{FileJobs, JobDone, SaveError};
+use super::frame_log::FrameLog;
 use super::files::{self, ExportFormat, ImportKind, ImportMode, ImportPreview};
 use super::path_prompt::{PathPrompt, PathPurpose, file_stem};
 use super::recovery::{Recovered, Recovery};
@@ -24,8 +27,12 @@ use super::{AppCommand, PlotCache, Selection};
 pub struct AppOptions {
     /// Where unsaved work is written every `autosave_interval_s`; `None` turns it off.
     pub recovery: Option<Recovery>,
-    /// Seconds between recovery writes while there are unsaved changes.
+    /// Seconds between recovery writes while there are unsaved changes (0: every frame, for
+    /// tests; a write is skipped when nothing changed or one is still in flight).
     pub autosave_interval_s: f64,
+    /// Record how long each frame's app code takes and write it to this CSV file at exit
+    /// (`boresight --frame-log FILE`).
+    pub frame_log: Option<PathBuf>,
 }
 
 impl AppOptions {
@@ -34,6 +41,7 @@ impl AppOptions {
         Self {
             recovery: Recovery::default_location(),
             autosave_interval_s: 10.0,
+            frame_log: None,
         }
     }
 
@@ -42,6 +50,7 @@ impl AppOptions {
         Self {
             recovery: Some(Recovery::in_dir(dir)),
             autosave_interval_s: 10.0,
+            frame_log: None,
         }
     }
 }
@@ -69,6 +78,33 @@ pub struct BoresightApp {
     /// Increases whenever another project is opened (index-based commands of older frames
     /// and cached plots are then void).
     pub(super) doc_generation: u64,
+    /// Saves and exports asked while the solve was still working: sent to the worker once
+    /// every sensor has its solution (a frame never waits for the solve).
+    deferred: Vec<Deferred>,
+    /// Recovery files written by this instance (tests: autosave skips what did not change).
+    autosaves: u64,
+    frame_log: Option<FrameLog>,
+    frame_started: Option<std::time::Instant>,
+    /// The import window's system file dialog: its answer, for the visits file or not, and
+    /// when it opened.
+    import_browse: Option<(Receiver<Option<PathBuf>>, bool, std::time::Instant)>,
+}
+
+/// A write waiting for the solve (see [`BoresightApp::deferred`]).
+#[derive(Debug)]
+enum Deferred {
+    Save {
+        generation: u64,
+        path: PathBuf,
+        then: Option<Pending>,
+        replace: bool,
+    },
+    Export {
+        generation: u64,
+        path: PathBuf,
+        format: ExportFormat,
+        replace: bool,
+    },
 }
 
 impl BoresightApp {
@@ -81,6 +117,7 @@ impl BoresightApp {
         // Files are read and written on the worker; this thread only draws (and tests check
         // that it never touches a file).
         crate::io::mark_ui_thread();
+        let frame_log = options.frame_log.clone().map(FrameLog::new);
         let mut app = Self {
             doc,
             selection,
@@ -101,6 +138,11 @@ impl BoresightApp {
             title: String::new(),
             allow_close: false,
             doc_generation: 0,
+            deferred: Vec::new(),
+            autosaves: 0,
+            frame_log,
+            frame_started: None,
+            import_browse: None,
         };
         app.status = match app.doc.path() {
             Some(p) => format!("Opened {}", p.display()),
@@ -269,6 +311,11 @@ impl BoresightApp {
 
     /// Waits for the file worker and takes in its results (tests; frames never wait).
     pub fn wait_for_files(&mut self, ctx: &egui::Context) {
+        if !self.deferred.is_empty() {
+            // Tests may wait: the writes that wait for the solve go now.
+            self.doc.finish();
+            self.send_deferred();
+        }
         // A result may queue more work (a save that then opens a file): loop until idle.
         for _ in 0..8 {
             let done = self.jobs.wait();
@@ -284,6 +331,32 @@ impl BoresightApp {
     /// True while the file worker has work.
     pub fn files_busy(&self) -> Option<&str> {
         self.jobs.busy()
+    }
+
+    /// The file job the user sees (its progress row), if any.
+    pub fn file_activity(&self) -> Option<FileActivity> {
+        self.jobs.activity()
+    }
+
+    /// Holds the file worker: every job waits at its start, showing its progress row, until
+    /// [`BoresightApp::release_file_worker`] (tests: see and cancel a running job).
+    pub fn hold_file_worker(&self) {
+        self.jobs.hold();
+    }
+
+    /// Lets the held file worker go on.
+    pub fn release_file_worker(&self) {
+        self.jobs.release();
+    }
+
+    /// How many times this instance wrote its recovery file.
+    pub fn recovery_writes(&self) -> u64 {
+        self.autosaves
+    }
+
+    /// The frame-time log, when `--frame-log` asked for one.
+    pub fn frame_log(&self) -> Option<&FrameLog> {
+        self.frame_log.as_ref()
     }
 
     /// The path prompt (Open, Save as, Export, Compare), if open.
@@ -327,12 +400,20 @@ impl BoresightApp {
         self.modal = Some(Modal::Busy(format!("Opening {name}…")));
         self.status = format!("Opening {name}…");
         let generation = self.doc_generation;
-        self.jobs
-            .spawn(format!("Opening {name}"), move || JobDone::Opened {
-                generation,
-                result: load_project(&path),
-                path,
-            });
+        let file = path.clone();
+        self.jobs.spawn_tracked(
+            JobKind::Open,
+            format!("Opening {name}"),
+            &file,
+            move |job| {
+                job.begin(std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0));
+                JobDone::Opened {
+                    generation,
+                    result: load_project_with(&path, job.progress()),
+                    path,
+                }
+            },
+        );
     }
 
     /// Saves to `path` on the worker (replacing it if it exists); on failure the document stays
@@ -342,13 +423,31 @@ impl BoresightApp {
     }
 
     fn start_save(&mut self, path: PathBuf, then: Option<Pending>, replace: bool) {
-        let (project, state) = self.doc.snapshot();
         let generation = self.doc_generation;
+        if !self.doc.live().is_current() {
+            // The file gets the solutions: it is written once the solve has them (this frame
+            // does not wait for it).
+            self.status = format!("Saving {} once the solve is done…", path.display());
+            self.deferred.push(Deferred::Save {
+                generation,
+                path,
+                then,
+                replace,
+            });
+            return;
+        }
+        // Current: the snapshot waits for nothing.
+        let (project, state) = (self.doc.shared(), self.doc.state());
         self.status = format!("Saving {}…", path.display());
-        self.jobs
-            .spawn(format!("Saving {}", path.display()), move || {
+        let file = path.clone();
+        let id = self.jobs.spawn_tracked(
+            JobKind::Save,
+            format!("Saving {}", path.display()),
+            &file,
+            move |job| {
+                job.begin(0);
                 let result = write_unless_exists(&path, replace, || {
-                    crate::io::save_project(&path, &project)
+                    save_project_with(&path, &project, job.progress())
                 });
                 JobDone::Saved {
                     generation,
@@ -357,7 +456,35 @@ impl BoresightApp {
                     then,
                     result,
                 }
-            });
+            },
+        );
+        if let Some(prompt) = self.prompt_for(&file) {
+            prompt.job = Some(id);
+        }
+    }
+
+    /// Sends the writes that waited for the solve, now that it is done (those asked for a
+    /// project since replaced are dropped).
+    fn send_deferred(&mut self) {
+        for d in std::mem::take(&mut self.deferred) {
+            match d {
+                Deferred::Save {
+                    generation,
+                    path,
+                    then,
+                    replace,
+                } if generation == self.doc_generation => self.start_save(path, then, replace),
+                Deferred::Export {
+                    generation,
+                    path,
+                    format,
+                    replace,
+                } if generation == self.doc_generation => {
+                    self.start_export(path, format, replace)
+                }
+                _ => {}
+            }
+        }
     }
 
     /// Reads a CSV file (on the worker) and opens the import window with its preview;
@@ -378,6 +505,9 @@ impl BoresightApp {
             role,
             preview: None,
             reading: false,
+            job: None,
+            note: None,
+            browsing: false,
         });
         self.read_import(false);
     }
@@ -395,17 +525,31 @@ impl BoresightApp {
         let (kind, mode) = (dialog.kind, dialog.mode);
         let role = dialog.role.filter(|_| kind == ImportKind::Points);
         dialog.reading = true;
+        dialog.note = None;
         let project = self.doc.shared();
         let against = (self.doc_generation, self.doc.state());
-        self.jobs
-            .spawn(format!("Reading {}", path.display()), move || {
+        let file = path.clone();
+        let id = self.jobs.spawn_tracked(
+            JobKind::Import,
+            format!("Reading {}", path.display()),
+            &file,
+            move |job| {
+                let size = |p: &Path| std::fs::metadata(p).map(|m| m.len()).unwrap_or(0);
+                job.begin(size(&path) + visits.as_deref().map_or(0, size));
+                let preview =
+                    ImportPreview::new_with(&project, (kind, path, visits), mode, role, job.progress());
                 JobDone::Previewed {
                     against,
                     confirm,
                     open_window: false,
-                    preview: Box::new(ImportPreview::new(&project, kind, path, visits, mode, role)),
+                    cancelled: job.cancelled() && preview.outcome.is_err(),
+                    preview: Box::new(preview),
                 }
-            });
+            },
+        );
+        if let Some(dialog) = self.import.as_mut() {
+            dialog.job = Some(id);
+        }
     }
 
     /// The pose files the Accuracy tab compares.
@@ -434,26 +578,52 @@ impl BoresightApp {
     }
 
     fn start_export(&mut self, path: PathBuf, format: ExportFormat, replace: bool) {
+        if !self.doc.live().is_current() {
+            self.status = format!("Exporting to {} once the solve is done…", path.display());
+            self.deferred.push(Deferred::Export {
+                generation: self.doc_generation,
+                path,
+                format,
+                replace,
+            });
+            return;
+        }
+        // Current: collecting the reports waits for nothing.
         let (cal, data) = files::calibration(&mut self.doc);
         let project = self.doc.shared();
         self.status = format!("Exporting to {}…", path.display());
-        self.jobs
-            .spawn(format!("Exporting to {}", path.display()), move || {
+        let file = path.clone();
+        let id = self.jobs.spawn_tracked(
+            JobKind::Export,
+            format!("Exporting to {}", path.display()),
+            &file,
+            move |job| {
+                job.begin(0);
                 let result = write_unless_exists(&path, replace, || {
                     let text = files::export_text_of(&project, &cal, &data, format);
+                    if job.cancelled() {
+                        return Err(IoError::Cancelled { file: path.clone() });
+                    }
                     crate::io::write_atomic(&path, text.as_bytes())
                 });
                 JobDone::Exported { path, result }
-            });
+            },
+        );
+        if let Some(prompt) = self.prompt_for(&file) {
+            prompt.job = Some(id);
+        }
     }
 
-    /// Writes the recovery file (on the worker) if there are unsaved changes not yet written.
+    /// Writes the recovery file (on the worker) if there are unsaved changes not yet written
+    /// (the autosave tick; tests call it directly). Skipped, not queued, while a write of it
+    /// is in flight, and when the document is as last saved or autosaved. This thread only
+    /// takes a shared snapshot: the serialising and writing happen on the worker.
     pub fn autosave_now(&mut self) {
         let Some(r) = self.options.recovery.clone() else {
             return;
         };
         // Each instance writes its own files: another's work, offered or not, is never touched.
-        if self.autosave_queued {
+        if self.autosave_queued || self.jobs.has(JobKind::Autosave) {
             return;
         }
         if !self.doc.is_dirty() || self.autosaved_state == Some(self.doc.state()) {
@@ -463,12 +633,20 @@ impl BoresightApp {
         let path = self.doc.path().map(Path::to_path_buf);
         let generation = self.doc_generation;
         self.autosave_queued = true;
-        self.jobs
-            .spawn("Writing the recovery file", move || JobDone::Autosaved {
-                generation,
-                state,
-                result: r.write(&project, path.as_deref()),
-            });
+        let file = r.project_file();
+        self.jobs.spawn_tracked(
+            JobKind::Autosave,
+            "Writing the recovery file",
+            &file,
+            move |job| {
+                job.begin(0);
+                JobDone::Autosaved {
+                    generation,
+                    state,
+                    result: r.write(&project, path.as_deref()),
+                }
+            },
+        );
     }
 
     /// Takes in one finished piece of file work.
@@ -494,6 +672,12 @@ impl BoresightApp {
                     Ok(project) => {
                         self.replace_document(ctx, project, Some(path.clone()));
                         self.status = format!("Opened {}", path.display());
+                    }
+                    Err(IoError::Cancelled { .. }) => {
+                        self.status = format!(
+                            "Opening {} cancelled: the open project is unchanged",
+                            path.display()
+                        );
                     }
                     Err(e) => {
                         self.status = "Open failed: the open project is unchanged".into();
@@ -544,7 +728,10 @@ impl BoresightApp {
                 self.autosave_queued = false;
                 match result {
                     Ok(()) if generation != self.doc_generation => {}
-                    Ok(()) => self.autosaved_state = Some(state),
+                    Ok(()) => {
+                        self.autosaves += 1;
+                        self.autosaved_state = Some(state);
+                    }
                     Err(e) => self.status = format!("Could not write the recovery file: {e}"),
                 }
             }
@@ -562,6 +749,7 @@ impl BoresightApp {
                 against,
                 confirm,
                 open_window,
+                cancelled,
                 preview,
             } => {
                 // A dropped file opens its own import window (over one showing another file).
@@ -577,7 +765,14 @@ impl BoresightApp {
                         role: preview.role,
                         preview: None,
                         reading: true,
+                        job: None,
+                        note: None,
+                        browsing: false,
                     });
+                }
+                if cancelled {
+                    self.import_cancelled(&preview.path);
+                    return;
                 }
                 self.previewed(against, confirm, *preview);
             }
@@ -619,6 +814,11 @@ impl BoresightApp {
                 self.autosave_queued = false;
                 if let Some(p) = self.prompt.as_mut() {
                     p.busy = false;
+                    p.job = None;
+                }
+                if let Some(d) = self.import.as_mut() {
+                    d.reading = false;
+                    d.job = None;
                 }
                 if matches!(self.modal, Some(Modal::Busy(_))) {
                     self.modal = None;
@@ -641,10 +841,25 @@ impl BoresightApp {
     }
 
     fn write_failed(&mut self, path: &Path, e: SaveError, verb: &str, consequence: &str) {
+        if let SaveError::Io(IoError::Cancelled { .. }) = e {
+            // Cancelled: the old file stays, and the document keeps its unsaved changes.
+            self.status = format!(
+                "{} cancelled: {} was not changed; {consequence}",
+                capitalised(verb),
+                path.display()
+            );
+            if let Some(prompt) = self.prompt_for(path) {
+                prompt.busy = false;
+                prompt.job = None;
+                prompt.error = Some(format!("Cancelled: {} was not changed.", path.display()));
+            }
+            return;
+        }
         let text = match e {
             SaveError::Exists => {
                 if let Some(prompt) = self.prompt_for(path) {
                     prompt.busy = false;
+                    prompt.job = None;
                     prompt.replace = true;
                     prompt.error = Some(format!(
                         "{} already exists: press {} again to replace it.",
@@ -661,6 +876,7 @@ impl BoresightApp {
         match self.prompt_for(path) {
             Some(prompt) => {
                 prompt.busy = false;
+                prompt.job = None;
                 prompt.error = Some(text);
             }
             None => self.message(&format!("Cannot {verb}"), text),
@@ -682,6 +898,7 @@ impl BoresightApp {
             return;
         }
         dialog.reading = false;
+        dialog.job = None;
         if confirm && let Ok(project) = &preview.outcome {
             let file = preview
                 .path
@@ -702,6 +919,20 @@ impl BoresightApp {
             return;
         }
         dialog.preview = Some(preview);
+    }
+
+    /// A read of the import window's file was cancelled: nothing changed, and it says so.
+    fn import_cancelled(&mut self, path: &Path) {
+        let text = format!("Reading {} cancelled: nothing changed", path.display());
+        if let Some(d) = self.import.as_mut()
+            && d.path_text.trim() == path.display().to_string().trim()
+        {
+            d.reading = false;
+            d.job = None;
+            d.preview = None;
+            d.note = Some(text.clone());
+        }
+        self.status = text;
     }
 
     fn guarded(&mut self, ctx: &egui::Context, pending: Pending) {
@@ -839,9 +1070,26 @@ impl BoresightApp {
                 }
             }
             AppCommand::PromptCancel => {
-                self.prompt = None;
-                self.status = "Cancelled".into();
+                let waiting = self.prompt.as_ref().filter(|p| p.busy).map(|p| p.job);
+                match waiting {
+                    // Its job is running: Cancel stops it; the prompt says so when it has.
+                    Some(Some(id)) => self.cancel_file_job(id),
+                    // Waiting for the solve: nothing was sent yet.
+                    Some(None) => {
+                        self.deferred.clear();
+                        if let Some(p) = self.prompt.as_mut() {
+                            p.busy = false;
+                            p.error = Some("Cancelled: nothing was written.".into());
+                        }
+                        self.status = "Cancelled".into();
+                    }
+                    None => {
+                        self.prompt = None;
+                        self.status = "Cancelled".into();
+                    }
+                }
             }
+            AppCommand::CancelFileJob(id) => self.cancel_file_job(id),
             AppCommand::ImportDialog(kind) => {
                 self.import = Some(ImportDialog {
                     kind,
@@ -851,6 +1099,9 @@ impl BoresightApp {
                     role: None,
                     preview: None,
                     reading: false,
+                    job: None,
+                    note: None,
+                    browsing: false,
                 });
             }
             AppCommand::PreviewImport { kind, path } => self.preview_import(kind, &path),
@@ -862,7 +1113,29 @@ impl BoresightApp {
                 }
             }
             AppCommand::RereadImport => self.read_import(false),
-            AppCommand::CancelImport => self.import = None,
+            AppCommand::ImportBrowse { visits } => {
+                let title = if visits {
+                    "visits.csv"
+                } else {
+                    "CSV file to import"
+                };
+                match super::path_prompt::pick_file_in_thread(title.into(), ("CSV", &["csv"])) {
+                    Ok(rx) => {
+                        self.import_browse = Some((rx, visits, std::time::Instant::now()));
+                        if let Some(d) = self.import.as_mut() {
+                            d.browsing = true;
+                        }
+                    }
+                    Err(e) => {
+                        self.status = format!("The system file dialog could not start: {e}")
+                    }
+                }
+            }
+            AppCommand::CancelImport => {
+                if let Some(id) = self.import.take().and_then(|d| d.job) {
+                    self.jobs.cancel(id);
+                }
+            }
             AppCommand::ExportDialog(format) => self.ask_path(PathPurpose::Export(format)),
             AppCommand::Export { path, format } => self.export_to(&path, format),
             AppCommand::ComparePoseFileDialog => self.ask_path(PathPurpose::ComparePoses),
@@ -1029,6 +1302,12 @@ impl BoresightApp {
         }
     }
 
+    fn cancel_file_job(&mut self, id: u64) {
+        if self.jobs.cancel(id) {
+            self.status = "Cancelling…".into();
+        }
+    }
+
     /// The path prompt's confirm button (or Enter).
     fn prompt_confirm(&mut self) {
         let Some(prompt) = self.prompt.as_mut() else {
@@ -1081,10 +1360,17 @@ impl BoresightApp {
             // A file chosen in the system dialog: carry on as if typed and confirmed.
             self.commands.push(AppCommand::PromptConfirm);
         }
-        if self.jobs.busy().is_some() || self.prompt.as_ref().is_some_and(PathPrompt::browsing) {
+        self.poll_import_browse();
+        if self.jobs.busy().is_some()
+            || self.prompt.as_ref().is_some_and(PathPrompt::browsing)
+            || self.import_browse.is_some()
+        {
             ctx.request_repaint_after(std::time::Duration::from_millis(50));
         }
         self.doc.update();
+        if !self.deferred.is_empty() && self.doc.live().is_current() {
+            self.send_deferred();
+        }
         if self.doc.live().progress().is_some() {
             ctx.request_repaint_after(std::time::Duration::from_millis(100));
         }
@@ -1145,6 +1431,44 @@ impl BoresightApp {
         self.cache.refresh(&self.doc, &self.selection);
     }
 
+    /// Picks up the import window's system dialog: a chosen file fills its field and is read.
+    fn poll_import_browse(&mut self) {
+        let Some((rx, visits, started)) = &self.import_browse else {
+            return;
+        };
+        let Ok(answer) = rx.try_recv() else {
+            return;
+        };
+        let (visits, quick) = (*visits, started.elapsed().as_millis() < 1500);
+        self.import_browse = None;
+        let Some(d) = self.import.as_mut() else {
+            return;
+        };
+        d.browsing = false;
+        match answer {
+            Some(p) => {
+                let text = p.display().to_string();
+                if visits {
+                    d.visits_text = text;
+                } else {
+                    d.path_text = text;
+                }
+                if !d.path_text.trim().is_empty() {
+                    let (kind, path) = (d.kind, PathBuf::from(d.path_text.trim()));
+                    self.commands.push(AppCommand::PreviewImport { kind, path });
+                }
+            }
+            None if quick => {
+                d.note = Some(
+                    "The system file dialog could not open (no desktop portal is running): \
+                     type the path."
+                        .into(),
+                )
+            }
+            None => {}
+        }
+    }
+
     fn dropped(&mut self, path: PathBuf) {
         let ext = path
             .extension()
@@ -1156,26 +1480,34 @@ impl BoresightApp {
                 // The header says what the file holds: read on the worker.
                 let project = self.doc.shared();
                 let against = (self.doc_generation, self.doc.state());
-                self.jobs
-                    .spawn(
-                        format!("Reading {}", path.display()),
-                        move || match ImportKind::guess(&path) {
-                            Some(kind) => JobDone::Previewed {
-                                against,
-                                confirm: false,
-                                open_window: true,
-                                preview: Box::new(ImportPreview::new(
+                let file = path.clone();
+                self.jobs.spawn_tracked(
+                    JobKind::Import,
+                    format!("Reading {}", path.display()),
+                    &file,
+                    move |job| {
+                        job.begin(std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0));
+                        match ImportKind::guess(&path) {
+                            Some(kind) => {
+                                let preview = ImportPreview::new_with(
                                     &project,
-                                    kind,
-                                    path,
-                                    None,
+                                    (kind, path, None),
                                     ImportMode::Merge,
                                     None,
-                                )),
-                            },
+                                    job.progress(),
+                                );
+                                JobDone::Previewed {
+                                    against,
+                                    confirm: false,
+                                    open_window: true,
+                                    cancelled: job.cancelled() && preview.outcome.is_err(),
+                                    preview: Box::new(preview),
+                                }
+                            }
                             None => JobDone::UnknownCsv(path),
-                        },
-                    );
+                        }
+                    },
+                );
             }
             _ => self.message(
                 "Cannot open this file",
@@ -1226,6 +1558,13 @@ fn site_centre(p: &Project) -> nalgebra::Vector3<f64> {
     c
 }
 
+fn capitalised(verb: &str) -> String {
+    let mut c = verb.chars();
+    c.next()
+        .map(|f| f.to_uppercase().chain(c).collect())
+        .unwrap_or_default()
+}
+
 fn format_age(secs: u64) -> String {
     match secs {
         0..=119 => format!("{secs} s ago"),
@@ -1236,12 +1575,21 @@ fn format_age(secs: u64) -> String {
 
 impl eframe::App for BoresightApp {
     fn logic(&mut self, ctx: &egui::Context, _frame: &mut eframe::Frame) {
+        if self.frame_log.is_some() {
+            self.frame_started = Some(std::time::Instant::now());
+        }
         self.logic_pass(ctx);
     }
 
     fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
+        let started = self.frame_started.take();
+        let started = (self.frame_log.is_some())
+            .then(|| started.unwrap_or_else(std::time::Instant::now));
         self.frame_ms = frame.info().cpu_usage.map(|s| s * 1000.0);
         self.ui_pass(ui);
+        if let (Some(log), Some(t)) = (self.frame_log.as_mut(), started) {
+            log.record(t, self.jobs.busy().is_some() || !self.deferred.is_empty());
+        }
     }
 
     fn on_exit(&mut self) {
@@ -1257,6 +1605,20 @@ impl eframe::App for BoresightApp {
         if self.doc.is_dirty() && !self.allow_close {
             self.autosave_queued = false;
             self.autosave_now();
+        }
+        // Writes that waited for the solve go now (the window is gone: waiting blocks nothing).
+        if !self.deferred.is_empty() {
+            self.doc.finish();
+            self.send_deferred();
+        }
+        // The frame-time log is written by the worker, after the window closed.
+        if let Some(log) = self.frame_log.take() {
+            self.jobs.spawn("Writing the frame-time log", move || {
+                if let Err(e) = log.write() {
+                    eprintln!("boresight: {e}");
+                }
+                JobDone::Nothing
+            });
         }
         let _ = self.jobs.wait();
     }

@@ -54,6 +54,12 @@ pub enum AppCommand {
     RereadImport,
     /// Close the import window.
     CancelImport,
+    /// The import window's Browse: the system file dialog (on a thread), for the CSV file or
+    /// (`visits`) the visits file.
+    ImportBrowse {
+        /// For the visits file.
+        visits: bool,
+    },
     /// Ask for a file to export the sensor configuration to.
     ExportDialog(ExportFormat),
     /// Write the sensor configuration.
@@ -103,8 +109,10 @@ pub enum AppCommand {
     PromptConfirm,
     /// The path prompt's "Browse…": the system file dialog, where one can open.
     PromptBrowse,
-    /// Close the path prompt.
+    /// The path prompt's Cancel: stop the save or export it started, or close it.
     PromptCancel,
+    /// Stop a file job (open, save, import, export): what it read or wrote stays as it was.
+    CancelFileJob(u64),
     /// Say something in the status bar (a refused entry, a hint).
     Notify(String),
 }

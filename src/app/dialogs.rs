@@ -62,4 +62,10 @@ pub struct ImportDialog {
     pub preview: Option<ImportPreview>,
     /// The file is being read (on the worker).
     pub reading: bool,
+    /// The file job reading it (its progress is shown in the window; Cancel stops it).
+    pub job: Option<u64>,
+    /// What became of the last read when it gave no preview ("cancelled").
+    pub note: Option<String>,
+    /// The system file dialog is open for it (on a thread of its own).
+    pub browsing: bool,
 }

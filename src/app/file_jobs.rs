@@ -4,11 +4,13 @@
 //! it follows). The UI thread hands over owned snapshots (a project clone, the solved poses)
 //! and picks up [`JobDone`] results at the start of each frame.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::mpsc::{Receiver, Sender, channel};
 
-use crate::io::IoError;
+use crate::io::{IoError, Progress};
 use crate::model::Project;
+
+use super::file_activity::{FileActivity, Gate, JobCtx, JobKind};
 
 use super::ImportPreview;
 use super::Pending;
@@ -64,6 +66,8 @@ pub enum JobDone {
         confirm: bool,
         /// Open the import window for it (a dropped file).
         open_window: bool,
+        /// The read was cancelled (the preview says nothing then).
+        cancelled: bool,
         /// The preview.
         preview: Box<ImportPreview>,
     },
@@ -95,13 +99,27 @@ pub enum SaveError {
 
 type Job = Box<dyn FnOnce() -> JobDone + Send>;
 
+/// A job not yet finished.
+#[derive(Debug)]
+struct Running {
+    id: u64,
+    kind: JobKind,
+    /// "Saving site.ron".
+    what: String,
+    /// The file's name, for the progress row.
+    file: String,
+    progress: Progress,
+}
+
 /// The worker and what it is doing.
 pub struct FileJobs {
     jobs: Option<Sender<(String, Job)>>,
     done: Receiver<JobDone>,
     done_tx: Sender<JobDone>,
-    /// Descriptions of the jobs not yet finished, oldest first.
-    running: Vec<String>,
+    /// The jobs not yet finished, oldest first (the worker does them in this order).
+    running: Vec<Running>,
+    next_id: u64,
+    gate: Gate,
 }
 
 impl std::fmt::Debug for FileJobs {
@@ -142,18 +160,47 @@ impl FileJobs {
             done,
             done_tx,
             running: Vec::new(),
+            next_id: 1,
+            gate: Gate::default(),
         }
     }
 
-    /// Queues `job`, described for the status bar as `what` ("Saving site.ron").
+    /// Queues a small `job` (deleting a file, looking for recovery files) described as `what`;
+    /// it shows no progress row.
     pub fn spawn(
         &mut self,
         what: impl Into<String>,
         job: impl FnOnce() -> JobDone + Send + 'static,
     ) {
+        self.spawn_tracked(JobKind::Other, what, Path::new(""), move |_| job());
+    }
+
+    /// Queues `job` of `kind` on `file`, described as `what` ("Saving site.ron"), with a
+    /// [`Progress`] of its own (in the [`JobCtx`] it is given) that the views show and Cancel
+    /// cancels. Returns the job's id.
+    pub fn spawn_tracked(
+        &mut self,
+        kind: JobKind,
+        what: impl Into<String>,
+        file: &Path,
+        job: impl FnOnce(&JobCtx) -> JobDone + Send + 'static,
+    ) -> u64 {
         let what = what.into();
-        self.running.push(what.clone());
-        let job: Job = Box::new(job);
+        let id = self.next_id;
+        self.next_id += 1;
+        let progress = Progress::new();
+        let ctx = JobCtx::new(progress.clone(), self.gate.clone());
+        self.running.push(Running {
+            id,
+            kind,
+            what: what.clone(),
+            file: file
+                .file_name()
+                .map(|f| f.to_string_lossy().into_owned())
+                .unwrap_or_else(|| file.display().to_string()),
+            progress,
+        });
+        let job: Job = Box::new(move || job(&ctx));
         let sent = match &self.jobs {
             Some(tx) => tx.send((what, job)).map_err(|e| e.0.1),
             None => Err(job),
@@ -162,6 +209,7 @@ impl FileJobs {
         if let Err(job) = sent {
             let _ = self.done_tx.send(job());
         }
+        id
     }
 
     /// Results that have arrived.
@@ -191,6 +239,58 @@ impl FileJobs {
 
     /// What the worker is doing, if anything.
     pub fn busy(&self) -> Option<&str> {
-        self.running.first().map(String::as_str)
+        self.running.first().map(|r| r.what.as_str())
+    }
+
+    /// True while a job of `kind` is queued or running.
+    pub fn has(&self, kind: JobKind) -> bool {
+        self.running.iter().any(|r| r.kind == kind)
+    }
+
+    /// Asks job `id` to stop (it says "cancelled" when it does); false if it is not running or
+    /// cannot be cancelled.
+    pub fn cancel(&mut self, id: u64) -> bool {
+        match self.running.iter().find(|r| r.id == id) {
+            Some(r) if r.kind.cancellable() => {
+                r.progress.cancel();
+                true
+            }
+            _ => false,
+        }
+    }
+
+    /// The oldest job the user should see (the one the worker is on, or next), with how many
+    /// more wait behind it.
+    pub fn activity(&self) -> Option<FileActivity> {
+        let mut shown = self.running.iter().filter(|r| r.kind != JobKind::Other);
+        let first = shown.next()?;
+        Some(FileActivity {
+            id: first.id,
+            kind: first.kind,
+            what: first.what.clone(),
+            file: first.file.clone(),
+            progress: first.progress.get(),
+            fraction: first.progress.fraction(),
+            cancelling: first.progress.is_cancelled(),
+            queued: shown.count(),
+        })
+    }
+
+    /// Holds every job at its start ([`JobCtx::begin`]) until [`FileJobs::release`] (tests:
+    /// to see a job's progress row and cancel it while it runs).
+    pub fn hold(&self) {
+        self.gate.hold();
+    }
+
+    /// Lets held jobs go on.
+    pub fn release(&self) {
+        self.gate.release();
+    }
+}
+
+impl Drop for FileJobs {
+    fn drop(&mut self) {
+        // A held worker (a test) must not outlive the app waiting.
+        self.gate.release();
     }
 }

@@ -4,7 +4,8 @@
 use std::path::{Path, PathBuf};
 
 use crate::io::{
-    IoError, MergeMode, merge_points, read_aoa, read_sensors, read_visits, solved_csv, solved_json,
+    IoError, MergeMode, Progress, merge_points, read_aoa_with, read_sensors, read_visits,
+    solved_csv, solved_json,
 };
 use crate::model::{Project, Role};
 use crate::session::Document;
@@ -31,11 +32,10 @@ impl ImportKind {
         }
     }
 
-    /// Guesses the kind from the header line of a CSV file.
+    /// Guesses the kind from the header line of a CSV file (only its first lines are read).
     pub fn guess(path: &Path) -> Option<Self> {
-        let text = crate::io::read_text(path).ok()?;
-        let header = text
-            .lines()
+        let header = first_lines(path, usize::MAX)
+            .into_iter()
             .find(|l| !l.trim().is_empty() && !l.starts_with('#'))?;
         let cols: Vec<String> = header
             .split(',')
@@ -89,15 +89,32 @@ pub struct ImportPreview {
     pub warnings: Vec<String>,
 }
 
+/// The first lines of a text file, up to `max` and up to the first line that is neither blank
+/// nor a comment when `max` is `usize::MAX`; reads only as far as needed (a samples file may be
+/// hundreds of megabytes).
+fn first_lines(path: &Path, max: usize) -> Vec<String> {
+    use std::io::BufRead;
+    crate::io::note_file_access("read", path);
+    let Ok(file) = std::fs::File::open(path) else {
+        return Vec::new();
+    };
+    let mut out = Vec::new();
+    for line in std::io::BufReader::new(file).lines().take(max.min(10_000)) {
+        let Ok(line) = line else { break };
+        let header = max == usize::MAX && !line.trim().is_empty() && !line.starts_with('#');
+        out.push(line);
+        if header {
+            break;
+        }
+    }
+    out
+}
+
 fn head_of(path: &Path) -> Vec<String> {
-    crate::io::read_text(path)
-        .map(|t| {
-            t.lines()
-                .take(8)
-                .map(|l| l.chars().take(160).collect())
-                .collect()
-        })
-        .unwrap_or_default()
+    first_lines(path, 8)
+        .into_iter()
+        .map(|l| l.chars().take(160).collect())
+        .collect()
 }
 
 impl ImportPreview {
@@ -110,16 +127,27 @@ impl ImportPreview {
         mode: ImportMode,
         role: Option<Role>,
     ) -> Self {
+        Self::new_with(project, (kind, path, visits), mode, role, &Progress::new())
+    }
+
+    /// [`ImportPreview::new`] reporting to `progress`; once it is cancelled the outcome is the
+    /// error "cancelled" and nothing else is read.
+    pub fn new_with(
+        project: &Project,
+        (kind, path, visits): (ImportKind, PathBuf, Option<PathBuf>),
+        mode: ImportMode,
+        role: Option<Role>,
+        progress: &Progress,
+    ) -> Self {
         let mut summary = Vec::new();
         let mut warnings = Vec::new();
         let outcome = build(
             project,
             kind,
-            &path,
-            visits.as_deref(),
+            (&path, visits.as_deref()),
             (mode, role),
-            &mut summary,
-            &mut warnings,
+            (&mut summary, &mut warnings),
+            progress,
         )
         .map_err(|e| e.to_string())
         .and_then(|p| {
@@ -127,9 +155,14 @@ impl ImportPreview {
                 .map(|()| p)
                 .map_err(|e| format!("{}: {e}", path.display()))
         });
+        let head = if progress.is_cancelled() {
+            Vec::new()
+        } else {
+            head_of(&path)
+        };
         Self {
             kind,
-            head: head_of(&path),
+            head,
             path,
             visits,
             mode,
@@ -156,12 +189,17 @@ impl ImportPreview {
 fn build(
     project: &Project,
     kind: ImportKind,
-    path: &Path,
-    visits: Option<&Path>,
+    (path, visits): (&Path, Option<&Path>),
     (mode, role): (ImportMode, Option<Role>),
-    summary: &mut Vec<String>,
-    warnings: &mut Vec<String>,
+    (summary, warnings): (&mut Vec<String>, &mut Vec<String>),
+    progress: &Progress,
 ) -> Result<Project, IoError> {
+    let cancelled = || IoError::Cancelled {
+        file: path.to_path_buf(),
+    };
+    if progress.is_cancelled() {
+        return Err(cancelled());
+    }
     let mut out = project.clone();
     match kind {
         ImportKind::Points => {
@@ -244,7 +282,11 @@ fn build(
                 }
                 None => None,
             };
-            let (series, w) = read_aoa(path, &out.sensors, &out.points, visits.as_deref())?;
+            if progress.is_cancelled() {
+                return Err(cancelled());
+            }
+            let (series, w) =
+                read_aoa_with(path, &out.sensors, &out.points, visits.as_deref(), progress)?;
             warnings.extend(w.iter().map(ToString::to_string));
             let n: usize = series.iter().map(|s| s.len()).sum();
             match mode {
@@ -266,6 +308,9 @@ fn build(
                 }
             }
         }
+    }
+    if progress.is_cancelled() {
+        return Err(cancelled());
     }
     // Samples whose sensor or point is gone (replace mode) are dropped, and said so.
     let before = out.samples.len();

@@ -13,8 +13,10 @@
 mod boresight_app;
 mod command;
 mod dialogs;
+mod file_activity;
 mod file_jobs;
 mod files;
+mod frame_log;
 mod path_prompt;
 mod plot_cache;
 mod recovery;
@@ -28,6 +30,8 @@ use std::path::PathBuf;
 pub use boresight_app::{AppOptions, BoresightApp};
 pub use command::AppCommand;
 pub use dialogs::{ImportDialog, Modal, Pending};
+pub use file_activity::{FileActivity, JobKind};
+pub use frame_log::{FrameLog, FrameTime};
 pub use files::{ExportFormat, ImportKind, ImportMode, ImportPreview};
 pub use path_prompt::{PathPrompt, PathPurpose};
 pub use plot_cache::PlotCache;
@@ -46,9 +50,10 @@ const READ_BEFORE_WINDOW_BYTES: u64 = 4 << 20;
 /// The smallest window the layout is made for (px): every panel, header and plot fits.
 pub const MIN_WINDOW_SIZE: [f32; 2] = [1024.0, 600.0];
 
-/// Runs the app: on `path`, or on the embedded example. Returns the process exit code (2 if
-/// the project cannot be read or no window can be opened).
-pub fn run(path: Option<PathBuf>) -> u8 {
+/// Runs the app: on `path`, or on the embedded example; `frame_log`: write the frame times
+/// there at exit ([`FrameLog`]). Returns the process exit code (2 if the project cannot be
+/// read or no window can be opened).
+pub fn run(path: Option<PathBuf>, frame_log: Option<PathBuf>) -> u8 {
     // A small project file is read here, before any window, so a bad one is reported on the
     // terminal (exit 2) at once. A large one (a site of millions of samples takes seconds) is
     // read on the app's file worker once the window is up, which says that it is opening; a
@@ -98,7 +103,10 @@ pub fn run(path: Option<PathBuf>) -> u8 {
             .with_title("Boresight"),
         ..Default::default()
     };
-    let app_options = AppOptions::from_env();
+    let app_options = AppOptions {
+        frame_log,
+        ..AppOptions::from_env()
+    };
     let result = eframe::run_native(
         "Boresight",
         options,

@@ -80,6 +80,8 @@ pub struct PathPrompt {
     pub replace: bool,
     /// The job it started is running (the buttons wait).
     pub busy: bool,
+    /// That job, once it is on the file worker (its progress shows here; Cancel stops it).
+    pub(crate) job: Option<u64>,
     native: Option<(Receiver<Option<PathBuf>>, std::time::Instant)>,
 }
 
@@ -111,6 +113,25 @@ pub fn native_dialog_possible() -> bool {
     std::env::var_os("DBUS_SESSION_BUS_ADDRESS").is_some_and(|v| !v.is_empty())
 }
 
+/// Opens the system's "pick a file" dialog on a thread of its own (it blocks until closed);
+/// its answer arrives on the receiver, `None` when nothing was chosen or no dialog could open.
+pub fn pick_file_in_thread(
+    title: String,
+    filter: (&'static str, &'static [&'static str]),
+) -> std::io::Result<Receiver<Option<PathBuf>>> {
+    let (tx, rx) = channel();
+    std::thread::Builder::new()
+        .name("boresight-file-dialog".into())
+        .spawn(move || {
+            let chosen = rfd::FileDialog::new()
+                .set_title(title)
+                .add_filter(filter.0, filter.1)
+                .pick_file();
+            let _ = tx.send(chosen);
+        })?;
+    Ok(rx)
+}
+
 impl PathPrompt {
     /// A prompt for `purpose`, filled with `dir` and, when it writes, `<stem>.<ext>`.
     pub fn new(purpose: PathPurpose, dir: &Path, current: Option<&Path>, stem: &str) -> Self {
@@ -132,6 +153,7 @@ impl PathPrompt {
             error: None,
             replace: false,
             busy: false,
+            job: None,
             native: None,
         }
     }

@@ -33,7 +33,7 @@ pub fn run(cli: Cli) -> u8 {
         Some(Command::Export(args)) => export(&args),
         Some(Command::Evaluate(args)) => evaluate_command(&args),
         Some(Command::Simulate(args)) => simulate(args.what),
-        None => return open_app(cli.project),
+        None => return open_app(cli.project, cli.frame_log),
     };
     match result {
         Ok(code) => code,
@@ -46,12 +46,12 @@ pub fn run(cli: Cli) -> u8 {
 
 /// `boresight [PROJECT]` with no subcommand: the desktop app, or help when it is not built.
 #[cfg(feature = "gui")]
-fn open_app(project: Option<std::path::PathBuf>) -> u8 {
-    crate::app::run(project)
+fn open_app(project: Option<std::path::PathBuf>, frame_log: Option<std::path::PathBuf>) -> u8 {
+    crate::app::run(project, frame_log)
 }
 
 #[cfg(not(feature = "gui"))]
-fn open_app(project: Option<std::path::PathBuf>) -> u8 {
+fn open_app(project: Option<std::path::PathBuf>, _frame_log: Option<std::path::PathBuf>) -> u8 {
     if let Some(path) = project {
         eprintln!(
             "boresight: built without the desktop app (feature `gui`); to solve {} run: boresight calibrate {}",

@@ -18,6 +18,10 @@ pub struct Cli {
     /// A project file to open in the desktop app (without one, and without a subcommand, the
     /// app opens the embedded example).
     pub project: Option<PathBuf>,
+    /// The desktop app: write how long each frame's app code took to this CSV file at exit
+    /// (frame,start_s,duration_ms,busy).
+    #[arg(long, value_name = "FILE")]
+    pub frame_log: Option<PathBuf>,
     /// What to do.
     #[command(subcommand)]
     pub command: Option<Command>,

@@ -5,21 +5,15 @@ use std::path::PathBuf;
 
 use super::ViewCtx;
 use crate::app::ImportDialog;
-use crate::app::{AppCommand, ImportKind, ImportMode};
+use crate::app::{AppCommand, FileActivity, ImportKind, ImportMode};
 use crate::model::Role;
 
-/// The system file dialog, where a desktop portal can show one (see
-/// [`crate::app::path_prompt`]); the path fields always work.
-fn browse(title: &str) -> Option<PathBuf> {
-    rfd::FileDialog::new()
-        .set_title(title)
-        .add_filter("CSV", &["csv"])
-        .pick_file()
-}
-
-fn browse_button(ui: &mut egui::Ui, label: &str) -> bool {
+/// A Browse button for the system file dialog, where a desktop portal can show one (see
+/// [`crate::app::path_prompt`]; the app runs it on a thread of its own); the path fields
+/// always work.
+fn browse_button(ui: &mut egui::Ui, label: &str, browsing: bool) -> bool {
     let possible = crate::app::path_prompt::native_dialog_possible();
-    ui.add_enabled(possible, egui::Button::new(label))
+    ui.add_enabled(possible && !browsing, egui::Button::new(label))
         .on_disabled_hover_text(
             "No system file dialog on this desktop (no D-Bus session for the desktop portal): \
              type the path",
@@ -27,22 +21,34 @@ fn browse_button(ui: &mut egui::Ui, label: &str) -> bool {
         .clicked()
 }
 
-/// Shows the window (disabled while a modal is open).
-pub fn window(ctx: &egui::Context, dialog: &mut ImportDialog, v: &mut ViewCtx<'_>, blocked: bool) {
+/// Shows the window (disabled while a modal is open); `reading`: the read of its file, whose
+/// progress it shows (its Cancel button then stops the read).
+pub fn window(
+    ctx: &egui::Context,
+    dialog: &mut ImportDialog,
+    v: &mut ViewCtx<'_>,
+    blocked: bool,
+    reading: Option<&FileActivity>,
+) {
     let mut open = true;
     egui::Window::new("Import CSV")
         .open(&mut open)
         .collapsible(false)
         .default_width(560.0)
         .show(ctx, |ui| {
-            ui.add_enabled_ui(!blocked, |ui| body(ui, dialog, v));
+            ui.add_enabled_ui(!blocked, |ui| body(ui, dialog, v, reading));
         });
     if !open {
         v.commands.push(AppCommand::CancelImport);
     }
 }
 
-fn body(ui: &mut egui::Ui, dialog: &mut ImportDialog, v: &mut ViewCtx<'_>) {
+fn body(
+    ui: &mut egui::Ui,
+    dialog: &mut ImportDialog,
+    v: &mut ViewCtx<'_>,
+    reading: Option<&FileActivity>,
+) {
     let mut reread = false;
     ui.horizontal(|ui| {
         ui.label("File holds:");
@@ -58,11 +64,8 @@ fn body(ui: &mut egui::Ui, dialog: &mut ImportDialog, v: &mut ViewCtx<'_>) {
             .add(egui::TextEdit::singleline(&mut dialog.path_text).desired_width(330.0))
             .labelled_by(l.id);
         reread |= r.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
-        if browse_button(ui, "Browse…")
-            && let Some(p) = browse("CSV file to import")
-        {
-            dialog.path_text = p.display().to_string();
-            reread = true;
+        if browse_button(ui, "Browse…", dialog.browsing) {
+            v.commands.push(AppCommand::ImportBrowse { visits: false });
         }
     });
     if dialog.kind == ImportKind::Samples {
@@ -72,11 +75,8 @@ fn body(ui: &mut egui::Ui, dialog: &mut ImportDialog, v: &mut ViewCtx<'_>) {
                 .add(egui::TextEdit::singleline(&mut dialog.visits_text).desired_width(220.0))
                 .labelled_by(l.id);
             reread |= r.lost_focus();
-            if browse_button(ui, "Browse visits…")
-                && let Some(p) = browse("visits.csv")
-            {
-                dialog.visits_text = p.display().to_string();
-                reread = true;
+            if browse_button(ui, "Browse visits…", dialog.browsing) {
+                v.commands.push(AppCommand::ImportBrowse { visits: true });
             }
         });
     }
@@ -114,11 +114,19 @@ fn body(ui: &mut egui::Ui, dialog: &mut ImportDialog, v: &mut ViewCtx<'_>) {
         }
     });
     ui.separator();
+    if let Some(note) = &dialog.note {
+        ui.colored_label(ui.visuals().warn_fg_color, note);
+    }
     if dialog.reading {
-        ui.horizontal(|ui| {
-            ui.spinner();
-            ui.label(format!("Reading {}…", dialog.path_text.trim()));
-        });
+        match reading {
+            Some(a) => super::file_progress::row(ui, a, v.commands, false),
+            None => {
+                ui.horizontal(|ui| {
+                    super::file_progress::spinner(ui);
+                    ui.label(format!("Reading {}…", dialog.path_text.trim()));
+                });
+            }
+        }
     } else if let Some(preview) = &dialog.preview {
         ui.label(egui::RichText::new(format!("{}:", preview.path.display())).strong());
         egui::ScrollArea::horizontal()
@@ -143,7 +151,7 @@ fn body(ui: &mut egui::Ui, dialog: &mut ImportDialog, v: &mut ViewCtx<'_>) {
         for w in &preview.warnings {
             ui.colored_label(ui.visuals().warn_fg_color, format!("warning: {w}"));
         }
-    } else {
+    } else if dialog.note.is_none() {
         ui.weak("Choose a file, then Preview: nothing changes until you press Import.");
     }
     ui.separator();
@@ -152,8 +160,18 @@ fn body(ui: &mut egui::Ui, dialog: &mut ImportDialog, v: &mut ViewCtx<'_>) {
         if ui.add_enabled(ok, egui::Button::new("Import")).clicked() {
             v.commands.push(AppCommand::ConfirmImport);
         }
-        if ui.button("Cancel").clicked() {
-            v.commands.push(AppCommand::CancelImport);
+        // While the file is read, Cancel stops the read (nothing changes); else it closes.
+        let stop = dialog.job.filter(|_| dialog.reading);
+        let hover = if stop.is_some() {
+            "Stop reading: nothing changes"
+        } else {
+            "Close without importing"
+        };
+        if ui.button("Cancel").on_hover_text(hover).clicked() {
+            v.commands.push(match stop {
+                Some(id) => AppCommand::CancelFileJob(id),
+                None => AppCommand::CancelImport,
+            });
         }
     });
     if reread && !dialog.path_text.trim().is_empty() {

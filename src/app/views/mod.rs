@@ -11,6 +11,7 @@
 //! 40 % of the window, and the plots share what is left.
 
 mod accuracy;
+mod file_progress;
 mod frozen_columns;
 mod image_plane;
 mod import_dialog;
@@ -102,10 +103,19 @@ pub fn draw(app: &mut BoresightApp, ui: &mut egui::Ui) {
         status,
         frame_ms,
         doc_generation,
+        jobs,
         ..
     } = app;
     let generation = *doc_generation;
     let blocked = modal.is_some();
+    // The file job the user sees, shown with its Cancel in one place: the window that waits
+    // for it (the opening window, the path prompt, the import window), else the status bar.
+    let activity = jobs.activity();
+    let shown_elsewhere = activity.as_ref().is_some_and(|a| {
+        (matches!(modal, Some(super::Modal::Busy(_))) && a.kind == super::JobKind::Open)
+            || prompt.as_ref().is_some_and(|p| p.job == Some(a.id))
+            || import.as_ref().is_some_and(|d| d.job == Some(a.id))
+    });
     let mut v = ViewCtx {
         doc,
         cache,
@@ -116,7 +126,8 @@ pub fn draw(app: &mut BoresightApp, ui: &mut egui::Ui) {
     views.accuracy.update(ui.ctx(), &v, generation);
     let positioning = views.accuracy.summary(&v, generation);
     egui::Panel::bottom("status").show(ui, |ui| {
-        status_bar::status_bar(ui, &v, status, positioning.as_ref(), *frame_ms)
+        let file = activity.as_ref().map(|a| (a, !shown_elsewhere));
+        status_bar::status_bar(ui, &mut v, status, (positioning.as_ref(), file), *frame_ms)
     });
     let window_h = ui.available_height();
     let table_height = (window_h * 0.32).clamp(150.0, 420.0);
@@ -203,14 +214,18 @@ pub fn draw(app: &mut BoresightApp, ui: &mut egui::Ui) {
         });
     });
     menu::help_windows(ui.ctx(), &mut views.help);
+    let of = |id: Option<u64>| activity.as_ref().filter(|a| Some(a.id) == id);
     if let Some(dialog) = import.as_mut() {
-        import_dialog::window(ui.ctx(), dialog, &mut v, blocked);
+        let reading = of(dialog.job);
+        import_dialog::window(ui.ctx(), dialog, &mut v, blocked, reading);
     }
     if let Some(p) = prompt.as_mut() {
-        path_window::show(ui.ctx(), p, &mut v);
+        let writing = of(p.job);
+        path_window::show(ui.ctx(), p, &mut v, writing);
     }
     if let Some(m) = modal.as_ref() {
-        modal::show(ui.ctx(), m, &mut v);
+        let opening = activity.as_ref().filter(|a| a.kind == super::JobKind::Open);
+        modal::show(ui.ctx(), m, &mut v, opening);
     }
 }
 

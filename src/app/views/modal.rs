@@ -2,10 +2,16 @@
 
 use super::ViewCtx;
 use crate::app::Pending;
-use crate::app::{AppCommand, Modal};
+use crate::app::{AppCommand, FileActivity, Modal};
 
-/// Shows `modal` over everything.
-pub fn show(ctx: &egui::Context, modal: &Modal, v: &mut ViewCtx<'_>) {
+/// Shows `modal` over everything; `opening`: the project file being read, whose progress and
+/// Cancel the opening window shows.
+pub fn show(
+    ctx: &egui::Context,
+    modal: &Modal,
+    v: &mut ViewCtx<'_>,
+    opening: Option<&FileActivity>,
+) {
     egui::Modal::new(egui::Id::unique("boresight-modal")).show(ctx, |ui| {
         ui.set_max_width(520.0);
         match modal {
@@ -42,12 +48,19 @@ pub fn show(ctx: &egui::Context, modal: &Modal, v: &mut ViewCtx<'_>) {
                     }
                 });
             }
-            Modal::Busy(text) => {
-                ui.horizontal(|ui| {
-                    ui.spinner();
+            Modal::Busy(text) => match opening {
+                Some(a) => {
                     ui.label(text);
-                });
-            }
+                    super::file_progress::row(ui, a, v.commands, true);
+                    ui.weak("Cancel leaves the open project as it is.");
+                }
+                None => {
+                    ui.horizontal(|ui| {
+                        super::file_progress::spinner(ui);
+                        ui.label(text);
+                    });
+                }
+            },
             Modal::Recovery { name, path, age } => {
                 ui.heading("Recover unsaved work?");
                 let file = path

@@ -5,10 +5,16 @@
 
 use super::ViewCtx;
 use crate::app::AppCommand;
-use crate::app::PathPrompt;
+use crate::app::{FileActivity, PathPrompt};
 
-/// Shows the prompt over everything.
-pub fn show(ctx: &egui::Context, prompt: &mut PathPrompt, v: &mut ViewCtx<'_>) {
+/// Shows the prompt over everything; `writing`: the save or export it started, whose progress
+/// it shows (its Cancel button then stops that job).
+pub fn show(
+    ctx: &egui::Context,
+    prompt: &mut PathPrompt,
+    v: &mut ViewCtx<'_>,
+    writing: Option<&FileActivity>,
+) {
     egui::Modal::new(egui::Id::unique("boresight-path-prompt")).show(ctx, |ui| {
         ui.set_width(560.0_f32.min(ctx.content_rect().width() - 40.0));
         ui.heading(prompt.purpose.title());
@@ -35,6 +41,14 @@ pub fn show(ctx: &egui::Context, prompt: &mut PathPrompt, v: &mut ViewCtx<'_>) {
         ui.weak("Type or paste a path (~/ is your home folder).");
         if let Some(e) = &prompt.error {
             ui.colored_label(ui.visuals().error_fg_color, e);
+        }
+        if let Some(a) = writing {
+            super::file_progress::row(ui, a, v.commands, false);
+        } else if prompt.busy {
+            ui.horizontal(|ui| {
+                super::file_progress::spinner(ui);
+                ui.label("Waiting for the solve to finish…");
+            });
         }
         ui.add_space(6.0);
         ui.horizontal(|ui| {
@@ -65,11 +79,16 @@ pub fn show(ctx: &egui::Context, prompt: &mut PathPrompt, v: &mut ViewCtx<'_>) {
             {
                 v.commands.push(AppCommand::PromptBrowse);
             }
-            if ui.button("Cancel").clicked() {
+            let cancel = ui.button("Cancel").on_hover_text(if prompt.busy {
+                "Stop writing: the file stays as it was"
+            } else {
+                "Close without doing anything"
+            });
+            if cancel.clicked() {
                 v.commands.push(AppCommand::PromptCancel);
             }
-            if prompt.busy || prompt.browsing() {
-                ui.spinner();
+            if prompt.browsing() {
+                super::file_progress::spinner(ui);
             }
         });
     });

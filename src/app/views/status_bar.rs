@@ -4,14 +4,16 @@
 //! The bar wraps onto a second line in a narrow window rather than cutting its text off.
 
 use super::ViewCtx;
+use crate::app::FileActivity;
 use crate::solve::Status;
 
-/// One line at the bottom of the window (two if it does not fit).
+/// One line at the bottom of the window (two if it does not fit); `file`: the file job being
+/// done, and whether its Cancel button is here.
 pub fn status_bar(
     ui: &mut egui::Ui,
-    v: &ViewCtx<'_>,
+    v: &mut ViewCtx<'_>,
     message: &str,
-    positioning: Option<&(String, bool)>,
+    (positioning, file): (Option<&(String, bool)>, Option<(&FileActivity, bool)>),
     frame_ms: Option<f32>,
 ) {
     ui.horizontal_wrapped(|ui| {
@@ -39,6 +41,10 @@ pub fn status_bar(
             ui.separator();
             ui.spinner();
             ui.label(format!("aggregating samples: {done}/{total} sensors"));
+        }
+        if let Some((a, cancel)) = file {
+            ui.separator();
+            super::file_progress::row(ui, a, v.commands, cancel);
         }
         ui.separator();
         ui.label(message);
