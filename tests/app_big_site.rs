@@ -29,7 +29,10 @@ fn site() -> boresight::model::Project {
 /// No frame since the last call read, wrote or serialised a file.
 fn no_file_access(when: &str) {
     let on_ui = boresight::io::take_ui_thread_accesses();
-    assert!(on_ui.is_empty(), "{when}: file work on the UI thread: {on_ui:?}");
+    assert!(
+        on_ui.is_empty(),
+        "{when}: file work on the UI thread: {on_ui:?}"
+    );
 }
 
 /// `n` frames, each checked.
@@ -60,7 +63,8 @@ fn command(h: &mut Harness<'_, BoresightApp>, c: AppCommand) {
 }
 
 fn edit_yaw(h: &mut Harness<'_, BoresightApp>, deg: f64) {
-    h.get_by_label("S000 rough yaw (°)").set_value_accesskit(deg);
+    h.get_by_label("S000 rough yaw (°)")
+        .set_value_accesskit(deg);
     frames(h, 2);
 }
 
@@ -125,7 +129,11 @@ fn a_big_site_is_edited_saved_autosaved_opened_and_imported_without_a_frame_wait
     edit_yaw(&mut h, 14.0);
     frames(&mut h, 5);
     let a = h.state().file_activity().unwrap();
-    assert_eq!((a.kind, a.queued), (JobKind::Autosave, 0), "one write, none queued");
+    assert_eq!(
+        (a.kind, a.queued),
+        (JobKind::Autosave, 0),
+        "one write, none queued"
+    );
     assert!(
         h.query_all_by_label_contains("Writing the recovery file")
             .count()
@@ -142,7 +150,10 @@ fn a_big_site_is_edited_saved_autosaved_opened_and_imported_without_a_frame_wait
     // --- Save through the in-app prompt; cancelled first, while it runs.
     h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::S);
     frames(&mut h, 2);
-    assert!(h.state().path_prompt().is_some(), "a new site asks for a path");
+    assert!(
+        h.state().path_prompt().is_some(),
+        "a new site asks for a path"
+    );
     h.get_by_label("Path").focus();
     frames(&mut h, 1);
     h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
@@ -161,10 +172,17 @@ fn a_big_site_is_edited_saved_autosaved_opened_and_imported_without_a_frame_wait
     h.state().release_file_worker();
     settle(&mut h);
     assert!(!site_file.exists(), "a cancelled save writes nothing");
-    assert!(h.state().document().is_dirty(), "and the project is still unsaved");
+    assert!(
+        h.state().document().is_dirty(),
+        "and the project is still unsaved"
+    );
     assert!(h.state().document().path().is_none());
     h.get_by_label_contains("Cancelled");
-    assert!(h.state().status().contains("cancelled"), "{}", h.state().status());
+    assert!(
+        h.state().status().contains("cancelled"),
+        "{}",
+        h.state().status()
+    );
     // Save again: written.
     h.get_by_label("Save").click();
     frames(&mut h, 2);
@@ -173,7 +191,10 @@ fn a_big_site_is_edited_saved_autosaved_opened_and_imported_without_a_frame_wait
     assert!(!h.state().document().is_dirty());
     assert_eq!(h.state().document().path(), Some(site_file.as_path()));
     assert!(h.state().path_prompt().is_none());
-    assert!(recovery_file(&recovery).is_none(), "a save deletes the recovery file");
+    assert!(
+        recovery_file(&recovery).is_none(),
+        "a save deletes the recovery file"
+    );
     let saved = h.state().document().project().clone();
 
     // --- Export (on the worker too).
@@ -208,9 +229,16 @@ fn a_big_site_is_edited_saved_autosaved_opened_and_imported_without_a_frame_wait
     h.state().release_file_worker();
     settle(&mut h);
     assert!(h.state().modal().is_none());
-    assert!(h.state().status().contains("cancelled"), "{}", h.state().status());
+    assert!(
+        h.state().status().contains("cancelled"),
+        "{}",
+        h.state().status()
+    );
     assert!(h.state().document().project() == &edited, "untouched");
-    assert!(h.state().document().is_dirty(), "still with its unsaved edit");
+    assert!(
+        h.state().document().is_dirty(),
+        "still with its unsaved edit"
+    );
     // Open for real.
     command(&mut h, AppCommand::Open(site_file.clone()));
     frames(&mut h, 2);
@@ -220,11 +248,18 @@ fn a_big_site_is_edited_saved_autosaved_opened_and_imported_without_a_frame_wait
     assert_eq!(h.state().document().path(), Some(site_file.as_path()));
     let opened = h.state().document().project();
     assert!(
-        opened.sensors.iter().map(|s| &s.id).eq(saved.sensors.iter().map(|s| &s.id)),
+        opened
+            .sensors
+            .iter()
+            .map(|s| &s.id)
+            .eq(saved.sensors.iter().map(|s| &s.id)),
         "the saved sensors"
     );
     let yaw = opened.sensors[0].rough_pose.yaw_rad.to_degrees();
-    assert!((yaw - 14.0).abs() < 1e-9, "the saved edit, not the discarded one: {yaw}");
+    assert!(
+        (yaw - 14.0).abs() < 1e-9,
+        "the saved edit, not the discarded one: {yaw}"
+    );
     assert_eq!(
         h.state().document().project().sample_count(),
         saved.sample_count()
@@ -254,7 +289,10 @@ fn a_big_site_is_edited_saved_autosaved_opened_and_imported_without_a_frame_wait
             .count()
             >= 1
     );
-    assert!(h.state().import_dialog().unwrap().note.is_some(), "said in the window");
+    assert!(
+        h.state().import_dialog().unwrap().note.is_some(),
+        "said in the window"
+    );
     assert_eq!(
         h.state().document().project().sample_count(),
         samples_before

@@ -15,8 +15,8 @@ use crate::sim::example_project;
 pub use super::dialogs::{ImportDialog, Modal, Pending};
 use super::file_activity::{FileActivity, JobKind};
 use super::file_jobs::{FileJobs, JobDone, SaveError};
-use super::frame_log::FrameLog;
 use super::files::{self, ExportFormat, ImportKind, ImportMode, ImportPreview};
+use super::frame_log::FrameLog;
 use super::path_prompt::{PathPrompt, PathPurpose, file_stem};
 use super::recovery::{Recovered, Recovery};
 use super::views::{self, Views};
@@ -479,9 +479,7 @@ impl BoresightApp {
                     path,
                     format,
                     replace,
-                } if generation == self.doc_generation => {
-                    self.start_export(path, format, replace)
-                }
+                } if generation == self.doc_generation => self.start_export(path, format, replace),
                 _ => {}
             }
         }
@@ -536,8 +534,13 @@ impl BoresightApp {
             move |job| {
                 let size = |p: &Path| std::fs::metadata(p).map(|m| m.len()).unwrap_or(0);
                 job.begin(size(&path) + visits.as_deref().map_or(0, size));
-                let preview =
-                    ImportPreview::new_with(&project, (kind, path, visits), mode, role, job.progress());
+                let preview = ImportPreview::new_with(
+                    &project,
+                    (kind, path, visits),
+                    mode,
+                    role,
+                    job.progress(),
+                );
                 JobDone::Previewed {
                     against,
                     confirm,
@@ -1126,9 +1129,7 @@ impl BoresightApp {
                             d.browsing = true;
                         }
                     }
-                    Err(e) => {
-                        self.status = format!("The system file dialog could not start: {e}")
-                    }
+                    Err(e) => self.status = format!("The system file dialog could not start: {e}"),
                 }
             }
             AppCommand::CancelImport => {
@@ -1583,12 +1584,21 @@ impl eframe::App for BoresightApp {
 
     fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
         let started = self.frame_started.take();
-        let started = (self.frame_log.is_some())
-            .then(|| started.unwrap_or_else(std::time::Instant::now));
+        let started =
+            (self.frame_log.is_some()).then(|| started.unwrap_or_else(std::time::Instant::now));
         self.frame_ms = frame.info().cpu_usage.map(|s| s * 1000.0);
         self.ui_pass(ui);
         if let (Some(log), Some(t)) = (self.frame_log.as_mut(), started) {
-            log.record(t, self.jobs.busy().is_some() || !self.deferred.is_empty());
+            log.record(t, self.jobs.busy_shown() || !self.deferred.is_empty());
+            if let Some(copy) = log.due() {
+                // Off this thread, in the order of the other file work.
+                self.jobs.spawn("Writing the frame-time log", move || {
+                    if let Err(e) = copy.write() {
+                        eprintln!("boresight: {e}");
+                    }
+                    JobDone::Nothing
+                });
+            }
         }
     }
 

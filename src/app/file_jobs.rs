@@ -242,6 +242,11 @@ impl FileJobs {
         self.running.first().map(|r| r.what.as_str())
     }
 
+    /// True while a job the user sees (not [`JobKind::Other`]) is queued or running.
+    pub fn busy_shown(&self) -> bool {
+        self.running.iter().any(|r| r.kind != JobKind::Other)
+    }
+
     /// True while a job of `kind` is queued or running.
     pub fn has(&self, kind: JobKind) -> bool {
         self.running.iter().any(|r| r.kind == kind)

@@ -1,7 +1,8 @@
 //! The frame-time log (`boresight --frame-log FILE`): how long each frame's app code took
 //! (`App::logic` + `App::ui`, wall time), kept in memory — the last [`FrameLog::CAPACITY`]
-//! frames, plus the longest of all — and written as CSV at exit, by the file worker once the
-//! window is gone. Nothing of it is shown in the window.
+//! frames, plus the longest of all — and written as CSV by the file worker: every
+//! [`FrameLog::WRITE_EVERY_S`] seconds while frames come (so a window that dies still leaves
+//! its log) and at exit, once the window is gone. Nothing of it is shown in the window.
 
 use std::collections::VecDeque;
 use std::fmt::Write as _;
@@ -31,6 +32,8 @@ pub struct FrameLog {
     frames: VecDeque<FrameTime>,
     count: u64,
     longest: Option<FrameTime>,
+    written_at: Instant,
+    written_count: u64,
 }
 
 impl FrameLog {
@@ -46,7 +49,25 @@ impl FrameLog {
             frames: VecDeque::new(),
             count: 0,
             longest: None,
+            written_at: Instant::now(),
+            written_count: 0,
         }
+    }
+
+    /// Seconds between writes while frames come.
+    pub const WRITE_EVERY_S: f64 = 5.0;
+
+    /// A copy to write, if new frames came since the last one and it is time (the caller
+    /// hands it to the file worker).
+    pub fn due(&mut self) -> Option<Self> {
+        if self.count == self.written_count
+            || self.written_at.elapsed().as_secs_f64() < Self::WRITE_EVERY_S
+        {
+            return None;
+        }
+        self.written_at = Instant::now();
+        self.written_count = self.count;
+        Some(self.clone())
     }
 
     /// Records a frame that started at `start` and ends now.

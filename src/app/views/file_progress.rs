@@ -79,5 +79,6 @@ pub fn spinner(ui: &mut egui::Ui) {
             rect.center() + radius * vec2(cos as f32, sin as f32)
         })
         .collect();
-    ui.painter().add(Shape::line(points, Stroke::new(2.5, color)));
+    ui.painter()
+        .add(Shape::line(points, Stroke::new(2.5, color)));
 }

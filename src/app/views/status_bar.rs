@@ -7,13 +7,15 @@ use super::ViewCtx;
 use crate::app::FileActivity;
 use crate::solve::Status;
 
-/// One line at the bottom of the window (two if it does not fit); `file`: the file job being
-/// done, and whether its Cancel button is here.
+/// The file job being done, and whether its Cancel button is in the status bar.
+pub type FileRow<'a> = Option<(&'a FileActivity, bool)>;
+
+/// One line at the bottom of the window (two if it does not fit); `file`: see [`FileRow`].
 pub fn status_bar(
     ui: &mut egui::Ui,
     v: &mut ViewCtx<'_>,
     message: &str,
-    (positioning, file): (Option<&(String, bool)>, Option<(&FileActivity, bool)>),
+    (positioning, file): (Option<&(String, bool)>, FileRow<'_>),
     frame_ms: Option<f32>,
 ) {
     ui.horizontal_wrapped(|ui| {
