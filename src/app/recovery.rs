@@ -20,7 +20,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::SystemTime;
 
-use crate::io::{IoError, commit_all, load_project, project_to_string, stage};
+use crate::io::{IoError, commit_all, load_project, stage, stage_with, write_project};
 use crate::model::Project;
 
 /// This instance's recovery files in a directory.
@@ -171,11 +171,11 @@ impl Recovery {
             ));
         }
         let (ron, txt, _) = names(&self.dir, &self.id);
-        let text = project_to_string(project)?;
         let path_text = path.map(|p| p.display().to_string()).unwrap_or_default();
+        // The project streams into its temporary file (a large site is never held as text).
         commit_all(vec![
             stage(&txt, path_text.as_bytes())?,
-            stage(&ron, text.as_bytes())?,
+            stage_with(&ron, &mut |w| write_project(w, project))?,
         ])
     }
 
