@@ -577,3 +577,82 @@ fn import_into_refuses_conflicting_options_and_re_roling_calibration_points() {
     );
     assert_eq!(std::fs::read_to_string(&site).unwrap(), before);
 }
+
+/// `simulate site --csv-dir` writes the site as CONVENTIONS CSV files, and `import` of those
+/// gives back the generated project's points exactly and its samples to the last bit or so
+/// (degrees in the file, radians in the project).
+#[test]
+fn simulate_site_as_csv_imports_back() {
+    for shared in [false, true] {
+        let dir = TempDir::new(if shared {
+            "site-csv-shared"
+        } else {
+            "site-csv"
+        });
+        let csv_dir = dir.path_arg("csv");
+        let ron = dir.path_arg("generated.ron");
+        let mut args = vec![
+            "simulate",
+            "site",
+            "--sensors",
+            "4",
+            "--points",
+            "3",
+            "--samples",
+            "7",
+        ];
+        if shared {
+            args.push("--shared");
+        }
+        let mut to_csv = args.clone();
+        to_csv.extend(["--csv-dir", &csv_dir]);
+        let o = boresight(&to_csv);
+        assert_eq!(code(&o), 0, "{}", stderr(&o));
+        let mut to_ron = args.clone();
+        to_ron.extend(["--out", &ron]);
+        assert_eq!(code(&boresight(&to_ron)), 0);
+        let imported = dir.path_arg("imported.ron");
+        let csv = |name: &str| format!("{csv_dir}/{name}");
+        let o = boresight(&[
+            "import",
+            "--points",
+            &csv("points.csv"),
+            "--sensors",
+            &csv("sensors.csv"),
+            "--aoa",
+            &csv("aoa.csv"),
+            "--out",
+            &imported,
+        ]);
+        assert_eq!(code(&o), 0, "{}", stderr(&o));
+        let want = boresight::io::load_project(Path::new(&ron)).unwrap();
+        let got = boresight::io::load_project(Path::new(&imported)).unwrap();
+        assert_eq!(got.points, want.points);
+        assert_eq!(got.sensors.len(), want.sensors.len());
+        for (g, w) in got.sensors.iter().zip(&want.sensors) {
+            assert_eq!(g.id, w.id);
+            let (g, w) = (g.rough_pose.to_array(), w.rough_pose.to_array());
+            assert_eq!(g[..3], w[..3]);
+            for k in 3..6 {
+                let d = boresight::geometry::wrap_angle_rad(g[k] - w[k]);
+                assert!(d.abs() < 1e-12, "{g:?} vs {w:?}");
+            }
+        }
+        assert!(want.sample_count() > 0);
+        assert_eq!(got.samples.len(), want.samples.len());
+        for (g, w) in got.samples.iter().zip(&want.samples) {
+            assert_eq!(
+                (&g.sensor, &g.point, g.len()),
+                (&w.sensor, &w.point, w.len())
+            );
+            for (a, b) in g
+                .azimuth_rad()
+                .iter()
+                .zip(w.azimuth_rad())
+                .chain(g.elevation_rad().iter().zip(w.elevation_rad()))
+            {
+                assert!((a - b).abs() <= 1e-15 * b.abs().max(1.0), "{a} vs {b}");
+            }
+        }
+    }
+}

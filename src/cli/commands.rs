@@ -373,13 +373,20 @@ fn simulate(what: SimulateCommand) -> Result<u8, IoError> {
             seed,
             shared,
             out,
+            csv_dir,
         } => {
             let project = if shared {
                 crate::sim::large_site_shared(sensors, points, samples, seed)
             } else {
                 crate::sim::large_site(sensors, points, samples, seed)
             };
-            write_output(out.as_deref(), &project_to_string(&project)?)?;
+            match csv_dir {
+                Some(dir) => {
+                    std::fs::create_dir_all(&dir).map_err(|e| IoError::io(&dir, e))?;
+                    crate::io::write_site_csv(&project, &dir)?;
+                }
+                None => write_output(out.as_deref(), &project_to_string(&project)?)?,
+            }
             Ok(OK)
         }
         SimulateCommand::Example { seed, out } => {

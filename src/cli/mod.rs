@@ -243,8 +243,12 @@ pub enum SimulateCommand {
         #[arg(long)]
         shared: bool,
         /// Output file (default: stdout).
-        #[arg(long, value_name = "FILE")]
+        #[arg(long, value_name = "FILE", conflicts_with = "csv_dir")]
         out: Option<PathBuf>,
+        /// Write the site as CONVENTIONS CSV files instead (`points.csv`, `sensors.csv` with
+        /// the rough poses, `aoa.csv` in degrees) into this directory (created if missing).
+        #[arg(long, value_name = "DIR")]
+        csv_dir: Option<PathBuf>,
     },
     /// Generate the example project (the thesis's external experiment).
     Example {

@@ -52,6 +52,15 @@ fn temp_prefix(path: &Path) -> String {
 /// Writes `contents` next to `path` under a temporary name (the first half of
 /// [`write_atomic`]).
 pub fn stage(path: &Path, contents: &[u8]) -> Result<Staged, IoError> {
+    stage_with(path, |w| w.write_all(contents))
+}
+
+/// [`stage`] with the contents streamed by `write` (through a buffer), for outputs too large
+/// to hold in memory.
+pub fn stage_with(
+    path: &Path,
+    write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> Result<Staged, IoError> {
     super::note_file_access("write", path);
     let dir = dir_of(path);
     let result = (|| {
@@ -65,7 +74,11 @@ pub fn stage(path: &Path, contents: &[u8]) -> Result<Staged, IoError> {
             builder.permissions(std::fs::Permissions::from_mode(0o666));
         }
         let mut file = builder.tempfile_in(&dir)?;
-        file.write_all(contents)?;
+        {
+            let mut buffered = std::io::BufWriter::with_capacity(1 << 16, &mut file);
+            write(&mut buffered)?;
+            buffered.flush()?;
+        }
         // Keep the permissions of the file being replaced (a new file gets the default).
         if let Ok(meta) = std::fs::metadata(path) {
             file.as_file().set_permissions(meta.permissions())?;

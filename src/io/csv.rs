@@ -1,11 +1,26 @@
-//! A small CSV reader that keeps the line and column of every field, so errors can point at
-//! the exact character. Comma-separated, one header row, `#` at the start of a line begins a
-//! comment, blank lines are skipped, fields may be quoted (`"a, b"`, `""` for a quote), spaces
-//! around unquoted fields are trimmed, CRLF and a UTF-8 BOM are accepted.
+//! The CSV reader: it keeps the line and column of every field, so errors can point at the exact
+//! character. Comma-separated, one header row, a line whose first non-blank character is `#` is
+//! a comment, blank lines are skipped, fields may be quoted (`"a, b"`, `""` for a quote), spaces
+//! around unquoted fields are trimmed, CRLF, a lone CR and a UTF-8 BOM are accepted, invalid
+//! UTF-8 is an error at its line and column.
+//!
+//! Files are streamed ([`CsvStream`], on the `csv` crate: a file is never held as text);
+//! [`parse_csv`] and [`CsvTable`] are the table API on top of it for the small files (points,
+//! sensors, visits, pose sets). The character-level tokenizer the reader started as is kept as
+//! the reference ([`parse_csv_reference`]); the tests compare the two.
+
+mod row;
+mod source;
+mod stream;
+mod tokenizer;
 
 use std::path::{Path, PathBuf};
 
-use super::{IoError, Located};
+pub(crate) use row::Row;
+pub(crate) use stream::CsvStream;
+pub use tokenizer::{parse_csv_bytes_reference, parse_csv_reference};
+
+use super::{IoError, Located, Progress};
 
 /// One field and where it starts.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -41,136 +56,63 @@ pub struct CsvTable {
 /// Parses CSV text; `file` is used in messages. An empty file, or one with no data rows, is an
 /// error, as is a row with more fields than the header.
 pub fn parse_csv(file: &Path, text: &str) -> Result<CsvTable, IoError> {
-    let err = |line: usize, column: usize, msg: &str| IoError::parse(file, line, column, msg);
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let chars: Vec<char> = text.chars().collect();
-    let mut records = Vec::new();
-    let (mut i, mut line, mut col) = (0usize, 1usize, 1usize);
-    while i < chars.len() {
-        // Start of a line: skip blank lines and comments.
-        let mut j = i;
-        while j < chars.len() && (chars[j] == ' ' || chars[j] == '\t') {
-            j += 1;
-        }
-        if j >= chars.len() {
-            break;
-        }
-        if chars[j] == '\n' || chars[j] == '\r' || chars[j] == '#' {
-            // Skip to the end of the line: LF, CRLF or a lone CR.
-            while j < chars.len() && chars[j] != '\n' && chars[j] != '\r' {
-                j += 1;
-            }
-            if j < chars.len() && chars[j] == '\r' && chars.get(j + 1) == Some(&'\n') {
-                j += 1;
-            }
-            i = j + 1;
-            line += 1;
-            col = 1;
-            continue;
-        }
-        let record_line = line;
-        let mut fields = Vec::new();
-        loop {
-            // One field starting at i.
-            while i < chars.len() && (chars[i] == ' ' || chars[i] == '\t') {
-                i += 1;
-                col += 1;
-            }
-            let (f_line, f_col) = (line, col);
-            let mut value = String::new();
-            if i < chars.len() && chars[i] == '"' {
-                i += 1;
-                col += 1;
-                loop {
-                    if i >= chars.len() {
-                        return Err(err(f_line, f_col, "unterminated quoted field"));
-                    }
-                    let c = chars[i];
-                    if c == '"' {
-                        if i + 1 < chars.len() && chars[i + 1] == '"' {
-                            value.push('"');
-                            i += 2;
-                            col += 2;
-                            continue;
-                        }
-                        i += 1;
-                        col += 1;
-                        break;
-                    }
-                    if c == '\n' {
-                        line += 1;
-                        col = 1;
-                    } else {
-                        col += 1;
-                    }
-                    value.push(c);
-                    i += 1;
-                }
-                while i < chars.len() && (chars[i] == ' ' || chars[i] == '\t') {
-                    i += 1;
-                    col += 1;
-                }
-                if i < chars.len() && !matches!(chars[i], ',' | '\n' | '\r') {
-                    return Err(err(line, col, "unexpected character after a closing quote"));
-                }
-            } else {
-                while i < chars.len() && !matches!(chars[i], ',' | '\n' | '\r') {
-                    value.push(chars[i]);
-                    i += 1;
-                    col += 1;
-                }
-                let trimmed = value.trim_end().len();
-                value.truncate(trimmed);
-            }
-            fields.push(CsvField {
-                text: value,
-                line: f_line,
-                column: f_col,
-            });
-            if i < chars.len() && chars[i] == ',' {
-                i += 1;
-                col += 1;
-                continue;
-            }
-            // End of record.
-            if i < chars.len() && chars[i] == '\r' {
-                i += 1;
-            }
-            if i < chars.len() && chars[i] == '\n' {
-                i += 1;
-            }
-            line += 1;
-            col = 1;
-            break;
-        }
-        records.push(CsvRecord {
-            line: record_line,
-            fields,
-        });
+    table_from_stream(CsvStream::new(file, text.as_bytes(), None))
+}
+
+/// [`parse_csv`] on bytes: invalid UTF-8 is an error at its line and column.
+pub fn parse_csv_bytes(file: &Path, bytes: &[u8]) -> Result<CsvTable, IoError> {
+    table_from_stream(CsvStream::new(file, bytes, None))
+}
+
+/// Reads and parses a CSV file, streaming (noted as a file access); invalid UTF-8 is an error at
+/// its line and column.
+pub(crate) fn read_table(path: &Path) -> Result<CsvTable, IoError> {
+    table_from_stream(open(path, None)?)
+}
+
+/// Opens `path` as a CSV stream (noted as a file access); with `progress`, its total is set to
+/// the file's size.
+pub(crate) fn open(
+    path: &Path,
+    progress: Option<&Progress>,
+) -> Result<CsvStream<std::fs::File>, IoError> {
+    super::note_file_access("read", path);
+    let file = std::fs::File::open(path).map_err(|e| IoError::io(path, e))?;
+    if let Some(p) = progress {
+        let size = file.metadata().map_err(|e| IoError::io(path, e))?.len();
+        p.set_total(size);
     }
+    Ok(CsvStream::new(path, file, progress.cloned()))
+}
+
+fn table_from_stream<R: std::io::Read>(mut stream: CsvStream<R>) -> Result<CsvTable, IoError> {
+    let mut records = Vec::new();
+    while let Some(row) = stream.next_row()? {
+        records.push(row.owned());
+    }
+    build_table(stream.file(), records)
+}
+
+/// The table of tokenized records: the header, at least one data row, no row longer than the
+/// header.
+pub(crate) fn build_table(file: &Path, records: Vec<CsvRecord>) -> Result<CsvTable, IoError> {
+    let err = |line: usize, column: usize, msg: &str| IoError::parse(file, line, column, msg);
     let mut records = records.into_iter();
     let Some(header) = records.next() else {
         return Err(err(1, 1, "the file is empty: expected a header row"));
     };
     let rows: Vec<CsvRecord> = records.collect();
     if rows.is_empty() {
-        return Err(err(
-            header.line,
-            1,
-            "the file has a header but no data rows",
-        ));
+        return Err(no_data_rows(file, &header));
     }
     for row in &rows {
         if row.fields.len() > header.fields.len() {
             let extra = &row.fields[header.fields.len()];
-            return Err(err(
-                extra.line,
-                extra.column,
-                &format!(
-                    "{} fields, but the header has {}",
-                    row.fields.len(),
-                    header.fields.len()
-                ),
+            return Err(too_many_fields(
+                file,
+                (extra.line, extra.column),
+                row.fields.len(),
+                header.fields.len(),
             ));
         }
     }
@@ -179,6 +121,31 @@ pub fn parse_csv(file: &Path, text: &str) -> Result<CsvTable, IoError> {
         header,
         rows,
     })
+}
+
+/// The error for a file with a header and nothing else.
+pub(crate) fn no_data_rows(file: &Path, header: &CsvRecord) -> IoError {
+    IoError::parse(
+        file,
+        header.line,
+        1,
+        "the file has a header but no data rows",
+    )
+}
+
+/// The error for a row of `fields` fields under a header of `header` (at the first extra).
+pub(crate) fn too_many_fields(
+    file: &Path,
+    (line, column): (usize, usize),
+    fields: usize,
+    header: usize,
+) -> IoError {
+    IoError::parse(
+        file,
+        line,
+        column,
+        format!("{fields} fields, but the header has {header}"),
+    )
 }
 
 impl CsvTable {
@@ -297,7 +264,7 @@ impl CsvTable {
     }
 }
 
-fn parse_number(text: &str) -> Result<f64, String> {
+pub(crate) fn parse_number(text: &str) -> Result<f64, String> {
     match text.parse::<f64>() {
         Ok(v) if v.is_finite() => Ok(v),
         Ok(_) => Err(format!("\"{text}\" is not a finite number")),

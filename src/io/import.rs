@@ -12,13 +12,8 @@ use nalgebra::Vector3;
 use crate::geometry::{Pose, wrap_angle_rad};
 use crate::model::{FixedParams, Project, Role, SampleSeries, Sensor, SurveyPoint};
 
-use super::csv::{CsvTable, parse_csv};
+use super::csv::{CsvTable, read_table};
 use super::{IoError, Located, Progress, Warning};
-
-fn read_table(path: &Path) -> Result<CsvTable, IoError> {
-    let text = super::read_text(path).map_err(|e| IoError::io(path, e))?;
-    parse_csv(path, &text)
-}
 
 fn check_duplicate(
     table: &CsvTable,
@@ -46,7 +41,7 @@ pub fn read_points(path: &Path) -> Result<(Vec<SurveyPoint>, Vec<Warning>), IoEr
     points_from_table(&read_table(path)?)
 }
 
-fn points_from_table(t: &CsvTable) -> Result<(Vec<SurveyPoint>, Vec<Warning>), IoError> {
+pub(crate) fn points_from_table(t: &CsvTable) -> Result<(Vec<SurveyPoint>, Vec<Warning>), IoError> {
     let warnings = t.unknown_columns(&["point", "x", "y", "z", "sigma", "role"]);
     let (c_id, c_x, c_y, c_z) = (
         t.required("point")?,
@@ -117,7 +112,7 @@ pub fn read_sensors(path: &Path) -> Result<(Vec<Sensor>, Vec<Warning>), IoError>
     sensors_from_table(&read_table(path)?)
 }
 
-fn sensors_from_table(t: &CsvTable) -> Result<(Vec<Sensor>, Vec<Warning>), IoError> {
+pub(crate) fn sensors_from_table(t: &CsvTable) -> Result<(Vec<Sensor>, Vec<Warning>), IoError> {
     let mut known = vec![
         "sensor",
         "x",
@@ -199,7 +194,13 @@ pub fn read_visits(
     path: &Path,
     points: &[SurveyPoint],
 ) -> Result<(Vec<Visit>, Vec<Warning>), IoError> {
-    let t = read_table(path)?;
+    visits_from_table(&read_table(path)?, points)
+}
+
+pub(crate) fn visits_from_table(
+    t: &CsvTable,
+    points: &[SurveyPoint],
+) -> Result<(Vec<Visit>, Vec<Warning>), IoError> {
     let mut warnings = t.unknown_columns(&["point", "start", "end", "kind"]);
     let (c_id, c_start, c_end) = (
         t.required("point")?,
@@ -285,137 +286,7 @@ pub fn read_aoa_with(
             file: path.to_path_buf(),
         });
     }
-    let t = read_table(path)?;
-    let mut warnings = t.unknown_columns(&[
-        "sensor",
-        "point",
-        "azimuth",
-        "elevation",
-        "azimuth_rad",
-        "elevation_rad",
-        "time",
-    ]);
-    let c_sensor = t.required("sensor")?;
-    let (c_az, c_el, radians) = match (t.column("azimuth_rad"), t.column("elevation_rad")) {
-        (Some(a), Some(e)) => (a, e, true),
-        _ => (t.required("azimuth")?, t.required("elevation")?, false),
-    };
-    let c_point = t.column("point");
-    let c_time = t.column("time");
-    let mut sorted_visits: Vec<&Visit> = Vec::new();
-    match (c_point, visits) {
-        (Some(_), Some(_)) => warnings.push(Warning {
-            at: Located {
-                file: t.file.clone(),
-                line: t.header.line,
-                column: 1,
-            },
-            message: "the file has a 'point' column: the visits file is not used".into(),
-        }),
-        (None, None) => {
-            return Err(IoError::parse(
-                &t.file,
-                t.header.line,
-                1,
-                "no 'point' column: give a visits file (--visits) to assign samples to points by time",
-            ));
-        }
-        (None, Some(v)) => {
-            if c_time.is_none() {
-                return Err(IoError::parse(
-                    &t.file,
-                    t.header.line,
-                    1,
-                    "no 'point' and no 'time' column: samples cannot be assigned to points",
-                ));
-            }
-            sorted_visits = v.iter().collect();
-            sorted_visits.sort_by(|a, b| a.start_s.total_cmp(&b.start_s));
-        }
-        (Some(_), None) => {}
-    }
-    let sensor_ids: HashMap<&str, ()> = sensors.iter().map(|s| (s.id.as_str(), ())).collect();
-    let point_ids: HashMap<&str, ()> = points.iter().map(|p| (p.id.as_str(), ())).collect();
-    let (az_range, el_range) = if radians {
-        (std::f64::consts::PI, std::f64::consts::FRAC_PI_2)
-    } else {
-        (180.0, 90.0)
-    };
-    let mut groups: HashMap<(String, String), usize> = HashMap::new();
-    let mut series: Vec<SampleSeries> = Vec::new();
-    let mut unassigned = 0usize;
-    for row in &t.rows {
-        let sensor = t.field(row, c_sensor);
-        if !sensor_ids.contains_key(sensor.text.as_str()) {
-            return Err(t.error(
-                &sensor,
-                format!("unknown sensor '{}' (not in the sensors file)", sensor.text),
-            ));
-        }
-        let az_name = if radians { "azimuth_rad" } else { "azimuth" };
-        let el_name = if radians {
-            "elevation_rad"
-        } else {
-            "elevation"
-        };
-        let az = t.number_in(row, c_az, az_name, -az_range, az_range)?;
-        let el = t.number_in(row, c_el, el_name, -el_range, el_range)?;
-        let time = t.optional_number(row, c_time, "time")?;
-        let point = match c_point {
-            Some(c) => {
-                let f = t.field(row, c);
-                if !point_ids.contains_key(f.text.as_str()) {
-                    return Err(t.error(
-                        &f,
-                        format!("unknown point '{}' (not in the points file)", f.text),
-                    ));
-                }
-                f.text.clone()
-            }
-            None => {
-                let Some(time) = time else {
-                    let f = t.field(row, c_time.unwrap_or(0));
-                    return Err(t.error(
-                        &f,
-                        "'time' is empty: the sample cannot be assigned to a visit",
-                    ));
-                };
-                let end = sorted_visits.partition_point(|v| v.start_s <= time);
-                match sorted_visits[..end].iter().find(|v| v.end_s >= time) {
-                    Some(v) => v.point.clone(),
-                    None => {
-                        unassigned += 1;
-                        continue;
-                    }
-                }
-            }
-        };
-        let (az, el) = if radians {
-            (az, el)
-        } else {
-            (az.to_radians(), el.to_radians())
-        };
-        let key = (sensor.text.clone(), point);
-        let index = *groups.entry(key.clone()).or_insert_with(|| {
-            series.push(SampleSeries::new(key.0, key.1));
-            series.len() - 1
-        });
-        series[index].push(az, el, time);
-    }
-    if unassigned > 0 {
-        warnings.push(Warning {
-            at: Located {
-                file: t.file.clone(),
-                line: t.header.line,
-                column: 1,
-            },
-            message: format!(
-                "{unassigned} of {} samples fall in no visit and are not calibration data",
-                t.rows.len()
-            ),
-        });
-    }
-    Ok((series, warnings))
+    super::aoa::read_aoa_stream(path, sensors, points, visits, progress)
 }
 
 /// The files of a site given as CSV.
@@ -626,6 +497,7 @@ pub fn import_run(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::io::parse_csv;
 
     fn table(text: &str) -> CsvTable {
         parse_csv(Path::new("f.csv"), text).unwrap()

@@ -2,6 +2,7 @@
 //! pose outputs. Every parse error names the file, line and column; nothing is written unless
 //! everything was read, and every write is atomic (a temporary file renamed over the target).
 
+mod aoa;
 mod atomic;
 mod csv;
 mod error;
@@ -11,9 +12,11 @@ mod output;
 mod pose_set;
 mod progress;
 mod project_file;
+pub mod reference;
+mod site_csv;
 
-pub use atomic::{Staged, commit_all, stage, write_atomic};
-pub use csv::{CsvField, CsvRecord, CsvTable, parse_csv};
+pub use atomic::{Staged, commit_all, stage, stage_with, write_atomic};
+pub use csv::{CsvField, CsvRecord, CsvTable, parse_csv, parse_csv_bytes};
 pub use error::{IoError, Located, Warning};
 pub use file_access::{
     mark_ui_thread, note as note_file_access, read_text, take_ui_thread_accesses,
@@ -29,3 +32,4 @@ pub use project_file::{
     FORMAT_VERSION, load_project, load_project_with, parse_project, project_to_string,
     save_project, save_project_with,
 };
+pub use site_csv::write_site_csv;

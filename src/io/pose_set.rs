@@ -6,14 +6,13 @@ use std::path::Path;
 use crate::geometry::Pose;
 use crate::model::{PoseSet, Project};
 
-use super::{IoError, parse_csv, read_sensors};
+use super::{IoError, read_sensors};
 
 /// Reads a solved-pose CSV (CONVENTIONS "Solved poses") as a pose set named by its file stem;
 /// sensors whose `status` is not `ok`, or that the file lacks, are not used.
 pub fn read_pose_set(path: &Path, project: &Project) -> Result<PoseSet, IoError> {
     let (sensors, _) = read_sensors(path)?;
-    let text = super::read_text(path).map_err(|e| IoError::io(path, e))?;
-    let table = parse_csv(path, &text)?;
+    let table = super::csv::read_table(path)?;
     // Columns by name, in any order (CONVENTIONS): the id is the `sensor` column's.
     let id_col = table.required("sensor")?;
     let status_col = table.column("status");
