@@ -392,3 +392,54 @@ fn sample(
     g.push(sensor, point, az, el, time);
     Ok(true)
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::geometry::Pose;
+    use crate::model::Sensor;
+
+    fn read(text: &str) -> String {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("aoa.csv");
+        std::fs::write(&path, text).unwrap();
+        let sensors = [Sensor::new("S1", Pose::from_deg([0.0; 3], 0.0, 0.0, 0.0))];
+        let points = [crate::model::SurveyPoint {
+            id: "P1".into(),
+            point_in_world: nalgebra::Vector3::zeros(),
+            sigma_m: None,
+            role: Default::default(),
+        }];
+        match super::read_aoa_stream(&path, &sensors, &points, None, &super::Progress::new()) {
+            Ok((s, _)) => format!("{} series", s.len()),
+            Err(e) => e
+                .to_string()
+                .replace(&path.display().to_string(), "aoa.csv"),
+        }
+    }
+
+    #[test]
+    fn the_error_reported_is_the_table_readers() {
+        assert_eq!(
+            read("sensor,point,azimuth,elevation\nS1,P1,1,2\n"),
+            "1 series"
+        );
+        // A bad value on line 2, too many fields on line 3: the field count wins.
+        assert_eq!(
+            read("sensor,point,azimuth,elevation\nS9,P1,1,2\nS1,P1,1,2,3\n"),
+            "aoa.csv:3:11: 5 fields, but the header has 4"
+        );
+        // A missing column waits for a data row, and loses to an open quote.
+        assert_eq!(
+            read("sensor,azimuth\n"),
+            "aoa.csv:1:1: the file has a header but no data rows"
+        );
+        assert_eq!(
+            read("sensor,azimuth\nS1,1\n\"\n"),
+            "aoa.csv:3:1: unterminated quoted field"
+        );
+        assert_eq!(
+            read("sensor,azimuth\nS1,1\n"),
+            "aoa.csv:1:1: missing column 'elevation'"
+        );
+    }
+}

@@ -303,3 +303,60 @@ fn plain_text(record: &ByteRecord) -> Option<&str> {
         })
         .then_some(text)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rows(text: &[u8]) -> Result<Vec<CsvRecord>, IoError> {
+        let mut s = CsvStream::new(Path::new("t.csv"), text, None);
+        let mut out = Vec::new();
+        while let Some(r) = s.next_row()? {
+            out.push(r.owned());
+        }
+        Ok(out)
+    }
+
+    #[test]
+    fn lines_follow_the_reference_after_quotes_and_blank_lines() {
+        let r = rows(b"\xef\xbb\xbfa,b\r\n\n\"x\n\ny\",\"p\rq\"\n\n c ,d\r\n# e\n").unwrap();
+        assert_eq!(r.len(), 3);
+        assert_eq!((r[0].line, r[0].fields[0].column), (1, 1));
+        assert_eq!(r[1].line, 3);
+        assert_eq!(r[1].fields[0].text, "x\n\ny");
+        assert_eq!(r[1].fields[1].text, "p\rq");
+        // The lone CR in quotes is no line break for the tokenizer: line 7, not 8.
+        assert_eq!((r[2].line, r[2].fields[0].column), (7, 2));
+        assert_eq!(r[2].fields[0].text, "c");
+        assert_eq!(r[2].fields[1].text, "d");
+    }
+
+    #[test]
+    fn a_bad_byte_is_placed_on_its_physical_line() {
+        // Lines: `a,"b` (lone CR), `c"`, `d` (lone CR), then the bad byte.
+        let e = rows(b"a,\"b\rc\"\nd\r\xff\n").unwrap_err().to_string();
+        assert_eq!(
+            e,
+            "t.csv:4:1: invalid UTF-8 (byte 0xff): the file must be UTF-8 text"
+        );
+        // It wins over an earlier broken quote.
+        let e = rows(b"a,\"b\"x\nc\nd,\xe9\n").unwrap_err().to_string();
+        assert!(e.starts_with("t.csv:3:3: invalid UTF-8"), "{e}");
+    }
+
+    #[test]
+    fn cancelling_stops_the_stream() {
+        let text = "a,b\n1,2\n".repeat(300_000);
+        let p = Progress::new();
+        p.cancel();
+        let mut s = CsvStream::new(Path::new("t.csv"), text.as_bytes(), Some(p));
+        let e = loop {
+            match s.next_row() {
+                Ok(Some(_)) => {}
+                Ok(None) => panic!("not cancelled"),
+                Err(e) => break e,
+            }
+        };
+        assert!(matches!(e, IoError::Cancelled { .. }));
+    }
+}
