@@ -175,7 +175,7 @@ impl Recovery {
         // The project streams into its temporary file (a large site is never held as text).
         commit_all(vec![
             stage(&txt, path_text.as_bytes())?,
-            stage_with(&ron, &mut |w| write_project(w, project))?,
+            stage_with(&ron, |w: &mut dyn std::io::Write| write_project(w, project))?,
         ])
     }
 

@@ -6,9 +6,8 @@ use clap::CommandFactory;
 
 use crate::aggregate::Aggregator;
 use crate::io::{
-    IoError, SitePaths, Warning, commit_all, import_run, import_site, load_project,
-    project_to_string, save_project, solved_csv, solved_json, stage, stage_with, write_atomic,
-    write_project,
+    IoError, SitePaths, Warning, commit_all, import_run, import_site, load_project, save_project,
+    solved_csv, solved_json, stage, stage_with, write_atomic, write_project,
 };
 use crate::model::{FixedParams, Project};
 use crate::sim::{
@@ -121,6 +120,20 @@ fn write_output(out: Option<&Path>, text: &str) -> Result<(), IoError> {
     }
 }
 
+/// Writes a project file to `out` (atomically) or stdout, streaming (a large site is never
+/// held as text).
+fn write_project_output(out: Option<&Path>, project: &Project) -> Result<(), IoError> {
+    match out {
+        Some(path) => stage_with(path, |w: &mut dyn Write| write_project(w, project))?.commit(),
+        None => {
+            let mut stdout = std::io::BufWriter::new(std::io::stdout().lock());
+            write_project(&mut stdout, project)
+                .and_then(|()| stdout.flush())
+                .map_err(|e| IoError::io("<stdout>", e))
+        }
+    }
+}
+
 fn report_untrustworthy(cal: &SiteCalibration) -> u8 {
     let mut code = OK;
     for c in &cal.sensors {
@@ -216,7 +229,9 @@ fn calibrate(args: &CalibrateArgs) -> Result<u8, IoError> {
         project
             .validate()
             .map_err(|e| IoError::parse(path, 1, 1, format!("refusing to save: {e}")))?;
-        staged.push(stage_with(path, &mut |w| write_project(w, &project))?);
+        staged.push(stage_with(path, |w: &mut dyn std::io::Write| {
+            write_project(w, &project)
+        })?);
     }
     // Both files or neither: a failed rename puts back what was there.
     commit_all(staged)?;
@@ -374,18 +389,25 @@ fn simulate(what: SimulateCommand) -> Result<u8, IoError> {
             seed,
             shared,
             out,
+            csv_dir,
         } => {
             let project = if shared {
                 crate::sim::large_site_shared(sensors, points, samples, seed)
             } else {
                 crate::sim::large_site(sensors, points, samples, seed)
             };
-            write_output(out.as_deref(), &project_to_string(&project)?)?;
+            match csv_dir {
+                Some(dir) => {
+                    std::fs::create_dir_all(&dir).map_err(|e| IoError::io(&dir, e))?;
+                    crate::io::write_site_csv(&project, &dir)?;
+                }
+                None => write_project_output(out.as_deref(), &project)?,
+            }
             Ok(OK)
         }
         SimulateCommand::Example { seed, out } => {
             let project = generate_example_project(seed);
-            write_output(out.as_deref(), &project_to_string(&project)?)?;
+            write_project_output(out.as_deref(), &project)?;
             Ok(OK)
         }
     }

@@ -52,15 +52,14 @@ fn temp_prefix(path: &Path) -> String {
 /// Writes `contents` next to `path` under a temporary name (the first half of
 /// [`write_atomic`]).
 pub fn stage(path: &Path, contents: &[u8]) -> Result<Staged, IoError> {
-    stage_with(path, &mut |w| w.write_all(contents))
+    stage_with(path, |w| w.write_all(contents))
 }
 
-/// [`stage`] for contents produced while writing: `write` gets a buffered writer on the
-/// temporary file (so a large file is never held in memory); its error (or a failed flush)
-/// removes the temporary and is returned.
+/// [`stage`] with the contents streamed by `write` (through a buffer), for outputs too large
+/// to hold in memory.
 pub fn stage_with(
     path: &Path,
-    write: &mut dyn FnMut(&mut dyn Write) -> std::io::Result<()>,
+    write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
 ) -> Result<Staged, IoError> {
     super::note_file_access("write", path);
     let dir = dir_of(path);

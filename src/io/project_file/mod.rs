@@ -670,7 +670,7 @@ pub fn save_project_with(
     })?;
     // About 4/3 · 8 bytes per value, two or three columns per sample.
     progress.set_total((project.sample_count() as u64) * 22 + 4096);
-    let staged = stage_with(path, &mut |w| {
+    let staged = stage_with(path, |w: &mut dyn std::io::Write| {
         let mut counted = ProgressWriter {
             inner: w,
             progress,
