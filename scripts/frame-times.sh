@@ -4,7 +4,8 @@
 # while saving (Ctrl+S) and while the recovery file is written (autosave, every 10 s).
 #
 # Builds with `cargo build` (the dev profile: the app's own code unoptimised, dependencies at
-# opt-level 2, as Cargo.toml sets) — so the numbers are upper bounds of a release build's.
+# opt-level 2, as Cargo.toml sets) — so the numbers are upper bounds of a release build's —
+# unless BORESIGHT names a binary to run (e.g. BORESIGHT=target/release/boresight).
 # Needs Xvfb, xdotool and ImageMagick (`apt-get install -y xvfb xauth xdotool imagemagick
 # mesa-vulkan-drivers`); prints the longest frame and the 99th percentile, with and without a
 # file job in flight. SHOT=path.png takes a screenshot right after the Ctrl+S.
@@ -18,8 +19,12 @@ for tool in Xvfb xdotool import; do
     fi
 done
 
-cargo build --quiet
-BIN=target/debug/boresight
+if [ -n "${BORESIGHT:-}" ]; then
+    BIN=$BORESIGHT
+else
+    cargo build --quiet
+    BIN=target/debug/boresight
+fi
 WORK=$(mktemp -d /tmp/boresight-frame-times.XXXXXX)
 SITE=$WORK/big.ron
 LOG=$WORK/frames.csv

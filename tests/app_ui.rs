@@ -280,6 +280,8 @@ fn importing_points_merges_and_undoes() {
     h.get_by_label_contains("1 points added, 1 updated");
     h.get_by_label("Import").click();
     h.run();
+    // The file is read again on the file worker (it may have changed since the preview).
+    files(&mut h);
     let p = h.state().document().project();
     assert_eq!(p.points.len(), n + 1);
     assert_eq!(p.points[0].point_in_world.x, 1.5);
@@ -935,6 +937,8 @@ fn points_can_be_imported_as_test_points() {
     h.get_by_label_contains("every point of the file becomes a test point");
     h.get_by_label("Import").click();
     h.run();
+    // The file is read again on the file worker (it may have changed since the preview).
+    files(&mut h);
     let p = h.state().document().project();
     for id in ["W1", "W2"] {
         let point = &p.points[p.point_index(id).unwrap()];
