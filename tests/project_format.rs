@@ -165,7 +165,8 @@ fn damaged_sample_blocks_name_the_series_and_the_place() {
         "{e}"
     );
     let line: usize = e.split(':').nth(1).unwrap().parse().unwrap();
-    assert!((az_line - 5..=crc_line).contains(&line), "{e}");
+    assert_eq!(line, crc_line, "{e}");
+    assert!(e.starts_with(&format!("site.ron:{crc_line}:13:")), "{e}");
     // A file cut in the middle of a sample block: a RON error with its place.
     let e = damaged(|t| t[..t.len() / 2].to_string());
     assert!(e.starts_with("site.ron:"), "{e}");

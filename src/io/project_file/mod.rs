@@ -521,8 +521,20 @@ fn parse_project_with(file: &Path, text: &str, progress: &Progress) -> Result<Pr
             return Err(cancelled());
         }
         let series = packed::unpack(p, &mut scratch).map_err(|e| {
+            // A checksum error is placed at the series' `crc32:` (found after its columns).
+            let crc_address = (e.field == "crc32")
+                .then(|| {
+                    let start = (p.elevation_rad.as_ptr() as usize)
+                        .checked_sub(text.as_ptr() as usize)
+                        .filter(|&o| o <= text.len())?;
+                    text.get(start..)?
+                        .find("crc32:")
+                        .map(|at| text.as_ptr() as usize + start + at)
+                })
+                .flatten();
             let place = e
                 .address
+                .or(crc_address)
                 .and_then(|addr| addr.checked_sub(text.as_ptr() as usize))
                 .filter(|&offset| offset <= text.len() && text.is_char_boundary(offset))
                 .map(|offset| line_col(text, offset))
