@@ -13,6 +13,17 @@ use crate::model::{SampleSeries, Sensor, SurveyPoint};
 use super::csv::{CsvRecord, CsvTable, Row, no_data_rows, open, parse_number, too_many_fields};
 use super::{IoError, Located, Progress, Visit, Warning};
 
+/// The columns `aoa.csv` may have (others are warned about).
+pub(super) const KNOWN_COLUMNS: &[&str] = &[
+    "sensor",
+    "point",
+    "azimuth",
+    "elevation",
+    "azimuth_rad",
+    "elevation_rad",
+    "time",
+];
+
 /// The error to return once the whole file was read, with its rank: a row with too many
 /// fields is found before any value is looked at, so it beats a value error on an earlier row.
 enum Pending {
@@ -40,18 +51,19 @@ impl Pending {
 }
 
 /// The columns of `aoa.csv` and how samples reach points.
-struct Layout<'v> {
-    sensor: usize,
-    az: usize,
-    el: usize,
-    radians: bool,
-    point: Option<usize>,
-    time: Option<usize>,
+pub(super) struct Layout<'v> {
+    pub(super) sensor: usize,
+    pub(super) az: usize,
+    pub(super) el: usize,
+    pub(super) radians: bool,
+    pub(super) point: Option<usize>,
+    pub(super) time: Option<usize>,
     /// With no point column: the visits by start time.
-    visits: Vec<&'v Visit>,
+    pub(super) visits: Vec<&'v Visit>,
 }
 
-fn layout<'v>(
+/// The layout of the header of `t` (a warning when `visits` are given but not used).
+pub(super) fn layout<'v>(
     t: &CsvTable,
     visits: Option<&'v [Visit]>,
     warnings: &mut Vec<Warning>,
@@ -107,7 +119,7 @@ fn layout<'v>(
 }
 
 /// Index of the first of `ids` equal to each id.
-fn index_of<'a>(ids: impl Iterator<Item = &'a str>) -> HashMap<&'a str, usize> {
+pub(super) fn index_of<'a>(ids: impl Iterator<Item = &'a str>) -> HashMap<&'a str, usize> {
     let mut map = HashMap::new();
     for (i, id) in ids.enumerate() {
         map.entry(id).or_insert(i);
@@ -258,15 +270,7 @@ pub(crate) fn read_aoa_stream(
         header,
         rows: Vec::new(),
     };
-    let mut warnings = table.unknown_columns(&[
-        "sensor",
-        "point",
-        "azimuth",
-        "elevation",
-        "azimuth_rad",
-        "elevation_rad",
-        "time",
-    ]);
+    let mut warnings = table.unknown_columns(KNOWN_COLUMNS);
     let mut pending = Pending::None;
     let mut rows = 0usize;
     let mut unassigned = 0usize;

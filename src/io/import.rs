@@ -286,6 +286,68 @@ pub fn read_aoa_with(
             file: path.to_path_buf(),
         });
     }
+    read_aoa_tuned(
+        path,
+        sensors,
+        points,
+        visits,
+        progress,
+        super::aoa_fast::Options::default(),
+    )
+}
+
+/// [`read_aoa_with`] with the fast path's blocks of `block_size` bytes parsed by `workers`
+/// threads (for tests: a small file spans many blocks).
+#[doc(hidden)]
+pub fn read_aoa_with_block_size(
+    path: &Path,
+    sensors: &[Sensor],
+    points: &[SurveyPoint],
+    visits: Option<&[Visit]>,
+    progress: &Progress,
+    block_size: usize,
+    workers: usize,
+) -> Result<(Vec<SampleSeries>, Vec<Warning>), IoError> {
+    let options = super::aoa_fast::Options {
+        block_size,
+        workers,
+    };
+    read_aoa_tuned(path, sensors, points, visits, progress, options)
+}
+
+/// The fast path of [`read_aoa_with`] alone: `Ok(None)` when it gives the file to the exact
+/// reader (for tests).
+#[doc(hidden)]
+pub fn read_aoa_fast_only(
+    path: &Path,
+    sensors: &[Sensor],
+    points: &[SurveyPoint],
+    visits: Option<&[Visit]>,
+    block_size: usize,
+    workers: usize,
+) -> super::aoa_fast::FastResult {
+    let options = super::aoa_fast::Options {
+        block_size,
+        workers,
+    };
+    super::aoa_fast::read_aoa_fast(path, sensors, points, visits, &Progress::new(), options)
+}
+
+/// The fast path, then (when it gave up) the exact reader from the start.
+fn read_aoa_tuned(
+    path: &Path,
+    sensors: &[Sensor],
+    points: &[SurveyPoint],
+    visits: Option<&[Visit]>,
+    progress: &Progress,
+    options: super::aoa_fast::Options,
+) -> Result<(Vec<SampleSeries>, Vec<Warning>), IoError> {
+    if let Some(done) =
+        super::aoa_fast::read_aoa_fast(path, sensors, points, visits, progress, options)?
+    {
+        return Ok(done);
+    }
+    progress.set_done(0);
     super::aoa::read_aoa_stream(path, sensors, points, visits, progress)
 }
 

@@ -3,6 +3,7 @@
 //! everything was read, and every write is atomic (a temporary file renamed over the target).
 
 mod aoa;
+mod aoa_fast;
 mod atomic;
 mod csv;
 mod error;
@@ -23,7 +24,8 @@ pub use file_access::{
 };
 pub use import::{
     Imported, MergeMode, PointMerge, SitePaths, Visit, import_run, import_site, merge_points,
-    read_aoa, read_aoa_with, read_points, read_sensors, read_visits,
+    read_aoa, read_aoa_fast_only, read_aoa_with, read_aoa_with_block_size, read_points,
+    read_sensors, read_visits,
 };
 pub use output::{solved_csv, solved_json, solved_json_value};
 pub use pose_set::{name_pose_sets, read_pose_set};

@@ -191,17 +191,54 @@ pub(super) fn unpack(
 }
 
 /// Serialises a project's series one at a time (each packed just before it is written), so a
-/// save never holds the whole file's text in memory.
+/// save never holds the whole file's text in memory. With many series, packing (binary, CRC,
+/// base64) runs on helper threads, a few series ahead of the writer, series `k` on helper
+/// `k % n`; they are written strictly in order, so the text is the same.
 pub(super) struct PackedList<'p>(pub &'p [SampleSeries]);
+
+/// Series packed ahead per helper thread.
+const PACK_AHEAD: usize = 8;
+
+/// Below this many series the packing stays on the writing thread.
+const PACK_IN_PARALLEL_FROM: usize = 64;
 
 impl Serialize for PackedList<'_> {
     fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
         use serde::ser::SerializeSeq;
-        let mut seq = serializer.serialize_seq(Some(self.0.len()))?;
+        let all = self.0;
+        let mut seq = serializer.serialize_seq(Some(all.len()))?;
         let mut scratch = Vec::new();
-        for series in self.0 {
-            seq.serialize_element(&pack(series, &mut scratch))?;
+        let helpers = std::thread::available_parallelism().map_or(1, |n| n.get().clamp(1, 4));
+        if all.len() < PACK_IN_PARALLEL_FROM || helpers < 2 {
+            for series in all {
+                seq.serialize_element(&pack(series, &mut scratch))?;
+            }
+            return seq.end();
         }
+        std::thread::scope(|scope| {
+            let mut packed = Vec::with_capacity(helpers);
+            for first in 0..helpers {
+                let (tx, rx) = std::sync::mpsc::sync_channel(PACK_AHEAD);
+                packed.push(rx);
+                scope.spawn(move || {
+                    let mut scratch = Vec::new();
+                    for series in all.iter().skip(first).step_by(helpers) {
+                        if tx.send(pack(series, &mut scratch)).is_err() {
+                            return;
+                        }
+                    }
+                });
+            }
+            for (k, series) in all.iter().enumerate() {
+                // A helper that stopped (it cannot, short of a panic): pack here.
+                let p = packed[k % helpers]
+                    .recv()
+                    .unwrap_or_else(|_| pack(series, &mut scratch));
+                seq.serialize_element(&p)?;
+            }
+            // Dropping the receivers (on an error above too) stops the helpers.
+            Ok(())
+        })?;
         seq.end()
     }
 }
