@@ -255,6 +255,28 @@ mod tests {
     }
 
     #[test]
+    fn many_series_are_packed_in_parallel_into_the_same_text() {
+        let all: Vec<SampleSeries> = (0..PACK_IN_PARALLEL_FROM * 3 + 5)
+            .map(|k| {
+                let mut s = SampleSeries::new(format!("S{k}"), "P1");
+                for j in 0..k % 7 {
+                    let t = (j % 3 != 1 || k % 2 == 0).then_some(j as f64);
+                    s.push(k as f64 * 1e-3, j as f64 * -1e-2, t);
+                }
+                s
+            })
+            .collect();
+        let one_by_one: Vec<PackedSeries<'static>> = {
+            let mut scratch = Vec::new();
+            all.iter().map(|s| pack(s, &mut scratch)).collect()
+        };
+        let config = ron::ser::PrettyConfig::new();
+        let parallel = ron::ser::to_string_pretty(&PackedList(&all), config.clone()).unwrap();
+        let serial = ron::ser::to_string_pretty(&one_by_one, config).unwrap();
+        assert_eq!(parallel, serial);
+    }
+
+    #[test]
     fn round_trip_is_bit_exact() {
         let s = series();
         let mut scratch = Vec::new();
