@@ -273,7 +273,9 @@ pub fn read_aoa(
 }
 
 /// [`read_aoa`], reporting bytes read to `progress` and stopping with
-/// [`IoError::Cancelled`] when it is cancelled.
+/// [`IoError::Cancelled`] when it is cancelled. A clean file with a `point` column is parsed in
+/// parallel (`aoa_fast`); any other file, or one where the parallel pass finds anything
+/// unusual, is read by the exact streaming reader, so the answer is the same either way.
 pub fn read_aoa_with(
     path: &Path,
     sensors: &[Sensor],
