@@ -65,9 +65,14 @@ fi
 
 echo "== 10 000 000-sample CSV import"
 big=$work/big
+rm -f "$work/big.ron"
 timed import "$BORESIGHT" import --points "$big/points.csv" --sensors "$big/sensors.csv" \
   --aoa "$big/aoa.csv" --out "$work/big.ron"
-row "import aoa.csv -> big.ron" "$import_s" "$import_mb" "target: >= 3x faster than pandas, < 1024 MB"
+row "import aoa.csv -> big.ron (a new file)" "$import_s" "$import_mb" "target: >= 3x faster than pandas, < 1024 MB"
+# Replacing an existing 217 MB file also pays for the file system releasing the old one.
+timed import_again "$BORESIGHT" import --points "$big/points.csv" --sensors "$big/sensors.csv" \
+  --aoa "$big/aoa.csv" --out "$work/big.ron"
+row "  the same, replacing the existing big.ron" "$import_again_s" "$import_again_mb" ""
 for lib in pandas polars; do
   if "$PYTHON" -c "import $lib" 2>/dev/null; then
     code="import time, $lib as m; t = time.perf_counter(); f = m.read_csv('$big/aoa.csv'); print(len(f))"
@@ -79,6 +84,7 @@ for lib in pandas polars; do
   fi
 done
 if [ -n "${BASELINE:-}" ] && [ "${BASELINE_BIG:-0}" = 1 ]; then
+  rm -f "$work/big-base.ron"
   timed base_import "$BASELINE" import --points "$big/points.csv" --sensors "$big/sensors.csv" \
     --aoa "$big/aoa.csv" --out "$work/big-base.ron"
   row "  baseline: import" "$base_import_s" "$base_import_mb" "now $(ratio "$base_import_s" "$import_s")x faster"
