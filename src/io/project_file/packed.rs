@@ -202,6 +202,11 @@ const PACK_AHEAD: usize = 8;
 /// Below this many series the packing stays on the writing thread.
 const PACK_IN_PARALLEL_FROM: usize = 64;
 
+/// Series shorter than this on average stay on the writing thread too: handing each one to a
+/// helper costs more than packing it (measured: the 600 000-sample site of 6 000 series of 100
+/// samples wrote in 41 ms in parallel, 23 ms on one thread; 10 000 series of 1 000 gain).
+const PACK_IN_PARALLEL_FROM_MEAN_SAMPLES: usize = 500;
+
 impl Serialize for PackedList<'_> {
     fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
         use serde::ser::SerializeSeq;
@@ -209,7 +214,11 @@ impl Serialize for PackedList<'_> {
         let mut seq = serializer.serialize_seq(Some(all.len()))?;
         let mut scratch = Vec::new();
         let helpers = std::thread::available_parallelism().map_or(1, |n| n.get().clamp(1, 4));
-        if all.len() < PACK_IN_PARALLEL_FROM || helpers < 2 {
+        let samples: usize = all.iter().map(SampleSeries::len).sum();
+        if all.len() < PACK_IN_PARALLEL_FROM
+            || samples < PACK_IN_PARALLEL_FROM_MEAN_SAMPLES * all.len()
+            || helpers < 2
+        {
             for series in all {
                 seq.serialize_element(&pack(series, &mut scratch))?;
             }
@@ -259,7 +268,7 @@ mod tests {
         let all: Vec<SampleSeries> = (0..PACK_IN_PARALLEL_FROM * 3 + 5)
             .map(|k| {
                 let mut s = SampleSeries::new(format!("S{k}"), "P1");
-                for j in 0..k % 7 {
+                for j in 0..PACK_IN_PARALLEL_FROM_MEAN_SAMPLES + k % 7 {
                     let t = (j % 3 != 1 || k % 2 == 0).then_some(j as f64);
                     s.push(k as f64 * 1e-3, j as f64 * -1e-2, t);
                 }
