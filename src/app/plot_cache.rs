@@ -278,7 +278,7 @@ impl PlotCache {
         drop(old);
         self.sensors = sensors;
         // Points and their sample counts: only when the points or the samples changed.
-        let points_key = (project.samples.len(), project.sample_count());
+        let points_key = (doc.series_count(), doc.sample_count());
         if self.points_key != Some(points_key) || self.points_source != project.points {
             self.points = project
                 .points

@@ -24,6 +24,9 @@ pub struct Document {
     live: LiveSolve,
     /// Rough poses as they were when the project was opened, for "reset".
     opened_rough: HashMap<String, Pose>,
+    /// `(series, samples)` of the project, kept with every edit: views ask for it every frame,
+    /// and counting reaches into each series' shared columns (a cache miss per series).
+    sample_counts: (usize, usize),
 }
 
 impl Document {
@@ -43,7 +46,9 @@ impl Document {
             saved_state,
             live: LiveSolve::new(),
             opened_rough,
+            sample_counts: (0, 0),
         };
+        doc.count_samples();
         doc.live.restart(&doc.project);
         doc.live.update(&mut doc.project);
         doc
@@ -52,6 +57,20 @@ impl Document {
     /// The project as edited.
     pub fn project(&self) -> &Project {
         &self.project
+    }
+
+    /// Number of raw samples in the project (kept up to date with every edit).
+    pub fn sample_count(&self) -> usize {
+        self.sample_counts.1
+    }
+
+    /// Number of sample series in the project.
+    pub fn series_count(&self) -> usize {
+        self.sample_counts.0
+    }
+
+    fn count_samples(&mut self) {
+        self.sample_counts = (self.project.samples.len(), self.project.sample_count());
     }
 
     /// The project as it is now, shared (a worker's snapshot: no copy is made).
@@ -111,6 +130,7 @@ impl Document {
             return Ok(());
         }
         let (inverse, changes) = edit.apply(Arc::make_mut(&mut self.project))?;
+        self.count_samples();
         self.live.invalidate(&changes, &self.project);
         self.history.push(inverse, label.into(), merge);
         self.live.update(&mut self.project);
@@ -131,6 +151,7 @@ impl Document {
         };
         let (edit, label) = (edit.clone(), label.to_owned());
         let (redo, changes) = edit.apply(Arc::make_mut(&mut self.project))?;
+        self.count_samples();
         self.live.invalidate(&changes, &self.project);
         self.history.undone(redo);
         self.live.update(&mut self.project);
@@ -144,6 +165,7 @@ impl Document {
         };
         let (edit, label) = (edit.clone(), label.to_owned());
         let (undo, changes) = edit.apply(Arc::make_mut(&mut self.project))?;
+        self.count_samples();
         self.live.invalidate(&changes, &self.project);
         self.history.redone(undo);
         self.live.update(&mut self.project);

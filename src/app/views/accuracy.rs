@@ -355,7 +355,7 @@ impl AccuracyView {
         let key = self.key(v, generation);
         let stale = self.key != Some(key) && self.pending.as_ref().is_none_or(|p| p.key != key);
         if stale
-            && v.doc.project().sample_count() <= AUTO_SAMPLES
+            && v.doc.sample_count() <= AUTO_SAMPLES
             && v.doc.live().is_current()
             && !ctx.input(|i| i.pointer.any_down())
         {
