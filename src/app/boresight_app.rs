@@ -110,6 +110,7 @@ enum Deferred {
 impl BoresightApp {
     /// The app on `doc`; offers the recovery file if the last session left one.
     pub fn new(ctx: &egui::Context, mut doc: Document, options: AppOptions) -> Self {
+        super::allocator::tune_for_frames();
         let repaint = ctx.clone();
         doc.live_mut()
             .set_notify(Arc::new(move || repaint.request_repaint()));

@@ -10,6 +10,7 @@
 //! [`BoresightApp::preview_import`], [`BoresightApp::export_to`]); the menu items only ask a
 //! native dialog (rfd) for the path, so tests and scripts drive the same code without dialogs.
 
+mod allocator;
 mod boresight_app;
 mod command;
 mod dialogs;
