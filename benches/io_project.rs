@@ -3,8 +3,9 @@
 //!
 //! The site is `boresight simulate site` (200 sensors × 30 points × 100 samples = 600 000
 //! samples). Format 2 (samples as packed f64 base64 columns) is measured next to format 1
-//! (samples as decimal-degree tuples, the format before issue 9), written here the way version 1
-//! wrote it and read by today's reader, and next to the floor: copying the format-2 text once
+//! (samples as decimal-degree tuples, the format before issue 9), written here with Rust's
+//! shortest round-trip degrees (as long as or longer than version 1's) and read by today's
+//! reader, and next to the floor: copying the format-2 text once
 //! (what any reader of that many bytes costs).
 
 use std::fmt::Write;
