@@ -9,12 +9,17 @@
 //!   scratch (target < 200 ms), next to `site/baseline_read_every_sample` (summing every raw
 //!   sample once, the floor for any aggregation); `site/resolve_one_sensor` — re-solving one
 //!   sensor whose rough pose was edited, aggregates cached (target < 1 ms).
+//! * `initialise/15_points` — the automatic initial pose (no rough pose) of the
+//!   `one_sensor` data: RANSAC over P3P triples, scoring over all 15 points, refinement of the
+//!   distinct candidates; compare with `one_sensor/flexible_15_points`, which it precedes.
+//!   `initialise/12_points_every_triple` — the first 12 of those points, all 220 triples.
 
 use std::hint::black_box;
 
 use boresight::geometry::{Aoa, Pose};
 use boresight::model::FixedParams;
 use boresight::sim::{Rng, large_site, thesis_scenario};
+use boresight::solve::init::{BearingPair, InitSettings, initialise};
 use boresight::solve::{
     Observation, SiteCalibration, SiteData, SolverSettings, solve_flexible, solve_sensor,
 };
@@ -99,6 +104,30 @@ fn one_sensor(c: &mut Criterion) {
     });
     g.bench_function("baseline_thesis_literal", |b| {
         b.iter(|| thesis_literal(black_box(&rough), black_box(&obs)))
+    });
+    g.finish();
+}
+
+fn initialise_bench(c: &mut Criterion) {
+    let mut rng = Rng::new(1);
+    let (truth, _, obs) = thesis_observations(&mut rng);
+    let pairs = BearingPair::from_observations(&obs);
+    let settings = InitSettings::default();
+    let check = initialise(&pairs, None, &settings).unwrap();
+    assert!((check.best.pose.position_m - truth.position_m).norm() < 0.05);
+    assert_eq!(check.best.inlier_count(), 15);
+    let mut g = c.benchmark_group("initialise");
+    g.bench_function("15_points", |b| {
+        b.iter(|| initialise(black_box(&pairs), None, &settings))
+    });
+    // The first 12 of them: every one of the 220 triples is solved and scored.
+    assert!(
+        initialise(&pairs[..12], None, &settings)
+            .unwrap()
+            .exhaustive
+    );
+    g.bench_function("12_points_every_triple", |b| {
+        b.iter(|| initialise(black_box(&pairs[..12]), None, &settings))
     });
     g.finish();
 }
@@ -250,5 +279,5 @@ fn locate_bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, one_sensor, site, locate_bench);
+criterion_group!(benches, one_sensor, initialise_bench, site, locate_bench);
 criterion_main!(benches);

@@ -66,6 +66,7 @@
 
 mod baselines;
 mod gauss_newton;
+pub mod init;
 mod jacobian;
 mod observation;
 mod report;
