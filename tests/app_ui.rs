@@ -775,13 +775,7 @@ fn an_unanswered_recovery_offer_keeps_the_file() {
 /// sensors and the AOA samples with their visits file, each previewed first.
 #[test]
 fn build_a_site_from_the_real_csv_files() {
-    let data = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/data/ble-aoa-girolami");
-    assert!(
-        data.is_dir(),
-        "the real data set is expected at {}",
-        data.display()
-    );
+    let data = common::real_data_dir();
     let dir = TempDir::new("ui-real");
     let mut h = example_harness(&dir.path("recovery"));
     command(&mut h, AppCommand::New);

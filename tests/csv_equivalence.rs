@@ -111,13 +111,7 @@ fn compare_bytes(bytes: &[u8]) {
 }
 
 fn data_dir() -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/ble-aoa-girolami");
-    assert!(
-        dir.is_dir(),
-        "the real data set is expected at {}",
-        dir.display()
-    );
-    dir
+    common::real_data_dir()
 }
 
 #[test]

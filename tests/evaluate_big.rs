@@ -4,6 +4,8 @@
 //! degenerate or implausible fix is a failed fix, never a number in the percentiles.
 #![allow(clippy::unwrap_used)] // test helpers fail loudly
 
+mod common;
+
 use std::path::PathBuf;
 use std::sync::atomic::Ordering;
 use std::time::Duration;
@@ -198,7 +200,7 @@ fn no_fix_of_the_example_collapses_onto_a_sensor() {
 }
 
 fn data_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/ble-aoa-girolami")
+    common::real_data_dir()
 }
 
 /// Real BLE data with the tag height known (`evaluate --height 1.1`, anchors fixed,

@@ -5,6 +5,8 @@
 //! residuals are far above the sample spread (multipath), not hide it.
 #![allow(clippy::unwrap_used)] // test helpers fail loudly
 
+mod common;
+
 use std::path::PathBuf;
 
 use boresight::io::{SitePaths, import_site, solved_json_value};
@@ -12,13 +14,7 @@ use boresight::model::FixedParams;
 use boresight::solve::{SiteCalibration, SiteData, Status};
 
 fn data_dir() -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/ble-aoa-girolami");
-    assert!(
-        dir.is_dir(),
-        "the real data set is expected at {}",
-        dir.display()
-    );
-    dir
+    common::real_data_dir()
 }
 
 fn run_names() -> Vec<String> {

@@ -269,7 +269,9 @@ fn import(args: &ImportArgs) -> Result<u8, IoError> {
                     .map(|s| s.to_string_lossy().into_owned())
                     .unwrap_or_default()
             });
+            let t0 = std::time::Instant::now();
             let mut imported = import_site(&paths, &name)?;
+            if std::env::var_os("PHASES").is_some() { eprintln!("read {:?}", t0.elapsed()); }
             for s in &mut imported.project.sensors {
                 s.fixed = s.fixed.union(fix);
             }
@@ -290,7 +292,9 @@ fn import(args: &ImportArgs) -> Result<u8, IoError> {
         }
     };
     print_warnings(&imported.warnings);
+    let t0 = std::time::Instant::now();
     save_project(&out, &imported.project)?;
+    if std::env::var_os("PHASES").is_some() { eprintln!("save {:?}", t0.elapsed()); }
     let p = &imported.project;
     eprintln!(
         "boresight: wrote {}: {} sensors, {} points ({} test), {} samples in {} (sensor, point) pairs",

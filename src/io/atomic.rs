@@ -4,7 +4,7 @@
 //! One file: the contents go to a temporary file in the target's directory (created by
 //! `tempfile` with an unpredictable name and `O_EXCL`, so nothing placed there beforehand — a
 //! symbolic link, say — is followed), take the permissions of the file they replace, are
-//! flushed to disk, and the temporary is renamed over the target (atomic on POSIX and NTFS);
+//! flushed to disk (its write-back starts while it is written, [`super::writeback`]), and the temporary is renamed over the target (atomic on POSIX and NTFS);
 //! then the directory is flushed so the rename itself survives a power cut.
 //!
 //! Several files ([`commit_all`]): each is staged as above; before the first rename every
@@ -73,9 +73,10 @@ pub fn stage_with(
             use std::os::unix::fs::PermissionsExt;
             builder.permissions(std::fs::Permissions::from_mode(0o666));
         }
-        let mut file = builder.tempfile_in(&dir)?;
+        let file = builder.tempfile_in(&dir)?;
         {
-            let mut buffered = std::io::BufWriter::with_capacity(1 << 20, &mut file);
+            let writer = super::writeback::Writeback::new(file.as_file());
+            let mut buffered = std::io::BufWriter::with_capacity(1 << 20, writer);
             write(&mut buffered)?;
             buffered.flush()?;
         }

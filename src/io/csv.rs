@@ -265,7 +265,7 @@ impl CsvTable {
 }
 
 pub(crate) fn parse_number(text: &str) -> Result<f64, String> {
-    match text.parse::<f64>() {
+    match super::decimal::parse_f64(text) {
         Ok(v) if v.is_finite() => Ok(v),
         Ok(_) => Err(format!("\"{text}\" is not a finite number")),
         Err(_) => Err(format!("\"{text}\" is not a number")),

@@ -10,9 +10,9 @@ use std::path::{Path, PathBuf};
 use nalgebra::Vector3;
 
 use crate::geometry::{Pose, wrap_angle_rad};
-use crate::model::{FixedParams, Project, Role, SampleSeries, Sensor, SurveyPoint};
+use crate::model::{FixedParams, Project, Role, RoughKnown, SampleSeries, Sensor, SurveyPoint};
 
-use super::csv::{CsvTable, read_table};
+use super::csv::{CsvRecord, CsvTable, read_table};
 use super::{IoError, Located, Progress, Warning};
 
 fn check_duplicate(
@@ -144,15 +144,35 @@ pub(crate) fn sensors_from_table(t: &CsvTable) -> Result<(Vec<Sensor>, Vec<Warni
     for row in &t.rows {
         let id = t.field(row, c_id);
         check_duplicate(t, &mut seen, &id, "sensor")?;
-        let x = t.number(row, cols[0], "x")?;
-        let y = t.number(row, cols[1], "y")?;
-        let z = t.number(row, cols[2], "z")?;
-        let yaw = t.number_in(row, cols[3], "yaw", -360.0, 360.0)?;
-        let pitch = t.number_in(row, cols[4], "pitch", -90.0, 90.0)?;
-        let roll = t.number_in(row, cols[5], "roll", -180.0, 180.0)?;
+        // CONVENTIONS "Unknown values": an empty group (all of x, y, z, or all of yaw, pitch,
+        // roll) is not known; the solver initialises it. Half a group is a mistake.
+        let position_known = group_known(t, row, &cols[0..3], ["x", "y", "z"])?;
+        let orientation_known = group_known(t, row, &cols[3..6], ["yaw", "pitch", "roll"])?;
+        let [x, y, z] = if position_known {
+            [
+                t.number(row, cols[0], "x")?,
+                t.number(row, cols[1], "y")?,
+                t.number(row, cols[2], "z")?,
+            ]
+        } else {
+            [0.0; 3]
+        };
+        let [yaw, pitch, roll] = if orientation_known {
+            [
+                t.number_in(row, cols[3], "yaw", -360.0, 360.0)?,
+                t.number_in(row, cols[4], "pitch", -90.0, 90.0)?,
+                t.number_in(row, cols[5], "roll", -180.0, 180.0)?,
+            ]
+        } else {
+            [0.0; 3]
+        };
         let mut pose = Pose::from_deg([x, y, z], yaw, pitch, roll);
         pose.yaw_rad = wrap_angle_rad(pose.yaw_rad);
         let mut sensor = Sensor::new(id.text.clone(), pose);
+        sensor.rough_known = RoughKnown {
+            position: position_known,
+            orientation: orientation_known,
+        };
         // CONVENTIONS: time in seconds in files, metres of range in the core (× c, once, here).
         sensor.cable_offset_m = match t.optional_number(row, c_cable_m, "cable_offset_m")? {
             Some(m) => Some(m),
@@ -164,6 +184,21 @@ pub(crate) fn sensors_from_table(t: &CsvTable) -> Result<(Vec<Sensor>, Vec<Warni
             let f = t.field(row, c);
             sensor.fixed =
                 FixedParams::parse(&f.text).map_err(|m| t.error(&f, format!("'fixed': {m}")))?;
+            if let Some(p) = sensor.fixed.iter().find(|p| {
+                if p.is_angle() {
+                    !orientation_known
+                } else {
+                    !position_known
+                }
+            }) {
+                return Err(t.error(
+                    &f,
+                    format!(
+                        "'fixed' holds {} at its given value, but it is empty: give the value or do not fix it",
+                        p.name()
+                    ),
+                ));
+            }
         }
         if let Some(c) = c_label {
             let f = t.field(row, c);
@@ -174,6 +209,32 @@ pub(crate) fn sensors_from_table(t: &CsvTable) -> Result<(Vec<Sensor>, Vec<Warni
         sensors.push(sensor);
     }
     Ok((sensors, warnings))
+}
+
+/// Whether a group of pose cells (x, y, z or yaw, pitch, roll) was given: all filled in
+/// (true) or all empty (false); anything between is an error at the first empty cell.
+fn group_known(
+    t: &CsvTable,
+    row: &CsvRecord,
+    cols: &[usize],
+    names: [&str; 3],
+) -> Result<bool, IoError> {
+    let empty: Vec<bool> = cols.iter().map(|&c| t.field(row, c).text.is_empty()).collect();
+    if empty.iter().all(|&e| e) {
+        return Ok(false);
+    }
+    if let Some(i) = empty.iter().position(|&e| e) {
+        let f = t.field(row, cols[i]);
+        return Err(t.error(
+            &f,
+            format!(
+                "'{}' is empty but other cells of {} are not: leave all three empty when they are not known",
+                names[i],
+                names.join(", ")
+            ),
+        ));
+    }
+    Ok(true)
 }
 
 /// One entry of `visits.csv`: the tag was at `point` from `start_s` to `end_s`.

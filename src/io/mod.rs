@@ -6,6 +6,7 @@ mod aoa;
 mod aoa_fast;
 mod atomic;
 mod csv;
+mod decimal;
 mod error;
 mod file_access;
 mod import;
@@ -15,6 +16,7 @@ mod progress;
 mod project_file;
 pub mod reference;
 mod site_csv;
+mod writeback;
 
 pub use atomic::{Staged, commit_all, stage, stage_with, write_atomic};
 pub use csv::{CsvField, CsvRecord, CsvTable, parse_csv, parse_csv_bytes};

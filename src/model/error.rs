@@ -42,6 +42,14 @@ pub enum ModelError {
         /// What is wrong.
         message: String,
     },
+    /// An `unknown` list (parts of the rough pose not given) naming something else.
+    #[error("sensor '{sensor}' unknown: {message}")]
+    BadUnknown {
+        /// Sensor id.
+        sensor: String,
+        /// What is wrong.
+        message: String,
+    },
     /// A solver setting outside its range.
     #[error("settings: {0}")]
     BadSetting(String),

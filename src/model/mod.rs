@@ -12,6 +12,7 @@ mod method;
 mod point;
 mod pose_set;
 mod project;
+mod rough_known;
 mod samples;
 mod sensor;
 mod settings;
@@ -21,6 +22,7 @@ pub use error::ModelError;
 pub use fixed::FixedParams;
 pub use point::{Role, SurveyPoint};
 pub use project::Project;
+pub use rough_known::RoughKnown;
 pub use samples::{SampleColumns, SampleSeries};
 pub use sensor::{Sensor, SolvedPose};
 

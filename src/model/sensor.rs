@@ -1,7 +1,7 @@
 use super::{Method, Status};
 use crate::geometry::{Fov, Pose};
 
-use super::{FixedParams, ModelError};
+use super::{FixedParams, ModelError, RoughKnown};
 
 /// A base station: its rough pose as entered and, once solved, the solved pose.
 #[derive(Debug, Clone, PartialEq)]
@@ -10,8 +10,11 @@ pub struct Sensor {
     pub id: String,
     /// Optional human label ("north wall, above door").
     pub label: Option<String>,
-    /// The rough initial pose the installer typed or dragged.
+    /// The rough initial pose the installer typed or dragged (placeholders where
+    /// `rough_known` says a part is unknown).
     pub rough_pose: Pose,
+    /// Which parts of `rough_pose` were given; unknown parts are initialised automatically.
+    pub rough_known: RoughKnown,
     /// Parameters held at their rough values while solving.
     pub fixed: FixedParams,
     /// TDOA cable offset as metres of range, if known.
@@ -75,6 +78,7 @@ impl Sensor {
             id: id.into(),
             label: None,
             rough_pose,
+            rough_known: RoughKnown::ALL,
             fixed: FixedParams::NONE,
             cable_offset_m: None,
             fov: Fov::default(),

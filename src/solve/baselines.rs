@@ -173,5 +173,6 @@ pub fn solve_multi_point_median(
         covariance,
         used_points: good.iter().flat_map(|r| r.used_points.clone()).collect(),
         rejected_points: rejected,
+        initialisation: None,
     }
 }

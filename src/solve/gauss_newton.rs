@@ -668,6 +668,7 @@ fn finish(
         covariance: [[0.0; 6]; 6],
         used_points: obs.iter().map(|o| o.point.clone()).collect(),
         rejected_points: Vec::new(),
+        initialisation: None,
     };
     if let Some(a) = analyse(&pose, obs, &cols, settings.residuals, normal_at_pose) {
         let residual_sigma = (dof > 0).then(|| (a.angle_cost / dof as f64).sqrt());

@@ -64,8 +64,10 @@
 //! each parameter, it is large when some combination of parameters is barely observable
 //! (nearly collinear points, points all in one plane through the sensor).
 
+mod auto;
 mod baselines;
 mod gauss_newton;
+mod init_report;
 pub mod init;
 mod jacobian;
 mod observation;
@@ -74,10 +76,15 @@ mod site;
 mod status;
 
 pub use crate::model::{Method, Residuals, SolverSettings};
+pub use auto::{MAX_REFINED, SUSPECT_NOISE_RATIO, solve_flexible_auto, solve_sensor_automatic};
 pub use baselines::{solve_multi_point_median, solve_single_point};
 pub use gauss_newton::solve_flexible;
+pub use init_report::{InitReason, InitReport, RefinedStart};
 pub use jacobian::{PointTerms, RotationParams, point_terms};
 pub use observation::Observation;
 pub use report::{PointResidual, RejectReason, RejectedPoint, SolveReport};
-pub use site::{SensorCalibration, SensorData, SiteCalibration, SiteData, solve_sensor};
+pub use site::{
+    SensorCalibration, SensorData, SiteCalibration, SiteData, solve_sensor,
+    solve_sensor_automatic_data,
+};
 pub use status::{Degeneracy, Status, Termination};

@@ -132,12 +132,24 @@ pub struct SolveReport {
     pub used_points: Vec<Arc<str>>,
     /// Points left out, with the reason.
     pub rejected_points: Vec<RejectedPoint>,
+    /// What the automatic initialisation did, when it ran (`initialised: automatic` when its
+    /// pose is the one reported).
+    pub initialisation: Option<super::InitReport>,
 }
 
 impl SolveReport {
     /// The verdict.
     pub fn status(&self) -> Status {
         self.termination.status()
+    }
+
+    /// How the pose the solve refined was found: `automatic` when it came from the automatic
+    /// initialisation, `rough` when from the typed rough pose.
+    pub fn initialised(&self) -> &'static str {
+        match &self.initialisation {
+            Some(i) if i.used => "automatic",
+            _ => "rough",
+        }
     }
 
     /// RMS of the used points' azimuth and elevation residuals (rad); 0 with no used point.
@@ -210,6 +222,7 @@ impl SolveReport {
             covariance: [[0.0; 6]; 6],
             used_points: Vec::new(),
             rejected_points,
+            initialisation: None,
         }
     }
 }

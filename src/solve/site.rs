@@ -12,7 +12,7 @@ use crate::model::{Project, Role, SampleSeries, Sensor, SolvedPose};
 
 use super::{
     Method, Observation, PointResidual, RejectReason, RejectedPoint, SolveReport, SolverSettings,
-    solve_flexible, solve_multi_point_median, solve_single_point,
+    solve_multi_point_median, solve_single_point,
 };
 
 /// One sensor's aggregated measurements.
@@ -204,19 +204,45 @@ impl SiteData {
     }
 }
 
-/// Solves one sensor with the method of `settings`, from its rough pose.
+/// Solves one sensor with the method of `settings`, from its rough pose; the flexible
+/// calibration initialises automatically where the rough pose is missing or fails
+/// ([`super::solve_flexible_auto`]). The baselines need a start too: without a complete
+/// rough pose they start from the automatic initialisation's pose.
 pub fn solve_sensor(sensor: &Sensor, data: &SensorData, settings: &SolverSettings) -> SolveReport {
-    let solve = match settings.method {
-        Method::Flexible => solve_flexible,
-        Method::SinglePoint => solve_single_point,
-        Method::MultiPointMedian => solve_multi_point_median,
+    let mut report = match settings.method {
+        Method::Flexible => super::solve_flexible_auto(sensor, &data.observations, settings),
+        Method::SinglePoint | Method::MultiPointMedian => {
+            let baseline = match settings.method {
+                Method::SinglePoint => solve_single_point,
+                _ => solve_multi_point_median,
+            };
+            if sensor.rough_known.is_complete() {
+                baseline(&sensor.rough_pose, sensor.fixed, &data.observations, settings)
+            } else {
+                let automatic = super::solve_flexible_auto(sensor, &data.observations, settings);
+                if automatic.status() == super::Status::Ok {
+                    let mut r =
+                        baseline(&automatic.pose, sensor.fixed, &data.observations, settings);
+                    r.initialisation = automatic.initialisation;
+                    r
+                } else {
+                    automatic
+                }
+            }
+        }
     };
-    let mut report = solve(
-        &sensor.rough_pose,
-        sensor.fixed,
-        &data.observations,
-        settings,
-    );
+    report.rejected_points.extend(data.rejected.iter().cloned());
+    report
+}
+
+/// [`solve_sensor`] from the automatic initialisation whatever the rough pose (the app's
+/// "Initialise automatically"; flexible calibration).
+pub fn solve_sensor_automatic_data(
+    sensor: &Sensor,
+    data: &SensorData,
+    settings: &SolverSettings,
+) -> SolveReport {
+    let mut report = super::solve_sensor_automatic(sensor, &data.observations, settings);
     report.rejected_points.extend(data.rejected.iter().cloned());
     report
 }

@@ -15,6 +15,14 @@ pub enum Degeneracy {
         /// Number of free parameters.
         free: usize,
     },
+    /// Several distinct poses explain the points about equally well (few points, or a
+    /// near-degenerate layout); found by the automatic initialisation.
+    AmbiguousPose {
+        /// The poses, `x, y, z` (m), `yaw, pitch, roll` (rad), the reported one first.
+        poses: Vec<[f64; 6]>,
+        /// The solver's final cost at each.
+        costs: Vec<f64>,
+    },
     /// The column-scaled Jacobian's condition number exceeds the limit.
     IllConditioned {
         /// The condition number.
@@ -46,6 +54,14 @@ pub enum Termination {
     },
     /// The points do not determine the free parameters.
     DegenerateGeometry(Degeneracy),
+    /// No pose hypothesis explains enough points (automatic initialisation): wrong ids, a bad
+    /// survey, or data from another sensor.
+    NoConsensus {
+        /// Inliers of the best hypothesis.
+        best_inliers: usize,
+        /// Inliers needed.
+        needed: usize,
+    },
     /// Too few points are in front of the sensor at the rough pose.
     PointBehindSensor {
         /// The points behind the sensor.
@@ -60,7 +76,7 @@ impl Termination {
             Self::Converged => Status::Ok,
             Self::MaxIterations | Self::Diverged { .. } => Status::NotConverged,
             Self::TooFewPoints { .. } | Self::PointBehindSensor { .. } => Status::TooFewPoints,
-            Self::DegenerateGeometry(_) => Status::IllConditioned,
+            Self::DegenerateGeometry(_) | Self::NoConsensus { .. } => Status::IllConditioned,
         }
     }
 
@@ -81,6 +97,31 @@ impl Termination {
             ),
             Self::DegenerateGeometry(Degeneracy::IllConditioned { condition_number, limit }) => format!(
                 "ill-conditioned geometry (condition number {condition_number:.3e} > {limit:.0e}): spread the points over the field of view"
+            ),
+            Self::DegenerateGeometry(Degeneracy::AmbiguousPose { poses, costs }) => {
+                let list: Vec<String> = poses
+                    .iter()
+                    .zip(costs)
+                    .map(|(p, c)| {
+                        format!(
+                            "({:.2}, {:.2}, {:.2}) m, yaw {:.1}°, pitch {:.1}°, roll {:.1}° (cost {c:.2e})",
+                            p[0],
+                            p[1],
+                            p[2],
+                            p[3].to_degrees(),
+                            p[4].to_degrees(),
+                            p[5].to_degrees()
+                        )
+                    })
+                    .collect();
+                format!(
+                    "{} poses explain the points about equally well: {}; add points spread over the field of view, or type a rough pose to choose",
+                    poses.len(),
+                    list.join("; ")
+                )
+            }
+            Self::NoConsensus { best_inliers, needed } => format!(
+                "no pose explains enough points: the best explains {best_inliers}, {needed} needed; check the point ids, the survey and which sensor the samples are from"
             ),
             Self::PointBehindSensor { points } => format!(
                 "points {} are behind the sensor at its rough pose, leaving too few: check the rough yaw/pitch",

@@ -7,6 +7,18 @@ use boresight::solve::Observation;
 use nalgebra::Vector3;
 use std::path::PathBuf;
 
+/// The real BLE AoA data set (`../shared/data/ble-aoa-girolami`, beside the repository);
+/// fails the test with the expected place when it is missing.
+pub fn real_data_dir() -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/ble-aoa-girolami");
+    assert!(
+        dir.is_dir(),
+        "the real data set is expected at {}",
+        dir.display()
+    );
+    dir
+}
+
 /// A scratch directory, removed when dropped.
 pub struct TempDir(pub PathBuf);
 

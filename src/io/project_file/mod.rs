@@ -34,8 +34,8 @@ use serde::{Deserialize, Serialize};
 use crate::aggregate::{AggregateSettings, Aggregator};
 use crate::geometry::{Fov, Pose};
 use crate::model::{
-    FixedParams, ModelError, Project, Role, SampleColumns, SampleSeries, Sensor, SolvedPose,
-    SurveyPoint,
+    FixedParams, ModelError, Project, Role, RoughKnown, SampleColumns, SampleSeries, Sensor,
+    SolvedPose, SurveyPoint,
 };
 use crate::solve::{Method, Residuals, SolverSettings, Status};
 
@@ -175,6 +175,9 @@ struct SensorFile {
     #[serde(default)]
     label: Option<String>,
     rough: PoseFile,
+    /// Parts of the rough pose not given (`position`, `orientation`); absent when all were.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    unknown: String,
     #[serde(default)]
     fixed: String,
     #[serde(default)]
@@ -267,6 +270,7 @@ fn to_file(project: &Project) -> ProjectFile<PackedList<'_>> {
                 id: s.id.clone(),
                 label: s.label.clone(),
                 rough: PoseFile::from(&s.rough_pose),
+                unknown: s.rough_known.unknown_words(),
                 fixed: s.fixed.to_string(),
                 cable_offset_m: s.cable_offset_m,
                 fov_azimuth_deg: deg(s.fov.azimuth_rad),
@@ -306,9 +310,15 @@ fn from_file<S>(file: ProjectFile<S>, samples: Vec<SampleSeries>) -> Result<Proj
             sensor: s.id.clone(),
             message,
         })?;
+        let rough_known =
+            RoughKnown::from_unknown_words(&s.unknown).map_err(|message| ModelError::BadUnknown {
+                sensor: s.id.clone(),
+                message,
+            })?;
         sensors.push(Sensor {
             label: s.label,
             rough_pose: Pose::from(&s.rough),
+            rough_known,
             fixed,
             cable_offset_m: s.cable_offset_m,
             fov: Fov {
@@ -415,6 +425,8 @@ fn locate(text: &str, error: &ModelError) -> (usize, usize) {
         ModelError::BadFixed { sensor, .. } => {
             find_nth(&id_field(sensor), 0).and_then(|at| text[at..].find("fixed:").map(|f| at + f))
         }
+        ModelError::BadUnknown { sensor, .. } => find_nth(&id_field(sensor), 0)
+            .and_then(|at| text[at..].find("unknown:").map(|f| at + f)),
         ModelError::BadSetting(_) => text.find("settings:"),
         ModelError::NonFinite { what } | ModelError::OutOfRange { what, .. } => {
             subject(what).and_then(|(_, id)| find_nth(&id_field(id), 0))
