@@ -17,11 +17,12 @@
 use std::hint::black_box;
 
 use boresight::geometry::{Aoa, Pose};
-use boresight::model::FixedParams;
+use boresight::model::{FixedParams, RoughKnown, Sensor};
 use boresight::sim::{Rng, large_site, thesis_scenario};
 use boresight::solve::init::{BearingPair, InitSettings, initialise};
 use boresight::solve::{
-    Observation, SiteCalibration, SiteData, SolverSettings, solve_flexible, solve_sensor,
+    Observation, SiteCalibration, SiteData, SolverSettings, solve_flexible, solve_flexible_auto,
+    solve_sensor,
 };
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::{DMatrix, DVector};
@@ -104,6 +105,25 @@ fn one_sensor(c: &mut Criterion) {
     });
     g.bench_function("baseline_thesis_literal", |b| {
         b.iter(|| thesis_literal(black_box(&rough), black_box(&obs)))
+    });
+    // What `calibrate` runs: the same solve, plus the check of whether to initialise
+    // automatically (nothing more runs for a rough pose that works).
+    let sensor = Sensor::new("S", rough);
+    assert!(
+        solve_flexible_auto(&sensor, &obs, &settings)
+            .initialisation
+            .is_none()
+    );
+    g.bench_function("flexible_15_points_with_auto_check", |b| {
+        b.iter(|| solve_flexible_auto(black_box(&sensor), black_box(&obs), &settings))
+    });
+    // No rough pose at all: initialisation, then the refinement of each candidate.
+    let mut unknown = Sensor::new("S", Pose::from_array([0.0; 6]));
+    unknown.rough_known = RoughKnown::NONE;
+    let auto = solve_flexible_auto(&unknown, &obs, &settings);
+    assert!((auto.pose.position_m - check.pose.position_m).norm() < 1e-3);
+    g.bench_function("flexible_15_points_no_rough_pose", |b| {
+        b.iter(|| solve_flexible_auto(black_box(&unknown), black_box(&obs), &settings))
     });
     g.finish();
 }

@@ -269,9 +269,7 @@ fn import(args: &ImportArgs) -> Result<u8, IoError> {
                     .map(|s| s.to_string_lossy().into_owned())
                     .unwrap_or_default()
             });
-            let t0 = std::time::Instant::now();
             let mut imported = import_site(&paths, &name)?;
-            if std::env::var_os("PHASES").is_some() { eprintln!("read {:?}", t0.elapsed()); }
             for s in &mut imported.project.sensors {
                 s.fixed = s.fixed.union(fix);
             }
@@ -292,9 +290,7 @@ fn import(args: &ImportArgs) -> Result<u8, IoError> {
         }
     };
     print_warnings(&imported.warnings);
-    let t0 = std::time::Instant::now();
     save_project(&out, &imported.project)?;
-    if std::env::var_os("PHASES").is_some() { eprintln!("save {:?}", t0.elapsed()); }
     let p = &imported.project;
     eprintln!(
         "boresight: wrote {}: {} sensors, {} points ({} test), {} samples in {} (sensor, point) pairs",
@@ -328,6 +324,31 @@ fn export(args: &ExportArgs) -> Result<u8, IoError> {
 
 fn simulate(what: SimulateCommand) -> Result<u8, IoError> {
     match what {
+        SimulateCommand::Convergence {
+            runs,
+            seed,
+            points,
+            noise,
+        } => {
+            if runs == 0 || points < 3 || !(noise.is_finite() && noise > 0.0) {
+                return Err(IoError::parse(
+                    "<command line>",
+                    1,
+                    1,
+                    "--runs must be > 0, --points at least 3, --noise positive",
+                ));
+            }
+            let config = crate::sim::ConvergenceConfig {
+                runs,
+                seed,
+                points,
+                noise_rad: noise,
+                ..Default::default()
+            };
+            let rows = crate::sim::run_convergence(&config);
+            print!("{}", crate::sim::format_convergence(&config, &rows));
+            Ok(OK)
+        }
         SimulateCommand::MonteCarlo {
             runs,
             seed,

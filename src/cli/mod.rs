@@ -228,6 +228,22 @@ pub enum SimulateCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Convergence from rough starts far off, with and without the automatic initialisation
+    /// (thesis scenario; cells 1 m/30°, 2 m/60°, 2 m/90°, 3 m/120°, 3 m/180° and no rough pose).
+    Convergence {
+        /// Runs per cell.
+        #[arg(long, default_value_t = 1000)]
+        runs: usize,
+        /// Seed.
+        #[arg(long, default_value_t = 2010)]
+        seed: u64,
+        /// Points of the thesis scenario (15, 7, 4 or 3).
+        #[arg(long, default_value_t = 15)]
+        points: usize,
+        /// Angle noise (rad).
+        #[arg(long, default_value_t = 0.01)]
+        noise: f64,
+    },
     /// Generate a large synthetic site (the benchmark site; a load test for the app).
     Site {
         /// Sensors.

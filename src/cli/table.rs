@@ -59,6 +59,14 @@ pub fn calibration_table(project: &Project, cal: &SiteCalibration) -> String {
                 r.termination.explain()
             ));
         }
+        if let Some(i) = &r.initialisation {
+            let verdict = if i.used {
+                "initialised: automatic"
+            } else {
+                "initialised: rough"
+            };
+            out.push_str(&format!("{}: {verdict} — {}\n", c.sensor, i.summary()));
+        }
         if !r.rejected_points.is_empty() {
             let list: Vec<String> = r
                 .rejected_points

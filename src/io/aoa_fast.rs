@@ -393,7 +393,7 @@ fn number(raw: &str) -> Option<f64> {
     if text.is_empty() {
         return None;
     }
-    super::decimal::parse_f64(text).ok().filter(|v| v.is_finite())
+    text.parse::<f64>().ok().filter(|v| v.is_finite())
 }
 
 /// A number within `[-range, range]`, if it is one.

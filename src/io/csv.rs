@@ -265,7 +265,7 @@ impl CsvTable {
 }
 
 pub(crate) fn parse_number(text: &str) -> Result<f64, String> {
-    match super::decimal::parse_f64(text) {
+    match text.parse::<f64>() {
         Ok(v) if v.is_finite() => Ok(v),
         Ok(_) => Err(format!("\"{text}\" is not a finite number")),
         Err(_) => Err(format!("\"{text}\" is not a number")),

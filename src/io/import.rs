@@ -219,7 +219,10 @@ fn group_known(
     cols: &[usize],
     names: [&str; 3],
 ) -> Result<bool, IoError> {
-    let empty: Vec<bool> = cols.iter().map(|&c| t.field(row, c).text.is_empty()).collect();
+    let empty: Vec<bool> = cols
+        .iter()
+        .map(|&c| t.field(row, c).text.is_empty())
+        .collect();
     if empty.iter().all(|&e| e) {
         return Ok(false);
     }

@@ -6,7 +6,6 @@ mod aoa;
 mod aoa_fast;
 mod atomic;
 mod csv;
-mod decimal;
 mod error;
 mod file_access;
 mod import;

@@ -130,10 +130,42 @@ fn report_json(
                 .collect()
         })
         .unwrap_or_default();
+    let refined = |x: &crate::solve::RefinedStart| {
+        json!({
+            "pose": pose_json(&x.pose),
+            "status": x.status.name(),
+            "used_points": x.used_points,
+            "cost": finite(x.cost),
+            "rms_deg": finite(x.rms_rad.to_degrees()),
+        })
+    };
+    let initialisation = r.initialisation.as_ref().map(|i| {
+        json!({
+            "reason": i.reason.name(),
+            "used": i.used,
+            "failure": i.failure,
+            "rotation_only": i.rotation_only,
+            "samples": i.samples,
+            "hypotheses": i.hypotheses,
+            "exhaustive": i.exhaustive,
+            "inliers": i.inliers,
+            "usable_points": i.usable,
+            "needed_inliers": i.needed_inliers,
+            "threshold_deg": i.threshold_rad.to_degrees(),
+            "automatic": i.automatic.as_ref().map(refined),
+            "from_rough_pose": i.rough.as_ref().map(refined),
+            "rivals": i.rivals.iter().map(refined).collect::<Vec<_>>(),
+            "summary": i.summary(),
+        })
+    });
     json!({
         "id": sensor.id,
         "label": sensor.label,
         "status": r.status().name(),
+        "initialised": r.initialised(),
+        "initialisation": initialisation,
+        "rough_pose_given": sensor.rough_known.unknown_words().is_empty(),
+        "rough_pose_unknown": sensor.rough_known.unknown_words(),
         "pose": pose_json(&r.pose),
         "sigma": {
             "x": finite(s[0]), "y": finite(s[1]), "z": finite(s[2]),

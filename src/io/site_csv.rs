@@ -29,17 +29,23 @@ pub fn write_site_csv(project: &Project, dir: &Path) -> Result<(), IoError> {
         writeln!(w, "sensor,x,y,z,yaw,pitch,roll")?;
         for s in &project.sensors {
             let a = s.rough_pose.to_array();
-            writeln!(
-                w,
-                "{},{},{},{},{},{},{}",
-                field(&s.id),
-                a[0],
-                a[1],
-                a[2],
-                a[3].to_degrees(),
-                a[4].to_degrees(),
-                a[5].to_degrees()
-            )?;
+            // CONVENTIONS "Unknown values": a part not given is written as empty cells.
+            let position = if s.rough_known.position {
+                format!("{},{},{}", a[0], a[1], a[2])
+            } else {
+                ",,".to_string()
+            };
+            let orientation = if s.rough_known.orientation {
+                format!(
+                    "{},{},{}",
+                    a[3].to_degrees(),
+                    a[4].to_degrees(),
+                    a[5].to_degrees()
+                )
+            } else {
+                ",,".to_string()
+            };
+            writeln!(w, "{},{position},{orientation}", field(&s.id))?;
         }
         Ok(())
     })?;

@@ -64,12 +64,7 @@ fn start_writeback(file: &File, offset: u64, len: u64) {
     // SAFETY: `sync_file_range` reads no memory of ours; the descriptor is open for the
     // lifetime of `file`. A failure only means the write-back starts later (at `fsync`).
     unsafe {
-        let _ = libc::sync_file_range(
-            file.as_raw_fd(),
-            offset,
-            len,
-            libc::SYNC_FILE_RANGE_WRITE,
-        );
+        let _ = libc::sync_file_range(file.as_raw_fd(), offset, len, libc::SYNC_FILE_RANGE_WRITE);
     }
 }
 

@@ -5,6 +5,7 @@
 //! All randomness comes from [`Rng`], a xoshiro256++ generator seeded through SplitMix64, so a
 //! seed gives the same numbers on every platform and with every version of this crate.
 
+mod convergence;
 mod crlb;
 mod example;
 mod large_site;
@@ -12,6 +13,9 @@ mod monte_carlo;
 mod scenario;
 
 pub use crate::stats::Rng;
+pub use convergence::{
+    ConvergenceConfig, ConvergenceRow, Outcomes, StartOffset, format_convergence, run_convergence,
+};
 pub use crlb::{Crlb, fisher_information, norm_quantile};
 pub use example::{
     EXAMPLE_PROJECT_RON, EXAMPLE_SEED, example_project, example_true_poses,

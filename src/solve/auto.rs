@@ -4,14 +4,15 @@
 //! single solve costs what it did). [`super::init::initialise`] runs when
 //! - the rough pose is incomplete (CONVENTIONS "Unknown values": empty cells), or
 //! - the solve from it failed (points behind, diverged, no convergence), or
-//! - it converged with residuals far above the sample noise (RMS above the inlier threshold,
-//!   or σ̂ more than [`SUSPECT_NOISE_RATIO`] × the samples' own noise): the symptom of a wrong
+//! - it converged with residuals far above the sample noise (σ̂ above the inlier threshold,
+//!   or more than [`SUSPECT_NOISE_RATIO`] × the samples' own noise): the symptom of a wrong
 //!   minimum — and of systematic errors, in which case the automatic start reaches the same
 //!   pose and the typed one's result is kept;
 //! - or the user asks for it ([`solve_sensor_automatic`]).
 //!
 //! With the position fixed (all of `x y z` in `fixed`, a surveyed sensor) only the rotation is
-//! searched. Up to [`MAX_REFINED`] distinct candidates are refined by the flexible Gauss-Newton
+//! searched. The inlier test starts at about 3° and widens (6°, 12°) while no
+//! hypothesis explains enough points: real data's systematic errors reach several degrees. Up to [`MAX_REFINED`] distinct candidates are refined by the flexible Gauss-Newton
 //! (from the candidate's pose, with fixed parameters at their given values), and the results
 //! are ranked by (status `ok`, points used, cost). The automatic result replaces the typed
 //! rough pose's only when it ranks higher (a cost at least 1 % lower for the same points).
@@ -36,6 +37,37 @@ pub const SUSPECT_NOISE_RATIO: f64 = 5.0;
 
 /// Candidates refined by Gauss-Newton at most.
 pub const MAX_REFINED: usize = 4;
+
+/// The noise levels tried in turn (rad): 1°, then 2° and 4° (inlier thresholds of about 3°,
+/// 6° and 12°) while no hypothesis has enough inliers. Real indoor data has systematic angle
+/// errors of several degrees (the BLE data set: RMS residuals of 4–20° at its best poses),
+/// which a 3° test would call outliers. It stops at 12°: at 24° half of twelve random
+/// bearings agree with some pose by chance (tested), and a consensus means nothing.
+const NOISE_LEVELS_RAD: [f64; 3] = [
+    super::init::DEFAULT_NOISE_RAD,
+    2.0 * super::init::DEFAULT_NOISE_RAD,
+    4.0 * super::init::DEFAULT_NOISE_RAD,
+];
+
+/// [`initialise`] at the first noise level of [`NOISE_LEVELS_RAD`] that reaches a consensus;
+/// the settings used, and the last error when none does.
+fn initialise_escalating(
+    pairs: &[BearingPair],
+    known: Option<nalgebra::Vector3<f64>>,
+) -> (InitSettings, Result<Initialisation, InitError>) {
+    let mut last = None;
+    for noise in NOISE_LEVELS_RAD {
+        let settings = InitSettings::for_noise(noise);
+        match initialise(pairs, known, &settings) {
+            Err(InitError::NoConsensus { .. }) => {}
+            other => return (settings, other),
+        }
+        last = Some(settings);
+    }
+    let settings = last.unwrap_or_default();
+    let result = initialise(pairs, known, &settings);
+    (settings, result)
+}
 
 /// Relative cost decrease the automatic result needs to replace the typed rough pose's.
 const BETTER_COST_RATIO: f64 = 0.99;
@@ -75,8 +107,10 @@ pub fn solve_sensor_automatic(
 fn check_reason(r: &SolveReport, observations: usize) -> Option<InitReason> {
     match r.status() {
         Status::Ok => {
+            // σ̂ is already in the report (the RMS would cost a pass over the residuals:
+            // 20 % of a 15-point solve).
             let threshold = InitSettings::default().threshold_rad();
-            let suspect = r.rms_rad() > threshold
+            let suspect = r.sigma_residual.is_some_and(|s| s > threshold)
                 || r.residual_to_sample_noise()
                     .is_some_and(|q| q > SUSPECT_NOISE_RATIO);
             suspect.then_some(InitReason::RoughPoseSuspect)
@@ -179,9 +213,9 @@ fn automatic(
     reason: InitReason,
     from_rough: Option<SolveReport>,
 ) -> SolveReport {
-    let init_settings = InitSettings::default();
     let pairs = BearingPair::from_observations(obs);
     let known = known_position(sensor);
+    let (init_settings, result) = initialise_escalating(&pairs, known);
     let mut info = InitReport {
         reason,
         used: false,
@@ -198,7 +232,7 @@ fn automatic(
         rough: from_rough.as_ref().map(refined),
         rivals: Vec::new(),
     };
-    let init = match initialise(&pairs, known, &init_settings) {
+    let init = match result {
         Ok(init) => init,
         Err(e) => {
             info.failure = Some(e.to_string());

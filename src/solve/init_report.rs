@@ -94,18 +94,22 @@ impl InitReport {
         } else {
             "RANSAC"
         };
-        let mut s = format!(
-            "automatic initialisation ({}): {search}, {} hypotheses from {} samples ({how}), {} of {} points inliers within {:.1}°",
-            self.reason.name(),
-            self.hypotheses,
-            self.samples,
-            self.inliers,
-            self.usable,
-            self.threshold_rad.to_degrees()
-        );
-        if let Some(f) = &self.failure {
-            s.push_str(&format!("; failed: {f}"));
-        }
+        let mut s = match &self.failure {
+            Some(f) => format!(
+                "automatic initialisation ({}): {search}, failed within {:.1}°: {f}",
+                self.reason.name(),
+                self.threshold_rad.to_degrees()
+            ),
+            None => format!(
+                "automatic initialisation ({}): {search}, {} hypotheses from {} samples ({how}), {} of {} points inliers within {:.1}°",
+                self.reason.name(),
+                self.hypotheses,
+                self.samples,
+                self.inliers,
+                self.usable,
+                self.threshold_rad.to_degrees()
+            ),
+        };
         match (&self.rough, &self.automatic) {
             (Some(r), Some(a)) => s.push_str(&format!(
                 "; cost from the rough pose {:.3e} ({}), automatic {:.3e} ({}): {}",

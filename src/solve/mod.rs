@@ -67,8 +67,8 @@
 mod auto;
 mod baselines;
 mod gauss_newton;
-mod init_report;
 pub mod init;
+mod init_report;
 mod jacobian;
 mod observation;
 mod report;

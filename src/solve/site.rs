@@ -217,7 +217,12 @@ pub fn solve_sensor(sensor: &Sensor, data: &SensorData, settings: &SolverSetting
                 _ => solve_multi_point_median,
             };
             if sensor.rough_known.is_complete() {
-                baseline(&sensor.rough_pose, sensor.fixed, &data.observations, settings)
+                baseline(
+                    &sensor.rough_pose,
+                    sensor.fixed,
+                    &data.observations,
+                    settings,
+                )
             } else {
                 let automatic = super::solve_flexible_auto(sensor, &data.observations, settings);
                 if automatic.status() == super::Status::Ok {

@@ -310,11 +310,12 @@ fn from_file<S>(file: ProjectFile<S>, samples: Vec<SampleSeries>) -> Result<Proj
             sensor: s.id.clone(),
             message,
         })?;
-        let rough_known =
-            RoughKnown::from_unknown_words(&s.unknown).map_err(|message| ModelError::BadUnknown {
+        let rough_known = RoughKnown::from_unknown_words(&s.unknown).map_err(|message| {
+            ModelError::BadUnknown {
                 sensor: s.id.clone(),
                 message,
-            })?;
+            }
+        })?;
         sensors.push(Sensor {
             label: s.label,
             rough_pose: Pose::from(&s.rough),
