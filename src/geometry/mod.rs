@@ -40,13 +40,80 @@ pub fn exp_so3(omega: &nalgebra::Vector3<f64>) -> nalgebra::Matrix3<f64> {
 }
 
 /// The rotation vector `ω` with `Exp([ω]×) = R` (the geodesic angle is `‖ω‖`).
+///
+/// With `v = ½ (R₃₂ − R₂₃, R₁₃ − R₃₁, R₂₁ − R₁₂) = sin θ · axis` and `cos θ = (tr R − 1) / 2`,
+/// `θ = atan2(‖v‖, cos θ)` is accurate at every angle (an `acos` of the trace loses half the
+/// digits near 0, and gives NaN once rounding puts the trace above 3), and `ω = v · θ / ‖v‖`.
+/// Near θ = π, where `v` vanishes, the axis comes from the symmetric part of `R`.
 pub fn log_so3(rotation: &nalgebra::Matrix3<f64>) -> nalgebra::Vector3<f64> {
-    nalgebra::Rotation3::from_matrix_unchecked(*rotation).scaled_axis()
+    let r = rotation;
+    let v = nalgebra::Vector3::new(
+        r[(2, 1)] - r[(1, 2)],
+        r[(0, 2)] - r[(2, 0)],
+        r[(1, 0)] - r[(0, 1)],
+    ) * 0.5;
+    let sin = v.norm();
+    let cos = ((r.trace() - 1.0) * 0.5).clamp(-1.0, 1.0);
+    let angle = sin.atan2(cos);
+    if angle < 1e-12 {
+        v
+    } else if angle < std::f64::consts::PI - 1e-3 {
+        v * (angle / sin)
+    } else {
+        // R + Rᵀ = 2 cos θ I + 2 (1 − cos θ) a aᵀ: the axis is the largest column of a aᵀ,
+        // its sign that of v = sin θ · a.
+        let aat =
+            (r + r.transpose() - nalgebra::Matrix3::identity() * (2.0 * cos)) / (2.0 * (1.0 - cos));
+        let k = (0..3).fold(0, |best, i| {
+            if aat[(i, i)] > aat[(best, best)] {
+                i
+            } else {
+                best
+            }
+        });
+        let mut axis = aat.column(k).into_owned();
+        let norm = axis.norm();
+        if norm > 0.0 {
+            axis /= norm;
+        }
+        if axis.dot(&v) < 0.0 {
+            axis = -axis;
+        }
+        axis * angle
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn log_inverts_exp_at_every_angle() {
+        let axis = nalgebra::Vector3::new(0.3, -0.5, 0.8).normalize();
+        for angle in [
+            0.0,
+            1e-15,
+            1e-9,
+            1e-5,
+            0.1,
+            1.0,
+            3.0,
+            std::f64::consts::PI - 1e-4,
+            std::f64::consts::PI - 1e-9,
+        ] {
+            let omega = axis * angle;
+            let back = log_so3(&exp_so3(&omega));
+            assert!(
+                (back - omega).norm() <= 1e-9 * angle.max(1e-6),
+                "{angle}: {back:?}"
+            );
+        }
+        // Rounding that puts the trace a hair above 3 is not NaN.
+        let mut r = nalgebra::Matrix3::identity();
+        r[(0, 0)] += 1e-15;
+        r[(1, 1)] += 1e-15;
+        assert_eq!(log_so3(&r).norm(), 0.0);
+    }
 
     #[test]
     fn wrap_keeps_range() {

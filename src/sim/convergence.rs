@@ -189,11 +189,8 @@ pub fn run_convergence(config: &ConvergenceConfig) -> Vec<ConvergenceRow> {
                 ),
                 None => sensor.rough_known = RoughKnown::NONE,
             }
-            classify(
-                &mut row.automatic,
-                &solve_flexible_auto(&sensor, &obs, &settings),
-                &right,
-            );
+            let rep = solve_flexible_auto(&sensor, &obs, &settings);
+            classify(&mut row.automatic, &rep, &right);
         }
         rows.push(row);
     }

@@ -7,7 +7,8 @@
 //! - it converged with residuals far above the sample noise (σ̂ above the inlier threshold,
 //!   or more than [`SUSPECT_NOISE_RATIO`] × the samples' own noise): the symptom of a wrong
 //!   minimum — and of systematic errors, in which case the automatic start reaches the same
-//!   pose and the typed one's result is kept;
+//!   pose and the typed one's result is kept; or it converged without some points that were
+//!   behind the rough pose (a start far off: the pose fits fewer points than there are);
 //! - or the user asks for it ([`solve_sensor_automatic`]).
 //!
 //! With the position fixed (all of `x y z` in `fixed`, a surveyed sensor) only the rotation is
@@ -110,7 +111,14 @@ fn check_reason(r: &SolveReport, observations: usize) -> Option<InitReason> {
             // σ̂ is already in the report (the RMS would cost a pass over the residuals:
             // 20 % of a 15-point solve).
             let threshold = InitSettings::default().threshold_rad();
-            let suspect = r.sigma_residual.is_some_and(|s| s > threshold)
+            // Points left behind the rough pose that the solved pose did not re-admit: the
+            // solve used fewer points than it had (a start far off).
+            let left_behind = r
+                .rejected_points
+                .iter()
+                .any(|p| p.reason == super::RejectReason::BehindSensor);
+            let suspect = left_behind
+                || r.sigma_residual.is_some_and(|s| s > threshold)
                 || r.residual_to_sample_noise()
                     .is_some_and(|q| q > SUSPECT_NOISE_RATIO);
             suspect.then_some(InitReason::RoughPoseSuspect)
