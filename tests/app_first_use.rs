@@ -369,8 +369,19 @@ fn an_unparsable_entry_is_refused_and_said() {
 fn tables_sort_and_filter() {
     let dir = TempDir::new("first-use-sort");
     let mut project = example_project().unwrap();
-    // S3 faces away from its points: not ok.
-    project.sensors[2].rough_pose.yaw_rad = 0.0;
+    // S3 keeps samples of two points only: not ok. (A rough pose facing away no longer makes
+    // it so: the solve then initialises automatically, issue 10.)
+    let mut kept: Vec<String> = Vec::new();
+    project.samples.retain(|s| {
+        if s.sensor != "S3" || kept.contains(&s.point) {
+            return true;
+        }
+        if kept.len() < 2 {
+            kept.push(s.point.clone());
+            return true;
+        }
+        false
+    });
     let mut h = harness(
         Document::new(project, None),
         &dir.path("recovery"),

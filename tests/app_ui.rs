@@ -181,11 +181,13 @@ fn select_drag_yaw_and_undo() {
     );
 }
 
-/// A typed yaw far off makes the fit untrustworthy, and the panel says why.
+/// A typed yaw far off (facing away from every point) fails alone; the solve initialises the
+/// sensor automatically, says so with both results, and offers the automatic pose.
 #[test]
-fn typing_a_bad_rough_pose_shows_why_the_solve_is_untrustworthy() {
+fn typing_a_bad_rough_pose_is_rescued_by_the_automatic_initialisation() {
     let dir = TempDir::new("ui-bad-yaw");
     let mut h = example_harness(&dir.path("recovery"));
+    let good = h.state().document().report(0).unwrap().pose;
     h.get_by_label("S1").click();
     h.run();
     // Turn the sensor to face away from every point.
@@ -193,14 +195,18 @@ fn typing_a_bad_rough_pose_shows_why_the_solve_is_untrustworthy() {
         .set_value_accesskit(-150.0);
     h.run();
     let report = h.state().document().report(0).unwrap();
-    assert_ne!(report.status(), Status::Ok);
-    h.get_by_label_contains("Do not use this pose");
-    // In words; the CONVENTIONS word is in the tooltip.
-    h.get_by_role_and_label(egui::accesskit::Role::Button, "too few points");
-    h.get_by_label("NOT OK: too few points");
+    assert_eq!(report.status(), Status::Ok, "{}", report.termination.explain());
+    assert_eq!(report.initialised(), "automatic");
+    let from_rough = report.initialisation.as_ref().unwrap().rough.unwrap();
+    assert_ne!(from_rough.status, Status::Ok);
+    assert!((report.pose.position_m - good.position_m).norm() < 1e-3);
+    h.get_by_label_contains("from your rough pose");
+    h.get_by_label("Use the automatic pose as rough pose");
     // "Reset rough pose" puts back the pose the project was opened with.
     click(&mut h, "Reset rough pose");
-    assert_eq!(h.state().document().report(0).unwrap().status(), Status::Ok);
+    let report = h.state().document().report(0).unwrap();
+    assert_eq!(report.status(), Status::Ok);
+    assert_eq!(report.initialised(), "rough");
 }
 
 #[test]

@@ -8,7 +8,7 @@ use egui::ViewportCommand;
 
 use crate::geometry::Pose;
 use crate::io::{IoError, load_project_with, save_project_with};
-use crate::model::{Project, Role, Sensor, SurveyPoint};
+use crate::model::{Project, Role, RoughKnown, Sensor, SurveyPoint};
 use crate::session::{Document, Edit};
 use crate::sim::example_project;
 
@@ -88,6 +88,16 @@ pub struct BoresightApp {
     /// The import window's system file dialog: its answer, for the visits file or not, and
     /// when it opened.
     import_browse: Option<(Receiver<Option<PathBuf>>, bool, std::time::Instant)>,
+    /// "Initialise all automatically" running on its worker.
+    auto_init: Option<super::auto_init::Job>,
+    /// "Initialise all automatically" asked while the solve was still aggregating: (document
+    /// generation, sensors), started once it is current.
+    auto_init_deferred: Option<(u64, Vec<usize>)>,
+    /// Asks for a repaint (workers that finish).
+    repaint: egui::Context,
+    /// Which parts of each sensor's rough pose were known when the project was opened (for
+    /// "Reset rough pose", with [`Document::opened_rough_pose`]).
+    opened_known: std::collections::HashMap<String, RoughKnown>,
 }
 
 /// A write waiting for the solve (see [`BoresightApp::deferred`]).
@@ -119,6 +129,7 @@ impl BoresightApp {
         // that it never touches a file).
         crate::io::mark_ui_thread();
         let frame_log = options.frame_log.clone().map(FrameLog::new);
+        let opened_known = known_parts(doc.project());
         let mut app = Self {
             doc,
             selection,
@@ -144,6 +155,10 @@ impl BoresightApp {
             frame_log,
             frame_started: None,
             import_browse: None,
+            opened_known,
+            auto_init: None,
+            auto_init_deferred: None,
+            repaint: ctx.clone(),
         };
         app.status = match app.doc.path() {
             Some(p) => format!("Opened {}", p.display()),
@@ -188,11 +203,12 @@ impl BoresightApp {
     }
 
     /// Where the site view drew a sensor's rough position in the last frame (for tests and
-    /// scripted demos that click or drag it).
+    /// scripted demos that click or drag it); `None` when its rough position is unknown (not
+    /// drawn).
     pub fn site_view_position_of_sensor(&self, id: &str) -> Option<egui::Pos2> {
         let view = self.views.site.view_index();
         let s = self.cache.sensors.iter().find(|s| s.id == id)?;
-        self.views.site.screen_position(s.rough[view].at)
+        self.views.site.screen_position(s.rough_at(view)?)
     }
 
     /// What the plots draw (tests, scripts).
@@ -275,6 +291,7 @@ impl BoresightApp {
 
     fn replace_document(&mut self, ctx: &egui::Context, project: Project, path: Option<PathBuf>) {
         let background = self.doc.live().background_samples;
+        self.opened_known = known_parts(&project);
         let mut doc = Document::new(project, path);
         doc.live_mut().background_samples = background;
         let repaint = ctx.clone();
@@ -282,6 +299,8 @@ impl BoresightApp {
             .set_notify(Arc::new(move || repaint.request_repaint()));
         self.doc = doc;
         self.doc_generation += 1;
+        self.auto_init = None;
+        self.auto_init_deferred = None;
         // Nothing drawn or previewed for the old project may reach the new one.
         self.cache = PlotCache::default();
         self.import = None;
@@ -1014,10 +1033,11 @@ impl BoresightApp {
         }
     }
 
-    fn set_rough(&mut self, index: usize, pose: Pose, label: String) {
+    fn set_rough(&mut self, index: usize, pose: Pose, known: RoughKnown, label: String) {
         if let Some(s) = self.doc.project().sensors.get(index) {
             let mut s = s.clone();
             s.rough_pose = pose;
+            s.rough_known = known;
             self.edit(
                 Edit::SetSensor {
                     index,
@@ -1027,6 +1047,254 @@ impl BoresightApp {
                 None,
             );
         }
+    }
+
+    /// "Initialise automatically" for the sensors at `indices`: each one's rough pose becomes
+    /// its automatically initialised and refined pose, all in one undo step. Sensors whose
+    /// initialisation fails keep their rough pose; the status bar (and, for one sensor, the
+    /// solver panel) says why — never a silent no-op. One sensor is computed here (up to ~2 ms,
+    /// or nothing when its report already carries the automatic result); several go to a
+    /// worker ([`super::auto_init::Job`]), once every sensor's data is aggregated.
+    fn initialise_automatically(&mut self, indices: &[usize]) {
+        let p = self.doc.project();
+        let settings = p.settings;
+        if indices.len() == 1 {
+            let results = indices
+                .iter()
+                .filter_map(|&i| {
+                    let sensor = p.sensors.get(i)?;
+                    let start = super::auto_init::automatic_start(
+                        sensor,
+                        self.doc.report(i),
+                        self.doc.live().data(i),
+                        &settings,
+                    );
+                    Some((i, start))
+                })
+                .collect();
+            self.initialised(indices, results);
+            return;
+        }
+        self.auto_init = None;
+        if !self.doc.live().is_current() {
+            self.auto_init_deferred = Some((self.doc_generation, indices.to_vec()));
+            self.status = "Initialising automatically once the solve is done…".into();
+            return;
+        }
+        let mut ready = Vec::new();
+        let mut work = Vec::new();
+        for &i in indices {
+            let Some(sensor) = p.sensors.get(i) else {
+                continue;
+            };
+            let report = self.doc.report(i);
+            if report
+                .and_then(|r| r.initialisation.as_ref())
+                .is_some_and(|init| init.automatic.is_some())
+            {
+                // The solve already initialised it: nothing to compute.
+                let start = super::auto_init::automatic_start(sensor, report, None, &settings);
+                ready.push((i, start));
+            } else {
+                match self.doc.live().data(i) {
+                    Some(d) => work.push((i, sensor.clone(), d.clone())),
+                    None => ready.push((
+                        i,
+                        Err("its samples are still being read: try again in a moment".into()),
+                    )),
+                }
+            }
+        }
+        let n = work.len();
+        let repaint = self.repaint.clone();
+        self.auto_init = Some(super::auto_init::Job::start(
+            (self.doc_generation, self.doc.state()),
+            indices.to_vec(),
+            ready,
+            work,
+            settings,
+            move || repaint.request_repaint(),
+        ));
+        self.status = format!("Initialising {n} sensors automatically…");
+        self.repaint.request_repaint();
+    }
+
+    /// Starts a deferred "Initialise all" once the solve is current, and takes in the
+    /// worker's results.
+    fn poll_initialisation(&mut self) {
+        if let Some((generation, _)) = &self.auto_init_deferred
+            && *generation != self.doc_generation
+        {
+            self.auto_init_deferred = None;
+        }
+        if self.doc.live().is_current()
+            && let Some((_, indices)) = self.auto_init_deferred.take()
+        {
+            self.initialise_automatically(&indices);
+        }
+        let Some(job) = self.auto_init.as_mut() else {
+            return;
+        };
+        let Some(results) = job.try_take() else {
+            self.repaint
+                .request_repaint_after(std::time::Duration::from_millis(50));
+            return;
+        };
+        self.finish_initialisation(results);
+    }
+
+    fn finish_initialisation(&mut self, results: super::auto_init::Results) {
+        let Some(job) = self.auto_init.take() else {
+            return;
+        };
+        if job.against != (self.doc_generation, self.doc.state()) {
+            self.status =
+                "The project changed while initialising automatically: nothing was changed; initialise again"
+                    .into();
+            return;
+        }
+        self.initialised(&job.indices, results);
+    }
+
+    /// Progress of "Initialise all automatically": (sensors computed, sensors to compute).
+    pub fn initialisation_progress(&self) -> Option<(usize, usize)> {
+        match (&self.auto_init, &self.auto_init_deferred) {
+            (Some(job), _) => Some(job.progress()),
+            (None, Some((_, indices))) => Some((0, indices.len())),
+            (None, None) => None,
+        }
+    }
+
+    /// Waits for "Initialise all automatically" and applies its results (tests; frames never
+    /// wait).
+    pub fn wait_for_initialisation(&mut self) {
+        if self.auto_init_deferred.is_some() {
+            self.doc.finish();
+            self.poll_initialisation();
+        }
+        if let Some(job) = self.auto_init.as_mut() {
+            let results = job.wait();
+            self.finish_initialisation(results);
+        }
+    }
+
+    /// Applies the automatic starts `results` of the sensors at `indices` (one undo step) and
+    /// says what happened.
+    fn initialised(&mut self, indices: &[usize], results: super::auto_init::Results) {
+        let p = self.doc.project();
+        let mut edits = Vec::new();
+        let mut done: Vec<(String, super::auto_init::AutoStart)> = Vec::new();
+        let mut failed: Vec<(String, String)> = Vec::new();
+        let mut unchanged = 0;
+        for (i, start) in results {
+            let Some(sensor) = p.sensors.get(i) else {
+                continue;
+            };
+            match start {
+                Ok(start) => {
+                    let s = super::auto_init::with_automatic_rough(sensor, &start.pose);
+                    if s.rough_pose == sensor.rough_pose && s.rough_known == sensor.rough_known {
+                        unchanged += 1;
+                    } else {
+                        edits.push(Edit::SetSensor {
+                            index: i,
+                            sensor: Box::new(s),
+                        });
+                    }
+                    done.push((sensor.id.clone(), start));
+                }
+                Err(why) => failed.push((sensor.id.clone(), why)),
+            }
+        }
+        let single = indices.len() == 1;
+        let ambiguous: Vec<&str> = done
+            .iter()
+            .filter(|(_, s)| s.rivals > 0)
+            .map(|(id, _)| id.as_str())
+            .collect();
+        let ambiguity = if ambiguous.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "; ambiguous for {}: other poses explain the points about as well (see the solver panel)",
+                ambiguous.join(", ")
+            )
+        };
+        let failures = {
+            let list: Vec<String> = failed
+                .iter()
+                .take(4)
+                .map(|(id, why)| format!("{id}: {why}"))
+                .collect();
+            let more = failed.len().saturating_sub(4);
+            let mut text = list.join("; ");
+            if more > 0 {
+                text.push_str(&format!("; and {more} more"));
+            }
+            text
+        };
+        let status = if single {
+            match (done.first(), failed.first()) {
+                (Some((id, start)), _) => {
+                    let what = if unchanged > 0 {
+                        "its rough pose already is the automatic pose"
+                    } else {
+                        "its rough pose is now the automatic pose"
+                    };
+                    format!(
+                        "Initialised {id} automatically: {what} ({}, status {}){ambiguity}",
+                        super::auto_init::pose_text(&start.pose),
+                        start.status
+                    )
+                }
+                (None, Some((id, why))) => format!(
+                    "{id} could not be initialised automatically: {why}. Its rough pose is unchanged."
+                ),
+                (None, None) => "No such sensor: nothing was initialised".into(),
+            }
+        } else if done.is_empty() {
+            format!("No sensor could be initialised automatically; nothing changed ({failures})")
+        } else {
+            let mut text = format!(
+                "Initialised {} of {} sensors automatically",
+                done.len(),
+                indices.len()
+            );
+            if unchanged > 0 {
+                text.push_str(&format!(" ({unchanged} already had that rough pose)"));
+            }
+            if !failed.is_empty() {
+                text.push_str(&format!(
+                    "; not initialised, rough pose unchanged: {failures}"
+                ));
+            }
+            text.push_str(&ambiguity);
+            text
+        };
+        if !edits.is_empty() {
+            let label = match (single, done.first()) {
+                (true, Some((id, _))) => format!("initialise {id} automatically"),
+                _ => format!("initialise {} sensors automatically", edits.len()),
+            };
+            let edit = if edits.len() == 1 {
+                edits.remove(0)
+            } else {
+                Edit::Batch(edits)
+            };
+            let before = self.doc.state();
+            self.edit(edit, label, None);
+            if self.doc.state() == before {
+                // Refused (the status says why): nothing changed.
+                return;
+            }
+        }
+        let note = single
+            .then(|| indices.first())
+            .flatten()
+            .and_then(|&i| self.doc.project().sensors.get(i))
+            .map(|s| (s.id.clone(), self.doc.state(), status.clone()));
+        self.views.solver.set_note(note);
+        self.status = status;
     }
 
     fn unique_id(&self, prefix: &str, taken: impl Fn(&str) -> bool) -> String {
@@ -1161,6 +1429,7 @@ impl BoresightApp {
                         self.set_rough(
                             i,
                             pose.wrapped(),
+                            RoughKnown::ALL,
                             format!("use solved pose of {id} as rough pose"),
                         );
                     }
@@ -1171,12 +1440,32 @@ impl BoresightApp {
                 let Some(id) = self.doc.project().sensors.get(i).map(|s| s.id.clone()) else {
                     return;
                 };
+                let known = self.opened_known.get(&id).copied().unwrap_or_default();
                 match self.doc.opened_rough_pose(&id) {
-                    Some(pose) => self.set_rough(i, pose, format!("reset rough pose of {id}")),
+                    Some(pose) => {
+                        self.set_rough(i, pose, known, format!("reset rough pose of {id}"))
+                    }
                     None => {
                         self.status = format!("{id} was added after opening: nothing to reset to")
                     }
                 }
+            }
+            AppCommand::InitialiseAutomatically(i) => self.initialise_automatically(&[i]),
+            AppCommand::InitialiseSelected => {
+                let selected = self
+                    .selection
+                    .sensor()
+                    .and_then(|id| self.doc.project().sensor_index(id));
+                match selected {
+                    Some(i) => self.initialise_automatically(&[i]),
+                    None => {
+                        self.status = "Select a sensor to initialise it automatically".into();
+                    }
+                }
+            }
+            AppCommand::InitialiseAll => {
+                let all: Vec<usize> = (0..self.doc.project().sensors.len()).collect();
+                self.initialise_automatically(&all);
             }
             AppCommand::AddSensor => {
                 let p = self.doc.project();
@@ -1370,6 +1659,7 @@ impl BoresightApp {
             ctx.request_repaint_after(std::time::Duration::from_millis(50));
         }
         self.doc.update();
+        self.poll_initialisation();
         if !self.deferred.is_empty() && self.doc.live().is_current() {
             self.send_deferred();
         }
@@ -1541,6 +1831,14 @@ fn write_unless_exists(
     }
 }
 
+/// Which parts of each sensor's rough pose are known, by sensor id.
+fn known_parts(p: &Project) -> std::collections::HashMap<String, RoughKnown> {
+    p.sensors
+        .iter()
+        .map(|s| (s.id.clone(), s.rough_known))
+        .collect()
+}
+
 /// The first sensor, selected when a project opens (nothing without sensors).
 fn first_sensor(p: &Project) -> Selection {
     p.sensors
@@ -1556,7 +1854,12 @@ fn site_centre(p: &Project) -> nalgebra::Vector3<f64> {
         .iter()
         .fold(nalgebra::Vector3::zeros(), |acc, q| acc + q.point_in_world)
         / n;
-    c.z = p.sensors.last().map_or(2.0, |s| s.rough_pose.position_m.z);
+    c.z = p
+        .sensors
+        .iter()
+        .rev()
+        .find(|s| s.rough_known.position)
+        .map_or(2.0, |s| s.rough_pose.position_m.z);
     c
 }
 

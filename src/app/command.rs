@@ -81,6 +81,15 @@ pub enum AppCommand {
     UseSolvedAsRough(usize),
     /// Put the sensor's rough pose back to what it was when the project was opened.
     ResetRough(usize),
+    /// Make the sensor's rough pose the automatically initialised and refined pose (found
+    /// from the measurements alone, whatever the rough pose); if the initialisation fails,
+    /// nothing changes and the status bar says why.
+    InitialiseAutomatically(usize),
+    /// [`AppCommand::InitialiseAutomatically`] for the selected sensor (the menu's entry).
+    InitialiseSelected,
+    /// [`AppCommand::InitialiseAutomatically`] for every sensor, as one undo step (the
+    /// sensors whose initialisation fails keep their rough pose, and are named).
+    InitialiseAll,
     /// Add a sensor (at the site's centre, looking along +x).
     AddSensor,
     /// Copy a sensor (new id, samples not copied).
@@ -125,6 +134,7 @@ impl AppCommand {
             Self::Edit { .. }
                 | Self::UseSolvedAsRough(_)
                 | Self::ResetRough(_)
+                | Self::InitialiseAutomatically(_)
                 | Self::DuplicateSensor(_)
                 | Self::DeleteSensor(_)
                 | Self::DeletePoint(_)

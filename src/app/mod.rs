@@ -11,6 +11,7 @@
 //! native dialog (rfd) for the path, so tests and scripts drive the same code without dialogs.
 
 mod allocator;
+mod auto_init;
 mod boresight_app;
 mod command;
 mod dialogs;

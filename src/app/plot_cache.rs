@@ -15,7 +15,7 @@ use egui_plot::PlotPoint;
 use nalgebra::Vector3;
 
 use crate::geometry::{Aoa, Fov, Pose};
-use crate::model::Role;
+use crate::model::{Role, RoughKnown};
 use crate::session::Document;
 use crate::solve::Status;
 
@@ -39,14 +39,34 @@ pub struct SensorShape {
     pub id: String,
     /// Index in the project.
     pub index: usize,
-    /// Rough pose, in plan and elevation.
+    /// Rough pose, in plan and elevation (placeholders where `rough_known` says a part is
+    /// unknown: such a pose is not drawn).
     pub rough: [PoseShape; 2],
+    /// Which parts of the rough pose are known: a rough pose is drawn only when complete, a
+    /// known position alone as a marker, an unknown position not at all.
+    pub rough_known: RoughKnown,
     /// Solved pose (only if it is trustworthy), in plan and elevation.
     pub solved: Option<[PoseShape; 2]>,
     /// Status of the solve, `None` while it runs.
     pub status: Option<Status>,
     /// What the shapes were computed from (rough pose, FOV, trustworthy solved pose).
-    inputs: (Pose, Fov, Option<Pose>),
+    inputs: (Pose, RoughKnown, Fov, Option<Pose>),
+}
+
+impl SensorShape {
+    /// Where the rough position is drawn in `view`, if it is known.
+    pub fn rough_at(&self, view: usize) -> Option<[f64; 2]> {
+        self.rough_known.position.then_some(self.rough[view].at)
+    }
+
+    /// Where the sensor is labelled in `view`: at its solved position, else at its rough
+    /// position, if either is known.
+    pub fn label_at(&self, view: usize) -> Option<[f64; 2]> {
+        self.solved
+            .as_ref()
+            .map(|p| p[view].at)
+            .or_else(|| self.rough_at(view))
+    }
 }
 
 /// One surveyed point in the site views.
@@ -67,6 +87,8 @@ pub struct SiteLayer {
     pub rough_at: Vec<PlotPoint>,
     /// Rough boresight tips.
     pub rough_tip: Vec<PlotPoint>,
+    /// Rough positions of sensors whose rough orientation is unknown (no arrow).
+    pub rough_position_only: Vec<PlotPoint>,
     /// Trustworthy solved positions.
     pub solved_at: Vec<PlotPoint>,
     /// Solved boresight tips.
@@ -252,7 +274,7 @@ impl PlotCache {
                 let report = doc.report(index);
                 let status = report.map(|r| r.status());
                 let solved_pose = report.filter(|r| r.status() == Status::Ok).map(|r| r.pose);
-                let inputs = (s.rough_pose, s.fov, solved_pose);
+                let inputs = (s.rough_pose, s.rough_known, s.fov, solved_pose);
                 if let Some(prev) = old.get(s.id.as_str())
                     && prev.inputs == inputs
                 {
@@ -268,6 +290,7 @@ impl PlotCache {
                         pose_shape(&s.rough_pose, &s.fov, 0),
                         pose_shape(&s.rough_pose, &s.fov, 1),
                     ],
+                    rough_known: s.rough_known,
                     solved: solved_pose
                         .map(|p| [pose_shape(&p, &s.fov, 0), pose_shape(&p, &s.fov, 1)]),
                     status,
@@ -311,8 +334,12 @@ impl PlotCache {
             let pt = |a: [f64; 2]| PlotPoint::new(a[0], a[1]);
             *layer = SiteLayer::default();
             for s in &self.sensors {
-                layer.rough_at.push(pt(s.rough[view].at));
-                layer.rough_tip.push(pt(s.rough[view].tip));
+                if s.rough_known.is_complete() {
+                    layer.rough_at.push(pt(s.rough[view].at));
+                    layer.rough_tip.push(pt(s.rough[view].tip));
+                } else if s.rough_known.position {
+                    layer.rough_position_only.push(pt(s.rough[view].at));
+                }
                 if let Some(solved) = &s.solved {
                     layer.solved_at.push(pt(solved[view].at));
                     layer.solved_tip.push(pt(solved[view].tip));
@@ -368,7 +395,10 @@ fn image_plane(doc: &Document, index: usize) -> ImagePlane {
             let m = PlotPoint::new(o.measured_image.u, o.measured_image.v);
             out.measured.push(m);
             out.labels.push((o.point.to_string(), m));
-            if let Some(p) = predict_image(&sensor.rough_pose, &o.point_in_world) {
+            // An incomplete rough pose predicts nothing (its unknown parts are placeholders).
+            if sensor.rough_known.is_complete()
+                && let Some(p) = predict_image(&sensor.rough_pose, &o.point_in_world)
+            {
                 out.predicted_rough.push(p);
             }
         }

@@ -35,6 +35,10 @@ pub enum UiCommand {
     Redo,
     /// Re-solve every sensor.
     ResolveAll,
+    /// Initialise the selected sensor's pose automatically (it becomes the rough pose).
+    InitialiseSelected,
+    /// Initialise every sensor's pose automatically.
+    InitialiseAll,
 }
 
 const CMD: Modifiers = Modifiers::COMMAND;
@@ -48,7 +52,7 @@ const CMD_SHIFT: Modifiers = Modifiers {
 
 impl UiCommand {
     /// Every command, in menu order.
-    pub const ALL: [UiCommand; 9] = [
+    pub const ALL: [UiCommand; 11] = [
         UiCommand::New,
         UiCommand::Open,
         UiCommand::OpenExample,
@@ -58,6 +62,8 @@ impl UiCommand {
         UiCommand::Undo,
         UiCommand::Redo,
         UiCommand::ResolveAll,
+        UiCommand::InitialiseSelected,
+        UiCommand::InitialiseAll,
     ];
 
     /// The menu label.
@@ -72,6 +78,8 @@ impl UiCommand {
             UiCommand::Undo => "Undo",
             UiCommand::Redo => "Redo",
             UiCommand::ResolveAll => "Re-solve all",
+            UiCommand::InitialiseSelected => "Initialise selected sensor automatically",
+            UiCommand::InitialiseAll => "Initialise all automatically",
         }
     }
 
@@ -87,6 +95,12 @@ impl UiCommand {
             UiCommand::Undo => "Undo the last edit",
             UiCommand::Redo => "Redo the last undone edit",
             UiCommand::ResolveAll => "Solve every sensor again from its rough pose",
+            UiCommand::InitialiseSelected => {
+                "Find the selected sensor's pose from its measurements alone and make it the rough pose"
+            }
+            UiCommand::InitialiseAll => {
+                "Find every sensor's pose from its measurements alone and make it the rough pose"
+            }
         }
     }
 
@@ -110,7 +124,10 @@ impl UiCommand {
             UiCommand::Quit => &QUIT,
             UiCommand::Undo => &UNDO,
             UiCommand::Redo => &REDO,
-            UiCommand::OpenExample | UiCommand::ResolveAll => &[],
+            UiCommand::OpenExample
+            | UiCommand::ResolveAll
+            | UiCommand::InitialiseSelected
+            | UiCommand::InitialiseAll => &[],
         }
     }
 
@@ -126,6 +143,8 @@ impl UiCommand {
             UiCommand::Undo => AppCommand::Undo,
             UiCommand::Redo => AppCommand::Redo,
             UiCommand::ResolveAll => AppCommand::ResolveAll,
+            UiCommand::InitialiseSelected => AppCommand::InitialiseSelected,
+            UiCommand::InitialiseAll => AppCommand::InitialiseAll,
         }
     }
 

@@ -221,6 +221,7 @@ impl Edit {
                 s.id == sensor.id
                     && s.label == sensor.label
                     && s.rough_pose == sensor.rough_pose
+                    && s.rough_known == sensor.rough_known
                     && s.fixed == sensor.fixed
                     && s.cable_offset_m == sensor.cable_offset_m
                     && s.fov == sensor.fov
@@ -250,7 +251,9 @@ impl Edit {
                         s.sensor = sensor.id.clone();
                     }
                 }
-                let pose_changed = old.rough_pose != sensor.rough_pose || old.fixed != sensor.fixed;
+                let pose_changed = old.rough_pose != sensor.rough_pose
+                    || old.rough_known != sensor.rough_known
+                    || old.fixed != sensor.fixed;
                 let old = std::mem::replace(&mut project.sensors[index], *sensor);
                 let change = if data_changed {
                     Change::SensorData(index)
@@ -433,6 +436,18 @@ impl Edit {
 mod tests {
     use super::*;
     use crate::sim::example_project;
+
+    #[test]
+    fn marking_a_rough_pose_unknown_is_an_edit() {
+        let project = example_project().unwrap();
+        let mut sensor = project.sensors[0].clone();
+        sensor.rough_known = crate::model::RoughKnown::NONE;
+        let edit = Edit::SetSensor {
+            index: 0,
+            sensor: Box::new(sensor),
+        };
+        assert!(!edit.is_noop(&project));
+    }
 
     #[test]
     fn every_edit_is_undone_by_its_inverse() {

@@ -82,6 +82,10 @@ pub fn menu_bar(ui: &mut egui::Ui, v: &mut ViewCtx<'_>, help: &mut HelpWindows) 
                 ui.close();
             }
             command_button(ui, v, UiCommand::ResolveAll, None, true);
+            let selected = v.selection.sensor().is_some();
+            command_button(ui, v, UiCommand::InitialiseSelected, None, selected);
+            let any = !v.doc.project().sensors.is_empty();
+            command_button(ui, v, UiCommand::InitialiseAll, None, any);
         });
         ui.menu_button("Help", |ui| {
             if ui.button("Keyboard shortcuts").clicked() {

@@ -48,6 +48,8 @@ pub struct ViewCtx<'a> {
     pub selection: &'a Selection,
     /// Commands for the app.
     pub commands: &'a mut Vec<AppCommand>,
+    /// "Initialise all automatically" at work: (sensors computed, sensors to compute).
+    pub initialising: Option<(usize, usize)>,
 }
 
 /// Which table the bottom panel shows.
@@ -91,6 +93,7 @@ pub const SOLVER_PANEL_DEFAULT_PX: f32 = 300.0;
 
 /// Draws the whole window.
 pub fn draw(app: &mut BoresightApp, ui: &mut egui::Ui) {
+    let initialising = app.initialisation_progress();
     let BoresightApp {
         doc,
         selection,
@@ -121,6 +124,7 @@ pub fn draw(app: &mut BoresightApp, ui: &mut egui::Ui) {
         cache,
         selection,
         commands,
+        initialising,
     };
     egui::Panel::top("menu").show(ui, |ui| menu::menu_bar(ui, &mut v, &mut views.help));
     views.accuracy.update(ui.ctx(), &v, generation);

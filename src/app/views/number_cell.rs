@@ -56,6 +56,9 @@ pub struct NumberCell<'a> {
     range: RangeInclusive<f64>,
     label: &'a str,
     size: Vec2,
+    /// No value was given: the cell shows "auto" (the editor opens empty; drags start from
+    /// `value`).
+    unknown: bool,
 }
 
 /// The text the editor opens with: up to six decimals, trailing zeros dropped.
@@ -87,7 +90,15 @@ impl<'a> NumberCell<'a> {
             range: f64::NEG_INFINITY..=f64::INFINITY,
             label,
             size: Vec2::new(60.0, 20.0),
+            unknown: false,
         }
+    }
+
+    /// The value is not known (an empty cell: found automatically): the cell shows "auto",
+    /// typing or dragging gives it a value (a drag starts from `value`).
+    pub fn unknown(mut self, unknown: bool) -> Self {
+        self.unknown = unknown;
+        self
     }
 
     /// Change per point dragged.
@@ -141,7 +152,11 @@ impl<'a> NumberCell<'a> {
     fn show_value(self, ui: &mut egui::Ui, id: egui::Id, now: f64) -> (egui::Response, CellEdit) {
         let (_, rect) = ui.allocate_space(self.size);
         let response = ui.interact(rect, id, Sense::click_and_drag());
-        let text = format!("{:.d$}", self.value, d = self.decimals);
+        let text = if self.unknown {
+            "auto".to_owned()
+        } else {
+            format!("{:.d$}", self.value, d = self.decimals)
+        };
         if ui.is_rect_visible(rect) {
             let visuals = ui.style().interact(&response);
             ui.painter().rect(
@@ -151,10 +166,15 @@ impl<'a> NumberCell<'a> {
                 visuals.bg_stroke,
                 egui::StrokeKind::Inside,
             );
+            let color = if self.unknown {
+                ui.visuals().weak_text_color()
+            } else {
+                visuals.text_color()
+            };
             let galley = ui.painter().layout_no_wrap(
                 text,
                 egui::TextStyle::Button.resolve(ui.style()),
-                visuals.text_color(),
+                color,
             );
             let at = egui::pos2(
                 rect.right() - 4.0 - galley.size().x,
@@ -178,7 +198,11 @@ impl<'a> NumberCell<'a> {
         });
         let value = self.value;
         if response.clicked() || response.double_clicked() {
-            let text = edit_text(value);
+            let text = if self.unknown {
+                String::new()
+            } else {
+                edit_text(value)
+            };
             ui.data_mut(|d| {
                 d.insert_temp(
                     id,

@@ -300,14 +300,34 @@ impl SensorsTable {
             |ui| {
                 cell(ui, W_LABEL, sensor.label.as_deref().unwrap_or(""));
                 let pose = sensor.rough_pose.to_array();
+                // Unknown parts (empty cells: found automatically) show "auto"; a drag starts
+                // from the solved value, and a value typed or dragged makes the part known,
+                // its other cells taking the solved values (placeholders without a solve).
+                let solved = report
+                    .filter(|r| r.status() == crate::solve::Status::Ok)
+                    .map(|r| r.pose.wrapped().to_array());
+                let known = |param: PoseParam| {
+                    if param.is_angle() {
+                        sensor.rough_known.orientation
+                    } else {
+                        sensor.rough_known.position
+                    }
+                };
                 for (k, (param, name, unit, speed)) in PARAMS.iter().enumerate() {
-                    let value = display_value(*param, pose[k]);
+                    let unknown = !known(*param);
+                    let shown = if unknown {
+                        solved.map_or(pose[k], |a| a[k])
+                    } else {
+                        pose[k]
+                    };
+                    let value = display_value(*param, shown);
                     let fixed = sensor.fixed.contains(*param);
                     let label = format!("{} rough {name} ({unit})", sensor.id);
                     let mut number =
                         NumberCell::new(value, if param.is_angle() { 1 } else { 2 }, &label)
                             .speed(*speed)
-                            .size(egui::vec2(W_ROUGH, ROW_H));
+                            .size(egui::vec2(W_ROUGH, ROW_H))
+                            .unknown(unknown);
                     if *param == PoseParam::Pitch {
                         // CONVENTIONS: pitch lies in [-90°, 90°].
                         number = number.range(-90.0..=90.0);
@@ -315,6 +335,11 @@ impl SensorsTable {
                     let (resp, edit) = number.show(ui);
                     if fixed {
                         resp.on_hover_text("fixed: held at this value by the solver");
+                    } else if unknown {
+                        resp.on_hover_text(
+                            "not given: found by the automatic initialisation; type or drag a \
+                             value to give it",
+                        );
                     }
                     let (new_value, merge) = match edit {
                         CellEdit::None => continue,
@@ -326,8 +351,19 @@ impl SensorsTable {
                         CellEdit::Typed(x) => (x, false),
                     };
                     let mut a = pose;
-                    a[k] = from_display(*param, new_value);
                     let mut s = sensor.clone();
+                    if unknown {
+                        let group = if param.is_angle() { 3..6 } else { 0..3 };
+                        if let Some(solved) = solved {
+                            a[group.clone()].copy_from_slice(&solved[group]);
+                        }
+                        if param.is_angle() {
+                            s.rough_known.orientation = true;
+                        } else {
+                            s.rough_known.position = true;
+                        }
+                    }
+                    a[k] = from_display(*param, new_value);
                     s.rough_pose = crate::geometry::Pose::from_array(a);
                     commands.push(AppCommand::Edit {
                         edit: Edit::SetSensor {

@@ -173,13 +173,15 @@ impl SiteView {
                 None
             }
         });
-        if let (Some(press), Some(t), Some(s)) = (press, &self.last_transform, selected_sensor) {
-            let at = t.position_from_point(&pp(s.rough[view].at));
+        if let (Some(press), Some(t), Some(s)) = (press, &self.last_transform, selected_sensor)
+            && let Some(rough_at) = s.rough_at(view)
+        {
+            let at = t.position_from_point(&pp(rough_at));
             // Only a press on the plot itself, not on a window above it.
             let on_plot = ui.ctx().layer_id_at(press) == Some(ui.layer_id());
             if on_plot && t.frame().contains(press) && at.distance(press) < PICK_PX {
                 let q = t.value_from_position(press);
-                let grab = [s.rough[view].at[0] - q.x, s.rough[view].at[1] - q.y];
+                let grab = [rough_at[0] - q.x, rough_at[1] - q.y];
                 self.dragging = Some((s.id.clone(), press, grab));
             }
         }
@@ -251,9 +253,8 @@ impl SiteView {
                     }
                     placed
                 };
-                let sensor_at = |s: &crate::app::plot_cache::SensorShape| {
-                    s.solved.as_ref().map_or(s.rough[view].at, |p| p[view].at)
-                };
+                // A sensor with neither a solved nor a rough position has no place: no label.
+                let sensor_at = |s: &crate::app::plot_cache::SensorShape| s.label_at(view);
                 let mut sensor_label = vec![false; cache.sensors.len()];
                 let mut point_label = vec![false; cache.points.len()];
                 if let Some(k) = cache
@@ -262,13 +263,10 @@ impl SiteView {
                     .position(|s| selected_id.sensor() == Some(s.id.as_str()))
                 {
                     let s = &cache.sensors[k];
-                    sensor_label[k] = label_at(
-                        &s.id,
-                        sensor_at(s),
-                        sensor_glyph,
-                        egui::Align2::LEFT_BOTTOM,
-                        true,
-                    );
+                    if let Some(at) = sensor_at(s) {
+                        sensor_label[k] =
+                            label_at(&s.id, at, sensor_glyph, egui::Align2::LEFT_BOTTOM, true);
+                    }
                 }
                 if let Some(k) = cache
                     .points
@@ -280,14 +278,11 @@ impl SiteView {
                         label_at(&p.id, p.at[view], point_glyph, egui::Align2::LEFT_TOP, true);
                 }
                 for (k, s) in cache.sensors.iter().enumerate() {
-                    if !sensor_label[k] {
-                        sensor_label[k] = label_at(
-                            &s.id,
-                            sensor_at(s),
-                            sensor_glyph,
-                            egui::Align2::LEFT_BOTTOM,
-                            false,
-                        );
+                    if !sensor_label[k]
+                        && let Some(at) = sensor_at(s)
+                    {
+                        sensor_label[k] =
+                            label_at(&s.id, at, sensor_glyph, egui::Align2::LEFT_BOTTOM, false);
                     }
                 }
                 for (k, p) in cache.points.iter().enumerate() {
@@ -322,12 +317,15 @@ impl SiteView {
                 for (k, s) in cache.sensors.iter().enumerate() {
                     let selected = selected_id.sensor() == Some(s.id.as_str());
                     let rough = &s.rough[view];
-                    plot.line(
-                        Line::new("rough pose", PlotPoints::Borrowed(&rough.wedge))
-                            .color(style::ROUGH)
-                            .width(if selected { 1.5 } else { 0.8 })
-                            .style(egui_plot::LineStyle::dashed_loose()),
-                    );
+                    // Only a complete rough pose has a wedge (unknown parts are placeholders).
+                    if s.rough_known.is_complete() {
+                        plot.line(
+                            Line::new("rough pose", PlotPoints::Borrowed(&rough.wedge))
+                                .color(style::ROUGH)
+                                .width(if selected { 1.5 } else { 0.8 })
+                                .style(egui_plot::LineStyle::dashed_loose()),
+                        );
+                    }
                     if let Some(solved) = &s.solved {
                         let color = if selected {
                             style::SELECTED
@@ -340,7 +338,9 @@ impl SiteView {
                                 .width(if selected { 2.0 } else { 1.0 }),
                         );
                     }
-                    let at = s.solved.as_ref().map_or(rough.at, |p| p[view].at);
+                    let Some(at) = s.label_at(view) else {
+                        continue;
+                    };
                     let color = match s.status {
                         Some(Status::Ok) => style::SOLVED,
                         Some(_) => style::status_color(Status::NotConverged),
@@ -365,6 +365,18 @@ impl SiteView {
                     )
                     .color(style::ROUGH),
                 );
+                if !layer.rough_position_only.is_empty() {
+                    plot.add(
+                        Points::new(
+                            "rough position",
+                            PlotPoints::Borrowed(&layer.rough_position_only),
+                        )
+                        .color(style::ROUGH)
+                        .shape(MarkerShape::Circle)
+                        .filled(false)
+                        .radius(4.0),
+                    );
+                }
                 plot.add(
                     Arrows::new(
                         "solved pose",
@@ -503,7 +515,9 @@ impl SiteView {
                 }
             };
             for s in &cache.sensors {
-                consider(s.rough[view].at, Selection::Sensor(s.id.clone()));
+                if let Some(at) = s.rough_at(view) {
+                    consider(at, Selection::Sensor(s.id.clone()));
+                }
                 if let Some(solved) = &s.solved {
                     consider(solved[view].at, Selection::Sensor(s.id.clone()));
                 }

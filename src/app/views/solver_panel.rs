@@ -6,15 +6,21 @@ use egui::{DragValue, RichText};
 use super::ViewCtx;
 use super::sensors_table::PARAMS;
 use crate::aggregate::Aggregator;
+use crate::app::auto_init;
 use crate::app::style;
 use crate::app::{AppCommand, Selection};
+use crate::geometry::Pose;
+use crate::model::Sensor;
 use crate::session::{Edit, MergeKey};
-use crate::solve::{Method, Status};
+use crate::solve::{InitReason, Method, Status};
 
-/// View state: the id and label being typed (committed on Enter or when focus leaves).
+/// View state: the id and label being typed (committed on Enter or when focus leaves), and
+/// what the last "Initialise automatically" of one sensor said.
 #[derive(Debug, Default)]
 pub struct SolverPanel {
     editing: Option<(String, String, String)>,
+    /// (sensor id, document state, text): shown under that sensor while nothing changed.
+    note: Option<(String, u64, String)>,
 }
 
 fn reject_text(reason: &crate::solve::RejectReason) -> &'static str {
@@ -99,6 +105,12 @@ pub(super) fn iterations_text(r: &crate::solve::SolveReport) -> (String, String)
 }
 
 impl SolverPanel {
+    /// What the last "Initialise automatically" of one sensor said: (sensor id, the document
+    /// state it holds for, text).
+    pub fn set_note(&mut self, note: Option<(String, u64, String)>) {
+        self.note = note;
+    }
+
     /// Draws the panel.
     pub fn ui(&mut self, ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
         ui.heading("Solver");
@@ -133,9 +145,27 @@ impl SolverPanel {
                 merge: None,
             });
         }
-        ui.horizontal(|ui| {
+        ui.horizontal_wrapped(|ui| {
             if ui.button("Re-solve all").clicked() {
                 v.commands.push(AppCommand::ResolveAll);
+            }
+            if ui
+                .add_enabled(
+                    !v.doc.project().sensors.is_empty(),
+                    egui::Button::new("Initialise all automatically"),
+                )
+                .on_hover_text(
+                    "Finds every sensor's pose from its measurements alone (P3P and RANSAC, \
+                     then the solve) and makes it the rough pose, in one undoable step. \
+                     Sensors where that fails keep their rough pose.",
+                )
+                .clicked()
+            {
+                v.commands.push(AppCommand::InitialiseAll);
+            }
+            if let Some((done, total)) = v.initialising {
+                ui.spinner();
+                ui.label(format!("initialising {done}/{total}"));
             }
             if let Some((done, total)) = v.doc.live().progress() {
                 ui.spinner();
@@ -264,6 +294,7 @@ impl SolverPanel {
                 for (text, ids) in by_reason {
                     ui.weak(format!("not used, {text}: {}", ids.join(", ")));
                 }
+                initialisation(ui, v, i, &sensor, r);
             }
             None => {
                 ui.horizontal(|ui| {
@@ -272,8 +303,25 @@ impl SolverPanel {
                 });
             }
         }
+        if let Some((id, state, text)) = &self.note
+            && id == &sensor.id
+            && *state == v.doc.state()
+        {
+            ui.label(RichText::new(text).italics());
+        }
         let usable = report.is_some_and(|r| r.status() == Status::Ok);
         ui.horizontal_wrapped(|ui| {
+            if ui
+                .button("Initialise automatically")
+                .on_hover_text(
+                    "Finds this sensor's pose from its measurements alone (P3P and RANSAC, \
+                     then the solve, whatever the rough pose) and makes it the rough pose \
+                     (undoable). Needs at least 3 points; if it fails nothing changes.",
+                )
+                .clicked()
+            {
+                v.commands.push(AppCommand::InitialiseAutomatically(i));
+            }
             if ui
                 .add_enabled(usable, egui::Button::new("Use solved pose as rough pose"))
                 .on_hover_text("Copies the solved pose into the rough pose (undoable).")
@@ -502,4 +550,148 @@ impl SolverPanel {
             ui.weak("No sensor has usable samples at this point.");
         }
     }
+}
+
+fn reason_text(reason: InitReason) -> &'static str {
+    match reason {
+        InitReason::NoRoughPose => "no rough pose was given",
+        InitReason::RoughPoseFailed => "the solve from the rough pose failed",
+        InitReason::RoughPoseSuspect => {
+            "the residuals from the rough pose were far above the noise (a wrong minimum?)"
+        }
+        InitReason::Requested => "asked for",
+    }
+}
+
+/// What the automatic initialisation did for the sensor: how the pose shown was found, the
+/// costs of both starts when the typed rough pose led somewhere worse (with the button that
+/// adopts the automatic pose), and the candidate poses when they are ambiguous.
+fn initialisation(
+    ui: &mut egui::Ui,
+    v: &mut ViewCtx<'_>,
+    i: usize,
+    sensor: &Sensor,
+    r: &crate::solve::SolveReport,
+) {
+    let warn = ui.visuals().warn_fg_color;
+    if !sensor.rough_known.is_complete() {
+        ui.label(format!(
+            "{}: the solve finds it automatically once the sensor sees 3 points",
+            capitalise(&sensor.rough_known.to_string())
+        ));
+    }
+    let Some(init) = &r.initialisation else {
+        return;
+    };
+    let (head, color) = if init.used {
+        (
+            format!(
+                "initialised automatically ({} hypotheses, {} of {} inliers)",
+                init.hypotheses, init.inliers, init.usable
+            ),
+            ui.visuals().text_color(),
+        )
+    } else if let Some(f) = &init.failure {
+        (format!("automatic initialisation failed: {f}"), warn)
+    } else {
+        (
+            "automatic initialisation tried: the rough pose's result is as good and is kept"
+                .to_owned(),
+            ui.visuals().text_color(),
+        )
+    };
+    ui.label(RichText::new(head).color(color))
+        .on_hover_text(init.summary());
+    ui.weak(format!(
+        "why: {}{}",
+        reason_text(init.reason),
+        if init.rotation_only {
+            "; rotation only (the position is fixed)"
+        } else {
+            ""
+        }
+    ));
+    if let (Some(rough), Some(auto)) = (&init.rough, &init.automatic)
+        && (init.used || auto_init::ranks_above(auto, rough))
+    {
+        ui.label(
+            RichText::new(format!(
+                "from your rough pose: cost {}, status {}; automatic: cost {}, status {}",
+                cost_text(rough.cost),
+                rough.status,
+                cost_text(auto.cost),
+                auto.status
+            ))
+            .color(warn),
+        );
+        ui.weak(format!(
+            "automatic pose: {}",
+            auto_init::pose_text(&auto.pose)
+        ));
+        if ui
+            .button("Use the automatic pose as rough pose")
+            .on_hover_text(
+                "Makes the automatically initialised pose the rough pose (undoable), so the \
+                 solve starts from it.",
+            )
+            .clicked()
+        {
+            v.commands.push(AppCommand::InitialiseAutomatically(i));
+        }
+    }
+    if let Some((poses, costs)) = auto_init::ambiguous_poses(r) {
+        ui.label(
+            RichText::new(format!(
+                "Ambiguous: {} poses explain the points about as well. Check which is right \
+                 (e.g. where the sensor points) and use it as the rough pose:",
+                poses.len()
+            ))
+            .color(warn),
+        );
+        for (k, (pose, cost)) in poses.iter().zip(costs).enumerate() {
+            let pose = Pose::from_array(*pose);
+            ui.horizontal_wrapped(|ui| {
+                ui.label(format!(
+                    "{}. {} (cost {cost:.2e})",
+                    k + 1,
+                    auto_init::pose_text(&pose)
+                ));
+                if ui
+                    .small_button(format!("Use pose {}", k + 1))
+                    .on_hover_text(format!(
+                        "Makes candidate {} the rough pose of {} (undoable)",
+                        k + 1,
+                        sensor.id
+                    ))
+                    .clicked()
+                {
+                    let s = auto_init::with_automatic_rough(sensor, &pose);
+                    v.commands.push(AppCommand::Edit {
+                        edit: Edit::SetSensor {
+                            index: i,
+                            sensor: Box::new(s),
+                        },
+                        label: format!("use candidate pose {} of {}", k + 1, sensor.id),
+                        merge: None,
+                    });
+                }
+            });
+        }
+    }
+}
+
+/// A solver cost as shown ("none" where the solve never got one: every point behind).
+fn cost_text(cost: f64) -> String {
+    if cost.is_finite() {
+        format!("{cost:.3e}")
+    } else {
+        "none".into()
+    }
+}
+
+fn capitalise(text: &str) -> String {
+    let mut c = text.chars();
+    c.next()
+        .map(|f| f.to_uppercase().chain(c).collect())
+        .unwrap_or_default()
 }
