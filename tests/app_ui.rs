@@ -195,7 +195,12 @@ fn typing_a_bad_rough_pose_is_rescued_by_the_automatic_initialisation() {
         .set_value_accesskit(-150.0);
     h.run();
     let report = h.state().document().report(0).unwrap();
-    assert_eq!(report.status(), Status::Ok, "{}", report.termination.explain());
+    assert_eq!(
+        report.status(),
+        Status::Ok,
+        "{}",
+        report.termination.explain()
+    );
     assert_eq!(report.initialised(), "automatic");
     let from_rough = report.initialisation.as_ref().unwrap().rough.unwrap();
     assert_ne!(from_rough.status, Status::Ok);
