@@ -34,8 +34,10 @@ fn boresight(args: &[&str]) -> Output {
 /// The angle between two poses' rotations (deg) and their distance (m).
 fn pose_gap(a: &Pose, b: &Pose) -> (f64, f64) {
     let r = a.world_from_sensor_rotation().transpose() * b.world_from_sensor_rotation();
-    let c = ((r.trace() - 1.0) / 2.0).clamp(-1.0, 1.0);
-    (c.acos().to_degrees(), (a.position_m - b.position_m).norm())
+    (
+        boresight::geometry::log_so3(&r).norm().to_degrees(),
+        (a.position_m - b.position_m).norm(),
+    )
 }
 
 /// The example's CSV files with every pose cell of `blank` sensors emptied.

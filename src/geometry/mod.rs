@@ -34,6 +34,33 @@ pub fn wrap_angle_rad(angle_rad: f64) -> f64 {
     a
 }
 
+/// True if every point lies within 10⁻³ (relative to their extent) of one line: the line
+/// through the first point and the point farthest from it (also true for no point, one point,
+/// or points all at one place). A sensor could turn about such a line unseen.
+pub fn points_collinear<I>(points: I) -> bool
+where
+    I: Iterator<Item = nalgebra::Vector3<f64>> + Clone,
+{
+    let mut rest = points.clone();
+    let Some(first) = rest.next() else {
+        return true;
+    };
+    let Some(far) = rest
+        .map(|p| p - first)
+        .max_by(|a, b| a.norm_squared().total_cmp(&b.norm_squared()))
+    else {
+        return true;
+    };
+    let extent = far.norm();
+    if extent == 0.0 {
+        return true;
+    }
+    let dir = far / extent;
+    points
+        .into_iter()
+        .all(|p| (p - first).cross(&dir).norm() < 1e-3 * extent)
+}
+
 /// The rotation `Exp([ω]×)` of the rotation vector `ω` (Rodrigues' formula).
 pub fn exp_so3(omega: &nalgebra::Vector3<f64>) -> nalgebra::Matrix3<f64> {
     nalgebra::Rotation3::new(*omega).into_inner()

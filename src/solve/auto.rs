@@ -178,10 +178,8 @@ fn better(a: &SolveReport, b: &SolveReport) -> bool {
 /// True if two poses are more than 5 cm or 1° apart.
 fn distinct(a: &Pose, b: &Pose, settings: &InitSettings) -> bool {
     let dp = (a.position_m - b.position_m).norm();
-    let ra = a.world_from_sensor_rotation();
-    let rb = b.world_from_sensor_rotation();
-    let c = ((ra.transpose() * rb).trace() - 1.0) / 2.0;
-    let angle = c.clamp(-1.0, 1.0).acos();
+    let relative = a.world_from_sensor_rotation().transpose() * b.world_from_sensor_rotation();
+    let angle = crate::geometry::log_so3(&relative).norm();
     dp > settings.distinct_position_m || angle > settings.distinct_angle_rad
 }
 

@@ -313,28 +313,6 @@ pub(crate) fn min_points(fixed: FixedParams) -> usize {
     }
 }
 
-/// True if every point lies within 10⁻³ (relative to their extent) of one line: the line through
-/// the first point and the point farthest from it.
-pub(crate) fn points_collinear(obs: &[Observation]) -> bool {
-    let Some(first) = obs.first().map(|o| o.point_in_world) else {
-        return true;
-    };
-    let Some(far) = obs
-        .iter()
-        .map(|o| o.point_in_world - first)
-        .max_by(|a, b| a.norm_squared().total_cmp(&b.norm_squared()))
-    else {
-        return true;
-    };
-    let extent = far.norm();
-    if extent == 0.0 {
-        return true;
-    }
-    let dir = far / extent;
-    obs.iter()
-        .all(|o| (o.point_in_world - first).cross(&dir).norm() < 1e-3 * extent)
-}
-
 /// Residuals of `obs` at `pose`; points behind the sensor are skipped.
 pub(crate) fn residuals_at(pose: &Pose, obs: &[Observation], used: bool) -> Vec<PointResidual> {
     let r = pose.world_from_sensor_rotation();
@@ -746,7 +724,9 @@ pub(crate) fn usable_points<'a>(
                 points: behind.iter().map(|o| o.point.to_string()).collect(),
             }
         })
-    } else if fixed.position_free() && points_collinear(&front) {
+    } else if fixed.position_free()
+        && crate::geometry::points_collinear(front.iter().map(|o| o.point_in_world))
+    {
         Some(Termination::DegenerateGeometry(Degeneracy::CollinearPoints))
     } else {
         None

@@ -4,7 +4,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::p3p::p3p;
 use super::refine::refine;
-use super::rotation::{COLLINEAR_TOLERANCE, all_parallel, rotation_from_correlation, unit};
+use super::rotation::{all_parallel, rotation_from_correlation, unit};
 use super::score::{inliers, msac};
 use super::{Ambiguity, BearingPair, Candidate, InitError, InitSettings, Initialisation};
 use crate::geometry::Pose;
@@ -64,7 +64,7 @@ pub fn initialise(
                 .collect();
             all_parallel(&dirs)
         }
-        None => points_collinear(&usable),
+        None => crate::geometry::points_collinear(usable.iter().map(|p| p.point_in_world)),
     };
     if collinear {
         return Err(InitError::Collinear);
@@ -380,29 +380,6 @@ fn finish_candidates(
             .then(b.inlier_count().cmp(&a.inlier_count()))
     });
     out
-}
-
-/// True if all points lie on one line within [`COLLINEAR_TOLERANCE`] of their extent (the
-/// test of the flexible solver).
-fn points_collinear(pairs: &[BearingPair]) -> bool {
-    let Some(first) = pairs.first().map(|p| p.point_in_world) else {
-        return true;
-    };
-    let Some(far) = pairs
-        .iter()
-        .map(|p| p.point_in_world - first)
-        .max_by(|a, b| a.norm_squared().total_cmp(&b.norm_squared()))
-    else {
-        return true;
-    };
-    let extent = far.norm();
-    if extent == 0.0 {
-        return true;
-    }
-    let dir = far / extent;
-    pairs
-        .iter()
-        .all(|p| (p.point_in_world - first).cross(&dir).norm() < COLLINEAR_TOLERANCE * extent)
 }
 
 #[cfg(test)]
