@@ -9,6 +9,7 @@
 //!
 //! * [`geometry`] — frames, poses, AOA ↔ bearing ↔ image plane (CONVENTIONS.md);
 //! * [`model`] — the project: sensors, points, samples, settings;
+//! * [`correction`] — angle-correction maps applied to raw samples (thesis 5.2.4);
 //! * [`aggregate`] — robust per-(sensor, point) aggregation of raw samples;
 //! * [`solve`] — the flexible calibration (Gauss-Newton), the Ubisense baselines, reports;
 //! * [`io`] — CSV interchange files, the RON project file, solved-pose outputs;
@@ -22,6 +23,7 @@ pub mod aggregate;
 #[cfg(feature = "gui")]
 pub mod app;
 pub mod cli;
+pub mod correction;
 pub mod geometry;
 pub mod io;
 mod linalg;

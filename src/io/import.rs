@@ -460,6 +460,7 @@ pub fn import_site(paths: &SitePaths, name: &str) -> Result<Imported, IoError> {
         points,
         samples,
         settings: Default::default(),
+        correction_maps: Vec::new(),
     };
     Ok(Imported { project, warnings })
 }

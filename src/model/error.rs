@@ -50,6 +50,17 @@ pub enum ModelError {
         /// What is wrong.
         message: String,
     },
+    /// Two correction maps share a name.
+    #[error("correction map name '{0}' is used twice")]
+    DuplicateMap(String),
+    /// A sensor names a correction map the project does not have.
+    #[error("sensor '{sensor}' uses correction map '{map}', which the project does not have")]
+    UnknownMap {
+        /// Sensor id.
+        sensor: String,
+        /// The missing map's name.
+        map: String,
+    },
     /// A solver setting outside its range.
     #[error("settings: {0}")]
     BadSetting(String),

@@ -6,6 +6,7 @@
 pub const SPEED_OF_LIGHT_M_PER_S: f64 = 299_792_458.0;
 
 mod aggregate_settings;
+mod correction_map;
 mod error;
 mod fixed;
 mod method;
@@ -18,6 +19,7 @@ mod sensor;
 mod settings;
 mod status;
 
+pub use correction_map::{CorrectionMap, MeshNode};
 pub use error::ModelError;
 pub use fixed::FixedParams;
 pub use point::{Role, SurveyPoint};
@@ -30,5 +32,5 @@ pub use sensor::{Sensor, SolvedPose};
 pub use aggregate_settings::{AggregateSettings, Aggregator};
 pub use method::Method;
 pub use pose_set::PoseSet;
-pub use settings::{Residuals, SolverSettings};
+pub use settings::{InSitu, Residuals, SolverSettings};
 pub use status::Status;

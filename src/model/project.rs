@@ -2,7 +2,7 @@ use std::collections::HashSet;
 
 use super::SolverSettings;
 
-use super::{ModelError, SampleSeries, Sensor, SurveyPoint};
+use super::{CorrectionMap, ModelError, SampleSeries, Sensor, SurveyPoint};
 
 /// A calibration site: everything Boresight needs to solve and report it.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -17,6 +17,8 @@ pub struct Project {
     pub samples: Vec<SampleSeries>,
     /// How to aggregate and solve.
     pub settings: SolverSettings,
+    /// Named angle-correction maps (one per antenna model); sensors name the one they use.
+    pub correction_maps: Vec<CorrectionMap>,
 }
 
 impl Project {
@@ -35,9 +37,52 @@ impl Project {
         self.samples.iter().map(SampleSeries::len).sum()
     }
 
+    /// The correction map named `name`.
+    pub fn correction_map(&self, name: &str) -> Option<&CorrectionMap> {
+        self.correction_maps.iter().find(|m| m.name == name)
+    }
+
     /// Checks ids, references, finiteness and ranges; the first problem is returned.
     pub fn validate(&self) -> Result<(), ModelError> {
         self.settings.validate().map_err(ModelError::BadSetting)?;
+        let mut map_names = HashSet::new();
+        for m in &self.correction_maps {
+            if m.name.trim().is_empty() {
+                return Err(ModelError::EmptyId("correction map"));
+            }
+            if !map_names.insert(m.name.as_str()) {
+                return Err(ModelError::DuplicateMap(m.name.clone()));
+            }
+            for (i, n) in m.nodes.iter().enumerate() {
+                let values = n.measured_rad.iter().chain(&n.true_rad).chain(&n.spread_rad);
+                if values.clone().any(|v| !v.is_finite()) {
+                    return Err(ModelError::NonFinite {
+                        what: format!("correction map '{}' node #{}", m.name, i + 1),
+                    });
+                }
+                for a in [n.measured_rad, n.true_rad] {
+                    if a[0].abs() > std::f64::consts::PI + 1e-12
+                        || a[1].abs() > std::f64::consts::FRAC_PI_2 + 1e-12
+                    {
+                        return Err(ModelError::OutOfRange {
+                            what: format!("correction map '{}' node #{} angle (deg)", m.name, i + 1),
+                            value: a[0].to_degrees().abs().max(a[1].to_degrees().abs()),
+                            range: "azimuth [-180, 180] / elevation [-90, 90]",
+                        });
+                    }
+                }
+            }
+        }
+        for s in &self.sensors {
+            if let Some(name) = &s.correction
+                && !map_names.contains(name.as_str())
+            {
+                return Err(ModelError::UnknownMap {
+                    sensor: s.id.clone(),
+                    map: name.clone(),
+                });
+            }
+        }
         let mut sensor_ids = HashSet::new();
         for s in &self.sensors {
             if s.id.trim().is_empty() {

@@ -21,6 +21,8 @@ pub struct Sensor {
     pub cable_offset_m: Option<f64>,
     /// Field-of-view limits; samples outside are dropped.
     pub fov: Fov,
+    /// The name of the project's correction map for this sensor's antenna, if any.
+    pub correction: Option<String>,
     /// The last solution, if any.
     pub solved: Option<SolvedPose>,
 }
@@ -82,6 +84,7 @@ impl Sensor {
             fixed: FixedParams::NONE,
             cable_offset_m: None,
             fov: Fov::default(),
+            correction: None,
             solved: None,
         }
     }

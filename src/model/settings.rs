@@ -16,6 +16,32 @@ pub enum Residuals {
     ImagePlane,
 }
 
+/// Whether (and how) a smooth angle correction is fitted at the site, jointly with the poses
+/// (`--correction in-situ`; see [`crate::solve`]'s in-situ fit).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum InSitu {
+    /// No in-situ correction (the default).
+    #[default]
+    Off,
+    /// One model per sensor.
+    PerSensor,
+    /// One model shared by the sensors of one antenna model (sensors naming the same
+    /// correction map; sensors without one form one group).
+    PerAntenna,
+}
+
+impl InSitu {
+    /// The word used in files and on the command line.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Off => "off",
+            Self::PerSensor => "per_sensor",
+            Self::PerAntenna => "per_antenna",
+        }
+    }
+}
+
 /// Everything that controls aggregation and solving.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SolverSettings {
@@ -33,6 +59,11 @@ pub struct SolverSettings {
     pub step_tolerance_rad: f64,
     /// Poses whose column-scaled Jacobian has a larger condition number are `ill_conditioned`.
     pub max_condition: f64,
+    /// Apply the sensors' correction maps to raw samples before aggregation (on by default;
+    /// off shows what the raw angles give).
+    pub apply_corrections: bool,
+    /// Fit a smooth correction at the site, jointly with the poses.
+    pub in_situ: InSitu,
 }
 
 impl SolverSettings {
@@ -82,6 +113,8 @@ impl Default for SolverSettings {
             step_tolerance_m: 1e-7,
             step_tolerance_rad: 1e-8,
             max_condition: 1e4,
+            apply_corrections: true,
+            in_situ: InSitu::Off,
         }
     }
 }

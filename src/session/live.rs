@@ -363,6 +363,7 @@ impl LiveSolve {
                 .cloned()
                 .collect(),
             settings: project.settings,
+            correction_maps: project.correction_maps.clone(),
         };
         let (tx, rx) = mpsc::channel();
         let done = Arc::new(AtomicUsize::new(0));

@@ -148,5 +148,6 @@ pub fn generate_example_project(seed: u64) -> Project {
         points,
         samples,
         settings: Default::default(),
+        correction_maps: Vec::new(),
     }
 }

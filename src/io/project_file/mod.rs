@@ -34,7 +34,7 @@ use serde::{Deserialize, Serialize};
 use crate::aggregate::{AggregateSettings, Aggregator};
 use crate::geometry::{Fov, Pose};
 use crate::model::{
-    FixedParams, ModelError, Project, Role, RoughKnown, SampleColumns, SampleSeries, Sensor,
+    CorrectionMap, InSitu, MeshNode, FixedParams, ModelError, Project, Role, RoughKnown, SampleColumns, SampleSeries, Sensor,
     SolvedPose, SurveyPoint,
 };
 use crate::solve::{Method, Residuals, SolverSettings, Status};
@@ -71,8 +71,75 @@ struct ProjectFile<S> {
     settings: SettingsFile,
     sensors: Vec<SensorFile>,
     points: Vec<PointFile>,
+    /// Named angle-correction maps (absent when there are none).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    correction_maps: Vec<MapFile>,
     #[serde(default = "Default::default")]
     samples: S,
+}
+
+/// A correction map: an antenna's wall-mesh nodes, in degrees.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MapFile {
+    name: String,
+    #[serde(default)]
+    source: Option<String>,
+    nodes: Vec<NodeFile>,
+}
+
+/// One mesh node: `(azimuth, elevation)` measured and true, in degrees.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct NodeFile {
+    measured_deg: (f64, f64),
+    true_deg: (f64, f64),
+    #[serde(default = "one")]
+    samples: usize,
+    #[serde(default)]
+    spread_deg: (f64, f64),
+}
+
+fn one() -> usize {
+    1
+}
+
+impl From<&CorrectionMap> for MapFile {
+    fn from(m: &CorrectionMap) -> Self {
+        Self {
+            name: m.name.clone(),
+            source: m.source.clone(),
+            nodes: m
+                .nodes
+                .iter()
+                .map(|n| NodeFile {
+                    measured_deg: (deg(n.measured_rad[0]), deg(n.measured_rad[1])),
+                    true_deg: (deg(n.true_rad[0]), deg(n.true_rad[1])),
+                    samples: n.samples,
+                    spread_deg: (deg(n.spread_rad[0]), deg(n.spread_rad[1])),
+                })
+                .collect(),
+        }
+    }
+}
+
+impl From<MapFile> for CorrectionMap {
+    fn from(m: MapFile) -> Self {
+        Self {
+            name: m.name,
+            source: m.source,
+            nodes: m
+                .nodes
+                .iter()
+                .map(|n| MeshNode {
+                    measured_rad: [n.measured_deg.0.to_radians(), n.measured_deg.1.to_radians()],
+                    true_rad: [n.true_deg.0.to_radians(), n.true_deg.1.to_radians()],
+                    samples: n.samples,
+                    spread_rad: [n.spread_deg.0.to_radians(), n.spread_deg.1.to_radians()],
+                })
+                .collect(),
+        }
+    }
 }
 
 #[derive(Serialize, Deserialize)]
@@ -87,6 +154,20 @@ struct SettingsFile {
     step_tolerance_m: f64,
     step_tolerance_rad: f64,
     max_condition: f64,
+    /// Apply the sensors' correction maps (written only when off).
+    #[serde(skip_serializing_if = "is_true")]
+    apply_corrections: bool,
+    /// In-situ correction (written only when on).
+    #[serde(skip_serializing_if = "is_off")]
+    in_situ: InSitu,
+}
+
+fn is_true(v: &bool) -> bool {
+    *v
+}
+
+fn is_off(v: &InSitu) -> bool {
+    *v == InSitu::Off
 }
 
 impl Default for SettingsFile {
@@ -107,6 +188,8 @@ impl From<&SolverSettings> for SettingsFile {
             step_tolerance_m: s.step_tolerance_m,
             step_tolerance_rad: s.step_tolerance_rad,
             max_condition: s.max_condition,
+            apply_corrections: s.apply_corrections,
+            in_situ: s.in_situ,
         }
     }
 }
@@ -125,6 +208,8 @@ impl From<&SettingsFile> for SolverSettings {
             step_tolerance_m: s.step_tolerance_m,
             step_tolerance_rad: s.step_tolerance_rad,
             max_condition: s.max_condition,
+            apply_corrections: s.apply_corrections,
+            in_situ: s.in_situ,
         }
     }
 }
@@ -186,6 +271,9 @@ struct SensorFile {
     fov_azimuth_deg: f64,
     #[serde(default = "default_fov_el")]
     fov_elevation_deg: f64,
+    /// The name of the correction map of the sensor's antenna (absent: none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    correction: Option<String>,
     #[serde(default)]
     solved: Option<SolvedFile>,
 }
@@ -275,6 +363,7 @@ fn to_file(project: &Project) -> ProjectFile<PackedList<'_>> {
                 cable_offset_m: s.cable_offset_m,
                 fov_azimuth_deg: deg(s.fov.azimuth_rad),
                 fov_elevation_deg: deg(s.fov.elevation_rad),
+                correction: s.correction.clone(),
                 solved: s.solved.as_ref().map(|v| {
                     let g = v.sigma;
                     SolvedFile {
@@ -298,6 +387,7 @@ fn to_file(project: &Project) -> ProjectFile<PackedList<'_>> {
                 role: p.role,
             })
             .collect(),
+        correction_maps: project.correction_maps.iter().map(MapFile::from).collect(),
         samples: PackedList(&project.samples),
     }
 }
@@ -326,6 +416,7 @@ fn from_file<S>(file: ProjectFile<S>, samples: Vec<SampleSeries>) -> Result<Proj
                 azimuth_rad: s.fov_azimuth_deg.to_radians(),
                 elevation_rad: s.fov_elevation_deg.to_radians(),
             },
+            correction: s.correction,
             solved: s.solved.map(|v| {
                 let g = v.sigma_m_deg;
                 SolvedPose {
@@ -363,6 +454,7 @@ fn from_file<S>(file: ProjectFile<S>, samples: Vec<SampleSeries>) -> Result<Proj
         points,
         samples,
         settings: SolverSettings::from(&file.settings),
+        correction_maps: file.correction_maps.into_iter().map(CorrectionMap::from).collect(),
     };
     project.validate()?;
     Ok(project)
@@ -433,6 +525,9 @@ fn locate(text: &str, error: &ModelError) -> (usize, usize) {
             subject(what).and_then(|(_, id)| find_nth(&id_field(id), 0))
         }
         ModelError::EmptyId(_) => text.find("id: \"\""),
+        ModelError::DuplicateMap(name) => find_nth(&format!("name: \"{name}\""), 1),
+        ModelError::UnknownMap { sensor, .. } => find_nth(&id_field(sensor), 0)
+            .and_then(|at| text[at..].find("correction:").map(|f| at + f)),
     };
     offset.map_or((1, 1), |o| line_col(text, o))
 }
