@@ -6,7 +6,7 @@ use clap::CommandFactory;
 
 use crate::aggregate::Aggregator;
 use crate::io::{
-    IoError, SitePaths, Warning, commit_all, import_run, import_site, load_project, save_project,
+    IoError, SitePaths, Warning, commit_all, import_run, import_site, load_project, read_mesh, save_project,
     solved_csv, solved_json, stage, stage_with, write_atomic, write_project,
 };
 use crate::model::{FixedParams, Project};
@@ -77,6 +77,27 @@ fn fixed_arg(fix: Option<&str>) -> Result<FixedParams, IoError> {
 
 /// Loads the site named by the arguments; the path is that of a project file, if one was given.
 fn load_site(site: &SiteArgs) -> Result<(Project, Option<PathBuf>), IoError> {
+    let (mut project, path) = load_site_data(site)?;
+    if site.no_correction {
+        project.settings.apply_corrections = false;
+    }
+    if let Some(mesh) = &site.correction_mesh {
+        let name = mesh
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "mesh".into());
+        let imported = read_mesh(mesh, &name, &project)?;
+        print_warnings(&imported.warnings);
+        project = imported.applied_to(&project);
+        project.settings.apply_corrections = true;
+        project
+            .validate()
+            .map_err(|e| IoError::parse(mesh, 1, 1, e.to_string()))?;
+    }
+    Ok((project, path))
+}
+
+fn load_site_data(site: &SiteArgs) -> Result<(Project, Option<PathBuf>), IoError> {
     if site.example {
         return Ok((example_project()?, None));
     }
@@ -216,7 +237,7 @@ fn calibrate(args: &CalibrateArgs) -> Result<u8, IoError> {
     let stdout_text = if args.json {
         solved_json(&project, &cal, Some(&data)) + "\n"
     } else {
-        calibration_table(&project, &cal)
+        calibration_table(&project, &cal) + &super::table::correction_lines(&data)
     };
     let mut staged = Vec::new();
     if let Some(out) = &args.out {

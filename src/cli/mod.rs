@@ -77,6 +77,14 @@ pub struct SiteArgs {
     /// Visits (visits.csv): assigns samples to points by time when aoa.csv has no point column.
     #[arg(long, requires = "aoa")]
     pub visits: Option<PathBuf>,
+    /// An internal-calibration wall mesh (mesh.csv): its correction map, named after the file,
+    /// is added to the project and used by every sensor (or, with a `sensor` column, by the
+    /// sensors it names) before aggregation.
+    #[arg(long, value_name = "FILE")]
+    pub correction_mesh: Option<PathBuf>,
+    /// Use raw angles: ignore the project's correction maps.
+    #[arg(long, conflicts_with = "correction_mesh")]
+    pub no_correction: bool,
 }
 
 /// `evaluate` options.

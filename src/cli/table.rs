@@ -90,3 +90,42 @@ pub fn calibration_table(project: &Project, cal: &SiteCalibration) -> String {
     }
     out
 }
+
+/// One line per sensor whose samples were corrected (or whose map failed): the map, and how
+/// many samples lay outside its mesh (their correction is held at the mesh's edge).
+pub fn correction_lines(data: &crate::solve::SiteData) -> String {
+    use crate::solve::CorrectionUse;
+    let mut out = String::new();
+    for d in &data.sensors {
+        match &d.correction {
+            CorrectionUse::None => {}
+            CorrectionUse::Mesh {
+                map,
+                samples,
+                extrapolated,
+                extrapolated_points,
+            } => {
+                out.push_str(&format!(
+                    "{}: corrected with map '{map}': {samples} samples",
+                    d.sensor
+                ));
+                if *extrapolated > 0 {
+                    let points: Vec<String> = extrapolated_points
+                        .iter()
+                        .map(|(p, n)| format!("{p} ({n})"))
+                        .collect();
+                    out.push_str(&format!(
+                        ", {extrapolated} outside the mesh (correction held at its edge): {}",
+                        points.join(", ")
+                    ));
+                }
+                out.push('\n');
+            }
+            CorrectionUse::Failed { map, message } => out.push_str(&format!(
+                "{}: map '{map}' NOT applied ({message}); raw angles used\n",
+                d.sensor
+            )),
+        }
+    }
+    out
+}

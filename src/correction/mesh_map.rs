@@ -21,7 +21,7 @@
 //! sample is flagged [`Corrected::extrapolated`] and counted in the reports, so nobody takes it
 //! for a measured correction.
 
-use super::delaunay::{convex_hull, triangulate};
+use super::delaunay::{boundary_edges, triangulate};
 use super::MapError;
 use crate::model::CorrectionMap;
 
@@ -50,8 +50,8 @@ pub struct MeshMap {
     correction_rad: Vec<[f64; 2]>,
     /// Counter-clockwise triangles.
     triangles: Vec<[usize; 3]>,
-    /// The hull of the measured nodes, counter-clockwise.
-    hull: Vec<usize>,
+    /// The mesh's boundary edges (node pairs, counter-clockwise).
+    boundary: Vec<(usize, usize)>,
     grid: Grid,
 }
 
@@ -109,7 +109,15 @@ impl MeshMap {
                 }
             }
         }
-        let triangles = triangulate(&measured_deg).map_err(MapError::Triangulation)?;
+        let mut triangles = triangulate(&measured_deg).map_err(MapError::Triangulation)?;
+        let true_deg: Vec<[f64; 2]> = nodes
+            .iter()
+            .map(|n| [n.true_rad[0].to_degrees(), n.true_rad[1].to_degrees()])
+            .collect();
+        remove_boundary_slivers(&measured_deg, &true_deg, &mut triangles);
+        if triangles.is_empty() {
+            return Err(MapError::CollinearNodes);
+        }
         for t in &triangles {
             let tr = t.map(|k| nodes[k].true_rad);
             let area = (tr[1][0] - tr[0][0]) * (tr[2][1] - tr[0][1])
@@ -120,14 +128,14 @@ impl MeshMap {
                 return Err(MapError::Folds { nodes: sorted });
             }
         }
-        let hull = convex_hull(&measured_deg);
+        let boundary = boundary_edges(&triangles);
         let grid = build_grid(&measured_deg, &triangles);
         Ok(Self {
             name: map.name.clone(),
             correction_rad: nodes.iter().map(|n| n.correction_rad()).collect(),
             measured_deg,
             triangles,
-            hull,
+            boundary,
             grid,
         })
     }
@@ -137,9 +145,19 @@ impl MeshMap {
         &self.triangles
     }
 
-    /// The hull of the measured nodes (node indices, counter-clockwise).
-    pub fn hull(&self) -> &[usize] {
-        &self.hull
+    /// The mesh's boundary: node pairs, each running counter-clockwise around the mesh.
+    pub fn boundary(&self) -> &[(usize, usize)] {
+        &self.boundary
+    }
+
+    /// The nodes' measured directions (deg).
+    pub fn measured_deg(&self) -> &[[f64; 2]] {
+        &self.measured_deg
+    }
+
+    /// The nodes' corrections `true − measured` (rad).
+    pub fn corrections_rad(&self) -> &[[f64; 2]] {
+        &self.correction_rad
     }
 
     /// Whether a measured direction (rad) lies inside the mesh.
@@ -199,10 +217,8 @@ impl MeshMap {
 
     /// The correction at the point of the hull's boundary nearest to `p` (deg).
     fn held_correction(&self, p: [f64; 2]) -> [f64; 2] {
-        let h = &self.hull;
         let mut best = (f64::INFINITY, [0.0; 2]);
-        for k in 0..h.len() {
-            let (i, j) = (h[k], h[(k + 1) % h.len()]);
+        for &(i, j) in &self.boundary {
             let (a, b) = (self.measured_deg[i], self.measured_deg[j]);
             let d = [b[0] - a[0], b[1] - a[1]];
             let len2 = d[0] * d[0] + d[1] * d[1];
@@ -226,6 +242,53 @@ impl MeshMap {
         }
         best.1
     }
+}
+
+/// Drops boundary triangles that are slivers — smallest angle under [`SLIVER_DEG`] in the
+/// measured or in the true directions — until none is left. The Delaunay triangulation fills
+/// the *convex* hull, but a wall grid seen through a lens has curved edges: along them it adds
+/// triangles joining three nodes of one grid row, whose true directions are exactly collinear
+/// (zero area, which would read as a fold) and which cover directions no mesh row measured.
+/// Such triangles are outside the mesh, not part of it. Interior triangles are never dropped,
+/// and a boundary triangle that is flipped but not thin is kept, so a real fold is still found.
+fn remove_boundary_slivers(
+    points: &[[f64; 2]],
+    truth: &[[f64; 2]],
+    triangles: &mut Vec<[usize; 3]>,
+) {
+    loop {
+        let edges = boundary_edges(triangles);
+        let on_boundary = |t: &[usize; 3]| {
+            [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])]
+                .iter()
+                .any(|e| edges.binary_search(e).is_ok())
+        };
+        let before = triangles.len();
+        triangles.retain(|t| {
+            !(on_boundary(t)
+                && (min_angle_deg(points, t) < SLIVER_DEG || min_angle_deg(truth, t) < SLIVER_DEG))
+        });
+        if triangles.len() == before || triangles.is_empty() {
+            return;
+        }
+    }
+}
+
+/// Boundary triangles with a smaller angle (deg) are slivers.
+const SLIVER_DEG: f64 = 1.0;
+
+fn min_angle_deg(points: &[[f64; 2]], t: &[usize; 3]) -> f64 {
+    let p = t.map(|k| points[k]);
+    (0..3)
+        .map(|k| {
+            let (a, b, c) = (p[k], p[(k + 1) % 3], p[(k + 2) % 3]);
+            let u = [b[0] - a[0], b[1] - a[1]];
+            let v = [c[0] - a[0], c[1] - a[1]];
+            let cross = (u[0] * v[1] - u[1] * v[0]).abs();
+            let dot = u[0] * v[0] + u[1] * v[1];
+            cross.atan2(dot).to_degrees()
+        })
+        .fold(f64::INFINITY, f64::min)
 }
 
 fn build_grid(points: &[[f64; 2]], triangles: &[[usize; 3]]) -> Grid {

@@ -9,6 +9,7 @@ mod csv;
 mod error;
 mod file_access;
 mod import;
+mod mesh_csv;
 mod output;
 mod pose_set;
 mod progress;
@@ -28,6 +29,7 @@ pub use import::{
     read_aoa, read_aoa_fast_only, read_aoa_with, read_aoa_with_block_size, read_points,
     read_sensors, read_visits,
 };
+pub use mesh_csv::{MeshImport, read_mesh};
 pub use output::{solved_csv, solved_json, solved_json_value};
 pub use pose_set::{name_pose_sets, read_pose_set};
 pub use progress::Progress;

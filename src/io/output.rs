@@ -193,7 +193,35 @@ fn report_json(
         "covariance_m_deg": covariance,
         "residuals": residuals,
         "aggregation": aggregation,
+        "correction": data.map_or_else(|| json!({"kind": "none"}), |d| correction_json(&d.correction)),
     })
+}
+
+/// The `correction` object of a sensor (CONVENTIONS "Solved poses"): which map corrected its
+/// raw samples and how many lay outside the mesh.
+pub(crate) fn correction_json(c: &crate::solve::CorrectionUse) -> Value {
+    use crate::solve::CorrectionUse;
+    match c {
+        CorrectionUse::None => json!({"kind": "none"}),
+        CorrectionUse::Mesh {
+            map,
+            samples,
+            extrapolated,
+            extrapolated_points,
+        } => json!({
+            "kind": "mesh",
+            "map": map,
+            "samples": samples,
+            "extrapolated": extrapolated,
+            "extrapolated_points": extrapolated_points
+                .iter()
+                .map(|(p, n)| json!({"point": p, "samples": n}))
+                .collect::<Vec<_>>(),
+        }),
+        CorrectionUse::Failed { map, message } => {
+            json!({"kind": "none", "map": map, "error": message})
+        }
+    }
 }
 
 /// The solved-pose JSON as a value (`{"sensors": [...]}`, keys per CONVENTIONS plus more).

@@ -61,6 +61,14 @@ pub enum ModelError {
         /// The missing map's name.
         map: String,
     },
+    /// A correction map that cannot correct anything (too few nodes, folds over, ...).
+    #[error("correction map '{map}': {message}")]
+    BadMap {
+        /// The map's name.
+        map: String,
+        /// Why.
+        message: String,
+    },
     /// A solver setting outside its range.
     #[error("settings: {0}")]
     BadSetting(String),

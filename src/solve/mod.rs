@@ -84,7 +84,7 @@ pub use jacobian::{PointTerms, RotationParams, point_terms};
 pub use observation::Observation;
 pub use report::{PointResidual, RejectReason, RejectedPoint, SolveReport};
 pub use site::{
-    SensorCalibration, SensorData, SiteCalibration, SiteData, solve_sensor,
+    CorrectionUse, SensorCalibration, SensorData, SiteCalibration, SiteData, solve_sensor,
     solve_sensor_automatic_data,
 };
 pub use status::{Degeneracy, Status, Termination};

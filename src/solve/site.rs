@@ -4,10 +4,16 @@
 //! result per sensor; re-solving one sensor after its rough pose or fixed set changed costs one
 //! [`solve_sensor`] call, and editing one sensor's samples needs only
 //! [`SiteData::aggregate_sensor`] for that sensor.
+//!
+//! Raw samples go through the sensor's correction map ([`crate::correction`]) before they are
+//! aggregated, when it names one and the project's `apply_corrections` is on: everything built
+//! on [`SiteData`] sees corrected angles, and [`SensorData::correction`] says which map was
+//! applied and how many samples lay outside its mesh.
 
 use std::collections::HashMap;
 
 use crate::aggregate::PairAggregate;
+use crate::correction::Corrections;
 use crate::model::{Project, Role, SampleSeries, Sensor, SolvedPose};
 
 use super::{
@@ -26,6 +32,34 @@ pub struct SensorData {
     pub test_observations: Vec<Observation>,
     /// Calibration points that had samples but no usable measurement.
     pub rejected: Vec<RejectedPoint>,
+    /// The angle correction applied to the raw samples before aggregation.
+    pub correction: CorrectionUse,
+}
+
+/// Which correction a sensor's samples went through, and how many fell outside its map.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum CorrectionUse {
+    /// Raw angles (no map, or corrections switched off).
+    #[default]
+    None,
+    /// Corrected with a mesh map.
+    Mesh {
+        /// The map's name.
+        map: String,
+        /// Samples corrected.
+        samples: usize,
+        /// Of those, samples outside the mesh (correction held at its edge).
+        extrapolated: usize,
+        /// `(point, samples outside the mesh)` for points with any.
+        extrapolated_points: Vec<(String, usize)>,
+    },
+    /// The sensor's map could not be built: its samples are used raw, and reports say so.
+    Failed {
+        /// The map's name.
+        map: String,
+        /// Why it could not be built.
+        message: String,
+    },
 }
 
 impl SensorData {
@@ -82,9 +116,11 @@ fn point_indices(project: &Project) -> HashMap<&str, usize> {
 fn sensor_data(
     project: &Project,
     point_index: &HashMap<&str, usize>,
-    sensor: &Sensor,
+    corrections: &CorrectionsOrError,
+    sensor_index: usize,
     series: &[&SampleSeries],
 ) -> SensorData {
+    let sensor = &project.sensors[sensor_index];
     // Series in point order; several series of one pair are pooled.
     let mut indexed: Vec<(usize, &SampleSeries)> = series
         .iter()
@@ -103,10 +139,46 @@ fn sensor_data(
         observations: Vec::new(),
         test_observations: Vec::new(),
         rejected: Vec::new(),
+        correction: CorrectionUse::None,
     };
+    let map = match corrections {
+        Ok(c) => c.map(sensor_index).cloned(),
+        Err(bad) => {
+            if sensor.correction.as_deref() == Some(bad.map.as_str())
+                && project.settings.apply_corrections
+            {
+                data.correction = CorrectionUse::Failed {
+                    map: bad.map.clone(),
+                    message: bad.error.to_string(),
+                };
+            }
+            None
+        }
+    };
+    let (mut corrected_total, mut extrapolated_total, mut extrapolated_points) =
+        (0usize, 0usize, Vec::new());
     for (index, list) in &by_point {
         let point = &project.points[*index];
-        let aggregate = if list.len() == 1 {
+        let aggregate = if let Some(map) = &map {
+            // Correct the raw samples (all series of the pair, pooled), then aggregate.
+            let mut az = Vec::new();
+            let mut el = Vec::new();
+            let mut outside = 0usize;
+            for s in list {
+                for (&a, &e) in s.azimuth_rad().iter().zip(s.elevation_rad()) {
+                    let c = map.correct(a, e);
+                    az.push(c.azimuth_rad);
+                    el.push(c.elevation_rad);
+                    outside += usize::from(c.extrapolated);
+                }
+            }
+            corrected_total += az.len();
+            extrapolated_total += outside;
+            if outside > 0 {
+                extrapolated_points.push((point.id.as_str().to_owned(), outside));
+            }
+            crate::aggregate::aggregate_pair(&az, &el, &sensor.fov, &project.settings.aggregation)
+        } else if list.len() == 1 {
             crate::aggregate::aggregate_pair(
                 list[0].azimuth_rad(),
                 list[0].elevation_rad(),
@@ -146,22 +218,35 @@ fn sensor_data(
             (Err(_), Role::Test) => {}
         }
     }
+    if let Some(map) = &map {
+        data.correction = CorrectionUse::Mesh {
+            map: map.name.clone(),
+            samples: corrected_total,
+            extrapolated: extrapolated_total,
+            extrapolated_points,
+        };
+    }
     data
 }
+
+type CorrectionsOrError = Result<Corrections, crate::correction::BadMap>;
 
 impl SiteData {
     /// Aggregates every pair of the project with its settings.
     pub fn aggregate(project: &Project) -> Self {
         let map = series_by_sensor(project);
         let point_index = point_indices(project);
+        let corrections = Corrections::for_project(project);
         let sensors = project
             .sensors
             .iter()
-            .map(|s| {
+            .enumerate()
+            .map(|(i, s)| {
                 sensor_data(
                     project,
                     &point_index,
-                    s,
+                    &corrections,
+                    i,
                     map.get(s.id.as_str()).map(Vec::as_slice).unwrap_or(&[]),
                 )
             })
@@ -173,14 +258,16 @@ impl SiteData {
     pub fn aggregate_sensors(project: &Project, indices: &[usize]) -> Vec<SensorData> {
         let map = series_by_sensor(project);
         let point_index = point_indices(project);
+        let corrections = Corrections::for_project(project);
         indices
             .iter()
-            .filter_map(|&i| project.sensors.get(i))
-            .map(|s| {
+            .filter_map(|&i| project.sensors.get(i).map(|s| (i, s)))
+            .map(|(i, s)| {
                 sensor_data(
                     project,
                     &point_index,
-                    s,
+                    &corrections,
+                    i,
                     map.get(s.id.as_str()).map(Vec::as_slice).unwrap_or(&[]),
                 )
             })
@@ -198,7 +285,8 @@ impl SiteData {
         Some(sensor_data(
             project,
             &point_indices(project),
-            sensor,
+            &Corrections::for_project(project),
+            sensor_index,
             &series,
         ))
     }

@@ -457,6 +457,10 @@ fn from_file<S>(file: ProjectFile<S>, samples: Vec<SampleSeries>) -> Result<Proj
         correction_maps: file.correction_maps.into_iter().map(CorrectionMap::from).collect(),
     };
     project.validate()?;
+    crate::correction::Corrections::check_maps(&project).map_err(|bad| ModelError::BadMap {
+        map: bad.map,
+        message: bad.error.to_string(),
+    })?;
     Ok(project)
 }
 
@@ -525,6 +529,7 @@ fn locate(text: &str, error: &ModelError) -> (usize, usize) {
             subject(what).and_then(|(_, id)| find_nth(&id_field(id), 0))
         }
         ModelError::EmptyId(_) => text.find("id: \"\""),
+        ModelError::BadMap { map: name, .. } => find_nth(&format!("name: \"{name}\""), 0),
         ModelError::DuplicateMap(name) => find_nth(&format!("name: \"{name}\""), 1),
         ModelError::UnknownMap { sensor, .. } => find_nth(&id_field(sensor), 0)
             .and_then(|at| text[at..].find("correction:").map(|f| at + f)),

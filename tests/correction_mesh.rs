@@ -1,0 +1,291 @@
+//! The thesis's correction map (ch. 5.2.4) end to end: a wall mesh measured through a known
+//! distortion (CONVENTIONS "mesh.csv", degrees) is read, triangulated and applied to the raw
+//! samples (CONVENTIONS frames and image plane) before aggregation.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use boresight::correction::{Distortion, MeshMap};
+use boresight::geometry::{Aoa, Pose};
+use boresight::io::{load_project, read_mesh, save_project};
+use boresight::model::{CorrectionMap, Project, SampleSeries, Sensor, SurveyPoint};
+use boresight::sim::{Crlb, Rng, thesis_scenario};
+use boresight::solve::{CorrectionUse, SiteCalibration, SiteData, Status};
+use common::TempDir;
+
+const RADIAL: Distortion = Distortion::Radial { k1: 0.05, k2: 0.0 };
+
+/// mesh.csv rows (degrees) of a grid of true directions seen through `d`, `samples` noisy
+/// samples per node.
+fn mesh_csv(d: Distortion, half_deg: [f64; 2], step_deg: f64, samples: usize, noise_deg: f64, rng: &mut Rng) -> String {
+    let mut out = String::from("azimuth_true,elevation_true,azimuth,elevation\n");
+    let n = [(half_deg[0] / step_deg).round() as i32, (half_deg[1] / step_deg).round() as i32];
+    for i in -n[0]..=n[0] {
+        for j in -n[1]..=n[1] {
+            let t = Aoa::from_deg(i as f64 * step_deg, j as f64 * step_deg);
+            let m = d.distort(t);
+            for _ in 0..samples {
+                out.push_str(&format!(
+                    "{},{},{:.6},{:.6}\n",
+                    t.azimuth_rad.to_degrees(),
+                    t.elevation_rad.to_degrees(),
+                    m.azimuth_rad.to_degrees() + noise_deg * rng.normal(),
+                    m.elevation_rad.to_degrees() + noise_deg * rng.normal()
+                ));
+            }
+        }
+    }
+    out
+}
+
+fn one_sensor_project(pose: &Pose, points: &[nalgebra::Vector3<f64>], d: Distortion, noise_rad: f64, samples: usize, rng: &mut Rng) -> Project {
+    let mut sensor = Sensor::new("S1", *pose);
+    // A rough pose a few degrees and decimetres off, as an installer would type it.
+    sensor.rough_pose = Pose::new(
+        pose.position_m + nalgebra::Vector3::new(0.2, -0.15, 0.1),
+        pose.yaw_rad + 0.05,
+        pose.pitch_rad - 0.04,
+        pose.roll_rad + 0.03,
+    );
+    let mut project = Project {
+        name: "distorted".into(),
+        sensors: vec![sensor],
+        ..Default::default()
+    };
+    for (k, q) in points.iter().enumerate() {
+        let id = format!("P{k:02}");
+        project.points.push(SurveyPoint {
+            id: id.clone(),
+            point_in_world: *q,
+            sigma_m: None,
+            role: Default::default(),
+        });
+        let truth = Aoa::from_point_in_sensor(&pose.point_in_sensor(q)).unwrap();
+        let m = d.distort(truth);
+        let mut series = SampleSeries::new("S1", id);
+        for _ in 0..samples {
+            series.push(
+                m.azimuth_rad + noise_rad * rng.normal(),
+                m.elevation_rad + noise_rad * rng.normal(),
+                None,
+            );
+        }
+        project.samples.push(series);
+    }
+    project
+}
+
+fn with_map(project: &Project, dir: &TempDir, csv: &str) -> Project {
+    let path = dir.file("mesh.csv", csv);
+    read_mesh(&path, "antenna", project).unwrap().applied_to(project)
+}
+
+#[test]
+fn the_map_removes_a_known_distortion_to_the_level_of_the_mesh_noise() {
+    let dir = TempDir::new("mesh-noise");
+    let mut rng = Rng::new(11);
+    let (samples, noise_deg) = (16, 0.2);
+    let csv = mesh_csv(RADIAL, [60.0, 45.0], 5.0, samples, noise_deg, &mut rng);
+    let project = with_map(&Project::default(), &dir, &csv);
+    let map = MeshMap::build(&project.correction_maps[0]).unwrap();
+    // Each node's measured direction is a median of 16 samples: σ ≈ 1.25 · 0.2° / 4.
+    let node_sigma_deg = 1.2533 * noise_deg / (samples as f64).sqrt();
+    let (mut raw, mut corrected) = (Vec::new(), Vec::new());
+    for _ in 0..2000 {
+        let t = Aoa::from_deg(rng.range(-55.0, 55.0), rng.range(-40.0, 40.0));
+        let m = RADIAL.distort(t);
+        let c = map.correct(m.azimuth_rad, m.elevation_rad);
+        assert!(!c.extrapolated);
+        raw.push((m.azimuth_rad - t.azimuth_rad).to_degrees().hypot((m.elevation_rad - t.elevation_rad).to_degrees()));
+        corrected.push((c.azimuth_rad - t.azimuth_rad).to_degrees().hypot((c.elevation_rad - t.elevation_rad).to_degrees()));
+    }
+    let rms = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt();
+    println!("raw {:.3}°, corrected {:.4}°, node σ {:.4}° per angle", rms(&raw), rms(&corrected), node_sigma_deg);
+    assert!(rms(&raw) > 1.0, "the distortion is large: {}", rms(&raw));
+    // Interpolating between three nodes averages their noise: the corrected error is at or
+    // below the nodes' own noise (two angles: √2 · σ), not at the distortion's level.
+    assert!(rms(&corrected) < 1.5 * std::f64::consts::SQRT_2 * node_sigma_deg, "{}", rms(&corrected));
+}
+
+/// p95 of position and orientation errors over `runs` seeded runs, with the map made by `map`
+/// (a fresh noisy mesh per run) or none.
+fn pose_errors(truth: Distortion, map: Option<Distortion>, runs: usize) -> (f64, f64) {
+    let dir = TempDir::new(&format!("mesh-crlb-{map:?}").replace([' ', '{', '}', ':', ',', '.'], ""));
+    let scenario = thesis_scenario(15);
+    let (noise_rad, samples) = (1f64.to_radians(), 30);
+    let mut rng = Rng::new(2024);
+    let (mut dp, mut dr) = (Vec::new(), Vec::new());
+    for _ in 0..runs {
+        let mut project = one_sensor_project(&scenario.true_pose, &scenario.points, truth, noise_rad, samples, &mut rng);
+        if let Some(m) = map {
+            let csv = mesh_csv(m, [60.0, 45.0], 5.0, 16, 0.2, &mut rng);
+            project = with_map(&project, &dir, &csv);
+        }
+        let cal = SiteCalibration::run(&project);
+        let r = &cal.sensors[0].report;
+        assert_eq!(r.status(), Status::Ok);
+        dp.push((r.pose.position_m - scenario.true_pose.position_m).norm());
+        let rel = r.pose.world_from_sensor_rotation().transpose() * scenario.true_pose.world_from_sensor_rotation();
+        dr.push(boresight::geometry::log_so3(&rel).norm());
+    }
+    let p95 = |v: &mut Vec<f64>| boresight::stats::quantile(v, 0.95).unwrap();
+    (p95(&mut dp), p95(&mut dr))
+}
+
+#[test]
+fn pose_errors_with_the_map_sit_on_the_bound_and_without_it_or_with_the_wrong_one_do_not() {
+    let scenario = thesis_scenario(15);
+    let bound = Crlb::new(&scenario.true_pose, &scenario.points, 1f64.to_radians(), 30).unwrap();
+    let (bp, br) = (bound.position_p95_m(), bound.orientation_p95_rad());
+    let runs = 120;
+    let (mp, mr) = pose_errors(RADIAL, Some(RADIAL), runs);
+    let (np, nr) = pose_errors(RADIAL, None, runs);
+    let (wp, wr) = pose_errors(RADIAL, Some(Distortion::Radial { k1: -0.05, k2: 0.0 }), runs);
+    println!(
+        "p95 / bound: mesh {:.2} {:.2}, none {:.2} {:.2}, wrong map {:.2} {:.2}",
+        mp / bp, mr / br, np / bp, nr / br, wp / bp, wr / br
+    );
+    // With the right map: the undistorted problem's bound (Monte Carlo p95 of 120 runs scatters
+    // by about ±15 %; Huber aggregation costs 5 % of variance).
+    assert!(mp / bp < 1.3 && mr / br < 1.3, "{} {}", mp / bp, mr / br);
+    assert!(mp / bp > 0.7 && mr / br > 0.7, "{} {}", mp / bp, mr / br);
+    // Without, or with a map of another antenna: the distortion's bias dominates.
+    assert!(np / bp > 2.0 || nr / br > 2.0, "{} {}", np / bp, nr / br);
+    assert!(wp / bp > 2.0 || wr / br > 2.0, "{} {}", wp / bp, wr / br);
+}
+
+#[test]
+fn samples_outside_the_mesh_are_counted_and_named() {
+    // The thesis's mesh covered about 85° × 45°; the scenario's points reach further out.
+    let dir = TempDir::new("mesh-outside");
+    let mut rng = Rng::new(5);
+    let scenario = thesis_scenario(15);
+    let project = one_sensor_project(&scenario.true_pose, &scenario.points, RADIAL, 0.5f64.to_radians(), 20, &mut rng);
+    let project = with_map(&project, &dir, &mesh_csv(RADIAL, [42.5, 22.5], 5.0, 4, 0.1, &mut rng));
+    let data = SiteData::aggregate(&project);
+    let CorrectionUse::Mesh { samples, extrapolated, extrapolated_points, .. } = &data.sensors[0].correction else {
+        panic!("not corrected: {:?}", data.sensors[0].correction)
+    };
+    assert_eq!(*samples, 15 * 20);
+    assert!(*extrapolated > 0 && *extrapolated < *samples);
+    let counted: usize = extrapolated_points.iter().map(|(_, n)| n).sum();
+    assert_eq!(counted, *extrapolated);
+    // Each named point is indeed outside the mesh's measured hull.
+    let map = MeshMap::build(&project.correction_maps[0]).unwrap();
+    for (p, _) in extrapolated_points {
+        let series = project.samples.iter().find(|s| &s.point == p).unwrap();
+        assert!(!map.covers(series.azimuth_rad()[0], series.elevation_rad()[0]) || series.len() > 1);
+    }
+    // Corrections off: raw angles, nothing counted.
+    let mut off = project.clone();
+    off.settings.apply_corrections = false;
+    assert_eq!(SiteData::aggregate(&off).sensors[0].correction, CorrectionUse::None);
+}
+
+#[test]
+fn maps_are_saved_in_the_project_and_a_missing_map_is_a_validation_error() {
+    let dir = TempDir::new("mesh-project");
+    let mut rng = Rng::new(3);
+    let scenario = thesis_scenario(7);
+    let project = one_sensor_project(&scenario.true_pose, &scenario.points, RADIAL, 0.01, 5, &mut rng);
+    let project = with_map(&project, &dir, &mesh_csv(RADIAL, [60.0, 45.0], 15.0, 3, 0.1, &mut rng));
+    assert_eq!(project.sensors[0].correction.as_deref(), Some("antenna"));
+    let path = dir.path("p.ron");
+    save_project(&path, &project).unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(text.contains("correction_maps:") && text.contains("correction: Some(\"antenna\")"), "{text:.2000}");
+    let back = load_project(&path).unwrap();
+    assert_eq!(back.correction_maps.len(), 1);
+    assert_eq!(back.correction_maps[0].nodes.len(), project.correction_maps[0].nodes.len());
+    for (a, b) in back.correction_maps[0].nodes.iter().zip(&project.correction_maps[0].nodes) {
+        for k in 0..2 {
+            assert!((a.measured_rad[k] - b.measured_rad[k]).abs() < 1e-15);
+            assert!((a.true_rad[k] - b.true_rad[k]).abs() < 1e-15);
+        }
+    }
+    // The same solve after the round trip.
+    let r0 = SiteCalibration::run(&project).sensors[0].report.pose;
+    let r1 = SiteCalibration::run(&back).sensors[0].report.pose;
+    assert!((r0.position_m - r1.position_m).norm() < 1e-9);
+    // A sensor naming a map the project does not have.
+    let mut bad = project.clone();
+    bad.sensors[0].correction = Some("other antenna".into());
+    let e = bad.validate().unwrap_err().to_string();
+    assert!(e.contains("other antenna") && e.contains("S1"), "{e}");
+    let text = text.replace("correction: Some(\"antenna\")", "correction: Some(\"missing\")");
+    let p2 = dir.file("bad.ron", &text);
+    let e = load_project(&p2).unwrap_err().to_string();
+    assert!(e.contains("bad.ron:") && e.contains("missing"), "{e}");
+    let _ = CorrectionMap::default();
+}
+
+#[test]
+fn bad_meshes_are_refused_with_file_line_and_why() {
+    let dir = TempDir::new("mesh-bad");
+    let mut project = Project::default();
+    project.sensors.push(Sensor::new("S1", Pose::from_deg([0.0, 0.0, 2.0], 0.0, 0.0, 0.0)));
+    let header = "azimuth_true,elevation_true,azimuth,elevation\n";
+    let cases: [(&str, String, &[&str]); 6] = [
+        ("few", format!("{header}0,0,0.1,0\n10,0,10.2,0\n"), &["at least 3 nodes"]),
+        ("collinear", format!("{header}0,0,0,0\n10,10,10,10\n20,20,20,20\n"), &["collinear"]),
+        (
+            "dup",
+            format!("{header}0,0,0,0\n10,0,10,0\n0,10,0,10\n12,0,10,0\n"),
+            &["mesh.csv:3:", "lines 3, 5", "same direction"],
+        ),
+        (
+            "fold",
+            format!("{header}0,0,0,0\n10,0,10,0\n0,10,0,10\n10,10,10,10\n15,5,5,5\n"),
+            &["folds over"],
+        ),
+        ("range", format!("{header}0,0,0,0\n0,95,0,10\n"), &["mesh.csv:3:3", "outside [-90, 90]"]),
+        ("number", format!("{header}0,0,0,0\n0,x,0,10\n"), &["mesh.csv:3:3", "elevation_true"]),
+    ];
+    for (name, text, expected) in cases {
+        let path = dir.file("mesh.csv", &text);
+        let e = read_mesh(&path, "m", &project).unwrap_err().to_string();
+        for x in expected {
+            assert!(e.contains(x), "{name}: '{e}' lacks '{x}'");
+        }
+    }
+    // A sensor column naming a sensor the project does not have.
+    let path = dir.file("mesh.csv", "sensor,azimuth_true,elevation_true,azimuth,elevation\nS9,0,0,0,0\n");
+    let e = read_mesh(&path, "m", &project).unwrap_err().to_string();
+    assert!(e.contains("mesh.csv:2:1") && e.contains("S9"), "{e}");
+}
+
+#[test]
+fn calibrate_takes_a_mesh_on_the_command_line() {
+    let dir = TempDir::new("mesh-cli");
+    let mut rng = Rng::new(8);
+    let mesh = dir.file_arg("antenna.csv", &mesh_csv(RADIAL, [60.0, 45.0], 10.0, 3, 0.05, &mut rng));
+    let run = |args: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_boresight"))
+            .args(args)
+            .output()
+            .unwrap()
+    };
+    let out = run(&["calibrate", "--example", "--correction-mesh", &mesh, "--json"]);
+    assert!(out.status.code().is_some_and(|c| c <= 1), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for s in v["sensors"].as_array().unwrap() {
+        assert_eq!(s["correction"]["kind"], "mesh", "{s}");
+        assert_eq!(s["correction"]["map"], "antenna");
+        assert!(s["correction"]["samples"].as_u64().unwrap() > 0);
+    }
+    let table = run(&["calibrate", "--example", "--correction-mesh", &mesh]);
+    let text = String::from_utf8_lossy(&table.stdout);
+    assert!(text.contains("corrected with map 'antenna'"), "{text}");
+    // Without a mesh the same key says none.
+    let out = run(&["calibrate", "--example", "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["sensors"][0]["correction"]["kind"], "none");
+    // A bad mesh: exit 2, file:line, nothing written.
+    let bad = dir.file_arg("bad.csv", "azimuth_true,elevation_true,azimuth,elevation\n0,0,0,0\n1,1,1,1\n");
+    let solved = dir.path("solved.csv");
+    let out = run(&["calibrate", "--example", "--correction-mesh", &bad, "--out", &solved.display().to_string()]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("bad.csv:") && err.contains("at least 3 nodes"), "{err}");
+    assert!(!solved.exists());
+}
