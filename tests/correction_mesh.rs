@@ -289,3 +289,31 @@ fn calibrate_takes_a_mesh_on_the_command_line() {
     assert!(err.contains("bad.csv:") && err.contains("at least 3 nodes"), "{err}");
     assert!(!solved.exists());
 }
+
+#[test]
+fn importing_a_mesh_is_one_undoable_edit_and_a_bad_one_changes_nothing() {
+    use boresight::session::Edit;
+    let dir = TempDir::new("mesh-edit");
+    let mut rng = Rng::new(9);
+    let scenario = thesis_scenario(7);
+    let mut project = one_sensor_project(&scenario.true_pose, &scenario.points, RADIAL, 0.01, 5, &mut rng);
+    let before = project.clone();
+    let imported = read_mesh(&dir.file("m.csv", &mesh_csv(RADIAL, [60.0, 45.0], 15.0, 2, 0.1, &mut rng)), "lens", &project).unwrap();
+    let (undo, _) = Edit::corrections_of(&imported.applied_to(&project)).apply(&mut project).unwrap();
+    assert_eq!(project.sensors[0].correction.as_deref(), Some("lens"));
+    assert_eq!(project.correction_maps.len(), 1);
+    undo.apply(&mut project).unwrap();
+    assert_eq!(project, before);
+    // A map that folds is refused and the project is untouched.
+    let mut folded = imported.applied_to(&project);
+    folded.correction_maps[0].nodes[3].true_rad[0] += 0.8;
+    let e = Edit::corrections_of(&folded).apply(&mut project);
+    assert!(e.is_err(), "{e:?}");
+    assert_eq!(project, before);
+    // A sensor cannot name a map that does not exist.
+    let mut s = project.sensors[0].clone();
+    s.correction = Some("nope".into());
+    let e = Edit::SetSensor { index: 0, sensor: Box::new(s) }.apply(&mut project).unwrap_err();
+    assert!(e.to_string().contains("nope"), "{e}");
+    assert_eq!(project, before);
+}

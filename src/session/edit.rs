@@ -57,6 +57,14 @@ pub enum Edit {
     SetSettings(SolverSettings),
     /// Rename the project.
     SetName(String),
+    /// Replace the project's correction maps and which map each sensor uses (importing a mesh,
+    /// assigning or removing a map). Every map must build; every name used must exist.
+    SetCorrections {
+        /// The maps.
+        maps: Vec<crate::model::CorrectionMap>,
+        /// Per sensor (project order): the map it uses.
+        sensor_maps: Vec<Option<String>>,
+    },
     /// Replace the whole project (import, new).
     ReplaceProject(Box<Project>),
     /// Several edits undone as one, applied in order.
@@ -229,8 +237,22 @@ impl Edit {
             Edit::SetPoint { index, point } => project.points.get(*index) == Some(point),
             Edit::SetSettings(settings) => &project.settings == settings,
             Edit::SetName(name) => &project.name == name,
+            Edit::SetCorrections { maps, sensor_maps } => {
+                &project.correction_maps == maps
+                    && project.sensors.len() == sensor_maps.len()
+                    && project.sensors.iter().zip(sensor_maps).all(|(s, m)| &s.correction == m)
+            }
             Edit::Batch(edits) => edits.iter().all(|e| e.is_noop(project)),
             _ => false,
+        }
+    }
+
+    /// The edit that gives a project `target`'s correction maps and sensor assignments (e.g.
+    /// [`crate::io::MeshImport::applied_to`] of the open project: an imported mesh).
+    pub fn corrections_of(target: &Project) -> Self {
+        Edit::SetCorrections {
+            maps: target.correction_maps.clone(),
+            sensor_maps: target.sensors.iter().map(|s| s.correction.clone()).collect(),
         }
     }
 
@@ -245,7 +267,16 @@ impl Edit {
                 })?;
                 check_sensor(project, &sensor, Some(index))?;
                 let renamed = old.id != sensor.id;
-                let data_changed = renamed || old.fov != sensor.fov;
+                if let Some(name) = &sensor.correction
+                    && project.correction_map(name).is_none()
+                {
+                    return Err(EditError::BadValue(format!(
+                        "sensor '{}': the project has no correction map '{name}'",
+                        sensor.id
+                    )));
+                }
+                let data_changed =
+                    renamed || old.fov != sensor.fov || old.correction != sensor.correction;
                 if renamed {
                     for s in project.samples.iter_mut().filter(|s| s.sensor == old.id) {
                         s.sensor = sensor.id.clone();
@@ -388,7 +419,9 @@ impl Edit {
             Edit::SetSettings(settings) => {
                 settings.validate().map_err(EditError::BadValue)?;
                 let old = std::mem::replace(&mut project.settings, settings);
-                let change = if old.aggregation != settings.aggregation {
+                let change = if old.aggregation != settings.aggregation
+                    || old.apply_corrections != settings.apply_corrections
+                {
                     Change::All
                 } else if old != settings {
                     Change::SolveSettings
@@ -400,6 +433,52 @@ impl Edit {
             Edit::SetName(name) => {
                 let old = std::mem::replace(&mut project.name, name);
                 Ok((Edit::SetName(old), vec![Change::Nothing]))
+            }
+            Edit::SetCorrections { maps, sensor_maps } => {
+                if sensor_maps.len() != project.sensors.len() {
+                    return Err(EditError::BadValue(format!(
+                        "{} sensor map choices for {} sensors",
+                        sensor_maps.len(),
+                        project.sensors.len()
+                    )));
+                }
+                for m in &maps {
+                    crate::correction::MeshMap::build(m).map_err(|e| {
+                        EditError::BadValue(format!("correction map '{}': {e}", m.name))
+                    })?;
+                }
+                for (k, m) in maps.iter().enumerate() {
+                    if maps[..k].iter().any(|o| o.name == m.name) {
+                        return Err(EditError::BadValue(format!(
+                            "correction map name '{}' is used twice",
+                            m.name
+                        )));
+                    }
+                }
+                for (s, name) in project.sensors.iter().zip(&sensor_maps) {
+                    if let Some(name) = name
+                        && !maps.iter().any(|m| &m.name == name)
+                    {
+                        return Err(EditError::BadValue(format!(
+                            "sensor '{}': no correction map '{name}'",
+                            s.id
+                        )));
+                    }
+                }
+                let old_maps = std::mem::replace(&mut project.correction_maps, maps);
+                let old_sensor_maps = project
+                    .sensors
+                    .iter_mut()
+                    .zip(sensor_maps)
+                    .map(|(s, m)| std::mem::replace(&mut s.correction, m))
+                    .collect();
+                Ok((
+                    Edit::SetCorrections {
+                        maps: old_maps,
+                        sensor_maps: old_sensor_maps,
+                    },
+                    vec![Change::All],
+                ))
             }
             Edit::ReplaceProject(new) => {
                 new.validate()
