@@ -172,6 +172,34 @@ fn site(c: &mut Criterion) {
     g.bench_function("aggregate_and_solve_200x30x100", |b| {
         b.iter(|| SiteCalibration::run(black_box(&project)))
     });
+    // The same site with every sensor corrected by one 25 × 19-node mesh map (issue 11): the
+    // cost of correcting 600 000 raw samples before aggregation.
+    let mut corrected = project.clone();
+    let distortion = boresight::correction::Distortion::Radial { k1: 0.05, k2: 0.0 };
+    let mut nodes = Vec::new();
+    for i in -12..=12 {
+        for j in -9..=9 {
+            let t = boresight::geometry::Aoa::from_deg(5.0 * i as f64, 5.0 * j as f64);
+            let m = distortion.distort(t);
+            nodes.push(boresight::model::MeshNode {
+                measured_rad: [m.azimuth_rad, m.elevation_rad],
+                true_rad: [t.azimuth_rad, t.elevation_rad],
+                samples: 1,
+                spread_rad: [0.0; 2],
+            });
+        }
+    }
+    corrected.correction_maps.push(boresight::model::CorrectionMap {
+        name: "antenna".into(),
+        nodes,
+        source: None,
+    });
+    for s in &mut corrected.sensors {
+        s.correction = Some("antenna".into());
+    }
+    g.bench_function("aggregate_and_solve_200x30x100_mesh_corrected", |b| {
+        b.iter(|| SiteCalibration::run(black_box(&corrected)))
+    });
     let mut edited = project.sensors[17].clone();
     edited.rough_pose.yaw_rad += 0.05;
     g.bench_function("resolve_one_sensor", |b| {
