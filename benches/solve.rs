@@ -189,11 +189,13 @@ fn site(c: &mut Criterion) {
             });
         }
     }
-    corrected.correction_maps.push(boresight::model::CorrectionMap {
-        name: "antenna".into(),
-        nodes,
-        source: None,
-    });
+    corrected
+        .correction_maps
+        .push(boresight::model::CorrectionMap {
+            name: "antenna".into(),
+            nodes,
+            source: None,
+        });
     for s in &mut corrected.sensors {
         s.correction = Some("antenna".into());
     }

@@ -17,9 +17,19 @@ const RADIAL: Distortion = Distortion::Radial { k1: 0.05, k2: 0.0 };
 
 /// mesh.csv rows (degrees) of a grid of true directions seen through `d`, `samples` noisy
 /// samples per node.
-fn mesh_csv(d: Distortion, half_deg: [f64; 2], step_deg: f64, samples: usize, noise_deg: f64, rng: &mut Rng) -> String {
+fn mesh_csv(
+    d: Distortion,
+    half_deg: [f64; 2],
+    step_deg: f64,
+    samples: usize,
+    noise_deg: f64,
+    rng: &mut Rng,
+) -> String {
     let mut out = String::from("azimuth_true,elevation_true,azimuth,elevation\n");
-    let n = [(half_deg[0] / step_deg).round() as i32, (half_deg[1] / step_deg).round() as i32];
+    let n = [
+        (half_deg[0] / step_deg).round() as i32,
+        (half_deg[1] / step_deg).round() as i32,
+    ];
     for i in -n[0]..=n[0] {
         for j in -n[1]..=n[1] {
             let t = Aoa::from_deg(i as f64 * step_deg, j as f64 * step_deg);
@@ -38,7 +48,14 @@ fn mesh_csv(d: Distortion, half_deg: [f64; 2], step_deg: f64, samples: usize, no
     out
 }
 
-fn one_sensor_project(pose: &Pose, points: &[nalgebra::Vector3<f64>], d: Distortion, noise_rad: f64, samples: usize, rng: &mut Rng) -> Project {
+fn one_sensor_project(
+    pose: &Pose,
+    points: &[nalgebra::Vector3<f64>],
+    d: Distortion,
+    noise_rad: f64,
+    samples: usize,
+    rng: &mut Rng,
+) -> Project {
     let mut sensor = Sensor::new("S1", *pose);
     // A rough pose a few degrees and decimetres off, as an installer would type it.
     sensor.rough_pose = Pose::new(
@@ -77,7 +94,9 @@ fn one_sensor_project(pose: &Pose, points: &[nalgebra::Vector3<f64>], d: Distort
 
 fn with_map(project: &Project, dir: &TempDir, csv: &str) -> Project {
     let path = dir.file("mesh.csv", csv);
-    read_mesh(&path, "antenna", project).unwrap().applied_to(project)
+    read_mesh(&path, "antenna", project)
+        .unwrap()
+        .applied_to(project)
 }
 
 #[test]
@@ -96,27 +115,52 @@ fn the_map_removes_a_known_distortion_to_the_level_of_the_mesh_noise() {
         let m = RADIAL.distort(t);
         let c = map.correct(m.azimuth_rad, m.elevation_rad);
         assert!(!c.extrapolated);
-        raw.push((m.azimuth_rad - t.azimuth_rad).to_degrees().hypot((m.elevation_rad - t.elevation_rad).to_degrees()));
-        corrected.push((c.azimuth_rad - t.azimuth_rad).to_degrees().hypot((c.elevation_rad - t.elevation_rad).to_degrees()));
+        raw.push(
+            (m.azimuth_rad - t.azimuth_rad)
+                .to_degrees()
+                .hypot((m.elevation_rad - t.elevation_rad).to_degrees()),
+        );
+        corrected.push(
+            (c.azimuth_rad - t.azimuth_rad)
+                .to_degrees()
+                .hypot((c.elevation_rad - t.elevation_rad).to_degrees()),
+        );
     }
     let rms = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt();
-    println!("raw {:.3}°, corrected {:.4}°, node σ {:.4}° per angle", rms(&raw), rms(&corrected), node_sigma_deg);
+    println!(
+        "raw {:.3}°, corrected {:.4}°, node σ {:.4}° per angle",
+        rms(&raw),
+        rms(&corrected),
+        node_sigma_deg
+    );
     assert!(rms(&raw) > 1.0, "the distortion is large: {}", rms(&raw));
     // Interpolating between three nodes averages their noise: the corrected error is at or
     // below the nodes' own noise (two angles: √2 · σ), not at the distortion's level.
-    assert!(rms(&corrected) < 1.5 * std::f64::consts::SQRT_2 * node_sigma_deg, "{}", rms(&corrected));
+    assert!(
+        rms(&corrected) < 1.5 * std::f64::consts::SQRT_2 * node_sigma_deg,
+        "{}",
+        rms(&corrected)
+    );
 }
 
 /// p95 of position and orientation errors over `runs` seeded runs, with the map made by `map`
 /// (a fresh noisy mesh per run) or none.
 fn pose_errors(truth: Distortion, map: Option<Distortion>, runs: usize) -> (f64, f64) {
-    let dir = TempDir::new(&format!("mesh-crlb-{map:?}").replace([' ', '{', '}', ':', ',', '.'], ""));
+    let dir =
+        TempDir::new(&format!("mesh-crlb-{map:?}").replace([' ', '{', '}', ':', ',', '.'], ""));
     let scenario = thesis_scenario(15);
     let (noise_rad, samples) = (1f64.to_radians(), 30);
     let mut rng = Rng::new(2024);
     let (mut dp, mut dr) = (Vec::new(), Vec::new());
     for _ in 0..runs {
-        let mut project = one_sensor_project(&scenario.true_pose, &scenario.points, truth, noise_rad, samples, &mut rng);
+        let mut project = one_sensor_project(
+            &scenario.true_pose,
+            &scenario.points,
+            truth,
+            noise_rad,
+            samples,
+            &mut rng,
+        );
         if let Some(m) = map {
             let csv = mesh_csv(m, [60.0, 45.0], 5.0, 16, 0.2, &mut rng);
             project = with_map(&project, &dir, &csv);
@@ -125,7 +169,8 @@ fn pose_errors(truth: Distortion, map: Option<Distortion>, runs: usize) -> (f64,
         let r = &cal.sensors[0].report;
         assert_eq!(r.status(), Status::Ok);
         dp.push((r.pose.position_m - scenario.true_pose.position_m).norm());
-        let rel = r.pose.world_from_sensor_rotation().transpose() * scenario.true_pose.world_from_sensor_rotation();
+        let rel = r.pose.world_from_sensor_rotation().transpose()
+            * scenario.true_pose.world_from_sensor_rotation();
         dr.push(boresight::geometry::log_so3(&rel).norm());
     }
     let p95 = |v: &mut Vec<f64>| boresight::stats::quantile(v, 0.95).unwrap();
@@ -140,10 +185,19 @@ fn pose_errors_with_the_map_sit_on_the_bound_and_without_it_or_with_the_wrong_on
     let runs = 120;
     let (mp, mr) = pose_errors(RADIAL, Some(RADIAL), runs);
     let (np, nr) = pose_errors(RADIAL, None, runs);
-    let (wp, wr) = pose_errors(RADIAL, Some(Distortion::Radial { k1: -0.05, k2: 0.0 }), runs);
+    let (wp, wr) = pose_errors(
+        RADIAL,
+        Some(Distortion::Radial { k1: -0.05, k2: 0.0 }),
+        runs,
+    );
     println!(
         "p95 / bound: mesh {:.2} {:.2}, none {:.2} {:.2}, wrong map {:.2} {:.2}",
-        mp / bp, mr / br, np / bp, nr / br, wp / bp, wr / br
+        mp / bp,
+        mr / br,
+        np / bp,
+        nr / br,
+        wp / bp,
+        wr / br
     );
     // With the right map: the undistorted problem's bound (Monte Carlo p95 of 120 runs scatters
     // by about ±15 %; Huber aggregation costs 5 % of variance).
@@ -160,10 +214,27 @@ fn samples_outside_the_mesh_are_counted_and_named() {
     let dir = TempDir::new("mesh-outside");
     let mut rng = Rng::new(5);
     let scenario = thesis_scenario(15);
-    let project = one_sensor_project(&scenario.true_pose, &scenario.points, RADIAL, 0.5f64.to_radians(), 20, &mut rng);
-    let project = with_map(&project, &dir, &mesh_csv(RADIAL, [42.5, 22.5], 5.0, 4, 0.1, &mut rng));
+    let project = one_sensor_project(
+        &scenario.true_pose,
+        &scenario.points,
+        RADIAL,
+        0.5f64.to_radians(),
+        20,
+        &mut rng,
+    );
+    let project = with_map(
+        &project,
+        &dir,
+        &mesh_csv(RADIAL, [42.5, 22.5], 5.0, 4, 0.1, &mut rng),
+    );
     let data = SiteData::aggregate(&project);
-    let CorrectionUse::Mesh { samples, extrapolated, extrapolated_points, .. } = &data.sensors[0].correction else {
+    let CorrectionUse::Mesh {
+        samples,
+        extrapolated,
+        extrapolated_points,
+        ..
+    } = &data.sensors[0].correction
+    else {
         panic!("not corrected: {:?}", data.sensors[0].correction)
     };
     assert_eq!(*samples, 15 * 20);
@@ -174,12 +245,17 @@ fn samples_outside_the_mesh_are_counted_and_named() {
     let map = MeshMap::build(&project.correction_maps[0]).unwrap();
     for (p, _) in extrapolated_points {
         let series = project.samples.iter().find(|s| &s.point == p).unwrap();
-        assert!(!map.covers(series.azimuth_rad()[0], series.elevation_rad()[0]) || series.len() > 1);
+        assert!(
+            !map.covers(series.azimuth_rad()[0], series.elevation_rad()[0]) || series.len() > 1
+        );
     }
     // Corrections off: raw angles, nothing counted.
     let mut off = project.clone();
     off.settings.apply_corrections = false;
-    assert_eq!(SiteData::aggregate(&off).sensors[0].correction, CorrectionUse::None);
+    assert_eq!(
+        SiteData::aggregate(&off).sensors[0].correction,
+        CorrectionUse::None
+    );
 }
 
 #[test]
@@ -187,17 +263,38 @@ fn maps_are_saved_in_the_project_and_a_missing_map_is_a_validation_error() {
     let dir = TempDir::new("mesh-project");
     let mut rng = Rng::new(3);
     let scenario = thesis_scenario(7);
-    let project = one_sensor_project(&scenario.true_pose, &scenario.points, RADIAL, 0.01, 5, &mut rng);
-    let project = with_map(&project, &dir, &mesh_csv(RADIAL, [60.0, 45.0], 15.0, 3, 0.1, &mut rng));
+    let project = one_sensor_project(
+        &scenario.true_pose,
+        &scenario.points,
+        RADIAL,
+        0.01,
+        5,
+        &mut rng,
+    );
+    let project = with_map(
+        &project,
+        &dir,
+        &mesh_csv(RADIAL, [60.0, 45.0], 15.0, 3, 0.1, &mut rng),
+    );
     assert_eq!(project.sensors[0].correction.as_deref(), Some("antenna"));
     let path = dir.path("p.ron");
     save_project(&path, &project).unwrap();
     let text = std::fs::read_to_string(&path).unwrap();
-    assert!(text.contains("correction_maps:") && text.contains("correction: Some(\"antenna\")"), "{text:.2000}");
+    assert!(
+        text.contains("correction_maps:") && text.contains("correction: Some(\"antenna\")"),
+        "{text:.2000}"
+    );
     let back = load_project(&path).unwrap();
     assert_eq!(back.correction_maps.len(), 1);
-    assert_eq!(back.correction_maps[0].nodes.len(), project.correction_maps[0].nodes.len());
-    for (a, b) in back.correction_maps[0].nodes.iter().zip(&project.correction_maps[0].nodes) {
+    assert_eq!(
+        back.correction_maps[0].nodes.len(),
+        project.correction_maps[0].nodes.len()
+    );
+    for (a, b) in back.correction_maps[0]
+        .nodes
+        .iter()
+        .zip(&project.correction_maps[0].nodes)
+    {
         for k in 0..2 {
             assert!((a.measured_rad[k] - b.measured_rad[k]).abs() < 1e-15);
             assert!((a.true_rad[k] - b.true_rad[k]).abs() < 1e-15);
@@ -212,7 +309,10 @@ fn maps_are_saved_in_the_project_and_a_missing_map_is_a_validation_error() {
     bad.sensors[0].correction = Some("other antenna".into());
     let e = bad.validate().unwrap_err().to_string();
     assert!(e.contains("other antenna") && e.contains("S1"), "{e}");
-    let text = text.replace("correction: Some(\"antenna\")", "correction: Some(\"missing\")");
+    let text = text.replace(
+        "correction: Some(\"antenna\")",
+        "correction: Some(\"missing\")",
+    );
     let p2 = dir.file("bad.ron", &text);
     let e = load_project(&p2).unwrap_err().to_string();
     assert!(e.contains("bad.ron:") && e.contains("missing"), "{e}");
@@ -223,11 +323,22 @@ fn maps_are_saved_in_the_project_and_a_missing_map_is_a_validation_error() {
 fn bad_meshes_are_refused_with_file_line_and_why() {
     let dir = TempDir::new("mesh-bad");
     let mut project = Project::default();
-    project.sensors.push(Sensor::new("S1", Pose::from_deg([0.0, 0.0, 2.0], 0.0, 0.0, 0.0)));
+    project.sensors.push(Sensor::new(
+        "S1",
+        Pose::from_deg([0.0, 0.0, 2.0], 0.0, 0.0, 0.0),
+    ));
     let header = "azimuth_true,elevation_true,azimuth,elevation\n";
     let cases: [(&str, String, &[&str]); 6] = [
-        ("few", format!("{header}0,0,0.1,0\n10,0,10.2,0\n"), &["at least 3 nodes"]),
-        ("collinear", format!("{header}0,0,0,0\n10,10,10,10\n20,20,20,20\n"), &["collinear"]),
+        (
+            "few",
+            format!("{header}0,0,0.1,0\n10,0,10.2,0\n"),
+            &["at least 3 nodes"],
+        ),
+        (
+            "collinear",
+            format!("{header}0,0,0,0\n10,10,10,10\n20,20,20,20\n"),
+            &["collinear"],
+        ),
         (
             "dup",
             format!("{header}0,0,0,0\n10,0,10,0\n0,10,0,10\n12,0,10,0\n"),
@@ -238,8 +349,16 @@ fn bad_meshes_are_refused_with_file_line_and_why() {
             format!("{header}0,0,0,0\n10,0,10,0\n0,10,0,10\n10,10,10,10\n15,5,5,5\n"),
             &["folds over"],
         ),
-        ("range", format!("{header}0,0,0,0\n0,95,0,10\n"), &["mesh.csv:3:3", "outside [-90, 90]"]),
-        ("number", format!("{header}0,0,0,0\n0,x,0,10\n"), &["mesh.csv:3:3", "elevation_true"]),
+        (
+            "range",
+            format!("{header}0,0,0,0\n0,95,0,10\n"),
+            &["mesh.csv:3:3", "outside [-90, 90]"],
+        ),
+        (
+            "number",
+            format!("{header}0,0,0,0\n0,x,0,10\n"),
+            &["mesh.csv:3:3", "elevation_true"],
+        ),
     ];
     for (name, text, expected) in cases {
         let path = dir.file("mesh.csv", &text);
@@ -249,7 +368,10 @@ fn bad_meshes_are_refused_with_file_line_and_why() {
         }
     }
     // A sensor column naming a sensor the project does not have.
-    let path = dir.file("mesh.csv", "sensor,azimuth_true,elevation_true,azimuth,elevation\nS9,0,0,0,0\n");
+    let path = dir.file(
+        "mesh.csv",
+        "sensor,azimuth_true,elevation_true,azimuth,elevation\nS9,0,0,0,0\n",
+    );
     let e = read_mesh(&path, "m", &project).unwrap_err().to_string();
     assert!(e.contains("mesh.csv:2:1") && e.contains("S9"), "{e}");
 }
@@ -258,15 +380,28 @@ fn bad_meshes_are_refused_with_file_line_and_why() {
 fn calibrate_takes_a_mesh_on_the_command_line() {
     let dir = TempDir::new("mesh-cli");
     let mut rng = Rng::new(8);
-    let mesh = dir.file_arg("antenna.csv", &mesh_csv(RADIAL, [60.0, 45.0], 10.0, 3, 0.05, &mut rng));
+    let mesh = dir.file_arg(
+        "antenna.csv",
+        &mesh_csv(RADIAL, [60.0, 45.0], 10.0, 3, 0.05, &mut rng),
+    );
     let run = |args: &[&str]| {
         std::process::Command::new(env!("CARGO_BIN_EXE_boresight"))
             .args(args)
             .output()
             .unwrap()
     };
-    let out = run(&["calibrate", "--example", "--correction-mesh", &mesh, "--json"]);
-    assert!(out.status.code().is_some_and(|c| c <= 1), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = run(&[
+        "calibrate",
+        "--example",
+        "--correction-mesh",
+        &mesh,
+        "--json",
+    ]);
+    assert!(
+        out.status.code().is_some_and(|c| c <= 1),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     for s in v["sensors"].as_array().unwrap() {
         assert_eq!(s["correction"]["kind"], "mesh", "{s}");
@@ -281,12 +416,25 @@ fn calibrate_takes_a_mesh_on_the_command_line() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["sensors"][0]["correction"]["kind"], "none");
     // A bad mesh: exit 2, file:line, nothing written.
-    let bad = dir.file_arg("bad.csv", "azimuth_true,elevation_true,azimuth,elevation\n0,0,0,0\n1,1,1,1\n");
+    let bad = dir.file_arg(
+        "bad.csv",
+        "azimuth_true,elevation_true,azimuth,elevation\n0,0,0,0\n1,1,1,1\n",
+    );
     let solved = dir.path("solved.csv");
-    let out = run(&["calibrate", "--example", "--correction-mesh", &bad, "--out", &solved.display().to_string()]);
+    let out = run(&[
+        "calibrate",
+        "--example",
+        "--correction-mesh",
+        &bad,
+        "--out",
+        &solved.display().to_string(),
+    ]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("bad.csv:") && err.contains("at least 3 nodes"), "{err}");
+    assert!(
+        err.contains("bad.csv:") && err.contains("at least 3 nodes"),
+        "{err}"
+    );
     assert!(!solved.exists());
 }
 
@@ -296,10 +444,27 @@ fn importing_a_mesh_is_one_undoable_edit_and_a_bad_one_changes_nothing() {
     let dir = TempDir::new("mesh-edit");
     let mut rng = Rng::new(9);
     let scenario = thesis_scenario(7);
-    let mut project = one_sensor_project(&scenario.true_pose, &scenario.points, RADIAL, 0.01, 5, &mut rng);
+    let mut project = one_sensor_project(
+        &scenario.true_pose,
+        &scenario.points,
+        RADIAL,
+        0.01,
+        5,
+        &mut rng,
+    );
     let before = project.clone();
-    let imported = read_mesh(&dir.file("m.csv", &mesh_csv(RADIAL, [60.0, 45.0], 15.0, 2, 0.1, &mut rng)), "lens", &project).unwrap();
-    let (undo, _) = Edit::corrections_of(&imported.applied_to(&project)).apply(&mut project).unwrap();
+    let imported = read_mesh(
+        &dir.file(
+            "m.csv",
+            &mesh_csv(RADIAL, [60.0, 45.0], 15.0, 2, 0.1, &mut rng),
+        ),
+        "lens",
+        &project,
+    )
+    .unwrap();
+    let (undo, _) = Edit::corrections_of(&imported.applied_to(&project))
+        .apply(&mut project)
+        .unwrap();
     assert_eq!(project.sensors[0].correction.as_deref(), Some("lens"));
     assert_eq!(project.correction_maps.len(), 1);
     undo.apply(&mut project).unwrap();
@@ -313,7 +478,12 @@ fn importing_a_mesh_is_one_undoable_edit_and_a_bad_one_changes_nothing() {
     // A sensor cannot name a map that does not exist.
     let mut s = project.sensors[0].clone();
     s.correction = Some("nope".into());
-    let e = Edit::SetSensor { index: 0, sensor: Box::new(s) }.apply(&mut project).unwrap_err();
+    let e = Edit::SetSensor {
+        index: 0,
+        sensor: Box::new(s),
+    }
+    .apply(&mut project)
+    .unwrap_err();
     assert!(e.to_string().contains("nope"), "{e}");
     assert_eq!(project, before);
 }

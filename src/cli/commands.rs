@@ -6,8 +6,8 @@ use clap::CommandFactory;
 
 use crate::aggregate::Aggregator;
 use crate::io::{
-    IoError, SitePaths, Warning, commit_all, import_run, import_site, load_project, read_mesh, save_project,
-    solved_csv, solved_json, stage, stage_with, write_atomic, write_project,
+    IoError, SitePaths, Warning, commit_all, import_run, import_site, load_project, read_mesh,
+    save_project, solved_csv, solved_json, stage, stage_with, write_atomic, write_project,
 };
 use crate::model::{FixedParams, Project};
 use crate::sim::{

@@ -93,7 +93,8 @@ fn area2(pts: &[[f64; 2]], t: &[usize; 3]) -> f64 {
 
 fn contains(pts: &[[f64; 2]], t: &[usize; 3], p: [f64; 2]) -> bool {
     let [a, b, c] = t.map(|k| pts[k]);
-    let s = |u: [f64; 2], v: [f64; 2]| (v[0] - u[0]) * (p[1] - u[1]) - (v[1] - u[1]) * (p[0] - u[0]);
+    let s =
+        |u: [f64; 2], v: [f64; 2]| (v[0] - u[0]) * (p[1] - u[1]) - (v[1] - u[1]) * (p[0] - u[0]);
     s(a, b) >= 0.0 && s(b, c) >= 0.0 && s(c, a) >= 0.0
 }
 
@@ -103,7 +104,8 @@ fn in_circle(pts: &[[f64; 2]], t: &[usize; 3], p: [f64; 2]) -> f64 {
     let la = a[0] * a[0] + a[1] * a[1];
     let lb = b[0] * b[0] + b[1] * b[1];
     let lc = c[0] * c[0] + c[1] * c[1];
-    a[0] * (b[1] * lc - lb * c[1]) - a[1] * (b[0] * lc - lb * c[0]) + la * (b[0] * c[1] - b[1] * c[0])
+    a[0] * (b[1] * lc - lb * c[1]) - a[1] * (b[0] * lc - lb * c[0])
+        + la * (b[0] * c[1] - b[1] * c[0])
 }
 
 /// The convex hull (counter-clockwise, Andrew's monotone chain), for the area check.
@@ -127,7 +129,9 @@ pub fn convex_hull(points: &[[f64; 2]]) -> Vec<usize> {
             Box::new(idx.iter().rev())
         };
         for &i in order {
-            while hull.len() >= start + 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], i) <= 0.0 {
+            while hull.len() >= start + 2
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], i) <= 0.0
+            {
                 hull.pop();
             }
             hull.push(i);

@@ -43,7 +43,11 @@ impl Distortion {
                 Ok(p) => {
                     let r2 = p.u * p.u + p.v * p.v;
                     let s = 1.0 + k1 * r2 + k2 * r2 * r2;
-                    ImagePoint { u: p.u * s, v: p.v * s }.to_aoa()
+                    ImagePoint {
+                        u: p.u * s,
+                        v: p.v * s,
+                    }
+                    .to_aoa()
                 }
                 Err(_) => truth,
             },
@@ -63,9 +67,9 @@ impl Distortion {
         if text.is_empty() || text == "none" {
             return Ok(Self::None);
         }
-        let (kind, args) = text
-            .split_once(':')
-            .ok_or_else(|| format!("distortion '{text}': expected none, radial:K1[,K2] or wave:DEG"))?;
+        let (kind, args) = text.split_once(':').ok_or_else(|| {
+            format!("distortion '{text}': expected none, radial:K1[,K2] or wave:DEG")
+        })?;
         let numbers: Result<Vec<f64>, String> = args
             .split(',')
             .map(|a| {
@@ -121,7 +125,10 @@ mod tests {
             Distortion::parse("radial:0.1,-0.02").unwrap(),
             Distortion::Radial { k1: 0.1, k2: -0.02 }
         );
-        assert!(matches!(Distortion::parse("wave:2").unwrap(), Distortion::Wave { .. }));
+        assert!(matches!(
+            Distortion::parse("wave:2").unwrap(),
+            Distortion::Wave { .. }
+        ));
         assert!(Distortion::parse("radial:x").is_err());
         assert!(Distortion::parse("lens:1").is_err());
         assert!(Distortion::parse("radial:NaN").is_err());

@@ -11,7 +11,9 @@ pub enum MapError {
         have: usize,
     },
     /// All nodes lie on one line of the (azimuth, elevation) plane: nothing to interpolate in.
-    #[error("the mesh nodes' measured directions are collinear: they span no area to interpolate in")]
+    #[error(
+        "the mesh nodes' measured directions are collinear: they span no area to interpolate in"
+    )]
     CollinearNodes,
     /// Two nodes were measured at the same direction but have different true directions.
     #[error(

@@ -21,8 +21,8 @@
 //! sample is flagged [`Corrected::extrapolated`] and counted in the reports, so nobody takes it
 //! for a measured correction.
 
-use super::delaunay::{boundary_edges, triangulate};
 use super::MapError;
+use super::delaunay::{boundary_edges, triangulate};
 use crate::model::CorrectionMap;
 
 /// Two measured directions closer than this (deg) are the same node.
@@ -68,7 +68,7 @@ impl Grid {
         let mut idx = [0usize; 2];
         for k in 0..2 {
             let f = (p[k] - self.lo[k]) / self.cell[k];
-            if !(f >= 0.0) || f > self.n[k] as f64 {
+            if f.is_nan() || f < 0.0 || f > self.n[k] as f64 {
                 return None;
             }
             idx[k] = (f as usize).min(self.n[k] - 1);
@@ -86,7 +86,12 @@ impl MeshMap {
         }
         let measured_deg: Vec<[f64; 2]> = nodes
             .iter()
-            .map(|n| [n.measured_rad[0].to_degrees(), n.measured_rad[1].to_degrees()])
+            .map(|n| {
+                [
+                    n.measured_rad[0].to_degrees(),
+                    n.measured_rad[1].to_degrees(),
+                ]
+            })
             .collect();
         if crate::geometry::points_collinear(
             measured_deg
@@ -122,7 +127,7 @@ impl MeshMap {
             let tr = t.map(|k| nodes[k].true_rad);
             let area = (tr[1][0] - tr[0][0]) * (tr[2][1] - tr[0][1])
                 - (tr[1][1] - tr[0][1]) * (tr[2][0] - tr[0][0]);
-            if !(area > 0.0) {
+            if area.is_nan() || area <= 0.0 {
                 let mut sorted = *t;
                 sorted.sort_unstable();
                 return Err(MapError::Folds { nodes: sorted });
@@ -181,10 +186,10 @@ impl MeshMap {
             Some((t, w)) => {
                 let tri = self.triangles[t];
                 let mut c = [0.0; 2];
-                for k in 0..3 {
-                    for j in 0..2 {
-                        c[j] += w[k] * self.correction_rad[tri[k]][j];
-                    }
+                for (wk, &node) in w.iter().zip(&tri) {
+                    let ck = self.correction_rad[node];
+                    c[0] += wk * ck[0];
+                    c[1] += wk * ck[1];
                 }
                 (c, false)
             }
@@ -233,10 +238,7 @@ impl MeshMap {
                 let (ci, cj) = (self.correction_rad[i], self.correction_rad[j]);
                 best = (
                     dist2,
-                    [
-                        (1.0 - s) * ci[0] + s * cj[0],
-                        (1.0 - s) * ci[1] + s * cj[1],
-                    ],
+                    [(1.0 - s) * ci[0] + s * cj[0], (1.0 - s) * ci[1] + s * cj[1]],
                 );
             }
         }
@@ -380,7 +382,9 @@ mod tests {
             MeshMap::build(&map(vec![node([0.0, 0.0], [0.0, 0.0])])),
             Err(MapError::TooFewNodes { have: 1 })
         );
-        let line = (0..5).map(|i| node([i as f64, 2.0 * i as f64], [i as f64, 0.0])).collect();
+        let line = (0..5)
+            .map(|i| node([i as f64, 2.0 * i as f64], [i as f64, 0.0]))
+            .collect();
         assert_eq!(MeshMap::build(&map(line)), Err(MapError::CollinearNodes));
         let dup = vec![
             node([0.0, 0.0], [0.0, 0.0]),
@@ -390,7 +394,10 @@ mod tests {
         ];
         assert_eq!(
             MeshMap::build(&map(dup)),
-            Err(MapError::DuplicateNode { first: 1, second: 3 })
+            Err(MapError::DuplicateNode {
+                first: 1,
+                second: 3
+            })
         );
         // Node 4's true direction jumps past its neighbour: the map folds.
         let fold = vec![
@@ -400,6 +407,9 @@ mod tests {
             node([10.0, 10.0], [10.0, 10.0]),
             node([5.0, 5.0], [15.0, 5.0]),
         ];
-        assert!(matches!(MeshMap::build(&map(fold)), Err(MapError::Folds { .. })));
+        assert!(matches!(
+            MeshMap::build(&map(fold)),
+            Err(MapError::Folds { .. })
+        ));
     }
 }

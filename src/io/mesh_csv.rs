@@ -62,6 +62,9 @@ impl MeshImport {
     }
 }
 
+/// One sensor's nodes ("" without a sensor column), keyed by their exact true direction.
+type SensorRows = (String, Vec<NodeRows>, HashMap<[u64; 2], usize>);
+
 /// One node as read: its samples and the line of its first row.
 struct NodeRows {
     true_deg: [f64; 2],
@@ -79,7 +82,12 @@ pub fn read_mesh(path: &Path, name: &str, project: &Project) -> Result<MeshImpor
 fn mesh_from_table(t: &CsvTable, name: &str, project: &Project) -> Result<MeshImport, IoError> {
     let radians = t.column("azimuth_rad").is_some() || t.column("azimuth_true_rad").is_some();
     let names: [&str; 4] = if radians {
-        ["azimuth_true_rad", "elevation_true_rad", "azimuth_rad", "elevation_rad"]
+        [
+            "azimuth_true_rad",
+            "elevation_true_rad",
+            "azimuth_rad",
+            "elevation_rad",
+        ]
     } else {
         ["azimuth_true", "elevation_true", "azimuth", "elevation"]
     };
@@ -95,11 +103,15 @@ fn mesh_from_table(t: &CsvTable, name: &str, project: &Project) -> Result<MeshIm
     let c_sensor = t.column("sensor");
     let to_deg = |v: f64| if radians { v.to_degrees() } else { v };
     // Per sensor ("" without a sensor column), nodes keyed by their exact true direction.
-    let mut groups: Vec<(String, Vec<NodeRows>, HashMap<[u64; 2], usize>)> = Vec::new();
+    let mut groups: Vec<SensorRows> = Vec::new();
     for row in &t.rows {
         let mut v = [0.0; 4];
         for k in 0..4 {
-            let (lo, hi): (f64, f64) = if k % 2 == 0 { (-180.0, 180.0) } else { (-90.0, 90.0) };
+            let (lo, hi): (f64, f64) = if k % 2 == 0 {
+                (-180.0, 180.0)
+            } else {
+                (-90.0, 90.0)
+            };
             let (lo, hi) = if radians {
                 (lo.to_radians(), hi.to_radians())
             } else {
@@ -146,7 +158,12 @@ fn mesh_from_table(t: &CsvTable, name: &str, project: &Project) -> Result<MeshIm
     }
     let header_line = t.header.line;
     if groups.is_empty() {
-        return Err(IoError::parse(&t.file, header_line, 1, "the mesh has no rows"));
+        return Err(IoError::parse(
+            &t.file,
+            header_line,
+            1,
+            "the mesh has no rows",
+        ));
     }
     let mut maps = Vec::new();
     let mut assignments = Vec::new();
@@ -179,7 +196,11 @@ fn mesh_from_table(t: &CsvTable, name: &str, project: &Project) -> Result<MeshIm
             let at = if lines.len() > 1 {
                 format!(
                     " (nodes first seen on lines {})",
-                    lines.iter().map(usize::to_string).collect::<Vec<_>>().join(", ")
+                    lines
+                        .iter()
+                        .map(usize::to_string)
+                        .collect::<Vec<_>>()
+                        .join(", ")
                 )
             } else {
                 String::new()

@@ -54,7 +54,11 @@ impl Project {
                 return Err(ModelError::DuplicateMap(m.name.clone()));
             }
             for (i, n) in m.nodes.iter().enumerate() {
-                let values = n.measured_rad.iter().chain(&n.true_rad).chain(&n.spread_rad);
+                let values = n
+                    .measured_rad
+                    .iter()
+                    .chain(&n.true_rad)
+                    .chain(&n.spread_rad);
                 if values.clone().any(|v| !v.is_finite()) {
                     return Err(ModelError::NonFinite {
                         what: format!("correction map '{}' node #{}", m.name, i + 1),
@@ -65,7 +69,11 @@ impl Project {
                         || a[1].abs() > std::f64::consts::FRAC_PI_2 + 1e-12
                     {
                         return Err(ModelError::OutOfRange {
-                            what: format!("correction map '{}' node #{} angle (deg)", m.name, i + 1),
+                            what: format!(
+                                "correction map '{}' node #{} angle (deg)",
+                                m.name,
+                                i + 1
+                            ),
                             value: a[0].to_degrees().abs().max(a[1].to_degrees().abs()),
                             range: "azimuth [-180, 180] / elevation [-90, 90]",
                         });

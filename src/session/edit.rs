@@ -240,7 +240,11 @@ impl Edit {
             Edit::SetCorrections { maps, sensor_maps } => {
                 &project.correction_maps == maps
                     && project.sensors.len() == sensor_maps.len()
-                    && project.sensors.iter().zip(sensor_maps).all(|(s, m)| &s.correction == m)
+                    && project
+                        .sensors
+                        .iter()
+                        .zip(sensor_maps)
+                        .all(|(s, m)| &s.correction == m)
             }
             Edit::Batch(edits) => edits.iter().all(|e| e.is_noop(project)),
             _ => false,
@@ -252,7 +256,11 @@ impl Edit {
     pub fn corrections_of(target: &Project) -> Self {
         Edit::SetCorrections {
             maps: target.correction_maps.clone(),
-            sensor_maps: target.sensors.iter().map(|s| s.correction.clone()).collect(),
+            sensor_maps: target
+                .sensors
+                .iter()
+                .map(|s| s.correction.clone())
+                .collect(),
         }
     }
 

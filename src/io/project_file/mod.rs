@@ -34,8 +34,8 @@ use serde::{Deserialize, Serialize};
 use crate::aggregate::{AggregateSettings, Aggregator};
 use crate::geometry::{Fov, Pose};
 use crate::model::{
-    CorrectionMap, InSitu, MeshNode, FixedParams, ModelError, Project, Role, RoughKnown, SampleColumns, SampleSeries, Sensor,
-    SolvedPose, SurveyPoint,
+    CorrectionMap, FixedParams, InSitu, MeshNode, ModelError, Project, Role, RoughKnown,
+    SampleColumns, SampleSeries, Sensor, SolvedPose, SurveyPoint,
 };
 use crate::solve::{Method, Residuals, SolverSettings, Status};
 
@@ -454,7 +454,11 @@ fn from_file<S>(file: ProjectFile<S>, samples: Vec<SampleSeries>) -> Result<Proj
         points,
         samples,
         settings: SolverSettings::from(&file.settings),
-        correction_maps: file.correction_maps.into_iter().map(CorrectionMap::from).collect(),
+        correction_maps: file
+            .correction_maps
+            .into_iter()
+            .map(CorrectionMap::from)
+            .collect(),
     };
     project.validate()?;
     crate::correction::Corrections::check_maps(&project).map_err(|bad| ModelError::BadMap {
