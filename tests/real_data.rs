@@ -205,3 +205,65 @@ fn held_out_runs_decide_whether_the_calibration_is_presented_as_better() {
         }
     }
 }
+
+/// The in-situ correction on every run (positions fixed), per sensor and shared by the four
+/// anchors (one antenna model): whatever the numbers, the verdict is honest — a correction is
+/// used only when it is determined and predicts held-out points better, and where it is not
+/// used the poses are the uncorrected ones.
+#[test]
+fn in_situ_correction_is_used_only_where_held_out_points_improve() {
+    use boresight::model::InSitu;
+    use boresight::solve::in_situ::calibrate_in_situ;
+    let dir = data_dir();
+    for name in run_names() {
+        let paths = SitePaths {
+            points: dir.join(format!("{name}-points.csv")),
+            sensors: dir.join("sensors-nominal.csv"),
+            aoa: dir.join(format!("{name}-aoa.csv")),
+            visits: Some(dir.join(format!("{name}-visits.csv"))),
+        };
+        let mut project = import_site(&paths, &name).unwrap().project;
+        for s in &mut project.sensors {
+            s.fixed = FixedParams::POSITION;
+        }
+        for share in [InSitu::PerSensor, InSitu::PerAntenna] {
+            project.settings.in_situ = share;
+            let data = SiteData::aggregate(&project);
+            let plain = SiteCalibration::from_data(&project, &data);
+            let mut cal = plain.clone();
+            let groups = calibrate_in_situ(&project, &data, &mut cal, 1);
+            assert_eq!(groups.len(), if share == InSitu::PerSensor { 4 } else { 1 });
+            for g in &groups {
+                let r = g.outcome.as_ref().unwrap();
+                eprintln!(
+                    "{name} {} [{}]: {} condition {:.2} determined {} LOO {:?}/{:?} (median {:?}/{:?}) over {} — {}",
+                    share.name(),
+                    r.sensors.join(" "),
+                    r.parameters_text(),
+                    r.condition,
+                    r.determined,
+                    r.loo_with_deg(),
+                    r.loo_without_deg(),
+                    r.loo_with.map(|s| s.median_deg),
+                    r.loo_without.map(|s| s.median_deg),
+                    r.loo_predictions,
+                    r.reason
+                );
+                assert!(r.parameters[0].is_finite() && r.condition >= 1.0 - 1e-9);
+                if r.used {
+                    assert!(r.determined);
+                    assert!(r.loo_with_deg().unwrap() < r.loo_without_deg().unwrap());
+                }
+                for &i in &r.sensor_indices {
+                    let (p, c) = (&plain.sensors[i].report, &cal.sensors[i].report);
+                    if r.used {
+                        assert_eq!(c.status(), Status::Ok);
+                        assert_eq!(c.pose.position_m, p.pose.position_m, "positions stay fixed");
+                    } else {
+                        assert_eq!(c.pose, p.pose, "{name}: not used, the pose stays");
+                    }
+                }
+            }
+        }
+    }
+}

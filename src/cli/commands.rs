@@ -71,7 +71,7 @@ fn print_warnings(warnings: &[Warning]) {
     }
 }
 
-fn fixed_arg(fix: Option<&str>) -> Result<FixedParams, IoError> {
+pub(super) fn fixed_arg(fix: Option<&str>) -> Result<FixedParams, IoError> {
     FixedParams::parse(fix.unwrap_or("")).map_err(|m| IoError::parse("--fix", 1, 1, m))
 }
 
@@ -108,7 +108,7 @@ fn load_site(site: &SiteArgs) -> Result<(Project, Option<PathBuf>), IoError> {
     }
 }
 
-fn write_output(out: Option<&Path>, text: &str) -> Result<(), IoError> {
+pub(super) fn write_output(out: Option<&Path>, text: &str) -> Result<(), IoError> {
     match out {
         Some(path) => write_atomic(path, text.as_bytes()),
         None => {
@@ -122,7 +122,7 @@ fn write_output(out: Option<&Path>, text: &str) -> Result<(), IoError> {
 
 /// Writes a project file to `out` (atomically) or stdout, streaming (a large site is never
 /// held as text).
-fn write_project_output(out: Option<&Path>, project: &Project) -> Result<(), IoError> {
+pub(super) fn write_project_output(out: Option<&Path>, project: &Project) -> Result<(), IoError> {
     match out {
         Some(path) => stage_with(path, |w: &mut dyn Write| write_project(w, project))?.commit(),
         None => {
@@ -207,16 +207,18 @@ fn calibrate(args: &CalibrateArgs) -> Result<u8, IoError> {
             AggregatorArg::Huber => Aggregator::Huber,
         };
     }
+    super::in_situ::configure(&args.in_situ, &mut project);
     let data = SiteData::aggregate(&project);
-    let cal = SiteCalibration::from_data(&project, &data);
+    let mut cal = SiteCalibration::from_data(&project, &data);
+    let in_situ = super::in_situ::run(&args.in_situ, &project, &data, &mut cal);
     // Everything that can fail on input has been read. Write every output to its temporary
     // file first and rename them only when all were written: on any failure (exit 2) nothing
     // on disk has changed. `--save` stores the solution with the settings it was solved with
     // (including --fix / --method / --aggregator).
     let stdout_text = if args.json {
-        solved_json(&project, &cal, Some(&data)) + "\n"
+        super::in_situ::json_text(&project, &cal, &data, &in_situ)
     } else {
-        calibration_table(&project, &cal)
+        calibration_table(&project, &cal) + &super::in_situ::table(&in_situ)
     };
     let mut staged = Vec::new();
     if let Some(out) = &args.out {
@@ -415,11 +417,13 @@ fn simulate(what: SimulateCommand) -> Result<u8, IoError> {
             shared,
             out,
             csv_dir,
+            distortion,
         } => {
+            let distortion = super::simulate_distorted::distortion_arg(&distortion)?;
             let project = if shared {
-                crate::sim::large_site_shared(sensors, points, samples, seed)
+                crate::sim::large_site_shared_distorted(sensors, points, samples, seed, &distortion)
             } else {
-                crate::sim::large_site(sensors, points, samples, seed)
+                crate::sim::large_site_distorted(sensors, points, samples, seed, &distortion)
             };
             match csv_dir {
                 Some(dir) => {
@@ -429,6 +433,9 @@ fn simulate(what: SimulateCommand) -> Result<u8, IoError> {
                 None => write_project_output(out.as_deref(), &project)?,
             }
             Ok(OK)
+        }
+        what @ (SimulateCommand::Scenario { .. } | SimulateCommand::Mesh { .. }) => {
+            super::simulate_distorted::run(what)
         }
         SimulateCommand::Example { seed, out } => {
             let project = generate_example_project(seed);

@@ -4,6 +4,8 @@
 
 mod commands;
 mod evaluate;
+mod in_situ;
+mod simulate_distorted;
 mod table;
 
 use std::path::PathBuf;
@@ -122,6 +124,9 @@ pub struct CalibrateArgs {
     /// were solved with (including --fix, --method and --aggregator).
     #[arg(long, requires = "project")]
     pub save: bool,
+    /// The in-situ correction (`--correction in-situ`).
+    #[command(flatten)]
+    pub in_situ: in_situ::InSituArgs,
 }
 
 /// `import` options.
@@ -269,6 +274,72 @@ pub enum SimulateCommand {
         /// the rough poses, `aoa.csv` in degrees) into this directory (created if missing).
         #[arg(long, value_name = "DIR")]
         csv_dir: Option<PathBuf>,
+        /// Every sensor's systematic angle error, applied to the true AOA before the noise:
+        /// `none`, `radial:K1[,K2]` (image plane) or `wave:DEG` (non-radial).
+        #[arg(long, default_value = "none", value_name = "MODEL")]
+        distortion: String,
+    },
+    /// The thesis-like scenario (corner sensors over the 11 × 5 m area, 15 / 7 / 4 / 3 points)
+    /// with distorted sensors: a site to try `calibrate --correction in-situ` on.
+    Scenario {
+        /// Sensors (1–4: the thesis's corner sensor, then the other corners).
+        #[arg(long, default_value_t = 1)]
+        sensors: usize,
+        /// Points of the thesis scenario (15, 7, 4 or 3).
+        #[arg(long, default_value_t = 15)]
+        points: usize,
+        /// Samples per (sensor, point).
+        #[arg(long, default_value_t = 20)]
+        samples: usize,
+        /// Angle noise per sample (rad).
+        #[arg(long, default_value_t = 0.01)]
+        noise: f64,
+        /// `none`, `radial:K1[,K2]` or `wave:DEG`.
+        #[arg(long, default_value = "none", value_name = "MODEL")]
+        distortion: String,
+        /// Parameters every sensor holds fixed at the true value (e.g. "x y z").
+        #[arg(long, value_name = "PARAMS")]
+        fix: Option<String>,
+        /// Seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Output project file (default: stdout).
+        #[arg(long, value_name = "FILE", conflicts_with = "csv_dir")]
+        out: Option<PathBuf>,
+        /// Write CONVENTIONS CSV files into this directory instead.
+        #[arg(long, value_name = "DIR")]
+        csv_dir: Option<PathBuf>,
+    },
+    /// An internal-calibration mesh (CONVENTIONS `mesh.csv`, degrees): a grid of true
+    /// directions measured through a distortion, several noisy samples per node.
+    Mesh {
+        /// `none`, `radial:K1[,K2]` or `wave:DEG`.
+        #[arg(long, default_value = "radial:0.05", value_name = "MODEL")]
+        distortion: String,
+        /// Half-width of the mesh in azimuth (deg; the thesis's mesh spans 85°).
+        #[arg(long, default_value_t = 42.5)]
+        azimuth: f64,
+        /// Half-width of the mesh in elevation (deg; the thesis's spans 45°).
+        #[arg(long, default_value_t = 22.5)]
+        elevation: f64,
+        /// Nodes per row (azimuth) and per column (elevation), e.g. "18,10".
+        #[arg(long, value_delimiter = ',', default_value = "18,10")]
+        nodes: Vec<usize>,
+        /// Samples per node.
+        #[arg(long, default_value_t = 10)]
+        samples: usize,
+        /// Angle noise per sample (deg).
+        #[arg(long, default_value_t = 0.2)]
+        noise: f64,
+        /// Write a `sensor` column with this id (default: none, the mesh of every sensor).
+        #[arg(long, value_name = "ID")]
+        sensor: Option<String>,
+        /// Seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Output file (default: stdout).
+        #[arg(long, value_name = "FILE")]
+        out: Option<PathBuf>,
     },
     /// Generate the example project (the thesis's external experiment).
     Example {

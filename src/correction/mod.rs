@@ -11,7 +11,8 @@
 //! everything downstream sees corrected angles.
 //!
 //! The in-situ correction (a smooth model fitted with the poses) is a solve; it lives in
-//! [`crate::solve`] and uses the same image-plane conventions. [`Distortion`] is the forward
+//! [`crate::solve`] and uses the same image-plane conventions; its model,
+//! [`RadialCorrection`], is here. [`Distortion`] is the forward
 //! model simulations use to make distorted data with a known truth.
 
 mod corrections;
@@ -19,8 +20,10 @@ pub mod delaunay;
 mod distortion;
 mod error;
 mod mesh_map;
+mod radial;
 
 pub use corrections::{BadMap, CorrectedColumns, Corrections};
 pub use distortion::Distortion;
 pub use error::MapError;
 pub use mesh_map::{Corrected, MeshMap};
+pub use radial::{MAX_RADIAL_TERMS, RadialCorrection};

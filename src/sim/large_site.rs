@@ -7,13 +7,26 @@ use nalgebra::Vector3;
 use crate::geometry::{Aoa, Fov, Pose};
 use crate::model::{Project, SampleColumns, SampleSeries, Sensor, SurveyPoint};
 
-use super::{Rng, simulate_samples};
+use crate::correction::Distortion;
+
+use super::{Rng, simulate_samples_distorted};
 
 /// A large synthetic site (the benchmark site): `sensors` sensors on a grid 20 wide, 6 m apart
 /// at 3 m height, pitched 25° down, each seeing `points` points of its own at 2–10 m with
 /// `samples` samples of 0.01 rad noise; rough poses off by 0.2 m in x and 0.1 rad in yaw and
 /// pitch. `large_site(200, 30, 100, 2)` is the site of the benchmarks and the app's load test.
 pub fn large_site(sensors: usize, points: usize, samples: usize, seed: u64) -> Project {
+    large_site_distorted(sensors, points, samples, seed, &Distortion::None)
+}
+
+/// [`large_site`] with every sensor's angles distorted by `distortion` (before the noise).
+pub fn large_site_distorted(
+    sensors: usize,
+    points: usize,
+    samples: usize,
+    seed: u64,
+    distortion: &Distortion,
+) -> Project {
     let mut rng = Rng::new(seed);
     let mut project = Project {
         name: format!("synthetic site {sensors}x{points}x{samples}"),
@@ -35,7 +48,7 @@ pub fn large_site(sensors: usize, points: usize, samples: usize, seed: u64) -> P
                 sigma_m: None,
                 role: Default::default(),
             });
-            let (az, el) = match simulate_samples(
+            let (az, el) = match simulate_samples_distorted(
                 &mut rng,
                 &truth,
                 &q,
@@ -43,6 +56,7 @@ pub fn large_site(sensors: usize, points: usize, samples: usize, seed: u64) -> P
                 0.01,
                 0.01,
                 &Fov::default(),
+                distortion,
             ) {
                 Some(s) => s,
                 None => continue,
@@ -89,6 +103,17 @@ pub const SHARED_RANGE_M: f64 = 10.0;
 /// noise each, the k-th samples of all sensors at a point taken at one instant), so most points
 /// are seen by two or more sensors and a 3D fix can be formed there.
 pub fn large_site_shared(sensors: usize, points: usize, samples: usize, seed: u64) -> Project {
+    large_site_shared_distorted(sensors, points, samples, seed, &Distortion::None)
+}
+
+/// [`large_site_shared`] with every sensor's angles distorted by `distortion`.
+pub fn large_site_shared_distorted(
+    sensors: usize,
+    points: usize,
+    samples: usize,
+    seed: u64,
+    distortion: &Distortion,
+) -> Project {
     let mut rng = Rng::new(seed);
     let mut project = Project {
         name: format!("synthetic shared site {sensors}x{points}x{samples}"),
@@ -121,9 +146,9 @@ pub fn large_site_shared(sensors: usize, points: usize, samples: usize, seed: u6
                 if !seen {
                     continue;
                 }
-                let Some((az, el)) =
-                    simulate_samples(&mut rng, pose, &q, samples, 0.01, 0.01, &fov)
-                else {
+                let Some((az, el)) = simulate_samples_distorted(
+                    &mut rng, pose, &q, samples, 0.01, 0.01, &fov, distortion,
+                ) else {
                     continue;
                 };
                 project.samples.push(SampleSeries::with_columns(

@@ -7,6 +7,7 @@
 
 mod convergence;
 mod crlb;
+mod distorted;
 mod example;
 mod large_site;
 mod monte_carlo;
@@ -17,14 +18,21 @@ pub use convergence::{
     ConvergenceConfig, ConvergenceRow, Outcomes, StartOffset, format_convergence, run_convergence,
 };
 pub use crlb::{Crlb, fisher_information, norm_quantile};
+pub use distorted::{
+    DistortedSite, MeshSample, distorted_site, distorted_site_poses, mesh_csv, simulate_mesh,
+};
 pub use example::{
     EXAMPLE_PROJECT_RON, EXAMPLE_SEED, example_project, example_true_poses,
     generate_example_project,
 };
-pub use large_site::{SHARED_RANGE_M, large_site, large_site_shared};
+pub use large_site::{
+    SHARED_RANGE_M, large_site, large_site_distorted, large_site_shared,
+    large_site_shared_distorted,
+};
 pub use monte_carlo::{McConfig, McRow, McStats, format_table, run_monte_carlo};
 pub use scenario::{Scenario, thesis_scenario};
 
+use crate::correction::Distortion;
 use crate::geometry::{Aoa, Fov, Pose};
 use nalgebra::Vector3;
 
@@ -40,11 +48,36 @@ pub fn simulate_samples(
     outlier_fraction: f64,
     fov: &Fov,
 ) -> Option<(Vec<f64>, Vec<f64>)> {
+    simulate_samples_distorted(
+        rng,
+        pose,
+        point_in_world,
+        n,
+        noise_rad,
+        outlier_fraction,
+        fov,
+        &Distortion::None,
+    )
+}
+
+/// [`simulate_samples`] by a sensor with a systematic `distortion`: applied to the true AOA
+/// before the noise (outliers stay uniform over the field of view).
+#[allow(clippy::too_many_arguments)]
+pub fn simulate_samples_distorted(
+    rng: &mut Rng,
+    pose: &Pose,
+    point_in_world: &Vector3<f64>,
+    n: usize,
+    noise_rad: f64,
+    outlier_fraction: f64,
+    fov: &Fov,
+    distortion: &Distortion,
+) -> Option<(Vec<f64>, Vec<f64>)> {
     let s = pose.point_in_sensor(point_in_world);
     if s.x <= 0.0 {
         return None;
     }
-    let truth = Aoa::from_point_in_sensor(&s).ok()?;
+    let truth = distortion.distort(Aoa::from_point_in_sensor(&s).ok()?);
     let mut az = Vec::with_capacity(n);
     let mut el = Vec::with_capacity(n);
     for _ in 0..n {

@@ -48,7 +48,7 @@ impl Columns {
         Self { idx, k, mode }
     }
 
-    fn cols(&self) -> &[usize] {
+    pub(crate) fn cols(&self) -> &[usize] {
         &self.idx[..self.k]
     }
 }
@@ -63,20 +63,20 @@ struct Normal {
 /// The iterate: with incremental rotations the rotation matrix is the state (composed with
 /// `Exp(δω)` each step, Euler angles extracted only at the end); with Euler steps the angles are.
 #[derive(Debug, Clone, Copy)]
-struct State {
-    pose: Pose,
-    rotation: Matrix3<f64>,
+pub(crate) struct State {
+    pub(crate) pose: Pose,
+    pub(crate) rotation: Matrix3<f64>,
 }
 
 impl State {
-    fn new(pose: &Pose) -> Self {
+    pub(crate) fn new(pose: &Pose) -> Self {
         Self {
             pose: *pose,
             rotation: pose.world_from_sensor_rotation(),
         }
     }
 
-    fn pose(&self, mode: RotationParams) -> Pose {
+    pub(crate) fn pose(&self, mode: RotationParams) -> Pose {
         match mode {
             RotationParams::Incremental => {
                 Pose::from_rotation(self.pose.position_m, &self.rotation)
@@ -85,7 +85,7 @@ impl State {
         }
     }
 
-    fn is_finite(&self) -> bool {
+    pub(crate) fn is_finite(&self) -> bool {
         self.pose
             .position_m
             .iter()
@@ -95,7 +95,7 @@ impl State {
     }
 }
 
-fn body_rates(state: &State, mode: RotationParams) -> Option<Matrix3<f64>> {
+pub(crate) fn body_rates(state: &State, mode: RotationParams) -> Option<Matrix3<f64>> {
     match mode {
         RotationParams::Incremental => None,
         RotationParams::Euler => Some(state.pose.body_rates_from_angle_rates()),
@@ -204,7 +204,7 @@ fn cost_at(state: &State, obs: &[Observation], residuals: Residuals) -> Option<f
 }
 
 /// `p + δp`, and `R · Exp(δω)` or the Euler angles plus their steps.
-fn apply_step(state: &State, step: &[f64; MAX_N], cols: &Columns, alpha: f64) -> State {
+pub(crate) fn apply_step(state: &State, step: &[f64; MAX_N], cols: &Columns, alpha: f64) -> State {
     let mut full = [0.0; 6];
     for (a, &col) in cols.cols().iter().enumerate() {
         full[col] = alpha * step[a];

@@ -67,6 +67,7 @@
 mod auto;
 mod baselines;
 mod gauss_newton;
+pub mod in_situ;
 pub mod init;
 mod init_report;
 mod jacobian;
