@@ -273,3 +273,71 @@ fn a_model_shared_by_an_antenna_has_a_smaller_sigma() {
         assert!(orientation_error_deg(c, t) < 0.3);
     }
 }
+
+fn boresight(args: &[&str]) -> (i32, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_boresight"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8(out.stdout).unwrap(),
+    )
+}
+
+/// The command line: a simulated distorted scenario, calibrated with `--correction in-situ`,
+/// reports the correction per sensor in the JSON (and `"kind": "none"` without it); `simulate
+/// mesh` writes one row per node and sample.
+#[test]
+fn command_line_reports_the_correction() {
+    let dir = std::env::temp_dir().join(format!("boresight-in-situ-cli-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let d = dir.to_str().unwrap();
+    let (code, _) = boresight(&[
+        "simulate",
+        "scenario",
+        "--distortion",
+        "radial:0.06",
+        "--fix",
+        "x y z",
+        "--csv-dir",
+        d,
+    ]);
+    assert_eq!(code, 0);
+    let files = |name: &str| dir.join(name).to_str().unwrap().to_string();
+    let (points, sensors, aoa) = (files("points.csv"), files("sensors.csv"), files("aoa.csv"));
+    let base = [
+        "calibrate",
+        "--points",
+        &points,
+        "--sensors",
+        &sensors,
+        "--aoa",
+        &aoa,
+        "--fix",
+        "x y z",
+        "--json",
+    ];
+    let (code, text) = boresight(&[&base[..], &["--correction", "in-situ"]].concat());
+    assert_eq!(code, 0);
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let c = &v["sensors"][0]["correction"];
+    assert_eq!(c["kind"], "in_situ");
+    assert_eq!(c["used"], true, "{c}");
+    assert!(c["k1"].as_f64().unwrap() < -0.03 && c["sigma_k1"].as_f64().unwrap() > 0.0);
+    assert!(c["loo_with_deg"].as_f64().unwrap() < c["loo_without_deg"].as_f64().unwrap());
+    assert!(c["condition"].as_f64().unwrap() >= 1.0 && c["reason"].is_string());
+    let (code, text) = boresight(&base);
+    assert_eq!(code, 0);
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(v["sensors"][0]["correction"]["kind"], "none");
+    let (code, mesh) = boresight(&["simulate", "mesh", "--nodes", "4,3", "--samples", "2"]);
+    assert_eq!(code, 0);
+    let lines: Vec<&str> = mesh.lines().collect();
+    assert_eq!(lines[0], "azimuth_true,elevation_true,azimuth,elevation");
+    assert_eq!(lines.len(), 1 + 4 * 3 * 2);
+    assert!(lines[1].starts_with("-42.500000,-22.500000,"));
+    let (code, _) = boresight(&["simulate", "mesh", "--distortion", "lens:1"]);
+    assert_eq!(code, 2);
+    let _ = std::fs::remove_dir_all(&dir);
+}

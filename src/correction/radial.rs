@@ -132,15 +132,15 @@ mod tests {
         };
         let m = ImagePoint::new(0.4, -0.3);
         let b = c.basis(&m);
-        for j in 0..2 {
+        for (j, col) in b.iter().enumerate() {
             let h = 1e-6;
             let mut cp = c;
             cp.k[j] += h;
             let mut cm = c;
             cm.k[j] -= h;
             let (p, q) = (cp.apply(&m), cm.apply(&m));
-            assert!(((p.u - q.u) / (2.0 * h) - b[j][0]).abs() < 1e-9);
-            assert!(((p.v - q.v) / (2.0 * h) - b[j][1]).abs() < 1e-9);
+            assert!(((p.u - q.u) / (2.0 * h) - col[0]).abs() < 1e-9);
+            assert!(((p.v - q.v) / (2.0 * h) - col[1]).abs() < 1e-9);
         }
     }
 }

@@ -51,7 +51,7 @@ fn corrected_observations(
             let aoa = correction.correct_aoa(o.measured).ok()?;
             let mut c = Observation::new(o.point.clone(), o.point_in_world, aoa).ok()?;
             c.std_error_rad = o.std_error_rad;
-            c.aggregate = o.aggregate.clone();
+            c.aggregate = o.aggregate;
             c.angle_from_image = o.angle_from_image;
             Some(c)
         })
@@ -131,6 +131,7 @@ fn apply(
     cal: &mut SiteCalibration,
     settings: &crate::model::SolverSettings,
 ) {
+    let iterations = report.iterations;
     let mut solved = Vec::with_capacity(members.len());
     for (((m, pose), &i), added) in members
         .iter()
@@ -169,6 +170,8 @@ fn apply(
     for (i, mut r) in solved {
         if let Some(c) = cal.sensors.get_mut(i) {
             r.initial_pose = c.report.initial_pose;
+            // Steps: the uncorrected solve's, the joint fit's and the (usually zero) re-solve's.
+            r.iterations += c.report.iterations + iterations;
             r.initialisation = c.report.initialisation.take();
             r.rejected_points = std::mem::take(&mut c.report.rejected_points);
             c.report = r;
