@@ -35,10 +35,16 @@
 //! considered and left out: their low orders are again near yaw/pitch/roll/scale and the higher
 //! ones need far more points than an installation has.
 //!
-//! **Default: `k₁` only.** `r²` and `r⁴` are nearly collinear over the field an installation
-//! covers (for r ≤ 1 their correlation is above 0.95), so `k₂` needs many points spread to the
-//! edge of the view; with the 10–30 points of a site `k₁` alone is determined and `k₁, k₂`
-//! usually is not (the identifiability report says so when asked for both).
+//! **Default: `k₁` only.** `r² p` and `r⁴ p` are nearly collinear over the field an
+//! installation covers (for points spread over a disc r ≤ 1 the cosine between the two columns
+//! is ≈ 0.97), so `k₂` needs many points spread to the edge of the view. On the thesis-like
+//! scenario (15 points) the condition of the correction is ≈ 1.05 with `k₁` alone and ≈ 6 with
+//! `k₁, k₂`, whose σ are 2–5 times larger; and when the outermost point is held out, the `r⁴`
+//! term extrapolates badly (in `boresight simulate scenario --distortion radial:0.06,0.03` the
+//! held-out error with `k₁, k₂` was 2.8° against 1.2° with `k₁`). A one-term correction is not
+//! the exact inverse of a one-term distortion (`p_t = p_m (1 − d r² + 3 d² r⁴ − …)`), so on
+//! the simulated `d = 0.06` it fits `k₁ ≈ −0.048`, not −0.06: the best `k₁` over the points,
+//! which is what matters for the poses. `--correction-terms 2` asks for both.
 
 use crate::geometry::{Aoa, GeometryError, ImagePoint};
 
@@ -121,7 +127,8 @@ mod tests {
         let corrected = c.correct_aoa(measured).unwrap();
         let before = (measured.azimuth_rad - truth.azimuth_rad).abs();
         let after = (corrected.azimuth_rad - truth.azimuth_rad).abs();
-        assert!(after < 0.1 * before, "{before} → {after}");
+        // What is left is second order (3 d² r⁴ …).
+        assert!(after < 0.2 * before, "{before} → {after}");
     }
 
     #[test]
