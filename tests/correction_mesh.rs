@@ -411,6 +411,17 @@ fn calibrate_takes_a_mesh_on_the_command_line() {
     let table = run(&["calibrate", "--example", "--correction-mesh", &mesh]);
     let text = String::from_utf8_lossy(&table.stdout);
     assert!(text.contains("corrected with map 'antenna'"), "{text}");
+    // Mesh and in-situ together: the in-situ report is in the same key, the map's beside it.
+    let out = run(&["calibrate", "--example", "--correction-mesh", &mesh, "--correction", "in-situ", "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for s in v["sensors"].as_array().unwrap() {
+        let c = &s["correction"];
+        match c["kind"].as_str().unwrap() {
+            "mesh" => assert_eq!(c["in_situ"]["kind"], "in_situ", "{c}"),
+            "in_situ" => assert_eq!(c["mesh"]["map"], "antenna", "{c}"),
+            other => panic!("{other}: {c}"),
+        }
+    }
     // Without a mesh the same key says none.
     let out = run(&["calibrate", "--example", "--json"]);
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
