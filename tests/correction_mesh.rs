@@ -143,15 +143,28 @@ fn the_map_removes_a_known_distortion_to_the_level_of_the_mesh_noise() {
     );
 }
 
-/// p95 of position and orientation errors over `runs` seeded runs, with the map made by `map`
-/// (a fresh noisy mesh per run) or none.
-fn pose_errors(truth: Distortion, map: Option<Distortion>, runs: usize) -> (f64, f64) {
-    let dir =
-        TempDir::new(&format!("mesh-crlb-{map:?}").replace([' ', '{', '}', ':', ',', '.'], ""));
+/// How a run is corrected.
+#[derive(Debug, Clone, Copy)]
+enum Fix {
+    /// A fresh noisy mesh map of this distortion.
+    Map(Distortion),
+    /// No correction.
+    None,
+    /// The in-situ correction (k1, per sensor).
+    InSitu,
+}
+
+/// p95 of position and orientation errors over `runs` seeded runs, and for in-situ the mean
+/// held-out angle error with / without it and how often it was used.
+fn pose_errors(truth: Distortion, fix: Fix, runs: usize) -> (f64, f64, [f64; 2], usize) {
+    let dir = TempDir::new(
+        &format!("mesh-crlb-{fix:?}").replace([' ', '{', '}', ':', ',', '.', '(', ')', '-'], ""),
+    );
     let scenario = thesis_scenario(15);
     let (noise_rad, samples) = (1f64.to_radians(), 30);
     let mut rng = Rng::new(2024);
     let (mut dp, mut dr) = (Vec::new(), Vec::new());
+    let (mut loo, mut used) = ([0.0; 2], 0);
     for _ in 0..runs {
         let mut project = one_sensor_project(
             &scenario.true_pose,
@@ -161,11 +174,20 @@ fn pose_errors(truth: Distortion, map: Option<Distortion>, runs: usize) -> (f64,
             samples,
             &mut rng,
         );
-        if let Some(m) = map {
+        if let Fix::Map(m) = fix {
             let csv = mesh_csv(m, [60.0, 45.0], 5.0, 16, 0.2, &mut rng);
             project = with_map(&project, &dir, &csv);
         }
-        let cal = SiteCalibration::run(&project);
+        let data = SiteData::aggregate(&project);
+        let mut cal = SiteCalibration::from_data(&project, &data);
+        if let Fix::InSitu = fix {
+            project.settings.in_situ = boresight::model::InSitu::PerSensor;
+            let groups = boresight::solve::in_situ::calibrate_in_situ(&project, &data, &mut cal, 1);
+            let r = groups[0].outcome.as_ref().unwrap();
+            loo[0] += r.loo_with_deg().unwrap() / runs as f64;
+            loo[1] += r.loo_without_deg().unwrap() / runs as f64;
+            used += usize::from(r.used);
+        }
         let r = &cal.sensors[0].report;
         assert_eq!(r.status(), Status::Ok);
         dp.push((r.pose.position_m - scenario.true_pose.position_m).norm());
@@ -174,7 +196,7 @@ fn pose_errors(truth: Distortion, map: Option<Distortion>, runs: usize) -> (f64,
         dr.push(boresight::geometry::log_so3(&rel).norm());
     }
     let p95 = |v: &mut Vec<f64>| boresight::stats::quantile(v, 0.95).unwrap();
-    (p95(&mut dp), p95(&mut dr))
+    (p95(&mut dp), p95(&mut dr), loo, used)
 }
 
 #[test]
@@ -183,22 +205,29 @@ fn pose_errors_with_the_map_sit_on_the_bound_and_without_it_or_with_the_wrong_on
     let bound = Crlb::new(&scenario.true_pose, &scenario.points, 1f64.to_radians(), 30).unwrap();
     let (bp, br) = (bound.position_p95_m(), bound.orientation_p95_rad());
     let runs = 120;
-    let (mp, mr) = pose_errors(RADIAL, Some(RADIAL), runs);
-    let (np, nr) = pose_errors(RADIAL, None, runs);
-    let (wp, wr) = pose_errors(
+    let (mp, mr, _, _) = pose_errors(RADIAL, Fix::Map(RADIAL), runs);
+    let (np, nr, _, _) = pose_errors(RADIAL, Fix::None, runs);
+    let (wp, wr, _, _) = pose_errors(
         RADIAL,
-        Some(Distortion::Radial { k1: -0.05, k2: 0.0 }),
+        Fix::Map(Distortion::Radial { k1: -0.05, k2: 0.0 }),
         runs,
     );
+    let (ip, ir, loo, used) = pose_errors(RADIAL, Fix::InSitu, runs);
     println!(
-        "p95 / bound: mesh {:.2} {:.2}, none {:.2} {:.2}, wrong map {:.2} {:.2}",
+        "p95 / bound: mesh {:.2} {:.2}, none {:.2} {:.2}, wrong map {:.2} {:.2}, in-situ {:.2} {:.2} (used {used}/{runs}, held-out {:.3}° with / {:.3}° without)",
         mp / bp,
         mr / br,
         np / bp,
         nr / br,
         wp / bp,
-        wr / br
+        wr / br,
+        ip / bp,
+        ir / br,
+        loo[0],
+        loo[1]
     );
+    // In-situ is never worse than none on held-out points: where it would be, it is off.
+    assert!(loo[0] <= loo[1], "{loo:?}");
     // With the right map: the undistorted problem's bound (Monte Carlo p95 of 120 runs scatters
     // by about ±15 %; Huber aggregation costs 5 % of variance).
     assert!(mp / bp < 1.3 && mr / br < 1.3, "{} {}", mp / bp, mr / br);
@@ -412,7 +441,15 @@ fn calibrate_takes_a_mesh_on_the_command_line() {
     let text = String::from_utf8_lossy(&table.stdout);
     assert!(text.contains("corrected with map 'antenna'"), "{text}");
     // Mesh and in-situ together: the in-situ report is in the same key, the map's beside it.
-    let out = run(&["calibrate", "--example", "--correction-mesh", &mesh, "--correction", "in-situ", "--json"]);
+    let out = run(&[
+        "calibrate",
+        "--example",
+        "--correction-mesh",
+        &mesh,
+        "--correction",
+        "in-situ",
+        "--json",
+    ]);
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     for s in v["sensors"].as_array().unwrap() {
         let c = &s["correction"];

@@ -930,11 +930,12 @@ impl BoresightApp {
                 .unwrap_or_default();
             let project = project.clone();
             self.import = None;
-            self.edit(
-                Edit::ReplaceProject(Box::new(project)),
-                format!("import {file}"),
-                None,
-            );
+            // A mesh changes only the correction maps and which sensor uses which.
+            let edit = match preview.kind {
+                ImportKind::Mesh => Edit::corrections_of(&project),
+                _ => Edit::ReplaceProject(Box::new(project)),
+            };
+            self.edit(edit, format!("import {file}"), None);
             if self.doc.project().sensors.len() == 1 || self.selection == Selection::None {
                 self.selection = first_sensor(self.doc.project());
             }

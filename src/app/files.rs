@@ -4,8 +4,8 @@
 use std::path::{Path, PathBuf};
 
 use crate::io::{
-    IoError, MergeMode, Progress, merge_points, read_aoa_with, read_sensors, read_visits,
-    solved_csv, solved_json,
+    IoError, MergeMode, Progress, merge_points, read_aoa_with, read_mesh, read_sensors,
+    read_visits, solved_csv, solved_json,
 };
 use crate::model::{Project, Role};
 use crate::session::Document;
@@ -20,6 +20,9 @@ pub enum ImportKind {
     Sensors,
     /// `aoa.csv` (with `visits.csv` when it has no point column).
     Samples,
+    /// `mesh.csv`: an internal-calibration wall mesh, becoming a correction map (named after
+    /// the file) used by every sensor, or one map per sensor with a `sensor` column.
+    Mesh,
 }
 
 impl ImportKind {
@@ -29,6 +32,7 @@ impl ImportKind {
             Self::Points => "surveyed points (points.csv)",
             Self::Sensors => "sensors (sensors.csv)",
             Self::Samples => "AOA samples (aoa.csv)",
+            Self::Mesh => "correction mesh (mesh.csv)",
         }
     }
 
@@ -42,7 +46,9 @@ impl ImportKind {
             .map(|c| c.trim().to_ascii_lowercase())
             .collect();
         let has = |c: &str| cols.iter().any(|x| x == c);
-        if has("azimuth") || has("azimuth_rad") {
+        if has("azimuth_true") || has("azimuth_true_rad") {
+            Some(Self::Mesh)
+        } else if has("azimuth") || has("azimuth_rad") {
             Some(Self::Samples)
         } else if has("yaw") || has("sensor") {
             Some(Self::Sensors)
@@ -308,6 +314,17 @@ fn build(
                 }
             }
         }
+        ImportKind::Mesh => {
+            let name = path
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .filter(|s| !s.is_empty())
+                .unwrap_or_else(|| "mesh".to_owned());
+            let imported = read_mesh(path, &name, &out)?;
+            warnings.extend(imported.warnings.iter().map(ToString::to_string));
+            mesh_summary(&out, &imported, summary);
+            out = imported.applied_to(&out);
+        }
     }
     if progress.is_cancelled() {
         return Err(cancelled());
@@ -332,6 +349,52 @@ fn build(
         out.samples = kept;
     }
     Ok(out)
+}
+
+/// What importing a mesh does, one line each: its maps and nodes, the rows read, which sensors
+/// get which map, and whether corrections are switched on.
+fn mesh_summary(project: &Project, imported: &crate::io::MeshImport, summary: &mut Vec<String>) {
+    let nodes: usize = imported.maps.iter().map(|m| m.nodes.len()).sum();
+    summary.push(format!(
+        "{} correction map{}, {nodes} nodes from {} rows",
+        imported.maps.len(),
+        if imported.maps.len() == 1 { "" } else { "s" },
+        imported.rows
+    ));
+    for m in &imported.maps {
+        let users: Vec<&str> = if imported.assignments.is_empty() {
+            project.sensors.iter().map(|s| s.id.as_str()).collect()
+        } else {
+            imported
+                .assignments
+                .iter()
+                .filter(|(_, map)| map == &m.name)
+                .map(|(s, _)| s.as_str())
+                .collect()
+        };
+        let replaces = if project.correction_map(&m.name).is_some() {
+            " (replaces the map of that name)"
+        } else {
+            ""
+        };
+        let users = if users.is_empty() {
+            "no sensor".to_owned()
+        } else {
+            users.join(", ")
+        };
+        summary.push(format!(
+            "map '{}': {} nodes{replaces}, used by {users}",
+            m.name,
+            m.nodes.len()
+        ));
+    }
+    if !project.settings.apply_corrections {
+        summary.push(
+            "corrections are switched off: tick \"Apply corrections\" in the solver panel to \
+             use them"
+                .to_owned(),
+        );
+    }
 }
 
 /// Sensor configuration formats (CONVENTIONS "Solved poses").

@@ -14,6 +14,7 @@
 use egui_plot::PlotPoint;
 use nalgebra::Vector3;
 
+use crate::correction::MeshMap;
 use crate::geometry::{Aoa, Fov, Pose};
 use crate::model::{Role, RoughKnown};
 use crate::session::Document;
@@ -104,8 +105,13 @@ pub struct SiteLayer {
 pub struct ImagePlane {
     /// Sensor id.
     pub sensor: String,
-    /// Raw samples (u, v).
+    /// Samples (u, v) as the solve uses them: corrected where the sensor's correction map
+    /// applies, else raw.
     pub samples: Vec<PlotPoint>,
+    /// The raw samples (u, v) when `samples` are corrected (else empty).
+    pub raw_samples: Vec<PlotPoint>,
+    /// The correction map that corrected `samples`, if any.
+    pub corrected_by: Option<String>,
     /// Aggregated measurements of calibration points.
     pub measured: Vec<PlotPoint>,
     /// Aggregated measurements of test points.
@@ -172,8 +178,151 @@ pub struct PlotCache {
     pub point_samples: Vec<(usize, usize)>,
     /// Plan (0) and elevation (1) layers.
     pub layers: [SiteLayer; 2],
+    /// The selected sensor's correction map as a vector field.
+    pub correction: Option<CorrectionField>,
+    /// What `correction`'s field was computed from: (the map, its fov).
+    correction_key: Option<(crate::model::CorrectionMap, Fov)>,
     points_source: Vec<crate::model::SurveyPoint>,
     points_key: Option<(usize, usize)>,
+}
+
+/// The selected sensor's correction map, drawn as in the thesis's Fig. 5.11: an arrow from each
+/// node's measured direction towards its corrected one (magnified `scale` times), the nodes,
+/// the mesh's boundary and the field of view, in degrees of azimuth and elevation.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct CorrectionField {
+    /// Sensor id.
+    pub sensor: String,
+    /// The map the sensor names (`None`: it has none).
+    pub map: Option<String>,
+    /// Why the map cannot be used (it does not build, or the project lacks it).
+    pub error: Option<String>,
+    /// Whether corrections are switched on for the project.
+    pub applied: bool,
+    /// The nodes' measured directions (deg).
+    pub nodes: Vec<PlotPoint>,
+    /// Arrow tips: measured + `scale` × correction (deg).
+    pub tips: Vec<PlotPoint>,
+    /// The mesh's boundary as closed loops (deg).
+    pub boundary: Vec<Vec<PlotPoint>>,
+    /// The sensor's field of view as a closed rectangle (deg).
+    pub fov: Vec<PlotPoint>,
+    /// The field of view's half-widths (deg).
+    pub fov_deg: [f64; 2],
+    /// Arrows are drawn this many times the correction's length.
+    pub scale: f64,
+    /// The largest correction (deg).
+    pub max_correction_deg: f64,
+    /// The median correction (deg).
+    pub median_correction_deg: f64,
+    /// (samples corrected, of those outside the mesh) from the aggregation, when corrected.
+    pub outside: Option<(usize, usize)>,
+}
+
+/// The field of a built map: nodes, magnified arrows and the boundary loops.
+fn correction_field(map: &MeshMap, fov: &Fov) -> CorrectionField {
+    let nodes: Vec<PlotPoint> = map
+        .measured_deg()
+        .iter()
+        .map(|m| PlotPoint::new(m[0], m[1]))
+        .collect();
+    let corr_deg: Vec<[f64; 2]> = map
+        .corrections_rad()
+        .iter()
+        .map(|c| [c[0].to_degrees(), c[1].to_degrees()])
+        .collect();
+    let mut lengths: Vec<f64> = corr_deg.iter().map(|c| c[0].hypot(c[1])).collect();
+    lengths.sort_by(f64::total_cmp);
+    let max = lengths.last().copied().unwrap_or(0.0);
+    let median = lengths.get(lengths.len() / 2).copied().unwrap_or(0.0);
+    // The node spacing: the median distance to the nearest other node.
+    let mut nearest: Vec<f64> = nodes
+        .iter()
+        .enumerate()
+        .map(|(i, a)| {
+            nodes
+                .iter()
+                .enumerate()
+                .filter(|(j, _)| *j != i)
+                .map(|(_, b)| (a.x - b.x).hypot(a.y - b.y))
+                .fold(f64::INFINITY, f64::min)
+        })
+        .filter(|d| d.is_finite())
+        .collect();
+    nearest.sort_by(f64::total_cmp);
+    let spacing = nearest.get(nearest.len() / 2).copied().unwrap_or(10.0);
+    let scale = arrow_scale(max, spacing);
+    let tips = nodes
+        .iter()
+        .zip(&corr_deg)
+        .map(|(n, c)| PlotPoint::new(n.x + scale * c[0], n.y + scale * c[1]))
+        .collect();
+    let (a, e) = (fov.azimuth_rad.to_degrees(), fov.elevation_rad.to_degrees());
+    CorrectionField {
+        nodes,
+        tips,
+        boundary: boundary_loops(map),
+        fov: vec![
+            PlotPoint::new(-a, -e),
+            PlotPoint::new(a, -e),
+            PlotPoint::new(a, e),
+            PlotPoint::new(-a, e),
+            PlotPoint::new(-a, -e),
+        ],
+        fov_deg: [a, e],
+        scale,
+        max_correction_deg: max,
+        median_correction_deg: median,
+        ..CorrectionField::default()
+    }
+}
+
+/// A round magnification (1, 2, 2.5, 5, 10, 20 …) that makes the longest arrow about one and
+/// a half node spacings long, so arrows are visible without burying their neighbours.
+pub fn arrow_scale(max_correction_deg: f64, spacing_deg: f64) -> f64 {
+    if max_correction_deg.is_nan() || max_correction_deg <= 1e-12 || !spacing_deg.is_finite() {
+        return 1.0;
+    }
+    let want = 1.5 * spacing_deg / max_correction_deg;
+    let mut best = 1.0;
+    for decade in 0..6 {
+        for m in [1.0, 2.0, 2.5, 5.0] {
+            let k = m * 10f64.powi(decade);
+            if k <= want {
+                best = k;
+            }
+        }
+    }
+    best
+}
+
+/// The boundary edges chained into closed loops.
+fn boundary_loops(map: &MeshMap) -> Vec<Vec<PlotPoint>> {
+    let m = map.measured_deg();
+    let at = |i: usize| m.get(i).map(|p| PlotPoint::new(p[0], p[1]));
+    let mut edges: Vec<(usize, usize)> = map.boundary().to_vec();
+    let mut loops = Vec::new();
+    while let Some((start, mut next)) = edges.pop() {
+        let mut line: Vec<PlotPoint> = at(start).into_iter().chain(at(next)).collect();
+        while next != start {
+            let Some(k) = edges.iter().position(|e| e.0 == next) else {
+                break;
+            };
+            next = edges.swap_remove(k).1;
+            line.extend(at(next));
+        }
+        loops.push(line);
+    }
+    loops
+}
+
+/// The map sensor `index` names, built, or why it cannot be used (`None`: it names none).
+fn sensor_map(project: &crate::model::Project, index: usize) -> Option<Result<MeshMap, String>> {
+    let name = project.sensors.get(index)?.correction.as_ref()?;
+    Some(match project.correction_map(name) {
+        Some(m) => MeshMap::build(m).map_err(|e| e.to_string()),
+        None => Err(format!("the project has no map named '{name}'")),
+    })
 }
 
 const WEDGE_RANGE_M: f64 = 2.0;
@@ -353,8 +502,64 @@ impl PlotCache {
             }
         }
         let selected = selection.sensor().and_then(|id| project.sensor_index(id));
-        self.image = selected.map(|i| image_plane(doc, i));
+        let map = selected.and_then(|i| sensor_map(project, i));
+        self.image = selected.map(|i| image_plane(doc, i, map.as_ref()));
+        let correction = selected.map(|i| self.correction_of(doc, i, map.as_ref()));
+        self.correction = correction;
         self.residuals = residuals(doc, selected);
+    }
+}
+
+impl PlotCache {
+    /// The selected sensor's correction view; the field is recomputed only when its map (or
+    /// field of view) changed.
+    fn correction_of(
+        &mut self,
+        doc: &Document,
+        index: usize,
+        map: Option<&Result<MeshMap, String>>,
+    ) -> CorrectionField {
+        let project = doc.project();
+        let sensor = &project.sensors[index];
+        let source = sensor
+            .correction
+            .as_deref()
+            .and_then(|n| project.correction_map(n));
+        let mut field = match (map, source) {
+            (Some(Ok(built)), Some(source)) => {
+                let key = (source.clone(), sensor.fov);
+                match &self.correction {
+                    Some(old) if self.correction_key.as_ref() == Some(&key) => old.clone(),
+                    _ => {
+                        self.correction_key = Some(key);
+                        correction_field(built, &sensor.fov)
+                    }
+                }
+            }
+            (Some(Err(e)), _) => CorrectionField {
+                error: Some(e.clone()),
+                ..CorrectionField::default()
+            },
+            _ => CorrectionField::default(),
+        };
+        field.sensor = sensor.id.clone();
+        field.map = sensor.correction.clone();
+        field.applied = project.settings.apply_corrections;
+        field.outside = doc.live().data(index).and_then(|d| match &d.correction {
+            crate::solve::CorrectionUse::Mesh {
+                samples,
+                extrapolated,
+                ..
+            } => Some((*samples, *extrapolated)),
+            _ => None,
+        });
+        if let Some(crate::solve::CorrectionUse::Failed { message, .. }) =
+            doc.live().data(index).map(|d| &d.correction)
+            && field.error.is_none()
+        {
+            field.error = Some(message.clone());
+        }
+        field
     }
 }
 
@@ -362,23 +567,40 @@ fn project_point(v: &Vector3<f64>, view: usize) -> [f64; 2] {
     project(v, view)
 }
 
-fn image_plane(doc: &Document, index: usize) -> ImagePlane {
+fn image_plane(doc: &Document, index: usize, map: Option<&Result<MeshMap, String>>) -> ImagePlane {
     let project = doc.project();
     let sensor = &project.sensors[index];
+    // Corrected samples where the sensor's map applies (as the aggregation corrects them).
+    let map = map
+        .and_then(|m| m.as_ref().ok())
+        .filter(|_| project.settings.apply_corrections);
     let mut out = ImagePlane {
         sensor: sensor.id.clone(),
         fov: fov_outline(&sensor.fov),
+        corrected_by: map.map(|m| m.name.clone()),
         ..ImagePlane::default()
+    };
+    let wide = Fov {
+        azimuth_rad: 80f64.to_radians(),
+        elevation_rad: 80f64.to_radians(),
+    };
+    let to_plot = |az: f64, el: f64| {
+        let aoa = Aoa::new(az, el);
+        if aoa.within(&wide) {
+            aoa.to_image().ok().map(|p| PlotPoint::new(p.u, p.v))
+        } else {
+            None
+        }
     };
     for series in project.samples.iter().filter(|s| s.sensor == sensor.id) {
         for (az, el) in series.azimuth_rad().iter().zip(series.elevation_rad()) {
-            let aoa = Aoa::new(*az, *el);
-            if aoa.within(&Fov {
-                azimuth_rad: 80f64.to_radians(),
-                elevation_rad: 80f64.to_radians(),
-            }) && let Ok(p) = aoa.to_image()
-            {
-                out.samples.push(PlotPoint::new(p.u, p.v));
+            match map {
+                Some(m) => {
+                    let c = m.correct(*az, *el);
+                    out.samples.extend(to_plot(c.azimuth_rad, c.elevation_rad));
+                    out.raw_samples.extend(to_plot(*az, *el));
+                }
+                None => out.samples.extend(to_plot(*az, *el)),
             }
         }
     }
@@ -535,6 +757,7 @@ mod tests {
         assert_eq!(cache.point_samples, fresh.point_samples);
         assert_eq!(cache.layers, fresh.layers);
         assert_eq!(cache.image, fresh.image);
+        assert_eq!(cache.correction, fresh.correction);
         assert_eq!(cache.residuals, fresh.residuals);
         let moved = &cache.points[2];
         assert_eq!(moved.at[0][0], doc.project().points[2].point_in_world.x);

@@ -21,6 +21,13 @@ pub const SELECTED: Color32 = Color32::from_rgb(0xff, 0xd0, 0x20);
 /// Raw sample clouds.
 pub const SAMPLES: Color32 = Color32::from_rgba_premultiplied(0x50, 0x90, 0xc0, 0x40);
 
+/// Raw samples where a correction map corrected them (faint grey, under the corrected ones).
+pub const RAW_SAMPLES: Color32 = Color32::from_rgba_premultiplied(0x70, 0x70, 0x70, 0x38);
+/// Correction vectors of a correction map.
+pub const CORRECTION: Color32 = Color32::from_rgb(0x20, 0x80, 0xd0);
+/// Nodes of a correction map.
+pub const MESH_NODE: Color32 = Color32::from_rgb(0x30, 0x30, 0x30);
+
 /// Badge colour of a status.
 pub fn status_color(status: Status) -> Color32 {
     match status {

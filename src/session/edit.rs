@@ -233,6 +233,7 @@ impl Edit {
                     && s.fixed == sensor.fixed
                     && s.cable_offset_m == sensor.cable_offset_m
                     && s.fov == sensor.fov
+                    && s.correction == sensor.correction
             }),
             Edit::SetPoint { index, point } => project.points.get(*index) == Some(point),
             Edit::SetSettings(settings) => &project.settings == settings,

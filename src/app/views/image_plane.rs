@@ -85,15 +85,20 @@ fn tips<'a>(
 }
 
 impl ImagePlaneView {
-    /// Draws the view.
-    pub fn ui(&mut self, ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
+    /// Draws the view; true when its "Correction map" button asks for the correction view.
+    pub fn ui(&mut self, ui: &mut egui::Ui, v: &mut ViewCtx<'_>) -> bool {
         let Some(image) = &v.cache.image else {
             ui.strong("Image plane");
             ui.label("Select a sensor to see its image plane.");
-            return;
+            return false;
         };
+        let mut to_correction = false;
         ui.horizontal_wrapped(|ui| {
             ui.strong(format!("Image plane of {}", image.sensor));
+            to_correction = ui
+                .button("Correction view")
+                .on_hover_text("Show this sensor's angle correction map instead")
+                .clicked();
             ui.weak("residuals ×");
             for k in [1.0, 10.0, 100.0] {
                 ui.selectable_value(&mut self.residual_scale, k, format!("{k}"))
@@ -157,11 +162,26 @@ impl ImagePlaneView {
                         .color(weak)
                         .width(1.0),
                 );
+                if !image.raw_samples.is_empty() {
+                    plot.add(
+                        Points::new("raw samples", PlotPoints::Borrowed(&image.raw_samples))
+                            .color(style::RAW_SAMPLES)
+                            .radius(1.0)
+                            .filled(true),
+                    );
+                }
                 plot.add(
-                    Points::new("raw samples", PlotPoints::Borrowed(&image.samples))
-                        .color(style::SAMPLES)
-                        .radius(1.0)
-                        .filled(true),
+                    Points::new(
+                        if image.corrected_by.is_some() {
+                            "corrected samples"
+                        } else {
+                            "raw samples"
+                        },
+                        PlotPoints::Borrowed(&image.samples),
+                    )
+                    .color(style::SAMPLES)
+                    .radius(1.0)
+                    .filled(true),
                 );
                 plot.add(
                     Points::new(
@@ -275,6 +295,7 @@ impl ImagePlaneView {
                 }
             });
         self.frame = Some(*response.transform.frame());
+        to_correction
     }
 
     /// The plot's screen rectangle in the last frame.
@@ -290,9 +311,18 @@ impl ImagePlaneView {
     ) -> Vec<style::LegendEntry> {
         use style::{LegendEntry as E, Swatch};
         let k = self.residual_scale;
-        let mut out = vec![
-            E::new("field of view", fov, Swatch::Line),
-            E::new("raw samples", style::SAMPLES, Swatch::SmallDot),
+        let mut out = vec![E::new("field of view", fov, Swatch::Line)];
+        if let Some(map) = &image.corrected_by {
+            out.push(E::new("raw samples", style::RAW_SAMPLES, Swatch::SmallDot));
+            out.push(E::new(
+                format!("corrected samples ({map})"),
+                style::SAMPLES,
+                Swatch::SmallDot,
+            ));
+        } else {
+            out.push(E::new("raw samples", style::SAMPLES, Swatch::SmallDot));
+        }
+        out.extend([
             E::new("measured", style::CALIBRATION, Swatch::Dot),
             E::new("predicted (solved)", style::PREDICTED, Swatch::Plus),
             E::new("predicted (rough)", style::ROUGH, Swatch::Cross),
@@ -305,7 +335,7 @@ impl ImagePlaneView {
                 style::PREDICTED,
                 Swatch::Arrow,
             ),
-        ];
+        ]);
         if self.show_test && !image.measured_test.is_empty() {
             out.push(E::new("test point", style::TEST, Swatch::Diamond));
             out.push(E::new("held-out residual", style::TEST, Swatch::Arrow));

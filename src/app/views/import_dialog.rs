@@ -52,7 +52,12 @@ fn body(
     let mut reread = false;
     ui.horizontal(|ui| {
         ui.label("File holds:");
-        for kind in [ImportKind::Points, ImportKind::Sensors, ImportKind::Samples] {
+        for kind in [
+            ImportKind::Points,
+            ImportKind::Sensors,
+            ImportKind::Samples,
+            ImportKind::Mesh,
+        ] {
             reread |= ui
                 .radio_value(&mut dialog.kind, kind, kind.title())
                 .changed();
@@ -98,17 +103,26 @@ fn body(
                 .changed();
         });
     }
+    if dialog.kind == ImportKind::Mesh {
+        ui.weak(
+            "azimuth_true,elevation_true,azimuth,elevation[,sensor] in degrees, several rows \
+             per node. The map is named after the file (a map of that name is replaced) and \
+             used by every sensor, or by the sensors of its sensor column.",
+        );
+    }
     ui.horizontal(|ui| {
-        let merge = match dialog.kind {
-            ImportKind::Samples => "Add to the samples there",
-            _ => "Merge by id (update and add)",
-        };
-        reread |= ui
-            .radio_value(&mut dialog.mode, ImportMode::Merge, merge)
-            .changed();
-        reread |= ui
-            .radio_value(&mut dialog.mode, ImportMode::Replace, "Replace all")
-            .changed();
+        if dialog.kind != ImportKind::Mesh {
+            let merge = match dialog.kind {
+                ImportKind::Samples => "Add to the samples there",
+                _ => "Merge by id (update and add)",
+            };
+            reread |= ui
+                .radio_value(&mut dialog.mode, ImportMode::Merge, merge)
+                .changed();
+            reread |= ui
+                .radio_value(&mut dialog.mode, ImportMode::Replace, "Replace all")
+                .changed();
+        }
         if ui.button("Preview").clicked() {
             reread = true;
         }

@@ -11,6 +11,7 @@
 //! 40 % of the window, and the plots share what is left.
 
 mod accuracy;
+mod correction_view;
 mod file_progress;
 mod frozen_columns;
 mod image_plane;
@@ -31,6 +32,7 @@ use crate::session::Document;
 use super::{AppCommand, BoresightApp, PlotCache, Selection};
 
 pub use accuracy::AccuracyView;
+pub use correction_view::CorrectionView;
 pub use image_plane::ImagePlaneView;
 pub use menu::HelpWindows;
 pub use points_table::PointsTable;
@@ -79,6 +81,10 @@ pub struct Views {
     pub solver: SolverPanel,
     /// Image plane.
     pub image: ImagePlaneView,
+    /// The correction map view (in the image plane's place when shown).
+    pub correction: CorrectionView,
+    /// The upper right shows the correction map instead of the image plane.
+    pub show_correction: bool,
     /// Accuracy tab.
     pub accuracy: AccuracyView,
     /// The Help windows.
@@ -200,7 +206,13 @@ pub fn draw(app: &mut BoresightApp, ui: &mut egui::Ui) {
                 views.site.ui(ui, &mut v, views.accuracy.arrows())
             });
             column(ui, egui::vec2(half_w, top_h), &mut |ui| {
-                views.image.ui(ui, &mut v)
+                if views.show_correction {
+                    let mut back = false;
+                    views.correction.ui(ui, &mut v, &mut back);
+                    views.show_correction &= !back;
+                } else {
+                    views.show_correction |= views.image.ui(ui, &mut v);
+                }
             });
         });
         let bottom_h = ui.available_height().max(0.0);
@@ -267,6 +279,21 @@ impl BoresightApp {
     /// The image plane's plot rectangle in the last frame.
     pub fn image_plane_frame(&self) -> Option<egui::Rect> {
         self.views.image.frame()
+    }
+
+    /// Shows the correction map view (true) or the image plane (false) in the upper right.
+    pub fn show_correction_view(&mut self, show: bool) {
+        self.views.show_correction = show;
+    }
+
+    /// Whether the upper right shows the correction map view.
+    pub fn correction_view_shown(&self) -> bool {
+        self.views.show_correction
+    }
+
+    /// The correction view's plot rectangle in the last frame.
+    pub fn correction_view_frame(&self) -> Option<egui::Rect> {
+        self.views.correction.frame()
     }
 
     /// Which tab the bottom panel shows.

@@ -135,13 +135,31 @@ impl SolverPanel {
                     ui.selectable_value(&mut aggregator, a, aggregator_name(a));
                 }
             });
-        if method != settings.method || aggregator != settings.aggregation.aggregator {
+        let mut apply = settings.apply_corrections;
+        ui.checkbox(&mut apply, "Apply corrections").on_hover_text(
+            "Correct the raw samples with each sensor's correction map before aggregating them \
+             (off: the raw angles). Sensors without a map are not affected.",
+        );
+        if method != settings.method
+            || aggregator != settings.aggregation.aggregator
+            || apply != settings.apply_corrections
+        {
             let mut s = settings;
             s.method = method;
             s.aggregation.aggregator = aggregator;
+            s.apply_corrections = apply;
+            let label = if apply != settings.apply_corrections {
+                if apply {
+                    "switch corrections on"
+                } else {
+                    "switch corrections off"
+                }
+            } else {
+                "change solver settings"
+            };
             v.commands.push(AppCommand::Edit {
                 edit: Edit::SetSettings(s),
-                label: "change solver settings".into(),
+                label: label.into(),
                 merge: None,
             });
         }
@@ -309,6 +327,7 @@ impl SolverPanel {
         {
             ui.label(RichText::new(text).italics());
         }
+        correction_status(ui, v, i);
         let usable = report.is_some_and(|r| r.status() == Status::Ok);
         ui.horizontal_wrapped(|ui| {
             if ui
@@ -549,6 +568,102 @@ impl SolverPanel {
         if !any {
             ui.weak("No sensor has usable samples at this point.");
         }
+    }
+}
+
+/// The "Correction map" choice for sensor `i`: one of the project's maps or none (an undoable
+/// [`Edit::SetSensor`]); `salt` keeps two of them (solver panel, correction view) apart.
+pub(super) fn correction_choice(ui: &mut egui::Ui, v: &mut ViewCtx<'_>, i: usize, salt: &str) {
+    let project = v.doc.project();
+    let Some(sensor) = project.sensors.get(i) else {
+        return;
+    };
+    let mut chosen = sensor.correction.clone();
+    let names: Vec<String> = project
+        .correction_maps
+        .iter()
+        .map(|m| m.name.clone())
+        .collect();
+    egui::ComboBox::new(salt, "Correction map")
+        .selected_text(chosen.as_deref().unwrap_or("none"))
+        .show_ui(ui, |ui| {
+            ui.selectable_value(&mut chosen, None, "none");
+            for n in &names {
+                ui.selectable_value(&mut chosen, Some(n.clone()), n.as_str());
+            }
+        })
+        .response
+        .on_hover_text(
+            "The correction map of this sensor's antenna (import one with File > Import \
+             correction mesh); none: its raw angles are used",
+        );
+    if chosen != sensor.correction {
+        let label = match &chosen {
+            Some(n) => format!("use correction map {n} for {}", sensor.id),
+            None => format!("no correction map for {}", sensor.id),
+        };
+        // One sensor's map: re-aggregates and re-solves that sensor only.
+        let mut s = sensor.clone();
+        s.correction = chosen;
+        v.commands.push(AppCommand::Edit {
+            edit: Edit::SetSensor {
+                index: i,
+                sensor: Box::new(s),
+            },
+            label,
+            merge: None,
+        });
+    }
+}
+
+/// The sensor's correction: its map choice, and how many samples fell outside the mesh.
+fn correction_status(ui: &mut egui::Ui, v: &mut ViewCtx<'_>, i: usize) {
+    correction_choice(ui, v, i, "solver-correction-map");
+    let project = v.doc.project();
+    let Some(sensor) = project.sensors.get(i) else {
+        return;
+    };
+    if sensor.correction.is_none() {
+        return;
+    }
+    if !project.settings.apply_corrections {
+        ui.weak("corrections are switched off: raw angles used");
+        return;
+    }
+    match v.doc.live().data(i).map(|d| &d.correction) {
+        Some(crate::solve::CorrectionUse::Mesh {
+            samples,
+            extrapolated,
+            extrapolated_points,
+            ..
+        }) => {
+            let text = format!("{extrapolated} of {samples} samples outside the mesh");
+            let r = if *extrapolated > 0 {
+                ui.colored_label(ui.visuals().warn_fg_color, text)
+            } else {
+                ui.label(text)
+            };
+            let points: Vec<String> = extrapolated_points
+                .iter()
+                .map(|(p, n)| format!("{p} ({n})"))
+                .collect();
+            r.on_hover_text(if points.is_empty() {
+                "Every sample was inside the mesh: all corrections are interpolated.".to_owned()
+            } else {
+                format!(
+                    "Outside the mesh the correction is held at its boundary's value \
+                     (extrapolated). Points: {}",
+                    points.join(", ")
+                )
+            });
+        }
+        Some(crate::solve::CorrectionUse::Failed { map, message }) => {
+            ui.colored_label(
+                ui.visuals().error_fg_color,
+                format!("map '{map}' cannot be used ({message}): raw angles used"),
+            );
+        }
+        _ => {}
     }
 }
 
