@@ -187,7 +187,7 @@ fn site(c: &mut Criterion) {
 fn locate_bench(c: &mut Criterion) {
     use boresight::geometry::Fov;
     use boresight::locate::{
-        EvalFix, FixOptions, FixTermination, LocatorSensor, Term, compare_with_manual, locate,
+        EvalFix, FixOptions, FixTermination, Granularity, LocatorSensor, Term, compare_with_manual, locate,
         summarize, triangulate,
     };
     use nalgebra::Vector3;
@@ -255,6 +255,7 @@ fn locate_bench(c: &mut Criterion) {
             } else {
                 FixTermination::NoDescent
             },
+            granularity: Granularity::Sample,
         })
         .collect();
     // Two pose sets' 10 000 fixes each at 50 places, for the verdict's bootstrap.
@@ -270,6 +271,7 @@ fn locate_bench(c: &mut Criterion) {
                     estimate: Some(truth + Vector3::new(scale * rng.normal(), 0.0, 0.0)),
                     sensors_used: Vec::new(),
                     termination: FixTermination::Converged,
+                    granularity: Granularity::Sample,
                 }
             })
             .collect()

@@ -872,7 +872,7 @@ fn the_accuracy_tab_compares_methods_and_follows_edits() {
         .accuracy()
         .expect("evaluated when the tab opened")
         .clone();
-    let names: Vec<&str> = e.methods.iter().map(|m| m.name.as_str()).collect();
+    let names: Vec<&str> = e.methods_at(e.primary()).map(|m| m.name.as_str()).collect();
     assert_eq!(
         names,
         ["flexible", "single-point", "multi-point-median", "manual"]
@@ -1079,7 +1079,7 @@ fn the_accuracy_tab_compares_saved_pose_files() {
     assert_eq!(h.state().compared_pose_files().len(), 2);
     settle_accuracy(&mut h);
     let e = h.state().accuracy().unwrap();
-    let names: Vec<&str> = e.methods.iter().map(|m| m.name.as_str()).collect();
+    let names: Vec<&str> = e.methods_at(e.primary()).map(|m| m.name.as_str()).collect();
     assert_eq!(
         names,
         [

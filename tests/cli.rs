@@ -377,7 +377,11 @@ fn evaluate_reports_every_method_and_saved_pose_sets() {
     let o = boresight(&["evaluate", "--example", "--poses", &solved, "--json"]);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
-    let methods = v["methods"].as_array().unwrap();
+    // The single-sample rows (window_s null) come first; windows and dwells follow.
+    let all = v["methods"].as_array().unwrap();
+    assert!(all.iter().any(|m| m["window_s"] == "dwell"), "{all:?}");
+    let methods: Vec<&serde_json::Value> =
+        all.iter().filter(|m| m["window_s"].is_null()).collect();
     let names: Vec<&str> = methods
         .iter()
         .map(|m| m["name"].as_str().unwrap())
@@ -418,6 +422,7 @@ fn evaluate_reports_every_method_and_saved_pose_sets() {
         "true",
         "estimate",
         "sensors_used",
+        "window_s",
     ] {
         assert!(fix.get(key).is_some(), "{key} in {fix}");
     }

@@ -3,6 +3,7 @@
 #![allow(clippy::unwrap_used)] // test helpers fail loudly
 
 use boresight::geometry::Pose;
+// Single-sample fixes throughout (windowed ones: tests/evaluate_windows.rs).
 use boresight::locate::{EvalOptions, Holdout, PoseSet, evaluate, pose_sets};
 use boresight::model::Role;
 use boresight::sim::{example_project, example_true_poses};
@@ -23,7 +24,7 @@ fn the_example_is_evaluated_on_its_test_points_for_every_method() {
             .map(|(_, p)| Some(p))
             .collect(),
     };
-    let e = evaluate(&project, &data, &[truth], &EvalOptions::default());
+    let e = evaluate(&project, &data, &[truth], &EvalOptions::per_sample());
     assert_eq!(e.holdout, Holdout::TestPoints);
     assert_eq!(
         names(&e),
@@ -106,7 +107,7 @@ fn perturbed_poses_shift_the_cdf_the_right_way() {
         &project,
         &data,
         &[turned(0.0), turned(2.0), turned(5.0)],
-        &EvalOptions::default(),
+        &EvalOptions::per_sample(),
     );
     let p90: Vec<f64> = e.methods[4..].iter().map(|m| m.xyz_m[1]).collect();
     assert!(p90[0] < p90[1] && p90[1] < p90[2], "{p90:?}");
@@ -121,7 +122,7 @@ fn leave_one_out_is_honest() {
         p.role = Role::Calibration;
     }
     let data = SiteData::aggregate(&project);
-    let e = evaluate(&project, &data, &[], &EvalOptions::default());
+    let e = evaluate(&project, &data, &[], &EvalOptions::per_sample());
     assert_eq!(e.holdout, Holdout::LeaveOneOut);
     let q = project.points[4].id.clone();
     // The poses that locate q equal those calibrated from a project that never had q's samples.
@@ -149,7 +150,7 @@ fn too_few_held_out_places_cannot_decide() {
         project.points[i].role = Role::Calibration;
     }
     let data = SiteData::aggregate(&project);
-    let e = evaluate(&project, &data, &[], &EvalOptions::default());
+    let e = evaluate(&project, &data, &[], &EvalOptions::per_sample());
     const { assert!(3 < MIN_POINTS) };
     assert_eq!(e.too_few_places(), Some(3));
     assert!(
@@ -163,7 +164,7 @@ fn too_few_held_out_places_cannot_decide() {
         &full,
         &SiteData::aggregate(&full),
         &[],
-        &EvalOptions::default(),
+        &EvalOptions::per_sample(),
     );
     assert_eq!(e.too_few_places(), None);
     assert_eq!(e.recommended().unwrap().name, "flexible");
@@ -185,7 +186,7 @@ fn saved_pose_sets_are_not_judged_as_held_out_in_leave_one_out() {
             .map(|(_, p)| Some(p))
             .collect(),
     };
-    let e = evaluate(&project, &data, &[truth], &EvalOptions::default());
+    let e = evaluate(&project, &data, &[truth], &EvalOptions::per_sample());
     assert_eq!(e.holdout, Holdout::LeaveOneOut);
     assert!(names(&e).contains(&"surveyed"));
     assert_eq!(e.not_held_out, ["surveyed"]);

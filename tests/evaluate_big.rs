@@ -90,7 +90,7 @@ fn a_big_shared_site_is_evaluated_solving_only_the_observers_of_each_point() {
         project.points.len()
     );
     let progress = EvalProgress::default();
-    let e = evaluate_with(&project, &data, &[], &EvalOptions::default(), &progress);
+    let e = evaluate_with(&project, &data, &[], &EvalOptions::per_sample(), &progress);
     assert_eq!(e.not_evaluated, None);
     let counted = progress.solves.load(Ordering::Relaxed);
     eprintln!(
@@ -153,7 +153,7 @@ fn a_cancelled_or_overdue_evaluation_judges_nothing() {
 /// Every fix of every method, and its error, as the table reads them.
 fn check_max(e: &Evaluation) {
     for m in &e.methods {
-        let own = e.fixes.iter().filter(|f| f.method == m.name);
+        let own = e.fixes_of(&m.name, m.granularity);
         let max = own.clone().map(|f| f.error_xyz_m()).fold(0.0, f64::max);
         assert_eq!(m.xyz_max_m, max, "{}", m.name);
         if m.failed > 0 {
@@ -234,7 +234,7 @@ fn far_single_anchor_fixes_on_real_data_are_failed_fixes() {
         let e = evaluate(&project, &data, &[], &options);
         let [lo, hi] = boresight::locate::site_bounds_m(&project).unwrap();
         for m in &e.methods {
-            let own: Vec<_> = e.fixes.iter().filter(|f| f.method == m.name).collect();
+            let own: Vec<_> = e.fixes_of(&m.name, m.granularity).collect();
             let far = own
                 .iter()
                 .filter(|f| f.estimate.is_some() && f.error_xy_m() > 20.0)

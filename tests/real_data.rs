@@ -154,7 +154,7 @@ fn use_case_project(uc: u32, cal: [u32; 2], test: [u32; 2]) -> boresight::model:
 /// case 1.
 #[test]
 fn held_out_runs_decide_whether_the_calibration_is_presented_as_better() {
-    use boresight::locate::{EvalOptions, Holdout, Verdict, evaluate};
+    use boresight::locate::{EvalOptions, Granularity, Holdout, Verdict, evaluate};
     for (uc, cal, test, places) in [
         (1, [1, 2], [3, 4], 16),
         (1, [3, 4], [1, 2], 16),
@@ -177,31 +177,95 @@ fn held_out_runs_decide_whether_the_calibration_is_presented_as_better() {
                     .all(|f| held_out.iter().any(|h| f.point.starts_with(h))),
                 "{what}"
             );
-            let comparisons = e.comparisons();
-            assert_eq!(comparisons.len(), 3, "{what}");
-            for c in comparisons {
+            // Per sample, per 1 s window and per dwell: averaging a dwell's samples removes the
+            // per-sample noise, not the multipath, and no granularity tells the calibrated
+            // orientations from the nominal ones.
+            assert_eq!(e.granularities, Granularity::DEFAULT.to_vec(), "{what}");
+            for g in Granularity::DEFAULT {
+                let comparisons: Vec<_> = e.comparisons_at(g).collect();
+                assert_eq!(comparisons.len(), 3, "{what} {g:?}");
+                for c in &comparisons {
+                    assert_eq!(
+                        c.points, places,
+                        "{what}: waypoints of two runs are one place each"
+                    );
+                    assert_ne!(c.verdict, Verdict::Better, "{what}: {}", c.sentence());
+                }
+                let flexible = comparisons[0];
+                assert_eq!(flexible.name, "flexible");
                 assert_eq!(
-                    c.points, places,
-                    "{what}: waypoints of two runs are one place each"
+                    flexible.verdict,
+                    Verdict::Similar,
+                    "{what}: {}",
+                    flexible.sentence()
                 );
-                assert_ne!(c.verdict, Verdict::Better, "{what}: {}", c.sentence());
-            }
-            let flexible = &comparisons[0];
-            assert_eq!(flexible.name, "flexible");
-            assert_eq!(
-                flexible.verdict,
-                Verdict::Similar,
-                "{what}: {}",
-                flexible.sentence()
-            );
-            // The interval says why: it holds zero for both percentiles.
-            for [lo, hi] in flexible.difference_interval_m {
-                assert!(lo < 0.0 && hi > 0.0, "{what}: {}", flexible.sentence());
-            }
-            if uc == 1 {
-                assert_eq!(comparisons[1].verdict, Verdict::Worse, "{what}");
+                // The interval says why: it holds zero for both percentiles.
+                for [lo, hi] in flexible.difference_interval_m {
+                    assert!(lo < 0.0 && hi > 0.0, "{what}: {}", flexible.sentence());
+                }
+                if uc == 1 && g == Granularity::Sample {
+                    assert_eq!(comparisons[1].verdict, Verdict::Worse, "{what}");
+                }
             }
             assert_eq!(e.recommended().unwrap().name, "manual", "{what}");
         }
+    }
+}
+
+/// Windowed fixes on real data: the visits are ±0.25 s around the recorded time, so a 1 s
+/// window holds a whole dwell (the same fixes), a 0.25 s window splits it in two, and a dwell
+/// fix exists per held-out (point, visit). Averaging the ~17 samples of each anchor removes the
+/// per-sample noise: the nominal poses' median error per dwell is below that per sample (the
+/// multipath bias stays: it is metres, not centimetres).
+#[test]
+fn a_real_dwell_is_one_fix_and_averaging_it_lowers_the_median_error() {
+    use boresight::locate::{EvalOptions, Granularity, evaluate};
+    for (cal, test) in [([1, 2], [3, 4]), ([3, 4], [1, 2])] {
+        let project = use_case_project(1, cal, test);
+        let data = SiteData::aggregate(&project);
+        let mut options = EvalOptions::default();
+        options.fix.known_z_m = Some(1.1);
+        options.granularities = vec![
+            Granularity::Sample,
+            Granularity::Window(0.25),
+            Granularity::Window(1.0),
+            Granularity::Dwell,
+        ];
+        let e = evaluate(&project, &data, &[], &options);
+        let tests = project
+            .points
+            .iter()
+            .filter(|p| p.role == boresight::model::Role::Test)
+            .count();
+        assert_eq!(tests, 32);
+        let row = |g| e.methods_at(g).find(|m| m.name == "manual").unwrap();
+        let (single, quarter, one_s, dwell) = (
+            row(Granularity::Sample),
+            row(Granularity::Window(0.25)),
+            row(Granularity::Window(1.0)),
+            row(Granularity::Dwell),
+        );
+        assert_eq!(dwell.fixes, tests, "one dwell per held-out waypoint visit");
+        let points: std::collections::BTreeSet<&str> = e
+            .fixes_of("manual", Granularity::Dwell)
+            .map(|f| f.point.as_str())
+            .collect();
+        assert_eq!(points.len(), tests);
+        assert!(
+            (2 * tests - 2..=2 * tests + 2).contains(&quarter.fixes),
+            "two 0.25 s windows per 0.5 s visit: {quarter:?}"
+        );
+        assert_eq!(
+            (one_s.fixes, one_s.xyz_m),
+            (dwell.fixes, dwell.xyz_m),
+            "a 1 s window is the whole 0.5 s visit"
+        );
+        assert!(single.fixes > 15 * tests);
+        assert!(
+            dwell.xyz_m[0] < single.xyz_m[0],
+            "runs {cal:?} -> {test:?}: dwell p50 {} vs single-sample {}",
+            dwell.xyz_m[0],
+            single.xyz_m[0]
+        );
     }
 }

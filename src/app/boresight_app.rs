@@ -221,6 +221,17 @@ impl BoresightApp {
         self.views.accuracy.evaluation()
     }
 
+    /// The granularity the Accuracy tab shows (its table, CDFs and fix arrows).
+    pub fn accuracy_granularity(&self) -> crate::locate::Granularity {
+        self.views.accuracy.granularity()
+    }
+
+    /// The CDF curve the Accuracy tab draws for `method` (`which`: 0 XY, 1 3D) at the
+    /// granularity shown (tests, scripts).
+    pub fn accuracy_curve(&self, method: &str, which: usize) -> Option<&[egui_plot::PlotPoint]> {
+        self.views.accuracy.curve(method, which)
+    }
+
     /// Waits for the Accuracy tab's evaluation if one is being computed.
     pub fn wait_for_accuracy(&mut self) {
         self.views.accuracy.wait();

@@ -166,7 +166,7 @@ fn evaluate_command(args: &EvaluateArgs) -> Result<u8, IoError> {
             "--height must be a finite number of metres",
         ));
     }
-    let e = super::evaluate::run(&project, &args.poses, args.height)?;
+    let e = super::evaluate::run(&project, &args.poses, args.height, &args.windows)?;
     let text = if args.json {
         serde_json::to_string_pretty(&super::evaluate::evaluation_json(&e)).unwrap_or_default()
             + "\n"
@@ -176,8 +176,7 @@ fn evaluate_command(args: &EvaluateArgs) -> Result<u8, IoError> {
     write_output(None, &text)?;
     // Exit 1 when the flexible calibration located nothing: the result is not usable.
     let located = e
-        .methods
-        .iter()
+        .methods_at(e.primary())
         .find(|m| m.name == "flexible")
         .is_some_and(|m| m.fixes > m.failed);
     if located {

@@ -6,12 +6,22 @@ use std::path::PathBuf;
 use serde_json::{Value, json};
 
 use crate::io::{IoError, name_pose_sets, read_pose_set};
-use crate::locate::{EvalOptions, Evaluation, Holdout, evaluate};
+use crate::locate::{EvalOptions, Evaluation, Granularity, Holdout, evaluate};
 use crate::model::Project;
 use crate::solve::SiteData;
 
 fn finite(v: f64) -> Value {
     if v.is_finite() { json!(v) } else { Value::Null }
+}
+
+/// The `window_s` of a granularity in the JSON: `null` per sample, the window in seconds, or
+/// `"dwell"`.
+pub fn window_json(g: Granularity) -> Value {
+    match g {
+        Granularity::Sample => Value::Null,
+        Granularity::Window(w) => json!(w),
+        Granularity::Dwell => json!("dwell"),
+    }
 }
 
 /// The CONVENTIONS JSON of an evaluation.
@@ -22,8 +32,11 @@ pub fn evaluation_json(e: &Evaluation) -> Value {
             Holdout::TestPoints => "test_points",
             Holdout::LeaveOneOut => "leave_one_out",
         },
+        "granularities": e.granularities.iter().map(|g| window_json(*g)).collect::<Vec<_>>(),
+        "without_times": e.without_times.iter().map(|g| window_json(*g)).collect::<Vec<_>>(),
         "methods": e.methods.iter().map(|m| json!({
             "name": m.name,
+            "window_s": window_json(m.granularity),
             "fixes": m.fixes,
             "failed": m.failed,
             "xy_m": q(&m.xy_m),
@@ -36,6 +49,7 @@ pub fn evaluation_json(e: &Evaluation) -> Value {
         "not_held_out": e.not_held_out,
         "versus_manual": e.comparisons().iter().map(|c| json!({
             "name": c.name,
+            "window_s": window_json(c.granularity),
             "verdict": c.verdict.name(),
             "places": c.points,
             "difference_95_m": {
@@ -46,8 +60,10 @@ pub fn evaluation_json(e: &Evaluation) -> Value {
             "manual_xyz_m": {"p50": finite(c.reference_xyz_m[0]), "p90": finite(c.reference_xyz_m[1])},
         })).collect::<Vec<_>>(),
         "recommended": e.recommended().map(|m| m.name.clone()),
+        "recommended_window_s": window_json(e.primary()),
         "fixes": e.fixes.iter().map(|f| json!({
             "method": f.method,
+            "window_s": window_json(f.granularity),
             "point": f.point,
             "time": f.time_s,
             "true": [f.truth.x, f.truth.y, f.truth.z],
@@ -82,8 +98,9 @@ pub fn evaluation_table(project: &Project, e: &Evaluation) -> String {
         }
     }
     out.push_str(&format!(
-        "{:<22} {:>6} {:>6} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}\n",
+        "{:<22} {:>7} {:>6} {:>6} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}\n",
         "method",
+        "window",
         "fixes",
         "failed",
         "xy50 cm",
@@ -96,8 +113,9 @@ pub fn evaluation_table(project: &Project, e: &Evaluation) -> String {
     ));
     for m in &e.methods {
         out.push_str(&format!(
-            "{:<22} {:>6} {:>6} {} {} {} {} {} {} {}\n",
+            "{:<22} {:>7} {:>6} {:>6} {} {} {} {} {} {} {}\n",
             m.name,
+            m.granularity.label(),
             m.fixes,
             m.failed,
             cm(m.xy_m[0]),
@@ -114,9 +132,17 @@ pub fn evaluation_table(project: &Project, e: &Evaluation) -> String {
             "{name}: calibrated with every point, so not held out here: not compared\n"
         ));
     }
+    for g in &e.without_times {
+        out.push_str(&format!(
+            "{} windows: the samples have no times, so no time-window fixes (per sample and per \
+             dwell only)\n",
+            g.label()
+        ));
+    }
     for c in e.comparisons() {
         out.push_str(&format!("{}\n", c.sentence()));
     }
+    out.push_str(&verdict_summary(e));
     if let Some(places) = e.too_few_places() {
         out.push_str(&format!(
             "cannot tell which poses are better: {places} held-out places, at least {} needed \
@@ -130,19 +156,48 @@ pub fn evaluation_table(project: &Project, e: &Evaluation) -> String {
                 .to_owned()
         } else {
             format!(
-                "recommended: {} (better than the rough poses on the held-out fixes)\n",
-                best.name
+                "recommended: {} (better than the rough poses on the held-out fixes {})\n",
+                best.name,
+                e.primary().phrase()
             )
         });
     }
     out
 }
 
-/// Runs the evaluation of `project` with the extra pose files.
+/// One line per pose set saying at which granularity which verdict holds, e.g.
+/// "flexible vs manual: similar per sample, better at 1 s windows, better per dwell" (empty
+/// with a single granularity: the sentences say it).
+pub fn verdict_summary(e: &Evaluation) -> String {
+    if e.granularities.len() < 2 {
+        return String::new();
+    }
+    let mut names: Vec<&str> = Vec::new();
+    for c in e.comparisons() {
+        if !names.contains(&c.name.as_str()) {
+            names.push(&c.name);
+        }
+    }
+    let mut out = String::new();
+    for n in names {
+        let parts: Vec<String> = e
+            .comparisons()
+            .iter()
+            .filter(|c| c.name == n)
+            .map(|c| format!("{} {}", c.verdict.name(), c.granularity.phrase()))
+            .collect();
+        out.push_str(&format!("{n} vs manual: {}\n", parts.join(", ")));
+    }
+    out
+}
+
+/// Runs the evaluation of `project` with the extra pose files at `granularities` (none: the
+/// default ones).
 pub fn run(
     project: &Project,
     poses: &[PathBuf],
     known_z_m: Option<f64>,
+    granularities: &[Granularity],
 ) -> Result<Evaluation, IoError> {
     let mut extra = poses
         .iter()
@@ -152,5 +207,8 @@ pub fn run(
     let data = SiteData::aggregate(project);
     let mut options = EvalOptions::default();
     options.fix.known_z_m = known_z_m;
+    if !granularities.is_empty() {
+        options.granularities = granularities.to_vec();
+    }
     Ok(evaluate(project, &data, &extra, &options))
 }

@@ -93,6 +93,18 @@ pub struct EvaluateArgs {
     /// Known tag height (m): fixes solve x and y only.
     #[arg(long, value_name = "M")]
     pub height: Option<f64>,
+    /// Granularities to locate at, comma-separated or repeated: 0 (or "sample") one sample
+    /// per sensor, a number of seconds a time window (robust aggregate of each sensor's samples
+    /// in it; needs times), "dwell" all of a sensor's samples of one visit. The first one is
+    /// the recommendation's.
+    #[arg(
+        long,
+        value_name = "LIST",
+        value_delimiter = ',',
+        default_value = "0,1,dwell",
+        value_parser = crate::locate::Granularity::parse
+    )]
+    pub windows: Vec<crate::locate::Granularity>,
     /// Print the JSON report (with every fix) instead of the table.
     #[arg(long)]
     pub json: bool,

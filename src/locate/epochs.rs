@@ -6,9 +6,94 @@
 //! as at least `min_bearings` sensors have a k-th sample (series of unequal length do not make
 //! one-sensor "epochs" that no real system would have produced; timed epochs are all kept, and
 //! one a fix cannot use is a real failure).
+//!
+//! **Windowed fixes** ([`Granularity`]). A positioning engine rarely locates from one sample:
+//! it smooths each sensor's bearings over a short time. [`form_aggregate_epochs`] makes one
+//! bearing per sensor from a robust aggregate of its samples (the project's aggregation,
+//! [`crate::aggregate::aggregate_pair`]: outliers beyond `outlier_cutoff · 1.4826 · MAD` dropped,
+//! then the Huber M-estimate or the median of each angle), either
+//!
+//! * per **dwell**: all of a sensor's samples of one visit of the point. With times, a point's
+//!   samples (all sensors merged in time order) split into visits wherever no sample arrives for
+//!   more than [`VISIT_GAP_S`]; without times the visits cannot be told apart and all of each
+//!   sensor's samples at the point are one dwell; or
+//! * per **time window** of `w` seconds: within each visit (times needed), sample `t` falls in
+//!   window `⌊(t − t_visit) / w⌋`, counted from the visit's first sample. Without times there
+//!   are no time windows (runs of N samples in file order are not the same thing, since sensors
+//!   report at different rates): untimed data has per-sample and per-dwell fixes only.
+//!
+//! If the per-sample noise is independent with σ, the aggregate of `n` samples has about
+//! `σ/√n` (Huber: `1.05 σ/√n`, median `1.25 σ/√n`) — what is left is each sensor's systematic
+//! error at the place (multipath, a wrong orientation), which is what a calibration changes.
+//! A timed window or dwell is kept as an epoch whatever its sensors (as single-sample timed
+//! epochs are); an untimed dwell needs `min_bearings` sensors.
 
-use crate::geometry::Aoa;
+use std::collections::BTreeMap;
+
+use crate::aggregate::{AggregateSettings, aggregate_pair};
+use crate::geometry::{Aoa, Fov};
 use crate::model::SampleSeries;
+
+/// With times, samples of a point more than this many seconds apart (no sample in between)
+/// belong to different visits of it (dwells).
+pub const VISIT_GAP_S: f64 = 2.0;
+
+/// From what samples of each sensor a fix's bearings come.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Granularity {
+    /// One sample per sensor (the epochs of [`form_epochs`]).
+    Sample,
+    /// A robust aggregate of each sensor's samples in a time window of this many seconds
+    /// (positive, finite); needs times.
+    Window(f64),
+    /// A robust aggregate of all of each sensor's samples of one visit of the point.
+    Dwell,
+}
+
+/// A granularity that could not be read (see [`Granularity::parse`]).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "'{0}' is not a granularity: give 'sample' (or 0), a window in seconds (e.g. 1 or 0.5) or \
+     'dwell'"
+)]
+pub struct GranularityError(pub String);
+
+impl Granularity {
+    /// The granularities evaluated by default: single sample, 1 s windows, per dwell.
+    pub const DEFAULT: [Self; 3] = [Self::Sample, Self::Window(1.0), Self::Dwell];
+
+    /// Reads `sample` (or `0`), a window length in seconds (`1`, `0.5`, `1s`) or `dwell`.
+    pub fn parse(text: &str) -> Result<Self, GranularityError> {
+        let t = text.trim().to_ascii_lowercase();
+        match t.as_str() {
+            "sample" | "single" | "0" => Ok(Self::Sample),
+            "dwell" => Ok(Self::Dwell),
+            _ => match t.trim_end_matches('s').trim().parse::<f64>() {
+                Ok(0.0) => Ok(Self::Sample),
+                Ok(w) if w.is_finite() && w > 0.0 => Ok(Self::Window(w)),
+                _ => Err(GranularityError(text.to_owned())),
+            },
+        }
+    }
+
+    /// Short label for tables and the app: `sample`, `1 s`, `dwell`.
+    pub fn label(self) -> String {
+        match self {
+            Self::Sample => "sample".to_owned(),
+            Self::Window(w) => format!("{w} s"),
+            Self::Dwell => "dwell".to_owned(),
+        }
+    }
+
+    /// The phrase of a verdict: `per sample`, `at 1 s windows`, `per dwell`.
+    pub fn phrase(self) -> String {
+        match self {
+            Self::Sample => "per sample".to_owned(),
+            Self::Window(w) => format!("at {w} s windows"),
+            Self::Dwell => "per dwell".to_owned(),
+        }
+    }
+}
 
 /// The samples of one fix.
 #[derive(Debug, Clone, PartialEq)]
@@ -19,6 +104,8 @@ pub struct Epoch {
     pub time_s: Option<f64>,
     /// `(sensor id, measured AOA)`, one per sensor.
     pub bearings: Vec<(String, Aoa)>,
+    /// From what samples the bearings come.
+    pub granularity: Granularity,
 }
 
 /// Groups the series of one point (any sensors) into epochs.
@@ -57,6 +144,7 @@ pub fn form_epochs(
                     point: point.to_owned(),
                     time_s: Some(t),
                     bearings: Vec::new(),
+                    granularity: Granularity::Sample,
                 });
             }
             if let Some(e) = current.as_mut() {
@@ -74,6 +162,7 @@ pub fn form_epochs(
                 point: point.to_owned(),
                 time_s: None,
                 bearings: Vec::new(),
+                granularity: Granularity::Sample,
             };
             for s in series {
                 if let (Some(a), Some(el)) = (s.azimuth_rad().get(k), s.elevation_rad().get(k))
@@ -84,6 +173,108 @@ pub fn form_epochs(
             }
             epochs.push(e);
         }
+    }
+    epochs
+}
+
+/// Groups the series of one point into windowed or per-dwell epochs (module docs): one bearing
+/// per sensor, the robust aggregate (`settings`) of its samples in the window or dwell, samples
+/// outside `fovs[k]` (the field of view of `series[k]`'s sensor) dropped. Nothing for
+/// [`Granularity::Sample`] (that is [`form_epochs`]) and for time windows without times.
+pub fn form_aggregate_epochs(
+    point: &str,
+    series: &[&SampleSeries],
+    fovs: &[Fov],
+    settings: &AggregateSettings,
+    granularity: Granularity,
+    min_bearings: usize,
+) -> Vec<Epoch> {
+    let window_s = match granularity {
+        Granularity::Sample => return Vec::new(),
+        Granularity::Window(w) if !(w.is_finite() && w > 0.0) => return Vec::new(),
+        Granularity::Window(w) => Some(w),
+        Granularity::Dwell => None,
+    };
+    // One slot per distinct sensor (a sensor's series at a point are merged).
+    let mut sensors: Vec<(&str, Fov)> = Vec::new();
+    let mut slot_of = Vec::with_capacity(series.len());
+    for (k, s) in series.iter().enumerate() {
+        let slot = match sensors.iter().position(|(id, _)| *id == s.sensor) {
+            Some(i) => i,
+            None => {
+                sensors.push((&s.sensor, fovs.get(k).copied().unwrap_or_default()));
+                sensors.len() - 1
+            }
+        };
+        slot_of.push(slot);
+    }
+    // (visit, window) → per sensor slot, (azimuths, elevations).
+    type Cell = Vec<(Vec<f64>, Vec<f64>)>;
+    let mut cells: BTreeMap<(usize, u64), Cell> = BTreeMap::new();
+    let timed = !series.is_empty() && series.iter().all(|s| s.time_s().len() == s.len());
+    let mut visit_starts: Vec<f64> = Vec::new();
+    if timed {
+        let mut times: Vec<f64> = series
+            .iter()
+            .flat_map(|s| s.time_s().iter().copied())
+            .filter(|t| t.is_finite())
+            .collect();
+        times.sort_by(f64::total_cmp);
+        let mut last = f64::NEG_INFINITY;
+        for t in times {
+            if t - last > VISIT_GAP_S {
+                visit_starts.push(t);
+            }
+            last = t;
+        }
+    } else if window_s.is_some() {
+        return Vec::new();
+    }
+    for (s, &slot) in series.iter().zip(&slot_of) {
+        for (k, (&a, &e)) in s.azimuth_rad().iter().zip(s.elevation_rad()).enumerate() {
+            let key = if timed {
+                let t = s.time_s()[k];
+                if !t.is_finite() {
+                    continue;
+                }
+                let visit = visit_starts.partition_point(|&v| v <= t).saturating_sub(1);
+                let start = visit_starts.get(visit).copied().unwrap_or(t);
+                let window = window_s.map_or(0, |w| ((t - start) / w).floor().max(0.0) as u64);
+                (visit, window)
+            } else {
+                (0, 0)
+            };
+            let cell = cells
+                .entry(key)
+                .or_insert_with(|| vec![(Vec::new(), Vec::new()); sensors.len()]);
+            cell[slot].0.push(a);
+            cell[slot].1.push(e);
+        }
+    }
+    let mut epochs = Vec::with_capacity(cells.len());
+    for ((visit, window), cell) in cells {
+        let bearings: Vec<(String, Aoa)> = cell
+            .iter()
+            .zip(&sensors)
+            .filter(|((az, _), _)| !az.is_empty())
+            .filter_map(|((az, el), (id, fov))| {
+                aggregate_pair(az, el, fov, settings)
+                    .ok()
+                    .map(|p| ((*id).to_owned(), p.aoa))
+            })
+            .collect();
+        if !timed && bearings.len() < min_bearings.max(1) {
+            continue;
+        }
+        let time_s = visit_starts
+            .get(visit)
+            .map(|t0| t0 + window_s.map_or(0.0, |w| window as f64 * w));
+        epochs.push(Epoch {
+            point: point.to_owned(),
+            time_s,
+            bearings,
+            granularity,
+        });
     }
     epochs
 }
@@ -124,5 +315,57 @@ mod tests {
         assert_eq!(e.len(), 1, "only epoch 0 has two sensors");
         assert_eq!(e[0].bearings.len(), 2);
         assert_eq!(e[0].bearings[1].1, Aoa::new(0.5, 0.1));
+    }
+
+    fn aggregate(series: &[&SampleSeries], g: Granularity, min: usize) -> Vec<Epoch> {
+        let fovs = vec![Fov::default(); series.len()];
+        form_aggregate_epochs("P1", series, &fovs, &AggregateSettings::default(), g, min)
+    }
+
+    /// Two visits (10 s apart) of 1.5 s each: two dwells; 1 s windows split each visit in two.
+    #[test]
+    fn dwells_split_at_gaps_and_windows_count_from_each_visit() {
+        let times: Vec<f64> = (0..16)
+            .map(|k| 0.1 * k as f64)
+            .chain((0..16).map(|k| 10.0 + 0.1 * k as f64))
+            .collect();
+        let a = series("A", &times);
+        let b = series("B", &times);
+        let dwell = aggregate(&[&a, &b], Granularity::Dwell, 2);
+        assert_eq!(dwell.len(), 2);
+        assert_eq!(dwell[1].time_s, Some(10.0));
+        assert_eq!(dwell[0].bearings.len(), 2);
+        let w = aggregate(&[&a, &b], Granularity::Window(1.0), 2);
+        let starts: Vec<f64> = w.iter().filter_map(|e| e.time_s).collect();
+        assert_eq!(starts, vec![0.0, 1.0, 10.0, 11.0]);
+        assert!(w.iter().all(|e| e.granularity == Granularity::Window(1.0)));
+        // The first window of A holds samples 0..10 (azimuths 0.00..0.09): its median 0.045.
+        assert!((w[0].bearings[0].1.azimuth_rad - 0.045).abs() < 1e-9);
+        assert!(aggregate(&[&a], Granularity::Sample, 1).is_empty());
+    }
+
+    #[test]
+    fn untimed_samples_have_dwells_but_no_windows() {
+        let mut a = SampleSeries::new("A", "P1");
+        let mut b = SampleSeries::new("B", "P1");
+        for k in 0..5 {
+            a.push(0.1 * k as f64, 0.0, None);
+            b.push(0.2, 0.1 * k as f64, None);
+        }
+        assert!(aggregate(&[&a, &b], Granularity::Window(1.0), 2).is_empty());
+        let d = aggregate(&[&a, &b], Granularity::Dwell, 2);
+        assert_eq!(d.len(), 1);
+        assert_eq!(d[0].time_s, None);
+        assert!((d[0].bearings[0].1.azimuth_rad - 0.2).abs() < 1e-9);
+        assert!(aggregate(&[&a], Granularity::Dwell, 2).is_empty(), "one sensor, 3D");
+    }
+
+    #[test]
+    fn granularities_parse() {
+        assert_eq!(Granularity::parse("0"), Ok(Granularity::Sample));
+        assert_eq!(Granularity::parse("1"), Ok(Granularity::Window(1.0)));
+        assert_eq!(Granularity::parse("0.5s"), Ok(Granularity::Window(0.5)));
+        assert_eq!(Granularity::parse("Dwell"), Ok(Granularity::Dwell));
+        assert!(Granularity::parse("-1").is_err() && Granularity::parse("x").is_err());
     }
 }

@@ -19,6 +19,17 @@
 //! any solving. So the solves are `3 × (sensors + Σ_q observers(q))`, not
 //! `3 × sensors × points`; the results are the same as re-solving every sensor.
 //!
+//! **Granularities.** Every pose set is located at each granularity of
+//! [`EvalOptions::granularities`] (default: per sample, 1 s windows, per dwell; see
+//! [`super::Granularity`] and the epochs module): a windowed or per-dwell fix locates the robust
+//! aggregates of each sensor's samples in the window or visit, exactly as an epoch of single
+//! samples is located, with the same held-out poses (a window never contains samples of another
+//! point, so leave-one-out is unchanged). Each fix, method row and verdict carries its
+//! granularity; rows are ordered granularity first, in the order asked for. Time windows need
+//! times: without them no window fixes are made and the granularity is listed in
+//! [`Evaluation::without_times`]. The recommendation and "too few places" are read at the first
+//! granularity evaluated ([`Evaluation::primary`]).
+//!
 //! **Nothing to judge.** When no fix can be formed (no point seen by enough sensors at once,
 //! no held-out point), when every fix failed, or when the run was cancelled or ran out of its
 //! time budget, the evaluation says so ([`Evaluation::not_evaluated`], with the reason) and
@@ -34,7 +45,9 @@ use crate::model::{Project, Role};
 use crate::solve::{Method, SensorData, SiteData, Status, solve_sensor};
 use crate::stats::quantile;
 
-use super::{Epoch, FixOptions, LocatorSensor, Term, form_epochs, locate};
+use super::{
+    Epoch, FixOptions, Granularity, LocatorSensor, Term, form_aggregate_epochs, form_epochs, locate,
+};
 
 pub use crate::model::PoseSet;
 
@@ -55,6 +68,8 @@ pub struct EvalFix {
     pub sensors_used: Vec<String>,
     /// How the fix ended (why it failed, when it did).
     pub termination: super::FixTermination,
+    /// From what samples its bearings came (single samples, a time window, a dwell).
+    pub granularity: Granularity,
 }
 
 impl EvalFix {
@@ -77,6 +92,8 @@ impl EvalFix {
 pub struct MethodAccuracy {
     /// Pose set name.
     pub name: String,
+    /// The granularity of the fixes summarised.
+    pub granularity: Granularity,
     /// Fixes attempted.
     pub fixes: usize,
     /// Fixes that failed.
@@ -105,12 +122,16 @@ pub enum Holdout {
 pub struct Evaluation {
     /// Which points.
     pub holdout: Holdout,
-    /// Every fix of every pose set.
+    /// The granularities evaluated, in the order asked for (those without any fix dropped).
+    pub granularities: Vec<Granularity>,
+    /// Time windows asked for that formed no fix: the samples have no times.
+    pub without_times: Vec<Granularity>,
+    /// Every fix of every pose set, grouped by granularity, then pose set.
     pub fixes: Vec<EvalFix>,
-    /// Per pose set, in evaluation order.
+    /// Per granularity, per pose set, in evaluation order.
     pub methods: Vec<MethodAccuracy>,
-    /// Every other pose set against the rough poses (see [`super::Verdict`]), except those in
-    /// `not_held_out`.
+    /// Per granularity, every other pose set against the rough poses (see
+    /// [`super::Verdict`]), except those in `not_held_out`.
     pub versus_manual: Vec<super::Comparison>,
     /// Pose sets the located points were not held out from (saved pose files in
     /// leave-one-out: they were calibrated with every point), so never compared or
@@ -233,12 +254,16 @@ impl EvalProgress {
 }
 
 /// Evaluation options.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct EvalOptions {
     /// The fix options (e.g. a known tag height).
     pub fix: FixOptions,
     /// Samples of different sensors within this many seconds form one epoch.
     pub epoch_tolerance_s: f64,
+    /// The granularities to locate at, the first one the recommendation's (default
+    /// [`Granularity::DEFAULT`]: per sample, 1 s windows, per dwell; duplicates are ignored,
+    /// none means per sample).
+    pub granularities: Vec<Granularity>,
 }
 
 impl Default for EvalOptions {
@@ -246,7 +271,32 @@ impl Default for EvalOptions {
         Self {
             fix: FixOptions::default(),
             epoch_tolerance_s: 0.25,
+            granularities: Granularity::DEFAULT.to_vec(),
         }
+    }
+}
+
+impl EvalOptions {
+    /// The default options at the single-sample granularity only.
+    pub fn per_sample() -> Self {
+        Self {
+            granularities: vec![Granularity::Sample],
+            ..Self::default()
+        }
+    }
+
+    /// The granularities asked for, without duplicates (per sample when none is).
+    fn distinct_granularities(&self) -> Vec<Granularity> {
+        let mut out: Vec<Granularity> = Vec::new();
+        for g in &self.granularities {
+            if !out.contains(g) {
+                out.push(*g);
+            }
+        }
+        if out.is_empty() {
+            out.push(Granularity::Sample);
+        }
+        out
     }
 }
 
@@ -382,22 +432,63 @@ pub fn site_bounds_m(project: &Project) -> Option<[Vector3<f64>; 2]> {
     Some([lo - m, hi + m])
 }
 
-/// The epochs of point `point_index`, from every sensor's samples whatever a pose set can use:
-/// every pose set is judged on the same epochs, and one it cannot locate (its usable sensors
-/// did not see the tag then) is a failed fix, not a fix that never happened.
-pub fn point_epochs(project: &Project, point_index: usize, options: &EvalOptions) -> Vec<Epoch> {
+/// The raw sample series of point `point_index` (of sensors the project has).
+///
+/// THE one place where raw series enter the epoch, window and dwell builders: every fix of
+/// [`evaluate`] at every granularity is made from what this returns (through
+/// [`point_epochs`]), so a correction of the raw angles belongs here, once.
+fn point_series(project: &Project, point_index: usize) -> Vec<&crate::model::SampleSeries> {
     let point = &project.points[point_index];
-    let series: Vec<_> = project
+    project
         .samples
         .iter()
         .filter(|s| s.point == point.id && project.sensor_index(&s.sensor).is_some())
-        .collect();
+        .collect()
+}
+
+/// The epochs of point `point_index` at `granularity`, from every sensor's samples whatever a
+/// pose set can use: every pose set is judged on the same epochs, and one it cannot locate (its
+/// usable sensors did not see the tag then) is a failed fix, not a fix that never happened.
+/// Single samples form epochs by [`form_epochs`], windows and dwells by
+/// [`form_aggregate_epochs`] with the project's aggregation settings; all from
+/// [`point_series`].
+pub fn point_epochs(
+    project: &Project,
+    point_index: usize,
+    options: &EvalOptions,
+    granularity: Granularity,
+) -> Vec<Epoch> {
+    let point = &project.points[point_index];
+    let series = point_series(project, point_index);
     let min_bearings = if options.fix.known_z_m.is_some() {
         1
     } else {
         2
     };
-    form_epochs(&point.id, &series, options.epoch_tolerance_s, min_bearings)
+    match granularity {
+        Granularity::Sample => {
+            form_epochs(&point.id, &series, options.epoch_tolerance_s, min_bearings)
+        }
+        Granularity::Window(_) | Granularity::Dwell => {
+            let fovs: Vec<_> = series
+                .iter()
+                .map(|s| {
+                    project
+                        .sensor_index(&s.sensor)
+                        .map(|i| project.sensors[i].fov)
+                        .unwrap_or_default()
+                })
+                .collect();
+            form_aggregate_epochs(
+                &point.id,
+                &series,
+                &fovs,
+                &project.settings.aggregation,
+                granularity,
+                min_bearings,
+            )
+        }
+    }
 }
 
 /// Locates `epochs` (of point `point_index`, see [`point_epochs`]) with `set`.
@@ -452,12 +543,14 @@ pub fn locate_epochs(
                 estimate: fix.position_m,
                 sensors_used: fix.used.iter().map(|&k| locators[k].id.clone()).collect(),
                 termination: fix.termination,
+                granularity: epoch.granularity,
             }
         })
         .collect()
 }
 
-/// The percentiles of one pose set's fixes.
+/// The percentiles of one pose set's fixes (all of one granularity: that of the first fix, per
+/// sample without fixes).
 pub fn summarize(name: &str, fixes: &[EvalFix]) -> MethodAccuracy {
     let mut xy: Vec<f64> = fixes.iter().map(EvalFix::error_xy_m).collect();
     let mut xyz: Vec<f64> = fixes.iter().map(EvalFix::error_xyz_m).collect();
@@ -468,6 +561,7 @@ pub fn summarize(name: &str, fixes: &[EvalFix]) -> MethodAccuracy {
     let max = |v: &[f64]| v.iter().copied().reduce(f64::max).unwrap_or(f64::NAN);
     MethodAccuracy {
         name: name.to_owned(),
+        granularity: fixes.first().map_or(Granularity::Sample, |f| f.granularity),
         fixes: fixes.len(),
         failed: fixes.iter().filter(|f| f.estimate.is_none()).count(),
         xy_max_m: max(&xy),
@@ -499,7 +593,7 @@ pub fn evaluate_with(
     progress: &EvalProgress,
 ) -> Evaluation {
     let started = Instant::now();
-    let mut options = *options;
+    let mut options = options.clone();
     if options.fix.site_bounds_m.is_none() {
         options.fix.site_bounds_m = site_bounds_m(project);
     }
@@ -527,16 +621,31 @@ pub fn evaluate_with(
             })
             .collect(),
     };
-    // Epochs first: a point that forms none costs no solve.
-    let located: Vec<(usize, Vec<Epoch>)> = candidates
+    let requested = options.distinct_granularities();
+    // Epochs first (per granularity): a point that forms none costs no solve.
+    let located: Vec<(usize, Vec<Vec<Epoch>>)> = candidates
         .iter()
-        .map(|&i| (i, point_epochs(project, i, options)))
-        .filter(|(_, e)| !e.is_empty())
+        .map(|&i| {
+            let per_g: Vec<Vec<Epoch>> = requested
+                .iter()
+                .map(|&g| point_epochs(project, i, options, g))
+                .collect();
+            (i, per_g)
+        })
+        .filter(|(_, e)| e.iter().any(|e| !e.is_empty()))
         .collect();
+    let formed = |k: usize| located.iter().any(|(_, e)| !e[k].is_empty());
+    let evaluated: Vec<usize> = (0..requested.len()).filter(|&k| formed(k)).collect();
+    let without_times: Vec<Granularity> = (0..requested.len())
+        .filter(|&k| matches!(requested[k], Granularity::Window(_)) && !formed(k))
+        .map(|k| requested[k])
+        .collect();
+    let granularities: Vec<Granularity> = evaluated.iter().map(|&k| requested[k]).collect();
     let total = located.len();
     progress.points_total.store(total, Ordering::Relaxed);
     let mut names: Vec<String> = Vec::new();
-    let mut fixes = Vec::new();
+    // Per granularity, per pose set, so that the fixes are grouped as the tables read them.
+    let mut per_g: Vec<Vec<Vec<EvalFix>>> = Vec::new();
     let mut stopped = None;
     if !located.is_empty() {
         let all = all_point_sets(project, data, progress);
@@ -547,9 +656,8 @@ pub fn evaluate_with(
         };
         let all_sets = with_extra(all.clone());
         names = all_sets.iter().map(|s| s.name.clone()).collect();
-        // Per pose set, so that the fixes are grouped by method as the tables read them.
-        let mut per_set: Vec<Vec<EvalFix>> = vec![Vec::new(); names.len()];
-        'points: for (done, (i, epochs)) in located.iter().enumerate() {
+        per_g = vec![vec![Vec::new(); names.len()]; evaluated.len()];
+        'points: for (done, (i, per_granularity)) in located.iter().enumerate() {
             let budget_over = progress.budget.is_some_and(|b| started.elapsed() > b);
             if progress.cancelled() || budget_over {
                 stopped = Some(if budget_over {
@@ -577,21 +685,27 @@ pub fn evaluate_with(
                     &held_out
                 }
             };
-            for (set, out) in sets.iter().zip(&mut per_set) {
-                out.extend(locate_epochs(project, set, &sigmas, *i, epochs, options));
+            for (per_set, &k) in per_g.iter_mut().zip(&evaluated) {
+                let epochs = &per_granularity[k];
+                for (set, out) in sets.iter().zip(per_set.iter_mut()) {
+                    out.extend(locate_epochs(project, set, &sigmas, *i, epochs, options));
+                }
+                progress.fixes.fetch_add(epochs.len(), Ordering::Relaxed);
             }
             progress.points_done.store(done + 1, Ordering::Relaxed);
-            progress.fixes.fetch_add(epochs.len(), Ordering::Relaxed);
         }
-        fixes = per_set.into_iter().flatten().collect();
     }
-    let methods: Vec<MethodAccuracy> = names
+    let methods: Vec<MethodAccuracy> = per_g
         .iter()
-        .map(|n| {
-            let own: Vec<EvalFix> = fixes.iter().filter(|f| &f.method == n).cloned().collect();
-            summarize(n, &own)
+        .zip(&granularities)
+        .flat_map(|(per_set, &g)| {
+            names.iter().zip(per_set).map(move |(n, own)| MethodAccuracy {
+                granularity: g,
+                ..summarize(n, own)
+            })
         })
         .collect();
+    let fixes: Vec<EvalFix> = per_g.into_iter().flatten().flatten().collect();
     let not_evaluated = if candidates.is_empty() {
         Some(NotEvaluated::NoPoints)
     } else if located.is_empty() {
@@ -628,6 +742,8 @@ pub fn evaluate_with(
     };
     Evaluation {
         holdout,
+        granularities,
+        without_times,
         fixes,
         methods,
         versus_manual,

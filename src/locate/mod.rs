@@ -41,7 +41,9 @@ pub use engine::{
     CONVERGED_STEP_M, FixOptions, FixReport, FixTermination, Implausible, LocatorSensor,
     RejectedSensor, SITE_MARGIN_M, SensorRejection, Term, locate, triangulate,
 };
-pub use epochs::{Epoch, form_epochs};
+pub use epochs::{
+    Epoch, Granularity, GranularityError, VISIT_GAP_S, form_aggregate_epochs, form_epochs,
+};
 pub use evaluate::{
     EvalFix, EvalOptions, EvalProgress, Evaluation, Holdout, MethodAccuracy, NotEvaluated, PoseSet,
     evaluate, evaluate_with, locate_epochs, point_epochs, pose_sets, site_bounds_m, summarize,

@@ -15,8 +15,13 @@
 //! (**too few places**). A failed fix counts as the largest error, so a pose set that loses fixes
 //! cannot win on the ones it keeps. Only a better pose set is ever recommended over the rough
 //! poses.
+//!
+//! Each granularity (single samples, time windows, dwells: [`super::Granularity`]) gets its own
+//! verdict, from its own fixes only: averaging samples shrinks the noise the bootstrap sees,
+//! so a difference hidden per sample can show per dwell (and the sentence says at which
+//! granularity it holds). The recommendation is read at the evaluation's first granularity.
 
-use super::{EvalFix, Evaluation, MethodAccuracy};
+use super::{EvalFix, Evaluation, Granularity, MethodAccuracy};
 use crate::stats::Rng;
 
 /// Bootstrap resamples of the points.
@@ -67,6 +72,8 @@ pub struct Comparison {
     pub name: String,
     /// The reference pose set (`manual`).
     pub reference: String,
+    /// The granularity of the fixes compared.
+    pub granularity: Granularity,
     /// 3D error p50 and p90 of the pose set (m).
     pub xyz_m: [f64; 2],
     /// 3D error p50 and p90 of the reference (m).
@@ -81,8 +88,8 @@ pub struct Comparison {
 }
 
 impl Comparison {
-    /// One sentence for the installer, e.g. "flexible is worse than manual on the held-out
-    /// fixes (3D p50 200.0 cm vs 100.0 cm, p90 …; 16 places)".
+    /// One sentence for the installer, e.g. "flexible is worse than manual per sample on the
+    /// held-out fixes (3D p50 200.0 cm vs 100.0 cm, p90 …; 16 places)".
     pub fn sentence(&self) -> String {
         let cm = |v: f64| {
             if v.is_finite() {
@@ -92,7 +99,7 @@ impl Comparison {
             }
         };
         format!(
-            "{} is {} {} on the held-out fixes (3D p50 {} vs {}, p90 {} vs {}; {} places)",
+            "{} is {} {} {} on the held-out fixes (3D p50 {} vs {}, p90 {} vs {}; {} places)",
             self.name,
             match self.verdict {
                 Verdict::Better => "better than".to_owned(),
@@ -103,6 +110,7 @@ impl Comparison {
                     format!("not to be told apart (fewer than {MIN_POINTS} places) from"),
             },
             self.reference,
+            self.granularity.phrase(),
             cm(self.xyz_m[0]),
             cm(self.reference_xyz_m[0]),
             cm(self.xyz_m[1]),
@@ -134,7 +142,8 @@ fn order([lo, hi]: [f64; 2]) -> i8 {
     }
 }
 
-/// Compares the fixes of pose set `a` with those of `reference` (see the module docs).
+/// Compares the fixes of pose set `a` with those of `reference` (see the module docs; all of
+/// one granularity: that of `a`'s first fix, per sample without fixes).
 pub fn compare(a: (&str, &[EvalFix]), reference: (&str, &[EvalFix])) -> Comparison {
     // Places: surveyed positions within PLACE_M of one another are one place (the same
     // waypoint surveyed twice, or walked in two runs under two ids).
@@ -207,6 +216,11 @@ pub fn compare(a: (&str, &[EvalFix]), reference: (&str, &[EvalFix])) -> Comparis
     Comparison {
         name: a.0.to_owned(),
         reference: reference.0.to_owned(),
+        granularity: a
+            .1
+            .first()
+            .or(reference.1.first())
+            .map_or(Granularity::Sample, |f| f.granularity),
         xyz_m: qa,
         reference_xyz_m: qm,
         difference_interval_m: interval_m,
@@ -215,28 +229,78 @@ pub fn compare(a: (&str, &[EvalFix]), reference: (&str, &[EvalFix])) -> Comparis
     }
 }
 
-/// Every pose set of `methods` but "manual" compared with it on `fixes` (see the module docs);
-/// empty without rough poses.
+/// Every pose set of `methods` but "manual" compared with it on `fixes`, each at its own
+/// granularity against the "manual" row of the same granularity (see the module docs); none
+/// at a granularity without rough poses.
 pub fn compare_with_manual(methods: &[MethodAccuracy], fixes: &[EvalFix]) -> Vec<Comparison> {
-    let of = |name: &str| -> Vec<EvalFix> {
-        fixes.iter().filter(|f| f.method == name).cloned().collect()
+    let of = |name: &str, g: Granularity| -> Vec<EvalFix> {
+        fixes
+            .iter()
+            .filter(|f| f.method == name && f.granularity == g)
+            .cloned()
+            .collect()
     };
-    if !methods.iter().any(|m| m.name == "manual") {
-        return Vec::new();
+    let mut out = Vec::new();
+    let mut seen: Vec<Granularity> = Vec::new();
+    for g in methods.iter().map(|m| m.granularity) {
+        if seen.contains(&g) {
+            continue;
+        }
+        seen.push(g);
+        if !methods.iter().any(|m| m.name == "manual" && m.granularity == g) {
+            continue;
+        }
+        let manual = of("manual", g);
+        out.extend(
+            methods
+                .iter()
+                .filter(|m| m.granularity == g && m.name != "manual" && m.fixes > 0)
+                .map(|m| {
+                    let mut c = compare((&m.name, &of(&m.name, g)), ("manual", &manual));
+                    c.granularity = g;
+                    c
+                }),
+        );
     }
-    let manual = of("manual");
-    methods
-        .iter()
-        .filter(|m| m.name != "manual" && m.fixes > 0)
-        .map(|m| compare((&m.name, &of(&m.name)), ("manual", &manual)))
-        .collect()
+    out
 }
 
 impl Evaluation {
     /// Every other pose set compared with the rough poses ("manual") on the same held-out
-    /// places (computed once, with the evaluation); empty without rough poses.
+    /// places, at every granularity (computed once, with the evaluation); empty without rough
+    /// poses.
     pub fn comparisons(&self) -> &[Comparison] {
         &self.versus_manual
+    }
+
+    /// The granularity the recommendation is read at: the first evaluated (per sample when
+    /// there is none).
+    pub fn primary(&self) -> Granularity {
+        self.granularities
+            .first()
+            .copied()
+            .unwrap_or(Granularity::Sample)
+    }
+
+    /// The comparisons at granularity `g`.
+    pub fn comparisons_at(&self, g: Granularity) -> impl Iterator<Item = &Comparison> {
+        self.versus_manual.iter().filter(move |c| c.granularity == g)
+    }
+
+    /// The method rows at granularity `g`.
+    pub fn methods_at(&self, g: Granularity) -> impl Iterator<Item = &MethodAccuracy> + Clone {
+        self.methods.iter().filter(move |m| m.granularity == g)
+    }
+
+    /// The fixes of pose set `method` at granularity `g`.
+    pub fn fixes_of<'a>(
+        &'a self,
+        method: &'a str,
+        g: Granularity,
+    ) -> impl Iterator<Item = &'a EvalFix> + Clone {
+        self.fixes
+            .iter()
+            .filter(move |f| f.granularity == g && f.method == method)
     }
 
     /// `Some(places)` when there are comparisons and every one had too few held-out places to
@@ -245,30 +309,30 @@ impl Evaluation {
         if self.not_evaluated.is_some() {
             return None;
         }
-        let c = self.comparisons();
+        let c: Vec<&Comparison> = self.comparisons_at(self.primary()).collect();
         (!c.is_empty() && c.iter().all(|c| c.verdict == Verdict::TooFewPlaces))
             .then(|| c.iter().map(|c| c.points).max().unwrap_or(0))
     }
 
-    /// The pose set to use: among those [`Verdict::Better`] than the rough poses, the one with
-    /// the lowest 3D p90 (ties: lower p50); the rough poses ("manual") when none is better.
+    /// The pose set to use: among those [`Verdict::Better`] than the rough poses at the first
+    /// granularity ([`Evaluation::primary`]), the one with the lowest 3D p90 there (ties: lower
+    /// p50); the rough poses ("manual") when none is better.
     /// `None` without rough poses to compare with, and when nothing could be evaluated
     /// ([`Evaluation::not_evaluated`]): no fixes are no evidence for the rough poses either.
     pub fn recommended(&self) -> Option<&MethodAccuracy> {
         if self.not_evaluated.is_some() {
             return None;
         }
-        let manual = self.methods.iter().find(|m| m.name == "manual")?;
+        let g = self.primary();
+        let manual = self.methods_at(g).find(|m| m.name == "manual")?;
         let better: Vec<String> = self
-            .comparisons()
-            .iter()
+            .comparisons_at(g)
             .filter(|c| c.verdict == Verdict::Better)
             .map(|c| c.name.clone())
             .collect();
         let key = |m: &MethodAccuracy| (m.xyz_m[1], m.xyz_m[0]);
         Some(
-            self.methods
-                .iter()
+            self.methods_at(g)
                 .filter(|m| better.contains(&m.name))
                 .min_by(|a, b| {
                     key(a)
@@ -308,6 +372,7 @@ mod tests {
                     } else {
                         crate::locate::FixTermination::NoDescent
                     },
+                    granularity: Granularity::Sample,
                 });
             }
         }
@@ -430,8 +495,8 @@ mod tests {
         assert_eq!(c.verdict, Verdict::Worse);
         assert_eq!(
             c.sentence(),
-            "flexible is worse than manual on the held-out fixes (3D p50 200.0 cm vs 100.0 cm, \
-             p90 200.0 cm vs 100.0 cm; 5 places)"
+            "flexible is worse than manual per sample on the held-out fixes (3D p50 200.0 cm vs \
+             100.0 cm, p90 200.0 cm vs 100.0 cm; 5 places)"
         );
     }
 }

@@ -7,6 +7,12 @@
 //! fixes so far and a Cancel button meanwhile, and a superseded evaluation is cancelled. When
 //! nothing could be evaluated (e.g. no point seen by two sensors at once) the tab and the status
 //! bar say so and why, and recommend nothing.
+//!
+//! Fixes are made per sample, per 1 s window and per dwell (the evaluation's granularities,
+//! [`crate::locate::Granularity`]): a "granularity" selector picks which rows the table, the
+//! CDF plots and the site view's fix arrows show, and a line per calibrated method says its
+//! verdict at every granularity. The CDFs and arrows of every granularity are made on the
+//! worker, with the evaluation: switching is a lookup, not a computation on the UI thread.
 
 use egui_plot::{HLine, Line, Plot, PlotPoint, PlotPoints};
 
@@ -14,7 +20,9 @@ use super::ViewCtx;
 use crate::app::AppCommand;
 use std::sync::Arc;
 
-use crate::locate::{EvalOptions, EvalProgress, Evaluation, Holdout, Verdict, evaluate_with};
+use crate::locate::{
+    EvalOptions, EvalProgress, Evaluation, Granularity, Holdout, Verdict, evaluate_with,
+};
 use crate::solve::SiteData;
 
 /// Above this many samples the evaluation runs only when asked (leave-one-out re-solves
@@ -28,8 +36,54 @@ const BUDGET: std::time::Duration = std::time::Duration::from_secs(600);
 /// the known tag height (bits of the f64).
 type Key = (u64, u64, usize, Option<u64>, u64);
 
-/// What the worker sends back: the evaluation, and why pose files could not be read.
-type Outcome = (Evaluation, Vec<String>);
+/// Per method: CDF of XY error, CDF of 3D error.
+type Curves = Vec<(String, [Vec<PlotPoint>; 2])>;
+
+/// What the worker sends back: the evaluation, why pose files could not be read, and per
+/// granularity the CDF curves, the plots' x ranges and the flexible fixes' arrows.
+struct Outcome {
+    evaluation: Evaluation,
+    file_errors: Vec<String>,
+    views: Vec<GranularityView>,
+}
+
+/// What the tab draws at one granularity (made on the worker).
+#[derive(Debug)]
+struct GranularityView {
+    granularity: Granularity,
+    curves: Curves,
+    /// The plots' x range (m): 1.5 × the largest finite p95 at this granularity.
+    x_max_m: [f64; 2],
+    arrows: Option<FixArrows>,
+}
+
+impl GranularityView {
+    fn of(e: &Evaluation, g: Granularity) -> Self {
+        let x_max_m = [0, 1].map(|k| {
+            let p95 = e
+                .methods_at(g)
+                .map(|m| if k == 0 { m.xy_m[2] } else { m.xyz_m[2] })
+                .filter(|v| v.is_finite())
+                .fold(0.0, f64::max);
+            if p95 > 0.0 { 1.5 * p95 } else { 1.0 }
+        });
+        Self {
+            granularity: g,
+            curves: curves(e, g),
+            x_max_m,
+            arrows: fix_arrows(e, g),
+        }
+    }
+}
+
+/// How the selector names a granularity.
+fn granularity_name(g: Granularity) -> String {
+    match g {
+        Granularity::Sample => "per sample".to_owned(),
+        Granularity::Window(w) => format!("{w} s windows"),
+        Granularity::Dwell => "per dwell".to_owned(),
+    }
+}
 
 /// The flexible method's fixes as arrows from the true to the estimated position, in three
 /// bins of 3D error (≤ p50, ≤ p90, beyond), for the plan (0) and elevation (1) views.
@@ -94,8 +148,8 @@ impl FixArrows {
     }
 }
 
-fn fix_arrows(e: &Evaluation) -> Option<FixArrows> {
-    let m = e.methods.iter().find(|m| m.name == "flexible")?;
+fn fix_arrows(e: &Evaluation, g: Granularity) -> Option<FixArrows> {
+    let m = e.methods_at(g).find(|m| m.name == "flexible")?;
     let limits_m = [m.xyz_m[0], m.xyz_m[1]];
     let mut out = FixArrows {
         limits_m,
@@ -104,7 +158,7 @@ fn fix_arrows(e: &Evaluation) -> Option<FixArrows> {
     // Per point: its index in `out.points` and the epochs seen so far (fixes are in epoch
     // order per point, one point's fixes together).
     let mut current: Option<(usize, usize)> = None;
-    for f in e.fixes.iter().filter(|f| f.method == "flexible") {
+    for f in e.fixes_of("flexible", g) {
         let (point, epoch) = match current {
             Some((k, n)) if out.points.get(k) == Some(&f.point) => (k, n),
             _ => {
@@ -153,19 +207,19 @@ pub struct AccuracyView {
     pub known_height_m: Option<f64>,
     key: Option<Key>,
     evaluation: Option<Evaluation>,
-    /// Per method: CDF of XY error, CDF of 3D error.
-    curves: Vec<(String, [Vec<PlotPoint>; 2])>,
-    /// The plots' x range (m): 1.5 × the largest finite p95, so that one wild fix (a ray
-    /// nearly parallel to the floor in 2D mode lands kilometres away) does not squash the
-    /// curves against the axis. Set again, and the plots refitted, with each new evaluation.
-    x_max_m: [f64; 2],
+    /// Per granularity: the CDFs, the plots' x range (1.5 × the largest finite p95, so that
+    /// one wild fix — a ray nearly parallel to the floor in 2D mode lands kilometres away —
+    /// does not squash the curves against the axis) and the arrows. The plots are refitted
+    /// with each new evaluation and each change of granularity.
+    views: Vec<GranularityView>,
+    /// The granularity shown (`None`: the evaluation's first).
+    granularity: Option<Granularity>,
     refit: bool,
     /// The tab has been shown (the site view draws the fixes from then on).
     shown: bool,
     /// The evaluation being computed (its progress and cancel flag), and why pose files could
     /// not be read for it.
     pending: Option<Pending>,
-    arrows: Option<FixArrows>,
     /// Saved pose files (solved-pose CSV) compared with the methods, re-read at each
     /// evaluation so that they follow the project's sensors.
     pose_files: Vec<std::path::PathBuf>,
@@ -182,11 +236,10 @@ struct Pending {
     progress: Arc<EvalProgress>,
 }
 
-fn curves(e: &Evaluation) -> Vec<(String, [Vec<PlotPoint>; 2])> {
-    e.methods
-        .iter()
+fn curves(e: &Evaluation, g: Granularity) -> Curves {
+    e.methods_at(g)
         .map(|m| {
-            let own = || e.fixes.iter().filter(|f| f.method == m.name);
+            let own = || e.fixes_of(&m.name, g);
             let mut xy: Vec<f64> = own().map(|f| f.error_xy_m()).collect();
             let mut xyz: Vec<f64> = own().map(|f| f.error_xyz_m()).collect();
             (
@@ -227,33 +280,58 @@ impl AccuracyView {
     /// Waits for the evaluation being computed, if any (tests, scripts).
     pub fn wait(&mut self) {
         if let Some(p) = self.pending.take()
-            && let Ok((e, errors)) = p.rx.recv()
+            && let Ok(outcome) = p.rx.recv()
         {
-            self.accept(p.key, e, errors);
+            self.accept(p.key, outcome);
         }
     }
 
-    /// The flexible fixes as arrows for the site view (once evaluated, and once the user has
-    /// looked at the Accuracy tab: until then the site view stays uncluttered).
-    pub fn arrows(&self) -> Option<&FixArrows> {
-        self.arrows.as_ref().filter(|_| self.shown)
+    /// The granularity shown: the one selected if the evaluation has it, else its first.
+    pub fn granularity(&self) -> Granularity {
+        let e = self.evaluation.as_ref();
+        match self.granularity {
+            Some(g) if e.is_none_or(|e| e.granularities.contains(&g)) => g,
+            _ => e.map_or(Granularity::Sample, Evaluation::primary),
+        }
     }
 
-    fn accept(&mut self, key: Key, e: Evaluation, file_errors: Vec<String>) {
-        self.file_errors = file_errors;
-        self.curves = curves(&e);
-        self.x_max_m = [0, 1].map(|k| {
-            let p95 = e
-                .methods
-                .iter()
-                .map(|m| if k == 0 { m.xy_m[2] } else { m.xyz_m[2] })
-                .filter(|v| v.is_finite())
-                .fold(0.0, f64::max);
-            if p95 > 0.0 { 1.5 * p95 } else { 1.0 }
-        });
+    /// Shows granularity `g` (the table, the CDFs and the arrows follow).
+    pub fn select_granularity(&mut self, g: Granularity) {
+        if self.granularity() != g {
+            self.refit = true;
+        }
+        self.granularity = Some(g);
+    }
+
+    fn view(&self) -> Option<&GranularityView> {
+        let g = self.granularity();
+        self.views.iter().find(|v| v.granularity == g)
+    }
+
+    /// The CDF of `method` (`which`: 0 XY, 1 3D error) at the granularity shown.
+    pub fn curve(&self, method: &str, which: usize) -> Option<&[PlotPoint]> {
+        self.view()?
+            .curves
+            .iter()
+            .find(|(n, _)| n == method)
+            .and_then(|(_, c)| c.get(which))
+            .map(Vec::as_slice)
+    }
+
+    /// The flexible fixes (at the granularity shown) as arrows for the site view (once
+    /// evaluated, and once the user has looked at the Accuracy tab: until then the site view
+    /// stays uncluttered).
+    pub fn arrows(&self) -> Option<&FixArrows> {
+        self.view()
+            .and_then(|v| v.arrows.as_ref())
+            .filter(|_| self.shown)
+    }
+
+    fn accept(&mut self, key: Key, outcome: Outcome) {
+        self.file_errors = outcome.file_errors;
+        self.views = outcome.views;
         self.refit = true;
-        self.arrows = fix_arrows(&e);
-        self.evaluation = Some(e);
+        self.evaluation = Some(outcome.evaluation);
         self.key = Some(key);
     }
 
@@ -262,10 +340,10 @@ impl AccuracyView {
             return;
         };
         match p.rx.try_recv() {
-            Ok((e, errors)) => {
+            Ok(outcome) => {
                 let key = p.key;
                 self.pending = None;
-                self.accept(key, e, errors);
+                self.accept(key, outcome);
             }
             Err(std::sync::mpsc::TryRecvError::Empty) => {}
             Err(std::sync::mpsc::TryRecvError::Disconnected) => self.pending = None,
@@ -309,8 +387,18 @@ impl AccuracyView {
             let mut options = EvalOptions::default();
             options.fix.known_z_m = known_z_m;
             let e = evaluate_with(&project, &data, &extra, &options, &worker_progress);
+            // The curves and arrows of every granularity, here rather than on the UI thread.
+            let views = e
+                .granularities
+                .iter()
+                .map(|&g| GranularityView::of(&e, g))
+                .collect();
             // The tab may be gone (another project): then nobody listens, which is fine.
-            let _ = tx.send((e, errors));
+            let _ = tx.send(Outcome {
+                evaluation: e,
+                file_errors: errors,
+                views,
+            });
             ctx.request_repaint();
         });
         self.pending = Some(Pending { key, rx, progress });
@@ -506,13 +594,46 @@ impl AccuracyView {
                 ui.colored_label(ui.visuals().error_fg_color, error);
             }
         }
+        if self.evaluation.is_none() {
+            return;
+        }
+        let shown = self.granularity();
+        let offered: Vec<Granularity> = self
+            .evaluation
+            .as_ref()
+            .map_or_else(Vec::new, |e| e.granularities.clone());
+        if !offered.is_empty() {
+            let mut picked = shown;
+            ui.horizontal(|ui| {
+                egui::ComboBox::from_label("granularity")
+                    .selected_text(granularity_name(shown))
+                    .show_ui(ui, |ui| {
+                        for g in &offered {
+                            ui.selectable_value(&mut picked, *g, granularity_name(*g));
+                        }
+                    })
+                    .response
+                    .on_hover_text(
+                        "From what samples each fix is made: one per sensor, a robust \
+                         aggregate of each sensor's samples in a time window, or of all its \
+                         samples of one visit (dwell)",
+                    );
+            });
+            if picked != shown {
+                self.select_granularity(picked);
+            }
+        }
         let Some(e) = &self.evaluation else { return };
-        let curves = &self.curves;
-        let (x_max_m, refit) = (self.x_max_m, std::mem::take(&mut self.refit));
+        let g = self.granularity();
+        let empty = Curves::new();
+        let view = self.views.iter().find(|v| v.granularity == g);
+        let curves = view.map_or(&empty, |v| &v.curves);
+        let x_max_m = view.map_or([1.0; 2], |v| v.x_max_m);
+        let refit = std::mem::take(&mut self.refit);
         ui.horizontal_top(|ui| {
             ui.vertical(|ui| {
                 ui.set_max_width(ui.available_width().min(660.0));
-                table(ui, e);
+                table(ui, e, g);
             });
             let width = (ui.available_width() - ui.spacing().item_spacing.x) / 2.0;
             let height = ui.available_height();
@@ -536,9 +657,10 @@ impl AccuracyView {
     }
 }
 
-/// The percentile table, each calibrated set's verdict against the rough poses, and the
+/// The percentile table at granularity `g`, each calibrated set's verdict against the rough
+/// poses (at `g`, and a line per set with its verdict at every granularity), and the
 /// recommendation — or, when nothing could be evaluated, why.
-fn table(ui: &mut egui::Ui, e: &Evaluation) {
+fn table(ui: &mut egui::Ui, e: &Evaluation, g: Granularity) {
     if let Some(reason) = e.not_evaluated {
         ui.strong(capitalised(&reason.explain()));
         if e.methods.iter().all(|m| m.fixes == 0) {
@@ -564,8 +686,8 @@ fn table(ui: &mut egui::Ui, e: &Evaluation) {
                 ui.strong(h);
             }
             ui.end_row();
-            let comparisons = e.comparisons();
-            for m in &e.methods {
+            let comparisons: Vec<_> = e.comparisons_at(g).collect();
+            for m in e.methods_at(g) {
                 ui.label(&m.name);
                 ui.label(m.fixes.to_string());
                 ui.label(m.failed.to_string());
@@ -593,6 +715,32 @@ fn table(ui: &mut egui::Ui, e: &Evaluation) {
                 ui.end_row();
             }
         });
+    if e.granularities.len() > 1 {
+        let mut names: Vec<&str> = Vec::new();
+        for c in e.comparisons() {
+            if !names.contains(&c.name.as_str()) {
+                names.push(&c.name);
+            }
+        }
+        for n in names {
+            ui.horizontal_wrapped(|ui| {
+                ui.label(format!("{n} vs manual:"));
+                for c in e.comparisons().iter().filter(|c| c.name == n) {
+                    ui.colored_label(
+                        verdict_color(c.verdict),
+                        format!("{} {}", c.verdict.name(), c.granularity.phrase()),
+                    )
+                    .on_hover_text(c.sentence());
+                }
+            });
+        }
+    }
+    for w in &e.without_times {
+        ui.weak(format!(
+            "No {} windows: the samples have no times (per sample and per dwell only).",
+            w.label()
+        ));
+    }
     if let Some(places) = e.too_few_places() {
         ui.colored_label(
             verdict_color(Verdict::TooFewPlaces),
@@ -613,8 +761,9 @@ fn table(ui: &mut egui::Ui, e: &Evaluation) {
             ui.colored_label(
                 verdict_color(Verdict::Better),
                 format!(
-                    "Recommended: {} — better than the rough poses on the held-out fixes.",
-                    best.name
+                    "Recommended: {} — better than the rough poses on the held-out fixes {}.",
+                    best.name,
+                    e.primary().phrase()
                 ),
             );
         }
