@@ -229,7 +229,8 @@ fn far_single_anchor_fixes_on_real_data_are_failed_fixes() {
             s.fixed = FixedParams::POSITION;
         }
         let data = SiteData::aggregate(&project);
-        let mut options = EvalOptions::default();
+        // Single-sample fixes (a dwell's aggregate has no such far fixes: it fails none here).
+        let mut options = EvalOptions::per_sample();
         options.fix.known_z_m = Some(1.1);
         let e = evaluate(&project, &data, &[], &options);
         let [lo, hi] = boresight::locate::site_bounds_m(&project).unwrap();
