@@ -187,8 +187,8 @@ fn site(c: &mut Criterion) {
 fn locate_bench(c: &mut Criterion) {
     use boresight::geometry::Fov;
     use boresight::locate::{
-        EvalFix, FixOptions, FixTermination, Granularity, LocatorSensor, Term, compare_with_manual, locate,
-        summarize, triangulate,
+        EvalFix, FixOptions, FixTermination, Granularity, LocatorSensor, Term, compare_with_manual,
+        locate, summarize, triangulate,
     };
     use nalgebra::Vector3;
     let mut rng = Rng::new(7);

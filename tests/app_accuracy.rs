@@ -1,6 +1,7 @@
 //! The Accuracy tab headless (egui_kittest): it says when it cannot evaluate and why (never a
 //! verdict from zero fixes), shows progress with counts and can cancel, has a max column, and a
-//! fix arrow on the site view names its point, epoch and error when hovered.
+//! fix arrow on the site view names its point, epoch and error when hovered, and a granularity
+//! selector switches the table and the CDFs between per-sample and per-dwell fixes.
 #![cfg(feature = "gui")]
 #![allow(clippy::unwrap_used)] // test helpers fail loudly
 
@@ -161,4 +162,58 @@ fn hovering_a_fix_arrow_names_its_point_epoch_and_error() {
     let tip = h.get_all_by_label_contains(&wanted).next().unwrap();
     let text = format!("{tip:?}");
     assert!(text.contains("3D error") && text.contains(" cm"), "{text}");
+}
+
+/// The tab shows one granularity at a time (issue 11): a "granularity" selector offers per
+/// sample and per dwell on the untimed example (no time windows without times, and the tab
+/// says so), a line per calibrated method gives its verdict at every granularity, and the CDF
+/// follows the selection (five dwell fixes instead of hundreds of single-sample ones).
+#[test]
+fn the_granularity_selector_switches_the_table_and_the_cdf() {
+    use boresight::locate::Granularity;
+    let dir = TempDir::new("ui-acc-granularity");
+    let mut h = harness(example_project().unwrap(), &dir);
+    h.get_by_label("Accuracy").click();
+    settle(&mut h);
+    let (sample_fixes, dwell_fixes) = {
+        let e = h.state().accuracy().unwrap();
+        assert_eq!(
+            e.granularities,
+            vec![Granularity::Sample, Granularity::Dwell]
+        );
+        let fixes = |g| e.methods_at(g).next().unwrap().fixes;
+        (fixes(Granularity::Sample), fixes(Granularity::Dwell))
+    };
+    assert_eq!(dwell_fixes, 5);
+    assert_eq!(h.state().accuracy_granularity(), Granularity::Sample);
+    let per_sample = h.state().accuracy_curve("flexible", 1).unwrap().len();
+    h.get_by_label_contains("flexible vs manual:");
+    assert!(
+        h.get_all_by_label_contains("per dwell").count() >= 3,
+        "a verdict per method"
+    );
+    h.get_by_label_contains("No 1 s windows: the samples have no times");
+    h.get_by_label("granularity").click();
+    h.run();
+    assert!(
+        h.query_by_label("1 s windows").is_none(),
+        "no time windows offered"
+    );
+    h.get_by_label("per dwell").click();
+    h.run();
+    assert_eq!(h.state().accuracy_granularity(), Granularity::Dwell);
+    let per_dwell = h.state().accuracy_curve("flexible", 1).unwrap().len();
+    assert!(
+        per_dwell < per_sample && per_dwell > 0,
+        "the CDF follows: {per_dwell} points per dwell vs {per_sample} per sample ({dwell_fixes} vs {sample_fixes} fixes)"
+    );
+    // Switching back is a lookup of what the worker made, not a new evaluation.
+    h.get_by_label("granularity").click();
+    h.run();
+    h.get_by_label("per sample").click();
+    h.run();
+    assert_eq!(
+        h.state().accuracy_curve("flexible", 1).unwrap().len(),
+        per_sample
+    );
 }

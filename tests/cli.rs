@@ -380,8 +380,7 @@ fn evaluate_reports_every_method_and_saved_pose_sets() {
     // The single-sample rows (window_s null) come first; windows and dwells follow.
     let all = v["methods"].as_array().unwrap();
     assert!(all.iter().any(|m| m["window_s"] == "dwell"), "{all:?}");
-    let methods: Vec<&serde_json::Value> =
-        all.iter().filter(|m| m["window_s"].is_null()).collect();
+    let methods: Vec<&serde_json::Value> = all.iter().filter(|m| m["window_s"].is_null()).collect();
     let names: Vec<&str> = methods
         .iter()
         .map(|m| m["name"].as_str().unwrap())

@@ -34,7 +34,11 @@ fn timed_example(revisit: bool) -> Project {
         let base = 100.0 * k_point as f64;
         let mut timed = SampleSeries::new(s.sensor.clone(), s.point.clone());
         for k in 0..SAMPLES {
-            let later = if revisit && k >= SAMPLES / 2 { 30.0 } else { 0.0 };
+            let later = if revisit && k >= SAMPLES / 2 {
+                30.0
+            } else {
+                0.0
+            };
             timed.push(
                 aoa.azimuth_rad + SIGMA_RAD * rng.normal(),
                 aoa.elevation_rad + SIGMA_RAD * rng.normal(),
@@ -179,11 +183,21 @@ fn the_report_says_the_granularity_of_every_row() {
     let site = dir.join("timed.ron");
     boresight::io::save_project(&site, &project).unwrap();
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_boresight"))
-        .args(["evaluate", site.to_str().unwrap(), "--json", "--windows", "0,1"])
+        .args([
+            "evaluate",
+            site.to_str().unwrap(),
+            "--json",
+            "--windows",
+            "0,1",
+        ])
         .args(["--windows", "dwell"])
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let windows: Vec<serde_json::Value> = v["methods"]
         .as_array()
@@ -211,8 +225,15 @@ fn the_report_says_the_granularity_of_every_row() {
         .unwrap();
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("flexible vs manual: "), "{text}");
-    assert!(text.contains("0.5 s windows: the samples have no times"), "{text}");
-    assert!(text.lines().any(|l| l.starts_with("manual") && l.contains("dwell")), "{text}");
+    assert!(
+        text.contains("0.5 s windows: the samples have no times"),
+        "{text}"
+    );
+    assert!(
+        text.lines()
+            .any(|l| l.starts_with("manual") && l.contains("dwell")),
+        "{text}"
+    );
     let bad = std::process::Command::new(env!("CARGO_BIN_EXE_boresight"))
         .args(["evaluate", "--example", "--windows", "soon"])
         .output()

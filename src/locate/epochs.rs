@@ -357,7 +357,10 @@ mod tests {
         assert_eq!(d.len(), 1);
         assert_eq!(d[0].time_s, None);
         assert!((d[0].bearings[0].1.azimuth_rad - 0.2).abs() < 1e-9);
-        assert!(aggregate(&[&a], Granularity::Dwell, 2).is_empty(), "one sensor, 3D");
+        assert!(
+            aggregate(&[&a], Granularity::Dwell, 2).is_empty(),
+            "one sensor, 3D"
+        );
     }
 
     #[test]

@@ -699,10 +699,13 @@ pub fn evaluate_with(
         .iter()
         .zip(&granularities)
         .flat_map(|(per_set, &g)| {
-            names.iter().zip(per_set).map(move |(n, own)| MethodAccuracy {
-                granularity: g,
-                ..summarize(n, own)
-            })
+            names
+                .iter()
+                .zip(per_set)
+                .map(move |(n, own)| MethodAccuracy {
+                    granularity: g,
+                    ..summarize(n, own)
+                })
         })
         .collect();
     let fixes: Vec<EvalFix> = per_g.into_iter().flatten().flatten().collect();

@@ -247,7 +247,10 @@ pub fn compare_with_manual(methods: &[MethodAccuracy], fixes: &[EvalFix]) -> Vec
             continue;
         }
         seen.push(g);
-        if !methods.iter().any(|m| m.name == "manual" && m.granularity == g) {
+        if !methods
+            .iter()
+            .any(|m| m.name == "manual" && m.granularity == g)
+        {
             continue;
         }
         let manual = of("manual", g);
@@ -284,7 +287,9 @@ impl Evaluation {
 
     /// The comparisons at granularity `g`.
     pub fn comparisons_at(&self, g: Granularity) -> impl Iterator<Item = &Comparison> {
-        self.versus_manual.iter().filter(move |c| c.granularity == g)
+        self.versus_manual
+            .iter()
+            .filter(move |c| c.granularity == g)
     }
 
     /// The method rows at granularity `g`.
