@@ -9,43 +9,18 @@ use boresight::correction::{Distortion, MeshMap};
 use boresight::geometry::{Aoa, Pose};
 use boresight::io::{load_project, read_mesh, save_project};
 use boresight::model::{CorrectionMap, Project, SampleSeries, Sensor, SurveyPoint};
-use boresight::sim::{Crlb, Rng, thesis_scenario};
+use boresight::sim::{Crlb, Rng, mesh_csv as sim_mesh_csv, simulate_mesh, thesis_scenario};
 use boresight::solve::{CorrectionUse, SiteCalibration, SiteData, Status};
 use common::TempDir;
 
 const RADIAL: Distortion = Distortion::Radial { k1: 0.05, k2: 0.0 };
 
-/// mesh.csv rows (degrees) of a grid of true directions seen through `d`, `samples` noisy
-/// samples per node.
-fn mesh_csv(
-    d: Distortion,
-    half_deg: [f64; 2],
-    step_deg: f64,
-    samples: usize,
-    noise_deg: f64,
-    rng: &mut Rng,
-) -> String {
-    let mut out = String::from("azimuth_true,elevation_true,azimuth,elevation\n");
-    let n = [
-        (half_deg[0] / step_deg).round() as i32,
-        (half_deg[1] / step_deg).round() as i32,
-    ];
-    for i in -n[0]..=n[0] {
-        for j in -n[1]..=n[1] {
-            let t = Aoa::from_deg(i as f64 * step_deg, j as f64 * step_deg);
-            let m = d.distort(t);
-            for _ in 0..samples {
-                out.push_str(&format!(
-                    "{},{},{:.6},{:.6}\n",
-                    t.azimuth_rad.to_degrees(),
-                    t.elevation_rad.to_degrees(),
-                    m.azimuth_rad.to_degrees() + noise_deg * rng.normal(),
-                    m.elevation_rad.to_degrees() + noise_deg * rng.normal()
-                ));
-            }
-        }
-    }
-    out
+/// mesh.csv text (degrees) of a grid of true directions seen through `d` (the simulator's
+/// `simulate mesh`), `samples` noisy samples per node.
+fn mesh_csv(d: Distortion, half_deg: [f64; 2], step_deg: f64, samples: usize, noise_deg: f64, rng: &mut Rng) -> String {
+    let nodes = half_deg.map(|h| (2.0 * h / step_deg).round() as usize + 1);
+    let rows = simulate_mesh(&d, half_deg.map(f64::to_radians), nodes, samples, noise_deg.to_radians(), rng.next_u64());
+    sim_mesh_csv(&rows, None)
 }
 
 fn one_sensor_project(
@@ -534,4 +509,30 @@ fn importing_a_mesh_is_one_undoable_edit_and_a_bad_one_changes_nothing() {
     .unwrap_err();
     assert!(e.to_string().contains("nope"), "{e}");
     assert_eq!(project, before);
+}
+
+#[test]
+fn positioning_sees_the_corrected_angles_too() {
+    use boresight::locate::{EvalOptions, evaluate};
+    use boresight::sim::{DistortedSite, distorted_site};
+    let dir = TempDir::new("mesh-evaluate");
+    let (project, _) = distorted_site(&DistortedSite {
+        sensors: 4,
+        points: 15,
+        samples: 20,
+        noise_rad: 0.2f64.to_radians(),
+        distortion: RADIAL,
+        seed: 4,
+        ..Default::default()
+    });
+    let mut rng = Rng::new(4);
+    let corrected = with_map(&project, &dir, &mesh_csv(RADIAL, [60.0, 45.0], 5.0, 16, 0.1, &mut rng));
+    let p50 = |p: &Project| {
+        let e = evaluate(p, &SiteData::aggregate(p), &[], &EvalOptions::default());
+        let m = e.methods.iter().find(|m| m.name == "flexible").unwrap();
+        m.xyz_m[0]
+    };
+    let (raw, with_map) = (p50(&project), p50(&corrected));
+    println!("flexible 3D p50: raw {raw:.4} m, with the map {with_map:.4} m");
+    assert!(with_map < 0.7 * raw, "{with_map} vs {raw}");
 }
