@@ -202,6 +202,16 @@ fn site(c: &mut Criterion) {
     g.bench_function("aggregate_and_solve_200x30x100_mesh_corrected", |b| {
         b.iter(|| SiteCalibration::run(black_box(&corrected)))
     });
+    // The in-situ correction (k1 per sensor, with its leave-one-point-out verdict) after the
+    // solve of the same site.
+    let mut in_situ = project.clone();
+    in_situ.settings.in_situ = boresight::model::InSitu::PerSensor;
+    g.bench_function("in_situ_per_sensor_200x30x100", |b| {
+        b.iter(|| {
+            let mut cal = SiteCalibration::from_data(&in_situ, &data);
+            boresight::solve::in_situ::calibrate_in_situ(black_box(&in_situ), &data, &mut cal, 1)
+        })
+    });
     let mut edited = project.sensors[17].clone();
     edited.rough_pose.yaw_rad += 0.05;
     g.bench_function("resolve_one_sensor", |b| {
