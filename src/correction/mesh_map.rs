@@ -52,6 +52,10 @@ pub struct MeshMap {
     triangles: Vec<[usize; 3]>,
     /// The mesh's boundary edges (node pairs, counter-clockwise).
     boundary: Vec<(usize, usize)>,
+    /// Per triangle, `(w_b, w_c)` as affine functions of the measured direction (deg):
+    /// `w_b = f[0] + f[1] az + f[2] el`, `w_c = f[3] + f[4] az + f[5] el` (precomputed, so a
+    /// lookup is a few multiply-adds).
+    barycentric_affine: Vec<[f64; 6]>,
     grid: Grid,
 }
 
@@ -134,6 +138,24 @@ impl MeshMap {
             }
         }
         let boundary = boundary_edges(&triangles);
+        let barycentric_affine = triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|k| measured_deg[k]);
+                let det = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
+                // w_b = ((x − a_x)(c_y − a_y) − (y − a_y)(c_x − a_x)) / det, w_c likewise.
+                let (cy, cx) = ((c[1] - a[1]) / det, (c[0] - a[0]) / det);
+                let (by, bx) = ((b[1] - a[1]) / det, (b[0] - a[0]) / det);
+                [
+                    -a[0] * cy + a[1] * cx,
+                    cy,
+                    -cx,
+                    a[0] * by - a[1] * bx,
+                    -by,
+                    bx,
+                ]
+            })
+            .collect();
         let grid = build_grid(&measured_deg, &triangles);
         Ok(Self {
             name: map.name.clone(),
@@ -141,6 +163,7 @@ impl MeshMap {
             measured_deg,
             triangles,
             boundary,
+            barycentric_affine,
             grid,
         })
     }
@@ -213,10 +236,9 @@ impl MeshMap {
     }
 
     fn barycentric(&self, t: usize, p: [f64; 2]) -> [f64; 3] {
-        let [a, b, c] = self.triangles[t].map(|k| self.measured_deg[k]);
-        let det = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
-        let wb = ((p[0] - a[0]) * (c[1] - a[1]) - (p[1] - a[1]) * (c[0] - a[0])) / det;
-        let wc = ((b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0])) / det;
+        let f = &self.barycentric_affine[t];
+        let wb = f[0] + f[1] * p[0] + f[2] * p[1];
+        let wc = f[3] + f[4] * p[0] + f[5] * p[1];
         [1.0 - wb - wc, wb, wc]
     }
 
