@@ -180,6 +180,8 @@ pub struct PlotCache {
     pub layers: [SiteLayer; 2],
     /// The selected sensor's correction map as a vector field.
     pub correction: Option<CorrectionField>,
+    /// The selected sensor's in-situ correction (when switched on) as a vector field.
+    pub in_situ: Option<InSituField>,
     /// What `correction`'s field was computed from: (the map, its fov).
     correction_key: Option<(crate::model::CorrectionMap, Fov)>,
     points_source: Vec<crate::model::SurveyPoint>,
@@ -217,6 +219,110 @@ pub struct CorrectionField {
     pub median_correction_deg: f64,
     /// (samples corrected, of those outside the mesh) from the aggregation, when corrected.
     pub outside: Option<(usize, usize)>,
+}
+
+/// The selected sensor's in-situ (radial) correction: arrows from measured directions on a
+/// grid over the field of view towards the corrected ones, magnified `scale` times (the mesh
+/// map's scale when the sensor has one, so both compare).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct InSituField {
+    /// Sensor id.
+    pub sensor: String,
+    /// Why there is no field (fitting, not fitted and why); the rest is then empty.
+    pub note: Option<String>,
+    /// Whether the correction is used (the sensor's solution is the corrected solve).
+    pub used: bool,
+    /// The verdict in words (`used: …` / `fitted but not used: …`).
+    pub reason: String,
+    /// `k1 = … ± …`.
+    pub parameters: String,
+    /// Sensors sharing the model (more than one per antenna model).
+    pub group: Vec<String>,
+    /// Grid of measured directions (deg).
+    pub grid: Vec<PlotPoint>,
+    /// Arrow tips: measured + `scale` × correction (deg).
+    pub tips: Vec<PlotPoint>,
+    /// Arrows are drawn this many times the correction's length.
+    pub scale: f64,
+    /// The largest correction over the grid (deg).
+    pub max_correction_deg: f64,
+}
+
+/// Grid columns and rows of the in-situ field.
+const IN_SITU_GRID: (i32, i32) = (9, 7);
+
+/// The in-situ field of sensor `index` (`None`: in-situ is off); `mesh_scale`: the mesh map's
+/// arrow scale, if it has one.
+fn in_situ_field(doc: &Document, index: usize, mesh_scale: Option<f64>) -> Option<InSituField> {
+    let project = doc.project();
+    let sensor = project.sensors.get(index)?;
+    if project.settings.in_situ == crate::model::InSitu::Off {
+        return None;
+    }
+    let mut out = InSituField {
+        sensor: sensor.id.clone(),
+        ..InSituField::default()
+    };
+    let live = doc.live();
+    let report = match live.in_situ(index).map(|g| &g.outcome) {
+        _ if live.in_situ_pending() => {
+            out.note = Some("fitting the in-situ correction…".into());
+            return Some(out);
+        }
+        None => {
+            out.note = Some("in-situ correction not fitted".into());
+            return Some(out);
+        }
+        Some(Err(e)) => {
+            out.note = Some(format!("in-situ correction not fitted: {e}"));
+            return Some(out);
+        }
+        Some(Ok(r)) if !r.sensor_indices.contains(&index) => {
+            out.note = Some(
+                "in-situ correction not fitted for this sensor: its plain solve is not ok                  (or the method is not Flexible)"
+                    .into(),
+            );
+            return Some(out);
+        }
+        Some(Ok(r)) => r,
+    };
+    out.used = report.used;
+    out.reason = report.reason.replace('≤', "<=");
+    out.parameters = report.parameters_text();
+    out.group = report.sensors.clone();
+    let (na, ne) = IN_SITU_GRID;
+    let (a, e) = (
+        sensor.fov.azimuth_rad.to_degrees(),
+        sensor.fov.elevation_rad.to_degrees(),
+    );
+    let mut corr = Vec::new();
+    for i in 0..na {
+        for j in 0..ne {
+            let az = -a + 2.0 * a * f64::from(i) / f64::from(na - 1);
+            let el = -e + 2.0 * e * f64::from(j) / f64::from(ne - 1);
+            let Ok(c) = report.correction.correct_aoa(Aoa::from_deg(az, el)) else {
+                continue;
+            };
+            let d = [
+                c.azimuth_rad.to_degrees() - az,
+                c.elevation_rad.to_degrees() - el,
+            ];
+            if d[0].is_finite() && d[1].is_finite() {
+                out.grid.push(PlotPoint::new(az, el));
+                corr.push(d);
+            }
+        }
+    }
+    out.max_correction_deg = corr.iter().map(|d| d[0].hypot(d[1])).fold(0.0, f64::max);
+    let spacing = (2.0 * a / f64::from(na - 1)).min(2.0 * e / f64::from(ne - 1));
+    out.scale = mesh_scale.unwrap_or_else(|| arrow_scale(out.max_correction_deg, spacing));
+    out.tips = out
+        .grid
+        .iter()
+        .zip(&corr)
+        .map(|(g, d)| PlotPoint::new(g.x + out.scale * d[0], g.y + out.scale * d[1]))
+        .collect();
+    Some(out)
 }
 
 /// The field of a built map: nodes, magnified arrows and the boundary loops.
@@ -506,6 +612,12 @@ impl PlotCache {
         self.image = selected.map(|i| image_plane(doc, i, map.as_ref()));
         let correction = selected.map(|i| self.correction_of(doc, i, map.as_ref()));
         self.correction = correction;
+        let mesh_scale = self
+            .correction
+            .as_ref()
+            .filter(|f| !f.nodes.is_empty() && f.error.is_none())
+            .map(|f| f.scale);
+        self.in_situ = selected.and_then(|i| in_situ_field(doc, i, mesh_scale));
         self.residuals = residuals(doc, selected);
     }
 }
@@ -544,6 +656,21 @@ impl PlotCache {
         };
         field.sensor = sensor.id.clone();
         field.map = sensor.correction.clone();
+        if field.fov.is_empty() {
+            // Without a usable map the view still draws the field of view (in-situ field).
+            let (a, e) = (
+                sensor.fov.azimuth_rad.to_degrees(),
+                sensor.fov.elevation_rad.to_degrees(),
+            );
+            field.fov = vec![
+                PlotPoint::new(-a, -e),
+                PlotPoint::new(a, -e),
+                PlotPoint::new(a, e),
+                PlotPoint::new(-a, e),
+                PlotPoint::new(-a, -e),
+            ];
+            field.fov_deg = [a, e];
+        }
         field.applied = project.settings.apply_corrections;
         field.outside = doc.live().data(index).and_then(|d| match &d.correction {
             crate::solve::CorrectionUse::Mesh {

@@ -25,6 +25,8 @@ pub const SAMPLES: Color32 = Color32::from_rgba_premultiplied(0x50, 0x90, 0xc0, 
 pub const RAW_SAMPLES: Color32 = Color32::from_rgba_premultiplied(0x70, 0x70, 0x70, 0x38);
 /// Correction vectors of a correction map.
 pub const CORRECTION: Color32 = Color32::from_rgb(0x20, 0x80, 0xd0);
+/// The in-situ (radial) correction's arrows.
+pub const IN_SITU: Color32 = Color32::from_rgb(0xd0, 0x30, 0x90);
 /// Nodes of a correction map.
 pub const MESH_NODE: Color32 = Color32::from_rgb(0x30, 0x30, 0x30);
 

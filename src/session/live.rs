@@ -6,12 +6,23 @@
 //! caller's thread, and re-aggregation runs on the caller's thread when it is small and on a
 //! worker thread otherwise, with progress. Results of a worker that an edit overtook are
 //! discarded (per-sensor generations and a structure epoch), so a stale result never shows.
+//!
+//! With an in-situ correction switched on (`settings.in_situ`, issue 11), once every sensor
+//! has its (uncorrected) report a worker runs [`calibrate_in_situ`] on a snapshot; its groups
+//! and the corrected reports of the sensors whose correction is used arrive later and replace
+//! those sensors' reports (and solutions) until anything is re-solved. Any edit overtakes a
+//! running in-situ fit: its result is dropped, the uncorrected solutions show again, and a new
+//! fit starts once the old worker is done (one at a time). With in-situ off nothing of this
+//! runs.
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, mpsc};
 
-use crate::model::{Project, SolvedPose};
-use crate::solve::{SensorData, SiteData, SolveReport, solve_sensor};
+use crate::model::{InSitu, Project, SolvedPose};
+use crate::solve::in_situ::{InSituGroup, calibrate_in_situ};
+use crate::solve::{
+    SensorCalibration, SensorData, SiteCalibration, SiteData, SolveReport, solve_sensor,
+};
 
 use super::Change;
 
@@ -39,10 +50,47 @@ impl Drop for Job {
     }
 }
 
+/// Radial terms of the app's in-situ correction (`k1`, the core's default).
+pub const IN_SITU_TERMS: usize = 1;
+
+/// What an in-situ worker computes.
+#[derive(Debug, Default)]
+struct InSituResult {
+    groups: Vec<InSituGroup>,
+    /// Per sensor, the corrected solve where the group's correction is used.
+    corrected: Vec<Option<SolveReport>>,
+}
+
+/// A running in-situ fit, for the in-situ generation it started at.
+struct InSituJob {
+    generation: u64,
+    result: mpsc::Receiver<InSituResult>,
+}
+
+fn solved_pose(report: &SolveReport) -> SolvedPose {
+    SolvedPose {
+        pose: report.pose,
+        status: report.status(),
+        method: report.method,
+        sigma: report.sigma(),
+        rms_rad: report.rms_rad(),
+        iterations: report.iterations,
+    }
+}
+
 /// Aggregated data and reports per sensor, in project order.
 pub struct LiveSolve {
     data: Vec<Option<Arc<SensorData>>>,
+    /// The uncorrected reports.
     reports: Vec<Option<SolveReport>>,
+    /// Per sensor: its solution in the project is the in-situ corrected one.
+    shows_corrected: Vec<bool>,
+    in_situ_mode: InSitu,
+    /// Increases whenever an in-situ result would be stale.
+    in_situ_generation: u64,
+    in_situ_job: Option<InSituJob>,
+    /// The in-situ result of the current reports.
+    in_situ: Option<InSituResult>,
     generation: Vec<u64>,
     epoch: u64,
     job: Option<Job>,
@@ -74,6 +122,11 @@ impl LiveSolve {
         Self {
             data: Vec::new(),
             reports: Vec::new(),
+            shows_corrected: Vec::new(),
+            in_situ_mode: InSitu::Off,
+            in_situ_generation: 0,
+            in_situ_job: None,
+            in_situ: None,
             generation: Vec::new(),
             epoch: 0,
             job: None,
@@ -93,9 +146,45 @@ impl LiveSolve {
         self.version
     }
 
-    /// The report of sensor `index`, once solved.
+    /// The report of sensor `index`, once solved: the in-situ corrected solve where its
+    /// group's correction is used, otherwise the plain one.
     pub fn report(&self, index: usize) -> Option<&SolveReport> {
+        self.in_situ
+            .as_ref()
+            .and_then(|r| r.corrected.get(index))
+            .and_then(Option::as_ref)
+            .or_else(|| self.uncorrected_report(index))
+    }
+
+    /// The plain (uncorrected) report of sensor `index`, once solved.
+    pub fn uncorrected_report(&self, index: usize) -> Option<&SolveReport> {
         self.reports.get(index).and_then(Option::as_ref)
+    }
+
+    /// The in-situ group of sensor `index` (its fit or why there is none), once computed.
+    pub fn in_situ(&self, index: usize) -> Option<&InSituGroup> {
+        self.in_situ
+            .as_ref()?
+            .groups
+            .iter()
+            .find(|g| g.sensor_indices.contains(&index))
+    }
+
+    /// Every in-situ group, once computed (empty while computing or when off).
+    pub fn in_situ_groups(&self) -> &[InSituGroup] {
+        self.in_situ.as_ref().map_or(&[], |r| r.groups.as_slice())
+    }
+
+    /// True while an in-situ correction is switched on but not yet fitted to the current
+    /// reports.
+    pub fn in_situ_pending(&self) -> bool {
+        self.in_situ_mode != InSitu::Off && self.in_situ.is_none()
+    }
+
+    /// Forgets the in-situ result (the reports it was fitted to changed).
+    fn drop_in_situ(&mut self) {
+        self.in_situ_generation += 1;
+        self.in_situ = None;
     }
 
     /// The aggregated data of sensor `index`, once aggregated.
@@ -110,9 +199,9 @@ impl LiveSolve {
             .map(|j| (j.done.load(Ordering::Relaxed), j.sensors.len()))
     }
 
-    /// True when every sensor has a report.
+    /// True when every sensor has a report (and the in-situ fit, when on, is done).
     pub fn is_current(&self) -> bool {
-        self.job.is_none() && self.reports.iter().all(Option::is_some)
+        self.job.is_none() && self.reports.iter().all(Option::is_some) && !self.in_situ_pending()
     }
 
     fn invalidate_data(&mut self, i: usize) {
@@ -128,6 +217,8 @@ impl LiveSolve {
         self.data = vec![None; n];
         self.reports = vec![None; n];
         self.generation = vec![0; n];
+        self.shows_corrected = vec![false; n];
+        self.drop_in_situ();
     }
 
     /// Marks what `changes` (already applied to `project`) invalidated.
@@ -139,6 +230,9 @@ impl LiveSolve {
         {
             self.reset(project.sensors.len());
             return;
+        }
+        if changes.iter().any(|c| !matches!(c, Change::Nothing)) {
+            self.drop_in_situ();
         }
         for change in changes {
             match change {
@@ -154,6 +248,9 @@ impl LiveSolve {
                     self.data.insert(i, None);
                     self.reports.insert(i, None);
                     self.generation.insert(i, 0);
+                    if i <= self.shows_corrected.len() {
+                        self.shows_corrected.insert(i, false);
+                    }
                 }
                 Change::SensorRemoved(i) => {
                     if *i < self.data.len() {
@@ -161,6 +258,9 @@ impl LiveSolve {
                         self.data.remove(*i);
                         self.reports.remove(*i);
                         self.generation.remove(*i);
+                        if *i < self.shows_corrected.len() {
+                            self.shows_corrected.remove(*i);
+                        }
                         self.version += 1;
                     }
                 }
@@ -312,21 +412,141 @@ impl LiveSolve {
             let p = Arc::make_mut(project);
             let sensor = &mut p.sensors[i];
             let report = solve_sensor(sensor, data, &p.settings);
-            sensor.solved = Some(SolvedPose {
-                pose: report.pose,
-                status: report.status(),
-                method: report.method,
-                sigma: report.sigma(),
-                rms_rad: report.rms_rad(),
-                iterations: report.iterations,
-            });
+            sensor.solved = Some(solved_pose(&report));
             self.reports[i] = Some(report);
+            if let Some(c) = self.shows_corrected.get_mut(i) {
+                *c = false;
+            }
             changed = true;
         }
+        if changed {
+            // A re-solved sensor overtakes any in-situ result.
+            self.drop_in_situ();
+        }
+        changed |= self.step_in_situ(project, wait);
         if changed {
             self.version += 1;
         }
         changed
+    }
+
+    /// Takes in a finished in-situ fit (if still current), puts the chosen solutions into the
+    /// project and starts a fit when one is wanted. True if any report changed.
+    fn step_in_situ(&mut self, project: &mut Arc<Project>, wait: bool) -> bool {
+        self.in_situ_mode = project.settings.in_situ;
+        let n = self.reports.len();
+        self.shows_corrected.resize(n, false);
+        let mut changed = false;
+        if let Some(job) = &self.in_situ_job {
+            // `Some(None)`: the worker died (nothing to show; not retried until an edit).
+            let outcome = if wait {
+                Some(job.result.recv().ok())
+            } else {
+                match job.result.try_recv() {
+                    Ok(r) => Some(Some(r)),
+                    Err(mpsc::TryRecvError::Empty) => None,
+                    Err(mpsc::TryRecvError::Disconnected) => Some(None),
+                }
+            };
+            if let Some(outcome) = outcome
+                && let Some(job) = self.in_situ_job.take()
+                && job.generation == self.in_situ_generation
+                && self.in_situ_mode != InSitu::Off
+            {
+                let mut result = outcome.unwrap_or_default();
+                result.corrected.resize(n, None);
+                self.in_situ = Some(result);
+                // Every chosen solution is written again below.
+                self.shows_corrected.iter_mut().for_each(|c| *c = false);
+                changed = true;
+            }
+        }
+        for i in 0..n {
+            let corrected = self
+                .in_situ
+                .as_ref()
+                .and_then(|r| r.corrected.get(i))
+                .and_then(Option::as_ref);
+            let shown = self.shows_corrected[i];
+            let chosen = match corrected {
+                Some(r) if !shown => Some(r),
+                None if shown => self.reports[i].as_ref(),
+                _ => continue,
+            };
+            self.shows_corrected[i] = corrected.is_some();
+            if let Some(r) = chosen
+                && let Some(s) = Arc::make_mut(project).sensors.get_mut(i)
+            {
+                s.solved = Some(solved_pose(r));
+                changed = true;
+            }
+        }
+        let ready = self.job.is_none()
+            && self.reports.iter().all(Option::is_some)
+            && self.data.iter().all(Option::is_some);
+        if self.in_situ_pending() && self.in_situ_job.is_none() && ready {
+            self.start_in_situ(project);
+        }
+        changed
+    }
+
+    /// Starts the in-situ fit of the current reports on a worker.
+    fn start_in_situ(&mut self, project: &Project) {
+        // What the fit reads: the sensors (ids, fixed parameters, map names for the antenna
+        // groups), the settings, the aggregated data and the plain reports.
+        let snapshot = Project {
+            name: String::new(),
+            sensors: project.sensors.clone(),
+            points: Vec::new(),
+            samples: Vec::new(),
+            settings: project.settings,
+            correction_maps: Vec::new(),
+        };
+        let data: Vec<Arc<SensorData>> = self.data.iter().flatten().cloned().collect();
+        let cal = SiteCalibration {
+            sensors: project
+                .sensors
+                .iter()
+                .zip(&self.reports)
+                .filter_map(|(s, r)| {
+                    r.as_ref().map(|r| SensorCalibration {
+                        sensor: s.id.clone(),
+                        report: r.clone(),
+                    })
+                })
+                .collect(),
+        };
+        let n = self.reports.len();
+        let (tx, rx) = mpsc::channel();
+        let notify = self.notify.clone();
+        std::thread::spawn(move || {
+            let data = SiteData {
+                sensors: data.iter().map(|d| (**d).clone()).collect(),
+            };
+            let mut cal = cal;
+            let groups = calibrate_in_situ(&snapshot, &data, &mut cal, IN_SITU_TERMS);
+            let mut corrected = vec![None; n];
+            for g in &groups {
+                let Ok(r) = &g.outcome else { continue };
+                if !r.used {
+                    continue;
+                }
+                for &i in &r.sensor_indices {
+                    if let (Some(slot), Some(c)) = (corrected.get_mut(i), cal.sensors.get(i)) {
+                        *slot = Some(c.report.clone());
+                    }
+                }
+            }
+            // The receiver is gone if the document was closed; nothing to do then.
+            let _ = tx.send(InSituResult { groups, corrected });
+            if let Some(n) = &notify {
+                n();
+            }
+        });
+        self.in_situ_job = Some(InSituJob {
+            generation: self.in_situ_generation,
+            result: rx,
+        });
     }
 
     fn aggregate(&mut self, project: &Project, missing: Vec<usize>) {

@@ -10,7 +10,7 @@ use crate::app::auto_init;
 use crate::app::style;
 use crate::app::{AppCommand, Selection};
 use crate::geometry::Pose;
-use crate::model::Sensor;
+use crate::model::{InSitu, Sensor};
 use crate::session::{Edit, MergeKey};
 use crate::solve::{InitReason, Method, Status};
 
@@ -39,6 +39,22 @@ fn method_name(m: Method) -> &'static str {
         Method::MultiPointMedian => "Multi-point median (Ubisense)",
     }
 }
+
+fn in_situ_name(k: InSitu) -> &'static str {
+    match k {
+        InSitu::Off => "Off",
+        InSitu::PerSensor => "Per sensor",
+        InSitu::PerAntenna => "Per antenna",
+    }
+}
+
+const TIP_IN_SITU: &str = "Fit a smooth radial angle correction (k1) at the site from the \
+    calibration points, jointly with the poses: one per sensor, or one shared by the sensors of \
+    an antenna model (those naming the same correction map). It is used only where held-out \
+    points (each left out in turn) are predicted better with it; otherwise the plain poses stand.";
+const TIP_IN_SITU_LOO: &str = "Each calibration point is left out in turn, the pose (and the \
+    correction) refitted without it, and the point's angles predicted: the RMS of those \
+    prediction errors with the in-situ correction and without it.";
 
 fn aggregator_name(a: Aggregator) -> &'static str {
     match a {
@@ -140,15 +156,33 @@ impl SolverPanel {
             "Correct the raw samples with each sensor's correction map before aggregating them \
              (off: the raw angles). Sensors without a map are not affected.",
         );
+        let mut in_situ = settings.in_situ;
+        egui::ComboBox::from_label("In-situ correction")
+            .selected_text(in_situ_name(in_situ))
+            .show_ui(ui, |ui| {
+                for k in [InSitu::Off, InSitu::PerSensor, InSitu::PerAntenna] {
+                    ui.selectable_value(&mut in_situ, k, in_situ_name(k));
+                }
+            })
+            .response
+            .on_hover_text(TIP_IN_SITU);
         if method != settings.method
             || aggregator != settings.aggregation.aggregator
             || apply != settings.apply_corrections
+            || in_situ != settings.in_situ
         {
             let mut s = settings;
             s.method = method;
             s.aggregation.aggregator = aggregator;
             s.apply_corrections = apply;
-            let label = if apply != settings.apply_corrections {
+            s.in_situ = in_situ;
+            let label = if in_situ != settings.in_situ {
+                match in_situ {
+                    InSitu::Off => "switch the in-situ correction off",
+                    InSitu::PerSensor => "in-situ correction per sensor",
+                    InSitu::PerAntenna => "in-situ correction per antenna model",
+                }
+            } else if apply != settings.apply_corrections {
                 if apply {
                     "switch corrections on"
                 } else {
@@ -188,6 +222,9 @@ impl SolverPanel {
             if let Some((done, total)) = v.doc.live().progress() {
                 ui.spinner();
                 ui.label(format!("{done}/{total}"));
+            } else if v.doc.live().in_situ_pending() {
+                ui.spinner();
+                ui.label("fitting in-situ correction");
             }
         });
         ui.separator();
@@ -328,6 +365,7 @@ impl SolverPanel {
             ui.label(RichText::new(text).italics());
         }
         correction_status(ui, v, i);
+        in_situ_status(ui, v, i);
         let usable = report.is_some_and(|r| r.status() == Status::Ok);
         ui.horizontal_wrapped(|ui| {
             if ui
@@ -664,6 +702,108 @@ fn correction_status(ui: &mut egui::Ui, v: &mut ViewCtx<'_>, i: usize) {
             );
         }
         _ => {}
+    }
+}
+
+/// The selected sensor's in-situ correction: parameters ± σ, condition, the held-out errors
+/// with and without it and whether it is used (the pose shown is the one chosen).
+fn in_situ_status(ui: &mut egui::Ui, v: &mut ViewCtx<'_>, i: usize) {
+    if v.doc.project().settings.in_situ == InSitu::Off {
+        return;
+    }
+    let live = v.doc.live();
+    ui.label(RichText::new(format!("In-situ fit of {}", v.doc.project().sensors.get(i).map_or("", |s| s.id.as_str()))).strong());
+    if live.in_situ_pending() {
+        ui.horizontal(|ui| {
+            ui.spinner();
+            ui.label("fitting the in-situ correction…");
+        });
+        return;
+    }
+    let report = match live.in_situ(i).map(|g| &g.outcome) {
+        None => {
+            ui.weak("not fitted");
+            return;
+        }
+        Some(Err(e)) => {
+            ui.weak(format!("not fitted: {e}"));
+            return;
+        }
+        Some(Ok(r)) if !r.sensor_indices.contains(&i) => {
+            ui.weak(
+                "not fitted for this sensor: its plain solve is not ok (or the method is not \
+                 Flexible)",
+            );
+            return;
+        }
+        Some(Ok(r)) => r,
+    };
+    if report.sensors.len() > 1 {
+        ui.weak(format!("shared by {}", report.sensors.join(", ")));
+    }
+    let deg = |d: Option<f64>| d.map_or_else(|| "—".to_owned(), |d| format!("{d:.3}°"));
+    egui::Grid::new("in-situ-facts").num_columns(2).show(ui, |ui| {
+        for ((name, k), s) in report
+            .names
+            .iter()
+            .zip(&report.parameters)
+            .zip(&report.sigma)
+        {
+            fact(
+                ui,
+                name,
+                format!("{k:+.4} ± {s:.4}"),
+                "The radial coefficient of p_c = p_m (1 + k1 r²) (image plane), with its 1-σ \
+                 (the poses marginalised)",
+            );
+        }
+        fact(
+            ui,
+            "in-situ condition",
+            format!(
+                "{:.2}{}",
+                report.condition,
+                if report.determined {
+                    ""
+                } else {
+                    " (not determined)"
+                }
+            ),
+            "1: the poses absorb nothing of the correction; large: the poses and the correction \
+             trade off (points too few or not spread over the field of view)",
+        );
+        fact(
+            ui,
+            "held-out error with",
+            deg(report.loo_with_deg()),
+            TIP_IN_SITU_LOO,
+        );
+        fact(
+            ui,
+            "held-out error without",
+            deg(report.loo_without_deg()),
+            TIP_IN_SITU_LOO,
+        );
+        fact(
+            ui,
+            "held-out predictions",
+            report.loo_predictions.to_string(),
+            TIP_IN_SITU_LOO,
+        );
+    });
+    let reason = report.reason.replace('≤', "<=");
+    if report.used {
+        ui.label(RichText::new("used").strong())
+            .on_hover_text("The pose shown is the corrected solve.");
+        ui.weak(reason);
+    } else {
+        let text = if reason.starts_with("fitted but not used") {
+            reason
+        } else {
+            format!("fitted but not used: {reason}")
+        };
+        ui.colored_label(ui.visuals().warn_fg_color, text)
+            .on_hover_text("The pose shown is the plain (uncorrected) solve.");
     }
 }
 
