@@ -135,8 +135,10 @@ fn a_one_second_window_shrinks_the_noise_by_the_root_of_its_samples() {
 fn a_dwell_fix_exists_per_point_and_visit() {
     let project = timed_example(true);
     let data = SiteData::aggregate(&project);
-    let mut options = EvalOptions::default();
-    options.granularities = vec![Granularity::Dwell, Granularity::Sample];
+    let options = EvalOptions {
+        granularities: vec![Granularity::Dwell, Granularity::Sample],
+        ..EvalOptions::default()
+    };
     let e = evaluate(&project, &data, &[], &options);
     assert_eq!(e.primary(), Granularity::Dwell);
     let dwells: Vec<_> = e.fixes_of("flexible", Granularity::Dwell).collect();
