@@ -106,7 +106,12 @@ fn per_sensor_in_situ_is_fitted_used_shown_and_undone() {
         shown.pose
     );
     assert_eq!(
-        h.state().document().live().uncorrected_report(0).unwrap().pose,
+        h.state()
+            .document()
+            .live()
+            .uncorrected_report(0)
+            .unwrap()
+            .pose,
         plain.pose
     );
     // The solver panel.
@@ -132,7 +137,11 @@ fn per_sensor_in_situ_is_fitted_used_shown_and_undone() {
     let field = h.state().plots().in_situ.clone().unwrap();
     assert!(field.used && field.note.is_none());
     assert_eq!(field.grid.len(), 63);
-    assert!(field.max_correction_deg > 0.5, "{}", field.max_correction_deg);
+    assert!(
+        field.max_correction_deg > 0.5,
+        "{}",
+        field.max_correction_deg
+    );
     let frame = h.state().correction_view_frame().unwrap();
     assert!(frame.width() > 200.0 && frame.height() > 150.0, "{frame:?}");
     // Undo switches it off: the plain pose again, no in-situ section.

@@ -17,9 +17,23 @@ const RADIAL: Distortion = Distortion::Radial { k1: 0.05, k2: 0.0 };
 
 /// mesh.csv text (degrees) of a grid of true directions seen through `d` (the simulator's
 /// `simulate mesh`), `samples` noisy samples per node.
-fn mesh_csv(d: Distortion, half_deg: [f64; 2], step_deg: f64, samples: usize, noise_deg: f64, rng: &mut Rng) -> String {
+fn mesh_csv(
+    d: Distortion,
+    half_deg: [f64; 2],
+    step_deg: f64,
+    samples: usize,
+    noise_deg: f64,
+    rng: &mut Rng,
+) -> String {
     let nodes = half_deg.map(|h| (2.0 * h / step_deg).round() as usize + 1);
-    let rows = simulate_mesh(&d, half_deg.map(f64::to_radians), nodes, samples, noise_deg.to_radians(), rng.next_u64());
+    let rows = simulate_mesh(
+        &d,
+        half_deg.map(f64::to_radians),
+        nodes,
+        samples,
+        noise_deg.to_radians(),
+        rng.next_u64(),
+    );
     sim_mesh_csv(&rows, None)
 }
 
@@ -526,7 +540,11 @@ fn positioning_sees_the_corrected_angles_too() {
         ..Default::default()
     });
     let mut rng = Rng::new(4);
-    let corrected = with_map(&project, &dir, &mesh_csv(RADIAL, [60.0, 45.0], 5.0, 16, 0.1, &mut rng));
+    let corrected = with_map(
+        &project,
+        &dir,
+        &mesh_csv(RADIAL, [60.0, 45.0], 5.0, 16, 0.1, &mut rng),
+    );
     let p50 = |p: &Project| {
         let e = evaluate(p, &SiteData::aggregate(p), &[], &EvalOptions::default());
         let m = e.methods.iter().find(|m| m.name == "flexible").unwrap();

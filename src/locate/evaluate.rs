@@ -456,18 +456,20 @@ fn point_series<'a>(
                 return None;
             }
             let sensor = project.sensor_index(&s.sensor)?;
-            Some(match corrections.correct(sensor, s.azimuth_rad(), s.elevation_rad()) {
-                Some(c) => Cow::Owned(SampleSeries::with_columns(
-                    s.sensor.clone(),
-                    s.point.clone(),
-                    SampleColumns {
-                        azimuth_rad: c.azimuth_rad,
-                        elevation_rad: c.elevation_rad,
-                        time_s: s.time_s().to_vec(),
-                    },
-                )),
-                None => Cow::Borrowed(s),
-            })
+            Some(
+                match corrections.correct(sensor, s.azimuth_rad(), s.elevation_rad()) {
+                    Some(c) => Cow::Owned(SampleSeries::with_columns(
+                        s.sensor.clone(),
+                        s.point.clone(),
+                        SampleColumns {
+                            azimuth_rad: c.azimuth_rad,
+                            elevation_rad: c.elevation_rad,
+                            time_s: s.time_s().to_vec(),
+                        },
+                    )),
+                    None => Cow::Borrowed(s),
+                },
+            )
         })
         .collect()
 }

@@ -712,7 +712,13 @@ fn in_situ_status(ui: &mut egui::Ui, v: &mut ViewCtx<'_>, i: usize) {
         return;
     }
     let live = v.doc.live();
-    ui.label(RichText::new(format!("In-situ fit of {}", v.doc.project().sensors.get(i).map_or("", |s| s.id.as_str()))).strong());
+    ui.label(
+        RichText::new(format!(
+            "In-situ fit of {}",
+            v.doc.project().sensors.get(i).map_or("", |s| s.id.as_str())
+        ))
+        .strong(),
+    );
     if live.in_situ_pending() {
         ui.horizontal(|ui| {
             ui.spinner();
