@@ -802,6 +802,9 @@ fn build_a_site_from_the_real_csv_files() {
             },
         );
         click(&mut h, "Import");
+        // The file is read again on the file worker before the import (under load that
+        // takes longer than the frames of the click).
+        files(&mut h);
     }
     assert_eq!(h.state().document().project().sensors.len(), 4);
     // Samples without a point column: the preview says the visits file is needed.
