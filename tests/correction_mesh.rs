@@ -8,7 +8,7 @@ mod common;
 use boresight::correction::{Distortion, MeshMap};
 use boresight::geometry::{Aoa, Pose};
 use boresight::io::{load_project, read_mesh, save_project};
-use boresight::model::{CorrectionMap, Project, SampleSeries, Sensor, SurveyPoint};
+use boresight::model::{Project, SampleSeries, Sensor, SurveyPoint};
 use boresight::sim::{Crlb, Rng, mesh_csv as sim_mesh_csv, simulate_mesh, thesis_scenario};
 use boresight::solve::{CorrectionUse, SiteCalibration, SiteData, Status};
 use common::TempDir;
@@ -264,7 +264,12 @@ fn samples_outside_the_mesh_are_counted_and_named() {
     for (p, _) in extrapolated_points {
         let series = project.samples.iter().find(|s| &s.point == p).unwrap();
         assert!(
-            !map.covers(series.azimuth_rad()[0], series.elevation_rad()[0]) || series.len() > 1
+            series
+                .azimuth_rad()
+                .iter()
+                .zip(series.elevation_rad())
+                .any(|(&a, &e)| !map.covers(a, e)),
+            "{p} is named but none of its samples is outside the mesh"
         );
     }
     // Corrections off: raw angles, nothing counted.
@@ -334,7 +339,6 @@ fn maps_are_saved_in_the_project_and_a_missing_map_is_a_validation_error() {
     let p2 = dir.file("bad.ron", &text);
     let e = load_project(&p2).unwrap_err().to_string();
     assert!(e.contains("bad.ron:") && e.contains("missing"), "{e}");
-    let _ = CorrectionMap::default();
 }
 
 #[test]

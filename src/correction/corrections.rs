@@ -52,7 +52,7 @@ impl Corrections {
             if !built.contains_key(name) {
                 let map = project.correction_map(name).ok_or_else(|| BadMap {
                     map: name.to_owned(),
-                    error: MapError::TooFewNodes { have: 0 },
+                    error: MapError::Missing,
                 })?;
                 let mesh = MeshMap::build(map).map_err(|error| BadMap {
                     map: name.to_owned(),

@@ -108,8 +108,9 @@ fn in_circle(pts: &[[f64; 2]], t: &[usize; 3], p: [f64; 2]) -> f64 {
         + la * (b[0] * c[1] - b[1] * c[0])
 }
 
-/// The convex hull (counter-clockwise, Andrew's monotone chain), for the area check.
-pub fn convex_hull(points: &[[f64; 2]]) -> Vec<usize> {
+/// The convex hull (counter-clockwise, Andrew's monotone chain), for the tests' triangle counts.
+#[cfg(test)]
+fn convex_hull(points: &[[f64; 2]]) -> Vec<usize> {
     let mut idx: Vec<usize> = (0..points.len()).collect();
     idx.sort_by(|&a, &b| {
         points[a][0]

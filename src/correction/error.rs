@@ -4,6 +4,9 @@ use thiserror::Error;
 /// nodes (the mesh reader turns them into file lines).
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
 pub enum MapError {
+    /// A sensor names a map the project does not have (validation refuses such projects).
+    #[error("the project has no map of this name")]
+    Missing,
     /// Fewer than three nodes.
     #[error("a correction map needs at least 3 nodes, this one has {have}")]
     TooFewNodes {
