@@ -10,7 +10,6 @@ use std::path::{Path, PathBuf};
 
 use boresight::app::{AppCommand, AppOptions, BoresightApp, ImportKind};
 use boresight::correction::Distortion;
-use boresight::geometry::Aoa;
 use boresight::session::Document;
 use boresight::sim::example_project;
 use boresight::solve::CorrectionUse;
@@ -55,27 +54,19 @@ fn click(h: &mut Harness<'_, BoresightApp>, label: &str) {
     h.run();
 }
 
-/// A radial-distortion wall mesh (k1 = 0.05) over ±50° × ±35°, 3 rows per node.
+/// A radial-distortion wall mesh (k1 = 0.05) over ±50° × ±35°, 11 × 11 nodes, 3 noisy rows
+/// per node (the simulator's `simulate mesh`).
 fn mesh_csv() -> String {
     let d = Distortion::Radial { k1: 0.05, k2: 0.0 };
-    let mut out = String::from("azimuth_true,elevation_true,azimuth,elevation\n");
-    for i in -5..=5 {
-        for j in -5..=5 {
-            let t = Aoa::from_deg(f64::from(i) * 10.0, f64::from(j) * 7.0);
-            let m = d.distort(t);
-            for k in 0..3 {
-                let jitter = 0.01 * f64::from(k - 1);
-                out.push_str(&format!(
-                    "{},{},{:.6},{:.6}\n",
-                    t.azimuth_rad.to_degrees(),
-                    t.elevation_rad.to_degrees(),
-                    m.azimuth_rad.to_degrees() + jitter,
-                    m.elevation_rad.to_degrees() - jitter
-                ));
-            }
-        }
-    }
-    out
+    let rows = boresight::sim::simulate_mesh(
+        &d,
+        [50f64.to_radians(), 35f64.to_radians()],
+        [11, 11],
+        3,
+        0.01f64.to_radians(),
+        7,
+    );
+    boresight::sim::mesh_csv(&rows, None)
 }
 
 /// Previews `mesh.csv` in the import window and imports it.
