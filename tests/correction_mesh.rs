@@ -63,6 +63,7 @@ fn one_sensor_project(
         project.points.push(SurveyPoint {
             id: id.clone(),
             point_in_world: *q,
+            surveyed: true,
             sigma_m: None,
             role: Default::default(),
         });

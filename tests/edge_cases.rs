@@ -16,6 +16,7 @@ fn point(id: &str, x: f64, y: f64, z: f64) -> SurveyPoint {
     SurveyPoint {
         id: id.into(),
         point_in_world: Vector3::new(x, y, z),
+        surveyed: true,
         sigma_m: None,
         role: Default::default(),
     }

@@ -1535,6 +1535,7 @@ impl BoresightApp {
                 let point = SurveyPoint {
                     id: id.clone(),
                     point_in_world: at,
+                    surveyed: true,
                     sigma_m: None,
                     role: Role::Calibration,
                 };

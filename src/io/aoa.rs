@@ -410,6 +410,7 @@ mod tests {
         let points = [crate::model::SurveyPoint {
             id: "P1".into(),
             point_in_world: nalgebra::Vector3::zeros(),
+            surveyed: true,
             sigma_m: None,
             role: Default::default(),
         }];

@@ -55,11 +55,28 @@ pub(crate) fn points_from_table(t: &CsvTable) -> Result<(Vec<SurveyPoint>, Vec<W
     for row in &t.rows {
         let id = t.field(row, c_id);
         check_duplicate(t, &mut seen, &id, "point")?;
-        let xyz = [
-            t.number(row, c_x, "x")?,
-            t.number(row, c_y, "y")?,
-            t.number(row, c_z, "z")?,
-        ];
+        // CONVENTIONS "Unknown values": all three cells empty = a tag position not surveyed.
+        let cells = [(c_x, "x"), (c_y, "y"), (c_z, "z")];
+        let empty = cells.map(|(c, _)| t.field(row, c).text.trim().is_empty());
+        let surveyed = !empty.iter().all(|&e| e);
+        if surveyed && let Some(k) = empty.iter().position(|&e| e) {
+            return Err(t.error(
+                &t.field(row, cells[k].0),
+                format!(
+                    "'{}' is empty but the other coordinates are given: give all of x,y,z, or leave all three empty for a point that is not surveyed",
+                    cells[k].1
+                ),
+            ));
+        }
+        let xyz = if surveyed {
+            [
+                t.number(row, c_x, "x")?,
+                t.number(row, c_y, "y")?,
+                t.number(row, c_z, "z")?,
+            ]
+        } else {
+            [0.0; 3]
+        };
         let sigma_m = t.optional_number(row, c_sigma, "sigma")?;
         if let (Some(s), Some(c)) = (sigma_m, c_sigma)
             && s < 0.0
@@ -84,6 +101,7 @@ pub(crate) fn points_from_table(t: &CsvTable) -> Result<(Vec<SurveyPoint>, Vec<W
         points.push(SurveyPoint {
             id: id.text.clone(),
             point_in_world: Vector3::from(xyz),
+            surveyed,
             sigma_m,
             role,
         });
@@ -430,6 +448,36 @@ pub struct SitePaths {
     pub visits: Option<PathBuf>,
 }
 
+/// `project` with its TDOA samples replaced by those of `tdoa.csv` at `path` (CONVENTIONS
+/// "tdoa.csv"; `visits` assigns samples to points by time when the file has no `point` column).
+/// `project` itself is never changed: a file that does not read leaves it as it was.
+pub fn import_tdoa(
+    project: &Project,
+    path: &Path,
+    visits: Option<&Path>,
+) -> Result<Imported, IoError> {
+    let mut warnings = Vec::new();
+    let visits = match visits {
+        Some(v) => {
+            let (visits, w) = read_visits(v, &project.points)?;
+            warnings.extend(w);
+            Some(visits)
+        }
+        None => None,
+    };
+    let (tdoa, w) = super::read_tdoa(path, &project.sensors, &project.points, visits.as_deref())?;
+    warnings.extend(w);
+    let mut out = project.clone();
+    out.tdoa = tdoa;
+    out.validate().map_err(|e| {
+        IoError::parse(path, 1, 1, format!("the project is not valid with it: {e}"))
+    })?;
+    Ok(Imported {
+        project: out,
+        warnings,
+    })
+}
+
 /// An imported project and the warnings met on the way.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Imported {
@@ -459,6 +507,7 @@ pub fn import_site(paths: &SitePaths, name: &str) -> Result<Imported, IoError> {
         sensors,
         points,
         samples,
+        tdoa: Vec::new(),
         settings: Default::default(),
         correction_maps: Vec::new(),
     };
@@ -645,6 +694,20 @@ mod tests {
         assert_eq!(
             w[0].to_string(),
             "f.csv:1:18: warning: unknown column 'extra' ignored"
+        );
+    }
+
+    #[test]
+    fn empty_coordinates_are_a_point_that_is_not_surveyed() {
+        let (p, _) = points_from_table(&table("point,x,y,z\nP1,1,2,3\nW1,,,\n")).unwrap();
+        assert!(p[0].surveyed);
+        assert!(!p[1].surveyed);
+        assert_eq!(p[1].surveyed_position(), None);
+        let e = points_from_table(&table("point,x,y,z\nP1,1,,3\n")).unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("f.csv:2:6: 'y' is empty but the other"),
+            "{e}"
         );
     }
 

@@ -16,6 +16,7 @@ mod progress;
 mod project_file;
 pub mod reference;
 mod site_csv;
+mod tdoa_csv;
 mod writeback;
 
 pub use atomic::{Staged, commit_all, stage, stage_with, write_atomic};
@@ -25,9 +26,9 @@ pub use file_access::{
     mark_ui_thread, note as note_file_access, read_text, take_ui_thread_accesses,
 };
 pub use import::{
-    Imported, MergeMode, PointMerge, SitePaths, Visit, import_run, import_site, merge_points,
-    read_aoa, read_aoa_fast_only, read_aoa_with, read_aoa_with_block_size, read_points,
-    read_sensors, read_visits,
+    Imported, MergeMode, PointMerge, SitePaths, Visit, import_run, import_site, import_tdoa,
+    merge_points, read_aoa, read_aoa_fast_only, read_aoa_with, read_aoa_with_block_size,
+    read_points, read_sensors, read_visits,
 };
 pub use mesh_csv::{MeshImport, read_mesh};
 pub use output::{solved_csv, solved_json, solved_json_value};
@@ -38,3 +39,4 @@ pub use project_file::{
     project_to_string, save_project, save_project_with, write_project,
 };
 pub use site_csv::write_site_csv;
+pub use tdoa_csv::read_tdoa;

@@ -427,7 +427,7 @@ pub fn site_bounds_m(project: &Project) -> Option<[Vector3<f64>; 2]> {
         .sensors
         .iter()
         .map(|s| s.rough_pose.position_m)
-        .chain(project.points.iter().map(|p| p.point_in_world))
+        .chain(project.points.iter().filter_map(|p| p.surveyed_position()))
         .filter(|p| p.iter().all(|v| v.is_finite()));
     let first = it.next()?;
     let (lo, hi) = it.fold((first, first), |(lo, hi), p| (lo.inf(&p), hi.sup(&p)));
@@ -647,7 +647,11 @@ pub fn evaluate_with(
             .any(|s| s.point == id && !s.is_empty())
     };
     let tests: Vec<usize> = (0..project.points.len())
-        .filter(|&i| project.points[i].role == Role::Test && has_samples(&project.points[i].id))
+        .filter(|&i| {
+            project.points[i].role == Role::Test
+                && project.points[i].surveyed
+                && has_samples(&project.points[i].id)
+        })
         .collect();
     let holdout = if tests.is_empty() {
         Holdout::LeaveOneOut

@@ -72,6 +72,18 @@ pub enum ModelError {
     /// A solver setting outside its range.
     #[error("settings: {0}")]
     BadSetting(String),
+    /// A TDOA series that is malformed (a sensor as its own reference, non-finite values).
+    #[error("TDOA of sensor '{sensor}' against '{reference}' at point '{point}': {detail}")]
+    BadTdoa {
+        /// Sensor id.
+        sensor: String,
+        /// Reference sensor id.
+        reference: String,
+        /// Point id.
+        point: String,
+        /// What is wrong.
+        detail: String,
+    },
     /// A sample series whose columns differ in length.
     #[error("samples of sensor '{sensor}' at point '{point}': {detail}")]
     BadSeries {

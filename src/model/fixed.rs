@@ -13,6 +13,25 @@ impl FixedParams {
     pub const NONE: Self = Self(0);
     /// The position `x y z` fixed (surveyed sensors; orientation only).
     pub const POSITION: Self = Self(0b000111);
+    /// The TDOA cable offset held at its given value (the word `cable_offset`).
+    const CABLE_OFFSET_BIT: u8 = 1 << 6;
+    /// Only the cable offset fixed.
+    pub const CABLE_OFFSET: Self = Self(Self::CABLE_OFFSET_BIT);
+
+    /// True if the cable offset is held at its given value (CONVENTIONS: `fixed` lists
+    /// `cable_offset`).
+    pub const fn cable_offset_fixed(self) -> bool {
+        self.0 & Self::CABLE_OFFSET_BIT != 0
+    }
+
+    /// This set with the cable offset held (or not).
+    pub const fn with_cable_offset(self, fixed: bool) -> Self {
+        if fixed {
+            Self(self.0 | Self::CABLE_OFFSET_BIT)
+        } else {
+            Self(self.0 & !Self::CABLE_OFFSET_BIT)
+        }
+    }
 
     /// True if `param` is held fixed.
     pub const fn contains(self, param: PoseParam) -> bool {
@@ -50,7 +69,7 @@ impl FixedParams {
 
     /// Number of solved parameters.
     pub fn free_count(self) -> usize {
-        6 - self.0.count_ones() as usize
+        6 - (self.0 & 0b11_1111).count_ones() as usize
     }
 
     /// True if any of x, y, z is solved.
@@ -65,18 +84,23 @@ impl FixedParams {
             || self.contains(PoseParam::Roll))
     }
 
-    /// Parses a space- (or comma-) separated list such as `x y z` or `roll`. Empty = none.
+    /// Parses a space- (or comma-) separated list such as `x y z`, `roll` or `cable_offset`.
+    /// Empty = none.
     pub fn parse(text: &str) -> Result<Self, String> {
         let mut set = Self::NONE;
         for word in text
             .split(|c: char| c.is_whitespace() || c == ',' || c == ';')
             .filter(|w| !w.is_empty())
         {
+            if word.eq_ignore_ascii_case("cable_offset") {
+                set = set.with_cable_offset(true);
+                continue;
+            }
             match PoseParam::from_name(word) {
                 Some(p) => set = set.with(p),
                 None => {
                     return Err(format!(
-                        "'{word}' is not a pose parameter (expected any of x y z yaw pitch roll)"
+                        "'{word}' is not a pose parameter (expected any of x y z yaw pitch roll cable_offset)"
                     ));
                 }
             }
@@ -88,7 +112,10 @@ impl FixedParams {
 impl fmt::Display for FixedParams {
     /// The CSV form: names separated by single spaces, in report order.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let names: Vec<&str> = self.iter().map(PoseParam::name).collect();
+        let mut names: Vec<&str> = self.iter().map(PoseParam::name).collect();
+        if self.cable_offset_fixed() {
+            names.push("cable_offset");
+        }
         f.write_str(&names.join(" "))
     }
 }
@@ -114,5 +141,10 @@ mod tests {
         );
         assert!(FixedParams::POSITION.without(PoseParam::Z).position_free());
         assert!(FixedParams::parse("x w").unwrap_err().contains("'w'"));
+        let c = FixedParams::parse("z cable_offset").unwrap();
+        assert!(c.cable_offset_fixed() && c.contains(PoseParam::Z));
+        assert_eq!(c.free_count(), 5);
+        assert_eq!(c.to_string(), "z cable_offset");
+        assert!(!FixedParams::POSITION.cable_offset_fixed());
     }
 }

@@ -1,4 +1,4 @@
-//! The project: sensors with their rough and solved poses, surveyed points, raw AOA samples and
+//! The project: sensors with their rough and solved poses, surveyed (or unsurveyed) points, raw AOA and TDOA samples and
 //! solver settings. Ids are strings; the order of every list is the order of the file.
 //! Everything here is in SI units (metres, radians); degrees exist only in files and on screen.
 
@@ -18,6 +18,7 @@ mod samples;
 mod sensor;
 mod settings;
 mod status;
+mod tdoa;
 
 pub use correction_map::{CorrectionMap, MeshNode};
 pub use error::ModelError;
@@ -27,6 +28,7 @@ pub use project::Project;
 pub use rough_known::RoughKnown;
 pub use samples::{SampleColumns, SampleSeries};
 pub use sensor::{Sensor, SolvedPose};
+pub use tdoa::{TdoaColumns, TdoaSeries};
 
 // Value types the solver and the app share (the project holds them; `solve` re-exports them).
 pub use aggregate_settings::{AggregateSettings, Aggregator};

@@ -36,8 +36,12 @@ impl Role {
 pub struct SurveyPoint {
     /// Unique id, e.g. `P01`.
     pub id: String,
-    /// Surveyed position in the world frame.
+    /// Surveyed position in the world frame; for a point that is not surveyed
+    /// (`surveyed == false`) the start value or latest estimate, never truth.
     pub point_in_world: Vector3<f64>,
+    /// False for a tag position that was not surveyed (empty `x,y,z` in points.csv): it is
+    /// estimated with the sensors by the site adjustment and never used as a known point.
+    pub surveyed: bool,
     /// The survey's standard deviation, if known.
     pub sigma_m: Option<f64>,
     /// Calibration or test.
@@ -45,6 +49,22 @@ pub struct SurveyPoint {
 }
 
 impl SurveyPoint {
+    /// A surveyed calibration point at `point_in_world` with no σ.
+    pub fn surveyed(id: impl Into<String>, point_in_world: Vector3<f64>) -> Self {
+        Self {
+            id: id.into(),
+            point_in_world,
+            surveyed: true,
+            sigma_m: None,
+            role: Role::Calibration,
+        }
+    }
+
+    /// The surveyed position, or `None` for a point that is not surveyed.
+    pub fn surveyed_position(&self) -> Option<Vector3<f64>> {
+        self.surveyed.then_some(self.point_in_world)
+    }
+
     /// Checks a point's own values (finite position, finite non-negative sigma). Ids are
     /// checked by the project.
     pub fn check(&self) -> Result<(), super::ModelError> {

@@ -2,7 +2,7 @@ use std::collections::HashSet;
 
 use super::SolverSettings;
 
-use super::{CorrectionMap, ModelError, SampleSeries, Sensor, SurveyPoint};
+use super::{CorrectionMap, ModelError, SampleSeries, Sensor, SurveyPoint, TdoaSeries};
 
 /// A calibration site: everything Boresight needs to solve and report it.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -15,6 +15,8 @@ pub struct Project {
     pub points: Vec<SurveyPoint>,
     /// Raw samples grouped by (sensor, point), in file order.
     pub samples: Vec<SampleSeries>,
+    /// Raw TDOA samples grouped by (sensor, reference, point), in file order.
+    pub tdoa: Vec<TdoaSeries>,
     /// How to aggregate and solve.
     pub settings: SolverSettings,
     /// Named angle-correction maps (one per antenna model); sensors name the one they use.
@@ -35,6 +37,11 @@ impl Project {
     /// Total number of raw samples.
     pub fn sample_count(&self) -> usize {
         self.samples.iter().map(SampleSeries::len).sum()
+    }
+
+    /// Total number of raw TDOA samples.
+    pub fn tdoa_count(&self) -> usize {
+        self.tdoa.iter().map(TdoaSeries::len).sum()
     }
 
     /// The correction map named `name`.
@@ -155,6 +162,38 @@ impl Project {
                         el.to_degrees()
                     )));
                 }
+            }
+        }
+        for series in &self.tdoa {
+            for id in [&series.sensor, &series.reference] {
+                if !sensor_ids.contains(id.as_str()) {
+                    return Err(ModelError::UnknownSensor(id.clone()));
+                }
+            }
+            if !point_ids.contains(series.point.as_str()) {
+                return Err(ModelError::UnknownPoint(series.point.clone()));
+            }
+            let bad = |detail: String| ModelError::BadTdoa {
+                sensor: series.sensor.clone(),
+                reference: series.reference.clone(),
+                point: series.point.clone(),
+                detail,
+            };
+            if series.sensor == series.reference {
+                return Err(bad("a sensor cannot be its own reference".into()));
+            }
+            if !series.time_s().is_empty() && series.time_s().len() != series.len() {
+                return Err(bad(
+                    "time list must be empty or as long as the samples".into()
+                ));
+            }
+            if let Some(i) = series
+                .tdoa_m()
+                .iter()
+                .chain(series.time_s())
+                .position(|v| !v.is_finite())
+            {
+                return Err(bad(format!("value #{} is not finite", i + 1)));
             }
         }
         Ok(())

@@ -499,6 +499,7 @@ impl LiveSolve {
             sensors: project.sensors.clone(),
             points: Vec::new(),
             samples: Vec::new(),
+            tdoa: Vec::new(),
             settings: project.settings,
             correction_maps: Vec::new(),
         };
@@ -582,6 +583,7 @@ impl LiveSolve {
                 .filter(|s| ids.contains(s.sensor.as_str()))
                 .cloned()
                 .collect(),
+            tdoa: Vec::new(),
             settings: project.settings,
             correction_maps: project.correction_maps.clone(),
         };

@@ -80,6 +80,7 @@ pub fn distorted_site(config: &DistortedSite) -> (Project, Vec<Pose>) {
         project.points.push(SurveyPoint {
             id: format!("P{:02}", i + 1),
             point_in_world: *q,
+            surveyed: true,
             sigma_m: None,
             role: Default::default(),
         });

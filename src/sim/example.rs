@@ -89,6 +89,7 @@ pub fn generate_example_project(seed: u64) -> Project {
             points.push(SurveyPoint {
                 id: format!("P{:02}", i * ys.len() + j + 1),
                 point_in_world: Vector3::new(x, y, 0.91),
+                surveyed: true,
                 sigma_m: Some(0.005),
                 role: Role::Calibration,
             });
@@ -101,6 +102,7 @@ pub fn generate_example_project(seed: u64) -> Project {
         points.push(SurveyPoint {
             id: format!("T{}", k + 1),
             point_in_world: Vector3::new(*x, *y, 0.91),
+            surveyed: true,
             sigma_m: Some(0.005),
             role: Role::Test,
         });
@@ -147,6 +149,7 @@ pub fn generate_example_project(seed: u64) -> Project {
         sensors,
         points,
         samples,
+        tdoa: Vec::new(),
         settings: Default::default(),
         correction_maps: Vec::new(),
     }

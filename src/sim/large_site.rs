@@ -45,6 +45,7 @@ pub fn large_site_distorted(
             project.points.push(SurveyPoint {
                 id: pid.clone(),
                 point_in_world: q,
+                surveyed: true,
                 sigma_m: None,
                 role: Default::default(),
             });
@@ -136,6 +137,7 @@ pub fn large_site_shared_distorted(
             project.points.push(SurveyPoint {
                 id: pid.clone(),
                 point_in_world: q,
+                surveyed: true,
                 sigma_m: None,
                 role: Default::default(),
             });

@@ -9,9 +9,11 @@ mod convergence;
 mod crlb;
 mod distorted;
 mod example;
+mod hall;
 mod large_site;
 mod monte_carlo;
 mod scenario;
+mod tdoa;
 
 pub use crate::stats::Rng;
 pub use convergence::{
@@ -25,12 +27,14 @@ pub use example::{
     EXAMPLE_PROJECT_RON, EXAMPLE_SEED, example_project, example_true_poses,
     generate_example_project,
 };
+pub use hall::{HallConfig, HallTruth, hall_poses, hall_site};
 pub use large_site::{
     SHARED_RANGE_M, large_site, large_site_distorted, large_site_shared,
     large_site_shared_distorted,
 };
 pub use monte_carlo::{McConfig, McRow, McStats, format_table, run_monte_carlo};
 pub use scenario::{Scenario, thesis_scenario};
+pub use tdoa::{TdoaNoise, simulate_tdoa};
 
 use crate::correction::Distortion;
 use crate::geometry::{Aoa, Fov, Pose};

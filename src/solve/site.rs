@@ -32,6 +32,10 @@ pub struct SensorData {
     pub test_observations: Vec<Observation>,
     /// Calibration points that had samples but no usable measurement.
     pub rejected: Vec<RejectedPoint>,
+    /// Points that are not surveyed, with a usable measurement: `point_in_world` is only their
+    /// start value, so the pose solvers never see them; the site adjustment
+    /// ([`crate::adjust`]) estimates them with the sensors.
+    pub unsurveyed_observations: Vec<Observation>,
     /// The angle correction applied to the raw samples before aggregation.
     pub correction: CorrectionUse,
 }
@@ -139,6 +143,7 @@ fn sensor_data(
         observations: Vec::new(),
         test_observations: Vec::new(),
         rejected: Vec::new(),
+        unsurveyed_observations: Vec::new(),
         correction: CorrectionUse::None,
     };
     let map = match corrections {
@@ -209,6 +214,8 @@ fn sensor_data(
                     .map_err(|_| RejectReason::OutsideFov)
             });
         match (observation, point.role) {
+            (Ok(o), _) if !point.surveyed => data.unsurveyed_observations.push(o),
+            (Err(_), _) if !point.surveyed => {}
             (Ok(o), Role::Calibration) => data.observations.push(o),
             (Ok(o), Role::Test) => data.test_observations.push(o),
             (Err(reason), Role::Calibration) => data.rejected.push(RejectedPoint {

@@ -35,12 +35,12 @@ use crate::aggregate::{AggregateSettings, Aggregator};
 use crate::geometry::{Fov, Pose};
 use crate::model::{
     CorrectionMap, FixedParams, InSitu, MeshNode, ModelError, Project, Role, RoughKnown,
-    SampleColumns, SampleSeries, Sensor, SolvedPose, SurveyPoint,
+    SampleColumns, SampleSeries, Sensor, SolvedPose, SurveyPoint, TdoaSeries,
 };
 use crate::solve::{Method, Residuals, SolverSettings, Status};
 
 use super::{IoError, Progress, stage_with};
-use packed::{PackedList, PackedSeries};
+use packed::{PackedList, PackedSeries, PackedTdoa};
 
 /// The format version this build writes (and the newest it reads).
 pub const FORMAT_VERSION: u32 = 2;
@@ -64,7 +64,7 @@ struct VersionProbe {
         serialize = "S: Serialize"
     )
 )]
-struct ProjectFile<S> {
+struct ProjectFile<'a, S> {
     format_version: u32,
     name: String,
     #[serde(default)]
@@ -76,6 +76,9 @@ struct ProjectFile<S> {
     correction_maps: Vec<MapFile>,
     #[serde(default = "Default::default")]
     samples: S,
+    /// TDOA series, packed like the samples (absent when there are none).
+    #[serde(default, borrow, skip_serializing_if = "Vec::is_empty")]
+    tdoa: Vec<PackedTdoa<'a>>,
 }
 
 /// A correction map: an antenna's wall-mesh nodes, in degrees.
@@ -160,6 +163,10 @@ struct SettingsFile {
     /// In-situ correction (written only when on).
     #[serde(skip_serializing_if = "is_off")]
     in_situ: InSitu,
+}
+
+fn yes() -> bool {
+    true
 }
 
 fn is_true(v: &bool) -> bool {
@@ -290,7 +297,11 @@ fn default_fov_el() -> f64 {
 #[serde(deny_unknown_fields)]
 struct PointFile {
     id: String,
+    /// For a point that is not surveyed, its start value or latest estimate.
     position_m: (f64, f64, f64),
+    /// `false` for a tag position that was not surveyed (absent = surveyed).
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
+    surveyed: bool,
     #[serde(default)]
     sigma_m: Option<f64>,
     #[serde(default)]
@@ -346,7 +357,7 @@ fn deg(rad: f64) -> f64 {
     best
 }
 
-fn to_file(project: &Project) -> ProjectFile<PackedList<'_>> {
+fn to_file(project: &Project) -> ProjectFile<'static, PackedList<'_>> {
     ProjectFile {
         format_version: FORMAT_VERSION,
         name: project.name.clone(),
@@ -383,17 +394,30 @@ fn to_file(project: &Project) -> ProjectFile<PackedList<'_>> {
             .map(|p| PointFile {
                 id: p.id.clone(),
                 position_m: (p.point_in_world.x, p.point_in_world.y, p.point_in_world.z),
+                surveyed: p.surveyed,
                 sigma_m: p.sigma_m,
                 role: p.role,
             })
             .collect(),
         correction_maps: project.correction_maps.iter().map(MapFile::from).collect(),
         samples: PackedList(&project.samples),
+        tdoa: {
+            let mut scratch = Vec::new();
+            project
+                .tdoa
+                .iter()
+                .map(|t| packed::pack_tdoa(t, &mut scratch))
+                .collect()
+        },
     }
 }
 
 /// The project of a parsed file whose samples are already decoded (`samples`); checked.
-fn from_file<S>(file: ProjectFile<S>, samples: Vec<SampleSeries>) -> Result<Project, ModelError> {
+fn from_file<S>(
+    file: ProjectFile<'_, S>,
+    samples: Vec<SampleSeries>,
+    tdoa: Vec<TdoaSeries>,
+) -> Result<Project, ModelError> {
     let mut sensors = Vec::with_capacity(file.sensors.len());
     for s in file.sensors {
         let fixed = FixedParams::parse(&s.fixed).map_err(|message| ModelError::BadFixed {
@@ -444,6 +468,7 @@ fn from_file<S>(file: ProjectFile<S>, samples: Vec<SampleSeries>) -> Result<Proj
         .map(|p| SurveyPoint {
             id: p.id,
             point_in_world: nalgebra::Vector3::new(p.position_m.0, p.position_m.1, p.position_m.2),
+            surveyed: p.surveyed,
             sigma_m: p.sigma_m,
             role: p.role,
         })
@@ -453,6 +478,7 @@ fn from_file<S>(file: ProjectFile<S>, samples: Vec<SampleSeries>) -> Result<Proj
         sensors,
         points,
         samples,
+        tdoa,
         settings: SolverSettings::from(&file.settings),
         correction_maps: file
             .correction_maps
@@ -537,6 +563,20 @@ fn locate(text: &str, error: &ModelError) -> (usize, usize) {
         ModelError::DuplicateMap(name) => find_nth(&format!("name: \"{name}\""), 1),
         ModelError::UnknownMap { sensor, .. } => find_nth(&id_field(sensor), 0)
             .and_then(|at| text[at..].find("correction:").map(|f| at + f)),
+        ModelError::BadTdoa {
+            sensor, reference, ..
+        } => {
+            let (s, r) = (
+                format!("sensor: \"{sensor}\""),
+                format!("reference: \"{reference}\""),
+            );
+            text.find("tdoa: [").and_then(|t| {
+                text[t..]
+                    .match_indices(&s)
+                    .map(|(i, _)| t + i)
+                    .find(|&i| text[i..].get(..120).is_some_and(|w| w.contains(&r)))
+            })
+        }
     };
     offset.map_or((1, 1), |o| line_col(text, o))
 }
@@ -622,14 +662,17 @@ fn parse_project_with(file: &Path, text: &str, progress: &Progress) -> Result<Pr
         file: file.to_path_buf(),
     };
     if version == 1 {
-        let mut parsed: ProjectFile<Vec<SeriesFileV1>> = ron::from_str(text).map_err(spanned)?;
+        let mut parsed: ProjectFile<'_, Vec<SeriesFileV1>> =
+            ron::from_str(text).map_err(spanned)?;
         if progress.is_cancelled() {
             return Err(cancelled());
         }
         let samples = samples_v1(std::mem::take(&mut parsed.samples));
-        return from_file(parsed, samples).map_err(semantic);
+        let tdoa = tdoa_series(file, text, &parsed.tdoa)?;
+        return from_file(parsed, samples, tdoa).map_err(semantic);
     }
-    let mut parsed: ProjectFile<Vec<PackedSeries<'_>>> = ron::from_str(text).map_err(spanned)?;
+    let mut parsed: ProjectFile<'_, Vec<PackedSeries<'_>>> =
+        ron::from_str(text).map_err(spanned)?;
     let packed = std::mem::take(&mut parsed.samples);
     let mut samples = Vec::with_capacity(packed.len());
     let mut scratch = Vec::new();
@@ -678,7 +721,49 @@ fn parse_project_with(file: &Path, text: &str, progress: &Progress) -> Result<Pr
         progress.advance((p.azimuth_rad.len() + p.elevation_rad.len() + p.time_s.len()) as u64);
         samples.push(series);
     }
-    from_file(parsed, samples).map_err(semantic)
+    let tdoa = tdoa_series(file, text, &parsed.tdoa)?;
+    from_file(parsed, samples, tdoa).map_err(semantic)
+}
+
+/// Decodes the TDOA block; a damaged series is named with its place in the file.
+fn tdoa_series(
+    file: &Path,
+    text: &str,
+    packed: &[PackedTdoa<'_>],
+) -> Result<Vec<TdoaSeries>, IoError> {
+    let mut scratch = Vec::new();
+    packed
+        .iter()
+        .map(|p| {
+            packed::unpack_tdoa(p, &mut scratch).map_err(|e| {
+                let place = e
+                    .address
+                    .and_then(|addr| addr.checked_sub(text.as_ptr() as usize))
+                    .filter(|&o| o <= text.len() && text.is_char_boundary(o))
+                    .map(|o| line_col(text, o))
+                    .unwrap_or_else(|| {
+                        locate(
+                            text,
+                            &ModelError::BadTdoa {
+                                sensor: p.sensor.clone(),
+                                reference: p.reference.clone(),
+                                point: p.point.clone(),
+                                detail: String::new(),
+                            },
+                        )
+                    });
+                IoError::parse(
+                    file,
+                    place.0,
+                    place.1,
+                    format!(
+                        "TDOA of sensor '{}' against '{}' at point '{}': {}: {}",
+                        p.sensor, p.reference, p.point, e.field, e.detail
+                    ),
+                )
+            })
+        })
+        .collect()
 }
 
 /// Reads a project file.

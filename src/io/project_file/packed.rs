@@ -23,7 +23,7 @@ use base64::Engine;
 use base64::engine::general_purpose::STANDARD;
 use serde::{Deserialize, Serialize, Serializer};
 
-use crate::model::{SampleColumns, SampleSeries};
+use crate::model::{SampleColumns, SampleSeries, TdoaColumns, TdoaSeries};
 
 /// One series as it stands in the file; the column strings borrow from the file's text.
 #[derive(Serialize, Deserialize)]
@@ -187,6 +187,71 @@ pub(super) fn unpack(
             elevation_rad,
             time_s,
         },
+    ))
+}
+
+/// One TDOA series as it stands in the file: the same packing as [`PackedSeries`], with the
+/// CRC-32 over the `tdoa_m` bytes then the `time_s` bytes.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct PackedTdoa<'a> {
+    pub sensor: String,
+    pub reference: String,
+    pub point: String,
+    pub count: usize,
+    #[serde(borrow)]
+    pub tdoa_m: Cow<'a, str>,
+    #[serde(default, borrow, skip_serializing_if = "str::is_empty")]
+    pub time_s: Cow<'a, str>,
+    pub crc32: u32,
+}
+
+/// The packed form of a TDOA series.
+pub(super) fn pack_tdoa(series: &TdoaSeries, scratch: &mut Vec<u8>) -> PackedTdoa<'static> {
+    let mut crc = crc32fast::Hasher::new();
+    let mut column = |values: &[f64]| {
+        let text = pack_column(values, scratch);
+        crc.update(scratch);
+        Cow::Owned(text)
+    };
+    let tdoa_m = column(series.tdoa_m());
+    let time_s = column(series.time_s());
+    PackedTdoa {
+        sensor: series.sensor.clone(),
+        reference: series.reference.clone(),
+        point: series.point.clone(),
+        count: series.len(),
+        tdoa_m,
+        time_s,
+        crc32: crc.finalize(),
+    }
+}
+
+/// Decodes a packed TDOA series, checking lengths and the checksum.
+pub(super) fn unpack_tdoa(
+    packed: &PackedTdoa<'_>,
+    scratch: &mut Vec<u8>,
+) -> Result<TdoaSeries, PackedError> {
+    let mut crc = crc32fast::Hasher::new();
+    let n = packed.count;
+    let tdoa_m = unpack_column("tdoa_m", &packed.tdoa_m, n, false, scratch, &mut crc)?;
+    let time_s = unpack_column("time_s", &packed.time_s, n, true, scratch, &mut crc)?;
+    let sum = crc.finalize();
+    if sum != packed.crc32 {
+        return Err(PackedError {
+            field: "crc32",
+            address: None,
+            detail: format!(
+                "checksum mismatch (file says {}, the data gives {sum}): the TDOA data was changed or damaged",
+                packed.crc32
+            ),
+        });
+    }
+    Ok(TdoaSeries::with_columns(
+        packed.sensor.clone(),
+        packed.reference.clone(),
+        packed.point.clone(),
+        TdoaColumns { tdoa_m, time_s },
     ))
 }
 
