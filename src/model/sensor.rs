@@ -105,4 +105,8 @@ pub struct SolvedPose {
     pub rms_rad: f64,
     /// Gauss-Newton iterations.
     pub iterations: usize,
+    /// The cable offset the site adjustment estimated (m of range), when it estimated one.
+    pub cable_offset_m: Option<f64>,
+    /// Its 1-σ (m), when determined.
+    pub sigma_cable_offset_m: Option<f64>,
 }

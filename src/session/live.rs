@@ -75,6 +75,8 @@ fn solved_pose(report: &SolveReport) -> SolvedPose {
         sigma: report.sigma(),
         rms_rad: report.rms_rad(),
         iterations: report.iterations,
+        cable_offset_m: None,
+        sigma_cable_offset_m: None,
     }
 }
 

@@ -6,11 +6,9 @@
 //! ([`super::simulate_samples`]) and TDOA against the first such sensor ([`simulate_tdoa`]),
 //! with the true cable offsets (sensor `S1`'s is 0 and held, `fixed: cable_offset`).
 
-use std::f64::consts::PI;
-
 use nalgebra::Vector3;
 
-use crate::geometry::{Aoa, Fov, Pose};
+use crate::geometry::{Aoa, Fov, Pose, wrap_angle_rad};
 use crate::model::{
     FixedParams, Project, RoughKnown, SampleColumns, SampleSeries, Sensor, SurveyPoint,
 };
@@ -184,7 +182,7 @@ pub fn hall_site(config: &HallConfig) -> (Project, HallTruth) {
                     0.0,
                     &fov,
                 ) {
-                    let az = az.into_iter().map(|a| wrap(a)).collect();
+                    let az = az.into_iter().map(wrap_angle_rad).collect();
                     project.samples.push(SampleSeries::with_columns(
                         ids[k].clone(),
                         p.id.clone(),
@@ -210,16 +208,6 @@ pub fn hall_site(config: &HallConfig) -> (Project, HallTruth) {
     };
     project.points = points.into_iter().map(|(p, _)| p).collect();
     (project, truth)
-}
-
-fn wrap(a: f64) -> f64 {
-    if a > PI {
-        a - 2.0 * PI
-    } else if a < -PI {
-        a + 2.0 * PI
-    } else {
-        a
-    }
 }
 
 #[cfg(test)]

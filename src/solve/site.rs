@@ -401,6 +401,8 @@ impl SiteCalibration {
                 sigma: r.sigma(),
                 rms_rad: r.rms_rad(),
                 iterations: r.iterations,
+                cable_offset_m: None,
+                sigma_cable_offset_m: None,
             });
         }
     }

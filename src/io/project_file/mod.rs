@@ -258,6 +258,12 @@ struct SolvedFile {
     sigma_m_deg: (f64, f64, f64, f64, f64, f64),
     rms_deg: f64,
     iterations: usize,
+    /// The estimated cable offset (m), when the site adjustment estimated one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    cable_offset_m: Option<f64>,
+    /// Its 1-σ (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    sigma_cable_offset_m: Option<f64>,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -384,6 +390,8 @@ fn to_file(project: &Project) -> ProjectFile<'static, PackedList<'_>> {
                         sigma_m_deg: (g[0], g[1], g[2], deg(g[3]), deg(g[4]), deg(g[5])),
                         rms_deg: deg(v.rms_rad),
                         iterations: v.iterations,
+                        cable_offset_m: v.cable_offset_m,
+                        sigma_cable_offset_m: v.sigma_cable_offset_m,
                     }
                 }),
             })
@@ -457,6 +465,8 @@ fn from_file<S>(
                     ],
                     rms_rad: v.rms_deg.to_radians(),
                     iterations: v.iterations,
+                    cable_offset_m: v.cable_offset_m,
+                    sigma_cable_offset_m: v.sigma_cable_offset_m,
                 }
             }),
             id: s.id,
