@@ -81,6 +81,12 @@ fn load_site(site: &SiteArgs) -> Result<(Project, Option<PathBuf>), IoError> {
     if site.no_correction {
         project.settings.apply_corrections = false;
     }
+    if let Some(tdoa) = &site.tdoa {
+        // With a visits file, TDOA rows without a point column are assigned by time too.
+        let imported = crate::io::import_tdoa(&project, tdoa, site.visits.as_deref())?;
+        print_warnings(&imported.warnings);
+        project = imported.project;
+    }
     if let Some(mesh) = &site.correction_mesh {
         let name = mesh
             .file_stem()
@@ -105,6 +111,26 @@ fn load_site_data(site: &SiteArgs) -> Result<(Project, Option<PathBuf>), IoError
         return Ok((load_project(path)?, Some(path.clone())));
     }
     match (&site.points, &site.sensors, &site.aoa) {
+        (Some(points), Some(sensors), None) if site.tdoa.is_some() => {
+            // A TDOA-only site: points and sensors, the TDOA is read by `load_site`.
+            let (points, mut warnings) = crate::io::read_points(points)?;
+            let (sensors_list, w) = crate::io::read_sensors(sensors)?;
+            warnings.extend(w);
+            print_warnings(&warnings);
+            let project = Project {
+                name: sensors
+                    .file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_default(),
+                sensors: sensors_list,
+                points,
+                ..Project::default()
+            };
+            project
+                .validate()
+                .map_err(|e| IoError::parse(sensors, 1, 1, e.to_string()))?;
+            Ok((project, None))
+        }
         (Some(points), Some(sensors), Some(aoa)) => {
             let paths = SitePaths {
                 points: points.clone(),
@@ -124,9 +150,31 @@ fn load_site_data(site: &SiteArgs) -> Result<(Project, Option<PathBuf>), IoError
             "<command line>",
             1,
             1,
-            "give a project file, --example, or --points, --sensors and --aoa",
+            "give a project file, --example, or --points, --sensors and --aoa (and/or --tdoa)",
         )),
     }
+}
+
+/// The TDOA noise of `--tdoa-noise` / `--nlos`, checked.
+fn tdoa_noise_arg(
+    sigma_m: f64,
+    samples: usize,
+    nlos: f64,
+) -> Result<crate::sim::TdoaNoise, IoError> {
+    if !(sigma_m.is_finite() && sigma_m >= 0.0) || !(0.0..=1.0).contains(&nlos) || samples == 0 {
+        return Err(IoError::parse(
+            "<command line>",
+            1,
+            1,
+            "--tdoa-noise must be a non-negative number of metres, --nlos a share in 0–1 and the TDOA samples at least 1",
+        ));
+    }
+    Ok(crate::sim::TdoaNoise {
+        sigma_m,
+        samples,
+        nlos_share: nlos,
+        ..crate::sim::TdoaNoise::default()
+    })
 }
 
 pub(super) fn write_output(out: Option<&Path>, text: &str) -> Result<(), IoError> {
@@ -314,6 +362,14 @@ fn import(args: &ImportArgs) -> Result<u8, IoError> {
         }
     };
     print_warnings(&imported.warnings);
+    let imported = match &args.tdoa {
+        Some(tdoa) => {
+            let with = crate::io::import_tdoa(&imported.project, tdoa, args.visits.as_deref())?;
+            print_warnings(&with.warnings);
+            with
+        }
+        None => imported,
+    };
     save_project(&out, &imported.project)?;
     let p = &imported.project;
     eprintln!(
@@ -328,6 +384,13 @@ fn import(args: &ImportArgs) -> Result<u8, IoError> {
         p.sample_count(),
         p.samples.len()
     );
+    if !p.tdoa.is_empty() {
+        eprintln!(
+            "boresight: and {} TDOA samples in {} (sensor, reference, point) series",
+            p.tdoa_count(),
+            p.tdoa.len()
+        );
+    }
     Ok(OK)
 }
 
@@ -440,17 +503,96 @@ fn simulate(what: SimulateCommand) -> Result<u8, IoError> {
             out,
             csv_dir,
             distortion,
+            tdoa_noise,
+            nlos,
         } => {
             let distortion = super::simulate_distorted::distortion_arg(&distortion)?;
-            let project = if shared {
+            let mut project = if shared {
                 crate::sim::large_site_shared_distorted(sensors, points, samples, seed, &distortion)
             } else {
                 crate::sim::large_site_distorted(sensors, points, samples, seed, &distortion)
             };
+            if let Some(sigma_m) = tdoa_noise {
+                let noise = tdoa_noise_arg(sigma_m, samples.min(10), nlos)?;
+                let truth: Vec<_> = crate::sim::large_site_poses(sensors)
+                    .iter()
+                    .map(|p| p.position_m)
+                    .collect();
+                crate::sim::add_tdoa(&mut project, &truth, 5.0, &noise, seed ^ 0x7d0a);
+            }
             match csv_dir {
                 Some(dir) => {
                     std::fs::create_dir_all(&dir).map_err(|e| IoError::io(&dir, e))?;
                     crate::io::write_site_csv(&project, &dir)?;
+                }
+                None => write_project_output(out.as_deref(), &project)?,
+            }
+            Ok(OK)
+        }
+        SimulateCommand::Hall {
+            sensors,
+            walk,
+            surveyed,
+            aoa_samples,
+            aoa_noise,
+            tdoa_noise,
+            tdoa_samples,
+            nlos,
+            rough_offset,
+            no_rough,
+            seed,
+            out,
+            csv_dir,
+        } => {
+            if !(1..=6).contains(&sensors) || surveyed > 6 {
+                return Err(IoError::parse(
+                    "<command line>",
+                    1,
+                    1,
+                    "the hall has 1–6 sensors and 0–6 surveyed points",
+                ));
+            }
+            let tdoa = if tdoa_noise > 0.0 {
+                Some(tdoa_noise_arg(tdoa_noise, tdoa_samples, nlos)?)
+            } else {
+                None
+            };
+            let config = crate::sim::HallConfig {
+                sensors,
+                walk_points: walk,
+                surveyed_points: surveyed,
+                aoa_samples,
+                aoa_noise_rad: aoa_noise,
+                tdoa,
+                rough_offset_m: rough_offset,
+                no_rough_pose: no_rough,
+                seed,
+                ..crate::sim::HallConfig::default()
+            };
+            let (project, truth) = crate::sim::hall_site(&config);
+            match csv_dir {
+                Some(dir) => {
+                    std::fs::create_dir_all(&dir).map_err(|e| IoError::io(&dir, e))?;
+                    crate::io::write_site_csv(&project, &dir)?;
+                    let mut text = String::from("sensor,x,y,z,yaw,pitch,roll,cable_offset_m\n");
+                    for (s, (pose, c)) in project
+                        .sensors
+                        .iter()
+                        .zip(truth.poses.iter().zip(&truth.cable_offsets_m))
+                    {
+                        let a = pose.to_array();
+                        text += &format!(
+                            "{},{},{},{},{},{},{},{c}\n",
+                            s.id,
+                            a[0],
+                            a[1],
+                            a[2],
+                            a[3].to_degrees(),
+                            a[4].to_degrees(),
+                            a[5].to_degrees()
+                        );
+                    }
+                    write_atomic(&dir.join("truth.csv"), text.as_bytes())?;
                 }
                 None => write_project_output(out.as_deref(), &project)?,
             }

@@ -68,7 +68,7 @@ pub struct SiteArgs {
     #[arg(long, conflicts_with_all = ["project", "points"])]
     pub example: bool,
     /// Surveyed points (points.csv).
-    #[arg(long, requires_all = ["sensors", "aoa"], conflicts_with = "project")]
+    #[arg(long, requires = "sensors", conflicts_with = "project")]
     pub points: Option<PathBuf>,
     /// Rough sensor poses (sensors.csv).
     #[arg(long, requires = "points")]
@@ -76,9 +76,14 @@ pub struct SiteArgs {
     /// Raw AOA samples (aoa.csv).
     #[arg(long, requires = "points")]
     pub aoa: Option<PathBuf>,
-    /// Visits (visits.csv): assigns samples to points by time when aoa.csv has no point column.
-    #[arg(long, requires = "aoa")]
+    /// Visits (visits.csv): assigns samples to points by time when aoa.csv (or tdoa.csv) has
+    /// no point column.
+    #[arg(long)]
     pub visits: Option<PathBuf>,
+    /// Raw TDOA samples (tdoa.csv, CONVENTIONS): replaces the project's TDOA; with
+    /// --points/--sensors it may stand alone (a TDOA-only site) or join --aoa.
+    #[arg(long, value_name = "FILE")]
+    pub tdoa: Option<PathBuf>,
     /// An internal-calibration wall mesh (mesh.csv): its correction map, named after the file,
     /// is added to the project and used by every sensor (or, with a `sensor` column, by the
     /// sensors it names) before aggregation.
@@ -140,6 +145,10 @@ pub struct CalibrateArgs {
     /// Print the full reports as JSON on stdout instead of the table.
     #[arg(long)]
     pub json: bool,
+    /// The calibration: per-sensor AOA, or a configuration of the joint site adjustment
+    /// (default: the project's, else chosen from the data).
+    #[arg(long, value_enum, value_name = "KIND")]
+    pub adjust: Option<AdjustArg>,
     /// Store the solved poses in the project file (project input only), with the settings they
     /// were solved with (including --fix, --method and --aggregator).
     #[arg(long, requires = "project")]
@@ -172,6 +181,9 @@ pub struct ImportArgs {
     /// Visits (visits.csv), when aoa.csv has no point column.
     #[arg(long)]
     pub visits: Option<PathBuf>,
+    /// Raw TDOA samples (tdoa.csv), stored with the AOA (replacing the project's TDOA).
+    #[arg(long, value_name = "FILE")]
+    pub tdoa: Option<PathBuf>,
     /// Parameters to hold fixed for every sensor (e.g. "x y z").
     #[arg(long, value_name = "PARAMS")]
     pub fix: Option<String>,
@@ -298,6 +310,57 @@ pub enum SimulateCommand {
         /// `none`, `radial:K1[,K2]` (image plane) or `wave:DEG` (non-radial).
         #[arg(long, default_value = "none", value_name = "MODEL")]
         distortion: String,
+        /// Also simulate TDOA with this noise (m of range) between the sensors that see each
+        /// point (cable offsets uniform in ±5 m, the first sensor's held at 0).
+        #[arg(long, value_name = "M")]
+        tdoa_noise: Option<f64>,
+        /// Share of non-line-of-sight arrivals in the TDOA (0–1; each late by 0.5–3 m).
+        #[arg(long, default_value_t = 0.0, requires = "tdoa_noise")]
+        nlos: f64,
+    },
+    /// The 6-sensor hall of the pseudorange and hybrid calibrations: a tag walked through a
+    /// 20 × 12 m hall (positions not surveyed) plus a few surveyed points; AOA and TDOA.
+    Hall {
+        /// Sensors (1–6).
+        #[arg(long, default_value_t = 6)]
+        sensors: usize,
+        /// Walked tag positions (not surveyed).
+        #[arg(long, default_value_t = 40)]
+        walk: usize,
+        /// Surveyed points (the gauge; 0–6).
+        #[arg(long, default_value_t = 4)]
+        surveyed: usize,
+        /// AOA samples per (sensor, point); 0 for a TDOA-only site.
+        #[arg(long, default_value_t = 10)]
+        aoa_samples: usize,
+        /// AOA noise per angle (rad).
+        #[arg(long, default_value_t = 0.01)]
+        aoa_noise: f64,
+        /// TDOA noise (m of range); 0 for an AOA-only site.
+        #[arg(long, default_value_t = 0.05)]
+        tdoa_noise: f64,
+        /// TDOA samples per (sensor, reference, point).
+        #[arg(long, default_value_t = 10)]
+        tdoa_samples: usize,
+        /// Share of non-line-of-sight TDOA arrivals (0–1; each late by 0.5–3 m).
+        #[arg(long, default_value_t = 0.0)]
+        nlos: f64,
+        /// Distance of each rough position from the truth (m).
+        #[arg(long, default_value_t = 0.5)]
+        rough_offset: f64,
+        /// No rough poses at all (empty pose cells).
+        #[arg(long)]
+        no_rough: bool,
+        /// Seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Output project file (default: stdout).
+        #[arg(long, value_name = "FILE", conflicts_with = "csv_dir")]
+        out: Option<PathBuf>,
+        /// Write CONVENTIONS CSV files (points, sensors, aoa, tdoa) and `truth.csv` (the true
+        /// poses and cable offsets) into this directory instead.
+        #[arg(long, value_name = "DIR")]
+        csv_dir: Option<PathBuf>,
     },
     /// The thesis-like scenario (corner sensors over the 11 × 5 m area, 15 / 7 / 4 / 3 points)
     /// with distorted sensors: a site to try `calibrate --correction in-situ` on.
@@ -381,6 +444,37 @@ pub enum MethodArg {
     SinglePoint,
     /// Ubisense multi-point median.
     MultiPointMedian,
+}
+
+/// `--adjust`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum AdjustArg {
+    /// hybrid with TDOA and AOA, tdoa with TDOA only, joint with AOA and unsurveyed points,
+    /// else per-sensor.
+    Auto,
+    /// Each sensor from its own AOA at surveyed points (the thesis's flexible calibration).
+    PerSensor,
+    /// Pseudorange self-calibration (thesis 5.1): positions, cable offsets, tag positions.
+    Tdoa,
+    /// Cable offsets only, positions known (Ubisense's method).
+    CableOffsets,
+    /// TDOA, then AOA orientations, then one joint adjustment (thesis ch. 6).
+    Hybrid,
+    /// One joint adjustment of all terms from the rough poses.
+    Joint,
+}
+
+impl From<AdjustArg> for crate::model::Adjustment {
+    fn from(a: AdjustArg) -> Self {
+        match a {
+            AdjustArg::Auto => Self::Auto,
+            AdjustArg::PerSensor => Self::PerSensor,
+            AdjustArg::Tdoa => Self::Tdoa,
+            AdjustArg::CableOffsets => Self::CableOffsets,
+            AdjustArg::Hybrid => Self::Hybrid,
+            AdjustArg::Joint => Self::Joint,
+        }
+    }
 }
 
 /// `--aggregator`.

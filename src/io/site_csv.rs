@@ -1,5 +1,6 @@
 //! Writing a project as the CSV interchange files of CONVENTIONS.md (`points.csv`,
-//! `sensors.csv` with the rough poses, `aoa.csv`), streamed: `aoa.csv` goes out sample by
+//! `sensors.csv` with the rough poses, `aoa.csv`, and `tdoa.csv` in metres when the project
+//! has TDOA), streamed: `aoa.csv` goes out sample by
 //! sample, never built as one string. Numbers are written in their shortest form that reads
 //! back to the same `f64` (angles in degrees, as the files have them), and the three files are
 //! committed together (see [`super::commit_all`]).
@@ -17,7 +18,12 @@ pub fn write_site_csv(project: &Project, dir: &Path) -> Result<(), IoError> {
         writeln!(w, "point,x,y,z,sigma,role")?;
         for p in &project.points {
             let v = p.point_in_world;
-            write!(w, "{},{},{},{},", field(&p.id), v.x, v.y, v.z)?;
+            if p.surveyed {
+                write!(w, "{},{},{},{},", field(&p.id), v.x, v.y, v.z)?;
+            } else {
+                // CONVENTIONS "Unknown values": a tag position not surveyed.
+                write!(w, "{},,,,", field(&p.id))?;
+            }
             if let Some(s) = p.sigma_m {
                 write!(w, "{s}")?;
             }
@@ -26,7 +32,17 @@ pub fn write_site_csv(project: &Project, dir: &Path) -> Result<(), IoError> {
         Ok(())
     })?;
     let sensors = stage_with(&dir.join("sensors.csv"), |w| {
-        writeln!(w, "sensor,x,y,z,yaw,pitch,roll")?;
+        // The cable offset and fixed columns only when a sensor has one (older files stay
+        // byte for byte as they were).
+        let extra = project
+            .sensors
+            .iter()
+            .any(|s| s.cable_offset_m.is_some() || s.fixed != crate::model::FixedParams::NONE);
+        if extra {
+            writeln!(w, "sensor,x,y,z,yaw,pitch,roll,cable_offset_m,fixed")?;
+        } else {
+            writeln!(w, "sensor,x,y,z,yaw,pitch,roll")?;
+        }
         for s in &project.sensors {
             let a = s.rough_pose.to_array();
             // CONVENTIONS "Unknown values": a part not given is written as empty cells.
@@ -45,7 +61,17 @@ pub fn write_site_csv(project: &Project, dir: &Path) -> Result<(), IoError> {
             } else {
                 ",,".to_string()
             };
-            writeln!(w, "{},{position},{orientation}", field(&s.id))?;
+            if extra {
+                let cable = s.cable_offset_m.map(|c| c.to_string()).unwrap_or_default();
+                writeln!(
+                    w,
+                    "{},{position},{orientation},{cable},{}",
+                    field(&s.id),
+                    s.fixed
+                )?;
+            } else {
+                writeln!(w, "{},{position},{orientation}", field(&s.id))?;
+            }
         }
         Ok(())
     })?;
@@ -71,7 +97,36 @@ pub fn write_site_csv(project: &Project, dir: &Path) -> Result<(), IoError> {
         }
         Ok(())
     })?;
-    commit_all(vec![points, sensors, aoa])
+    let mut files = vec![points, sensors, aoa];
+    if !project.tdoa.is_empty() {
+        let tdoa_timed = project.tdoa.iter().any(|s| !s.time_s().is_empty());
+        files.push(stage_with(&dir.join("tdoa.csv"), |w| {
+            if tdoa_timed {
+                writeln!(w, "point,sensor,reference,tdoa_m,time")?;
+            } else {
+                writeln!(w, "point,sensor,reference,tdoa_m")?;
+            }
+            for s in &project.tdoa {
+                let prefix = format!(
+                    "{},{},{},",
+                    field(&s.point),
+                    field(&s.sensor),
+                    field(&s.reference)
+                );
+                for (k, d) in s.tdoa_m().iter().enumerate() {
+                    w.write_all(prefix.as_bytes())?;
+                    write!(w, "{d}")?;
+                    match s.time_s().get(k) {
+                        Some(t) => writeln!(w, ",{t}")?,
+                        None if tdoa_timed => writeln!(w, ",")?,
+                        None => writeln!(w)?,
+                    }
+                }
+            }
+            Ok(())
+        })?);
+    }
+    commit_all(files)
 }
 
 /// An id as a CSV field: quoted when it holds a comma, a quote, a line break, a leading or

@@ -34,5 +34,5 @@ pub use tdoa::{TdoaColumns, TdoaSeries};
 pub use aggregate_settings::{AggregateSettings, Aggregator};
 pub use method::Method;
 pub use pose_set::PoseSet;
-pub use settings::{InSitu, Residuals, SolverSettings};
+pub use settings::{Adjustment, InSitu, Residuals, SolverSettings};
 pub use status::Status;

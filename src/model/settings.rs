@@ -42,6 +42,56 @@ impl InSitu {
     }
 }
 
+/// Which calibration the site gets: the per-sensor AOA calibration of the thesis (ch. 5.2), or
+/// one configuration of the joint site adjustment ([`crate::adjust`]) over sensors, cable
+/// offsets and tag positions that were not surveyed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Adjustment {
+    /// Chosen from the data: `hybrid` with TDOA and AOA, `tdoa` with TDOA only, `joint` with
+    /// AOA and points that are not surveyed, else `per_sensor`.
+    #[default]
+    Auto,
+    /// Each sensor's pose from its own AOA at surveyed points (the flexible calibration and
+    /// its baselines); points that are not surveyed and TDOA are not used.
+    PerSensor,
+    /// Pseudorange self-calibration (thesis 5.1): TDOA only; sensor positions, cable offsets
+    /// and unsurveyed tag positions; orientations stay as given.
+    Tdoa,
+    /// Cable offsets only (Ubisense's method): sensor positions and tag positions held.
+    CableOffsets,
+    /// Two phases (thesis ch. 6), then one joint adjustment: TDOA gives positions and cable
+    /// offsets, AOA then orientations, and a joint TDOA + AOA adjustment refines all of it.
+    Hybrid,
+    /// One joint adjustment of every term (AOA, and TDOA when there is some) from the rough
+    /// poses: poses, cable offsets and unsurveyed tag positions together.
+    Joint,
+}
+
+impl Adjustment {
+    /// The word used in files and on the command line.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Auto => "auto",
+            Self::PerSensor => "per_sensor",
+            Self::Tdoa => "tdoa",
+            Self::CableOffsets => "cable_offsets",
+            Self::Hybrid => "hybrid",
+            Self::Joint => "joint",
+        }
+    }
+
+    /// Every choice, in menu order.
+    pub const ALL: [Self; 6] = [
+        Self::Auto,
+        Self::PerSensor,
+        Self::Tdoa,
+        Self::CableOffsets,
+        Self::Hybrid,
+        Self::Joint,
+    ];
+}
+
 /// Everything that controls aggregation and solving.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SolverSettings {
@@ -64,6 +114,8 @@ pub struct SolverSettings {
     pub apply_corrections: bool,
     /// Fit a smooth correction at the site, jointly with the poses.
     pub in_situ: InSitu,
+    /// The per-sensor calibration or a configuration of the site adjustment.
+    pub adjustment: Adjustment,
 }
 
 impl SolverSettings {
@@ -115,6 +167,7 @@ impl Default for SolverSettings {
             max_condition: 1e4,
             apply_corrections: true,
             in_situ: InSitu::Off,
+            adjustment: Adjustment::Auto,
         }
     }
 }

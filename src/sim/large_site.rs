@@ -77,6 +77,11 @@ pub fn large_site_distorted(
 }
 
 /// Sensor `k` of the grid: its true pose and its rough pose.
+/// The true poses of the first `sensors` sensors of [`large_site`] / [`large_site_shared`].
+pub fn large_site_poses(sensors: usize) -> Vec<Pose> {
+    (0..sensors).map(|k| grid_pose(k).0).collect()
+}
+
 fn grid_pose(k: usize) -> (Pose, Pose) {
     let truth = Pose::from_deg(
         [(k % 20) as f64 * 6.0, (k / 20) as f64 * 6.0, 3.0],

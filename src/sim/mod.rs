@@ -29,12 +29,12 @@ pub use example::{
 };
 pub use hall::{HallConfig, HallTruth, hall_poses, hall_site};
 pub use large_site::{
-    SHARED_RANGE_M, large_site, large_site_distorted, large_site_shared,
+    SHARED_RANGE_M, large_site, large_site_distorted, large_site_poses, large_site_shared,
     large_site_shared_distorted,
 };
 pub use monte_carlo::{McConfig, McRow, McStats, format_table, run_monte_carlo};
 pub use scenario::{Scenario, thesis_scenario};
-pub use tdoa::{TdoaNoise, simulate_tdoa};
+pub use tdoa::{TdoaNoise, add_tdoa, simulate_tdoa};
 
 use crate::correction::Distortion;
 use crate::geometry::{Aoa, Fov, Pose};

@@ -12,7 +12,7 @@
 
 use nalgebra::Vector3;
 
-use crate::model::{TdoaColumns, TdoaSeries};
+use crate::model::{FixedParams, Project, TdoaColumns, TdoaSeries};
 
 use super::Rng;
 
@@ -85,6 +85,73 @@ pub fn simulate_tdoa(
             TdoaSeries::with_columns(sensor_ids[s].clone(), sensor_ids[r].clone(), point, c)
         })
         .collect()
+}
+
+/// Adds simulated TDOA to any simulated `project` whose true sensor positions are
+/// `positions_m` (project order) and whose surveyed points are at their true positions: at each
+/// point, the sensors with AOA samples of it hear it, the first of them (project order) is the
+/// reference. Cable offsets are drawn uniformly in ±`cable_spread_m` (the first sensor's is 0
+/// and held: `fixed: cable_offset`); the sensors' given offsets are set to 0 (unknown, to be
+/// calibrated). Returns the true cable offsets.
+pub fn add_tdoa(
+    project: &mut Project,
+    positions_m: &[Vector3<f64>],
+    cable_spread_m: f64,
+    noise: &TdoaNoise,
+    seed: u64,
+) -> Vec<f64> {
+    let mut rng = Rng::new(seed);
+    let n = project.sensors.len().min(positions_m.len());
+    let cable: Vec<f64> = (0..n)
+        .map(|k| {
+            if k == 0 {
+                0.0
+            } else {
+                rng.range(-cable_spread_m, cable_spread_m)
+            }
+        })
+        .collect();
+    let ids: Vec<String> = project.sensors.iter().map(|s| s.id.clone()).collect();
+    let index: std::collections::HashMap<&str, usize> = ids
+        .iter()
+        .enumerate()
+        .map(|(k, id)| (id.as_str(), k))
+        .collect();
+    let mut heard: std::collections::HashMap<&str, Vec<usize>> = Default::default();
+    for s in &project.samples {
+        if let Some(&k) = index.get(s.sensor.as_str())
+            && k < n
+        {
+            heard.entry(s.point.as_str()).or_default().push(k);
+        }
+    }
+    let mut series = Vec::new();
+    for p in project.points.iter().filter(|p| p.surveyed) {
+        let Some(seen) = heard.get_mut(p.id.as_str()) else {
+            continue;
+        };
+        seen.sort_unstable();
+        seen.dedup();
+        series.extend(simulate_tdoa(
+            &mut rng,
+            &ids,
+            positions_m,
+            &cable,
+            &p.id,
+            &p.point_in_world,
+            seen,
+            noise,
+            None,
+        ));
+    }
+    project.tdoa = series;
+    for (k, s) in project.sensors.iter_mut().enumerate().take(n) {
+        s.cable_offset_m = Some(0.0);
+        if k == 0 {
+            s.fixed = s.fixed.union(FixedParams::CABLE_OFFSET);
+        }
+    }
+    cable
 }
 
 #[cfg(test)]

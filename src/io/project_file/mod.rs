@@ -34,8 +34,8 @@ use serde::{Deserialize, Serialize};
 use crate::aggregate::{AggregateSettings, Aggregator};
 use crate::geometry::{Fov, Pose};
 use crate::model::{
-    CorrectionMap, FixedParams, InSitu, MeshNode, ModelError, Project, Role, RoughKnown,
-    SampleColumns, SampleSeries, Sensor, SolvedPose, SurveyPoint, TdoaSeries,
+    Adjustment, CorrectionMap, FixedParams, InSitu, MeshNode, ModelError, Project, Role,
+    RoughKnown, SampleColumns, SampleSeries, Sensor, SolvedPose, SurveyPoint, TdoaSeries,
 };
 use crate::solve::{Method, Residuals, SolverSettings, Status};
 
@@ -163,6 +163,13 @@ struct SettingsFile {
     /// In-situ correction (written only when on).
     #[serde(skip_serializing_if = "is_off")]
     in_situ: InSitu,
+    /// The calibration (written only when not `auto`).
+    #[serde(skip_serializing_if = "is_auto")]
+    adjustment: Adjustment,
+}
+
+fn is_auto(v: &Adjustment) -> bool {
+    *v == Adjustment::Auto
 }
 
 fn yes() -> bool {
@@ -197,6 +204,7 @@ impl From<&SolverSettings> for SettingsFile {
             max_condition: s.max_condition,
             apply_corrections: s.apply_corrections,
             in_situ: s.in_situ,
+            adjustment: s.adjustment,
         }
     }
 }
@@ -217,6 +225,7 @@ impl From<&SettingsFile> for SolverSettings {
             max_condition: s.max_condition,
             apply_corrections: s.apply_corrections,
             in_situ: s.in_situ,
+            adjustment: s.adjustment,
         }
     }
 }
