@@ -1,4 +1,5 @@
-//! Robust aggregation of the raw samples of one (sensor, point) pair into one AOA.
+//! Robust aggregation of the raw samples of one (sensor, point) pair into one AOA (and, the
+//! same way, of one TDOA series into one difference: [`aggregate_scalar`]).
 //!
 //! Each angle is aggregated on its own (azimuth and elevation are the two coordinates of the
 //! bearing; within a field of view of ±65° neither wraps).
@@ -21,9 +22,11 @@
 
 mod pair;
 mod robust;
+mod scalar;
 
 pub use pair::{PairAggregate, aggregate_pair};
 pub use robust::{huber_location, mad_scale, median};
+pub use scalar::{ScalarAggregate, aggregate_scalar};
 
 // The settings are value types the project holds: they live in `model`.
 pub use crate::model::{AggregateSettings, Aggregator};

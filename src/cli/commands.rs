@@ -161,7 +161,7 @@ fn tdoa_noise_arg(
     samples: usize,
     nlos: f64,
 ) -> Result<crate::sim::TdoaNoise, IoError> {
-    if !(sigma_m.is_finite() && sigma_m >= 0.0) || !(0.0..=1.0).contains(&nlos) || samples == 0 {
+    if !(sigma_m.is_finite() && sigma_m >= 0.0 && (0.0..=1.0).contains(&nlos)) || samples == 0 {
         return Err(IoError::parse(
             "<command line>",
             1,
