@@ -19,6 +19,7 @@
 //! * `app` (feature `gui`) — the desktop app (egui), a thin layer over [`session`];
 //! * [`cli`] — the `boresight` command line.
 
+pub mod adjust;
 pub mod aggregate;
 #[cfg(feature = "gui")]
 pub mod app;
@@ -28,6 +29,7 @@ pub mod geometry;
 pub mod io;
 mod linalg;
 pub mod locate;
+pub mod lsq;
 pub mod model;
 pub mod session;
 pub mod sim;
