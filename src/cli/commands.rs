@@ -275,9 +275,15 @@ fn calibrate(args: &CalibrateArgs) -> Result<u8, IoError> {
             AggregatorArg::Huber => Aggregator::Huber,
         };
     }
+    if let Some(a) = args.adjust {
+        project.settings.adjustment = a.into();
+    }
     super::in_situ::configure(&args.in_situ, &mut project);
     let data = SiteData::aggregate(&project);
     let mut cal = SiteCalibration::from_data(&project, &data);
+    if crate::adjust::resolve(&project) != crate::model::Adjustment::PerSensor {
+        return calibrate_site(args, project, path, &data, &cal);
+    }
     let in_situ = super::in_situ::run(&args.in_situ, &project, &data, &mut cal);
     // Everything that can fail on input has been read. Write every output to its temporary
     // file first and rename them only when all were written: on any failure (exit 2) nothing
@@ -309,6 +315,67 @@ fn calibrate(args: &CalibrateArgs) -> Result<u8, IoError> {
     commit_all(staged)?;
     write_output(None, &stdout_text)?;
     Ok(report_untrustworthy(&cal))
+}
+
+/// `calibrate` through the site adjustment (TDOA, the hybrid, a joint adjustment).
+fn calibrate_site(
+    args: &CalibrateArgs,
+    mut project: Project,
+    path: Option<PathBuf>,
+    data: &SiteData,
+    per_sensor: &SiteCalibration,
+) -> Result<u8, IoError> {
+    let adjustment = match crate::adjust::adjust_site(&project, data, per_sensor) {
+        Ok(Some(a)) => a,
+        Ok(None) => return Err(IoError::parse("<command line>", 1, 1, "nothing to adjust")),
+        Err(e) => {
+            // Bad input for this calibration (no TDOA, a point or sensor nothing determines):
+            // exit 2, nothing written.
+            return Err(IoError::parse("<site adjustment>", 1, 1, e.to_string()));
+        }
+    };
+    let stdout_text = if args.json {
+        let value = crate::io::adjusted_json_value(&project, &adjustment);
+        serde_json::to_string_pretty(&value).unwrap_or_default() + "\n"
+    } else {
+        super::table::adjustment_table(&project, &adjustment)
+    };
+    let mut staged = Vec::new();
+    if let Some(out) = &args.out {
+        staged.push(stage(
+            out,
+            crate::io::adjusted_csv(&project, &adjustment).as_bytes(),
+        )?);
+    }
+    if args.save
+        && let Some(path) = &path
+    {
+        adjustment.store_in(&mut project);
+        project
+            .validate()
+            .map_err(|e| IoError::parse(path, 1, 1, format!("refusing to save: {e}")))?;
+        staged.push(stage_with(path, |w: &mut dyn std::io::Write| {
+            write_project(w, &project)
+        })?);
+    }
+    commit_all(staged)?;
+    write_output(None, &stdout_text)?;
+    let mut code = OK;
+    for s in &adjustment.sensors {
+        if s.status != crate::model::Status::Ok {
+            eprintln!(
+                "boresight: sensor {}: {}: {}",
+                s.id,
+                s.status,
+                s.reason.as_deref().unwrap_or("")
+            );
+            code = UNTRUSTWORTHY;
+        }
+    }
+    for n in &adjustment.notes {
+        eprintln!("boresight: note: {n}");
+    }
+    Ok(code)
 }
 
 fn import(args: &ImportArgs) -> Result<u8, IoError> {

@@ -129,3 +129,103 @@ pub fn correction_lines(data: &crate::solve::SiteData) -> String {
     }
     out
 }
+
+/// The table of a site adjustment: sensors with cable offsets, estimated points, the phases
+/// and the notes.
+pub fn adjustment_table(project: &Project, a: &crate::adjust::SiteAdjustment) -> String {
+    let opt = |v: Option<f64>, scale: f64, prec: usize| {
+        v.filter(|x| x.is_finite())
+            .map_or_else(|| "-".to_string(), |x| format!("{:.prec$}", x * scale))
+    };
+    let deg = 180.0 / std::f64::consts::PI;
+    let mut out = format!(
+        "{} — site adjustment '{}' (AOA and TDOA through one least-squares core)\n",
+        project.name,
+        a.kind.name()
+    );
+    out.push_str(&format!(
+        "{:<10} {:<15} {:>4} {:>5} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>9} {:>6} {:>6} {:>6} {:>6} {:>7} {:>7} {:>8}\n",
+        "sensor", "status", "aoa", "tdoa", "x m", "y m", "z m", "yaw°", "pitch°", "roll°", "cable m", "σx mm", "σy mm",
+        "σz mm", "σyaw°", "σcab mm", "rms°", "rms mm"
+    ));
+    for s in &a.sensors {
+        let p = s.pose;
+        let angle = |v: f64| {
+            if s.orientation_estimated {
+                format!("{:.2}", v.to_degrees())
+            } else {
+                format!("({:.1})", v.to_degrees())
+            }
+        };
+        out.push_str(&format!(
+            "{:<10} {:<15} {:>4} {:>5} {:>8.3} {:>8.3} {:>8.3} {:>8} {:>8} {:>8} {:>9} {:>6} {:>6} {:>6} {:>6} {:>7} {:>7} {:>8}\n",
+            s.id,
+            s.status.name(),
+            s.aoa_terms,
+            s.tdoa_terms,
+            p.position_m.x,
+            p.position_m.y,
+            p.position_m.z,
+            angle(p.yaw_rad),
+            angle(p.pitch_rad),
+            angle(p.roll_rad),
+            opt(s.cable_offset_m, 1.0, 3),
+            opt(s.sigma[0], 1000.0, 1),
+            opt(s.sigma[1], 1000.0, 1),
+            opt(s.sigma[2], 1000.0, 1),
+            opt(s.sigma[3], deg, 3),
+            opt(s.sigma_cable_offset_m, 1000.0, 1),
+            opt(s.rms_aoa_rad, deg, 3),
+            opt(s.rms_tdoa_m, 1000.0, 1),
+        ));
+    }
+    if a.sensors.iter().any(|s| !s.orientation_estimated) {
+        out.push_str("(angles in brackets were not estimated: they are as given)\n");
+    }
+    if !a.points.is_empty() {
+        out.push_str(&format!(
+            "{} estimated point(s):\n{:<10} {:>8} {:>8} {:>8} {:>6} {:>6} {:>6}\n",
+            a.points.len(),
+            "point",
+            "x m",
+            "y m",
+            "z m",
+            "σx mm",
+            "σy mm",
+            "σz mm"
+        ));
+        for p in &a.points {
+            out.push_str(&format!(
+                "{:<10} {:>8.3} {:>8.3} {:>8.3} {:>6} {:>6} {:>6}\n",
+                p.id,
+                p.position_m.x,
+                p.position_m.y,
+                p.position_m.z,
+                opt(p.sigma_m[0], 1000.0, 1),
+                opt(p.sigma_m[1], 1000.0, 1),
+                opt(p.sigma_m[2], 1000.0, 1),
+            ));
+        }
+    }
+    for ph in &a.phases {
+        let r = &ph.report.lsq;
+        out.push_str(&format!(
+            "phase {:<12} {} after {} iterations, {} AOA + {} TDOA terms, rank {}/{}, condition {:.3e}\n",
+            ph.name,
+            r.termination.name(),
+            r.iterations,
+            ph.input.aoa.len(),
+            ph.input.tdoa.len(),
+            r.analysis.rank,
+            r.analysis.parameter_count,
+            r.analysis.condition_number
+        ));
+        for u in &ph.report.undetermined {
+            out.push_str(&format!("  not determined: {}\n", u.message));
+        }
+    }
+    for n in &a.notes {
+        out.push_str(&format!("note: {n}\n"));
+    }
+    out
+}
