@@ -461,7 +461,7 @@ fn phase_input(
     let use_aoa = matches!(phase, Phase::Orientation | Phase::Joint);
     let use_tdoa = matches!(phase, Phase::Tdoa | Phase::CableOffsets | Phase::Joint);
     let point_allowed = |p: usize| {
-        !(phase == Phase::CableOffsets && !project.points[p].surveyed)
+        (phase != Phase::CableOffsets || project.points[p].surveyed)
             && project.points[p].role == crate::model::Role::Calibration
     };
     let aoa: Vec<AoaTerm> = if use_aoa {
