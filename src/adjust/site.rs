@@ -59,6 +59,10 @@ pub const MIN_SIGMA_RAD: f64 = 1e-4;
 pub const DEFAULT_TDOA_SIGMA_M: f64 = 0.05;
 /// The smallest σ a TDOA term is given (m).
 pub const MIN_SIGMA_M: f64 = 1e-4;
+/// Times the TDOA phase re-locates the tags from its solved sensors and solves again.
+pub const RELOCATE_ROUNDS: usize = 4;
+/// The fewest iterations a phase is allowed.
+pub const MAX_ITERATIONS: usize = 500;
 /// Huber threshold (σ) of the adjustment's robust loss.
 pub const HUBER_K: f64 = 3.0;
 
@@ -403,21 +407,234 @@ fn locate_point(
         ..FixOptions::default()
     };
     let fix = locate(&sensors, &fix_terms, &options);
-    fix.position_m.ok_or_else(|| SiteAdjustError::PointStart {
-        point: project.points[point].id.clone(),
-        why: format!(
-            "{:?} ({} AOA and {} TDOA terms)",
-            fix.termination,
-            fix_terms
-                .iter()
-                .filter(|t| matches!(t, Term::Aoa { .. }))
-                .count(),
-            fix_terms
-                .iter()
-                .filter(|t| matches!(t, Term::Tdoa { .. }))
-                .count()
-        ),
-    })
+    let has_aoa = fix_terms.iter().any(|t| matches!(t, Term::Aoa { .. }));
+    let bounds = crate::locate::site_bounds_m(project).map(|[lo, hi]| {
+        let margin = crate::locate::SITE_MARGIN_M - 1.0;
+        [lo.add_scalar(margin), hi.add_scalar(-margin)]
+    });
+    let inside = |q: &Vector3<f64>| {
+        bounds.is_none_or(|[lo, hi]| (0..3).all(|k| q[k] >= lo[k] && q[k] <= hi[k]))
+    };
+    if let Some(p) = fix.position_m
+        && has_aoa
+    {
+        return Ok(p);
+    }
+    // Time differences alone have a mirror solution (on the other side of the sensors, often
+    // above the ceiling), and a fix from rough poses may not descend at all: the best cell of
+    // a 0.5 m grid over the site near the sensors that heard the tag, by the same terms with
+    // forgiving σ, or the fix when it is inside the site and explains the terms better. The
+    // adjustment refines the start.
+    let mut candidates: Vec<Vector3<f64>> =
+        fix.position_m.filter(|q| inside(q)).into_iter().collect();
+    if let Some([lo, hi]) = bounds {
+        let (mut nlo, mut nhi) = (hi, lo);
+        for t in &fix_terms {
+            let mut grow = |k: usize| {
+                nlo = nlo.inf(&poses[k].position_m);
+                nhi = nhi.sup(&poses[k].position_m);
+            };
+            grow(t.sensor());
+            if let Term::Tdoa { reference, .. } = t {
+                grow(*reference);
+            }
+        }
+        let reach = Vector3::new(10.0, 10.0, 0.0);
+        let glo = (nlo - reach).sup(&lo);
+        let ghi = (nhi + reach).inf(&hi);
+        let glo = Vector3::new(glo.x, glo.y, lo.z);
+        let ghi = Vector3::new(ghi.x, ghi.y, hi.z);
+        let step = 0.5;
+        let n: [usize; 3] = std::array::from_fn(|k| {
+            (((ghi[k] - glo[k]) / step).ceil().max(0.0) as usize).min(200) + 1
+        });
+        let at =
+            |i: usize, j: usize, k: usize| glo + Vector3::new(i as f64, j as f64, k as f64) * step;
+        let mut cost = vec![0.0; n[0] * n[1] * n[2]];
+        let idx = |i: usize, j: usize, k: usize| (i * n[1] + j) * n[2] + k;
+        for i in 0..n[0] {
+            for j in 0..n[1] {
+                for k in 0..n[2] {
+                    cost[idx(i, j, k)] = start_cost(&at(i, j, k), poses, offsets_m, &fix_terms);
+                }
+            }
+        }
+        // The grid's local minima (no lower neighbour), best first: each is polished below.
+        let mut minima: Vec<(f64, Vector3<f64>)> = Vec::new();
+        for i in 0..n[0] {
+            for j in 0..n[1] {
+                for k in 0..n[2] {
+                    let c = cost[idx(i, j, k)];
+                    let mut lowest = true;
+                    for (di, dj, dk) in NEIGHBOURS {
+                        let (a, b, d) = (i as isize + di, j as isize + dj, k as isize + dk);
+                        if a < 0 || b < 0 || d < 0 {
+                            continue;
+                        }
+                        let (a, b, d) = (a as usize, b as usize, d as usize);
+                        if a < n[0] && b < n[1] && d < n[2] && cost[idx(a, b, d)] < c {
+                            lowest = false;
+                            break;
+                        }
+                    }
+                    if lowest {
+                        minima.push((c, at(i, j, k)));
+                    }
+                }
+            }
+        }
+        minima.sort_by(|a, b| a.0.total_cmp(&b.0));
+        candidates.extend(minima.iter().take(START_CANDIDATES).map(|(_, q)| *q));
+    }
+    // Each candidate polished by the tag fix of the same least-squares core (the point alone
+    // free, sensors held), the lowest cost inside the site wins.
+    let mut best: Option<(f64, Vector3<f64>)> = None;
+    for q in &candidates {
+        let (cost, p) =
+            polish_point(point, q, poses, offsets_m, terms).unwrap_or((f64::INFINITY, *q));
+        let p = if inside(&p) { p } else { continue };
+        if best.is_none_or(|(c, _)| cost < c) {
+            best = Some((cost, p));
+        }
+    }
+    if best.is_none() {
+        best = candidates.first().map(|q| (0.0, *q));
+    }
+    let count = |aoa: bool| {
+        fix_terms
+            .iter()
+            .filter(|t| matches!(t, Term::Aoa { .. }) == aoa)
+            .count()
+    };
+    best.map(|(_, q)| q)
+        .filter(|q| q.iter().all(|v| v.is_finite()))
+        .ok_or_else(|| SiteAdjustError::PointStart {
+            point: project.points[point].id.clone(),
+            why: format!(
+                "{:?} ({} AOA and {} TDOA terms)",
+                fix.termination,
+                count(true),
+                count(false)
+            ),
+        })
+}
+
+/// Grid neighbours of a cell (the 26 around it).
+const NEIGHBOURS: [(isize, isize, isize); 26] = {
+    let mut out = [(0, 0, 0); 26];
+    let mut n = 0;
+    let mut i = -1;
+    while i <= 1 {
+        let mut j = -1;
+        while j <= 1 {
+            let mut k = -1;
+            while k <= 1 {
+                if !(i == 0 && j == 0 && k == 0) {
+                    out[n] = (i, j, k);
+                    n += 1;
+                }
+                k += 1;
+            }
+            j += 1;
+        }
+        i += 1;
+    }
+    out
+};
+
+/// Grid minima polished per point that is not surveyed.
+const START_CANDIDATES: usize = 6;
+
+/// The tag fix of `point` from `start` with every sensor held: [`adjust`] with one unknown
+/// point. Returns its final cost and position.
+fn polish_point(
+    point: usize,
+    start: &Vector3<f64>,
+    poses: &[Pose],
+    offsets_m: &[f64],
+    terms: &Terms,
+) -> Option<(f64, Vector3<f64>)> {
+    let all = FixedParams::POSITION
+        .with(crate::geometry::PoseParam::Yaw)
+        .with(crate::geometry::PoseParam::Pitch)
+        .with(crate::geometry::PoseParam::Roll);
+    let input = SiteInput {
+        sensors: poses
+            .iter()
+            .zip(offsets_m)
+            .enumerate()
+            .map(|(i, (pose, c))| AdjustSensor {
+                id: format!("#{i}"),
+                pose: *pose,
+                fixed: all,
+                solve_orientation: false,
+                cable_offset_m: *c,
+                solve_cable_offset: false,
+                position_prior_sigma_m: None,
+                orientation_prior_sigma_rad: None,
+            })
+            .collect(),
+        points: vec![AdjustPoint {
+            id: "start".into(),
+            position_m: *start,
+            knowledge: PointKnowledge::Unknown,
+        }],
+        aoa: terms
+            .aoa
+            .iter()
+            .filter(|t| t.point == point)
+            .map(|t| AoaTerm { point: 0, ..*t })
+            .collect(),
+        tdoa: terms
+            .tdoa
+            .iter()
+            .filter(|t| t.point == point)
+            .map(|t| TdoaTerm { point: 0, ..*t })
+            .collect(),
+        options: AdjustOptions {
+            huber_k: Some(HUBER_K),
+            max_iterations: 30,
+            ..AdjustOptions::default()
+        },
+    };
+    let report = adjust(&input).ok()?;
+    let p = report.points.first()?.position_m;
+    (report.lsq.final_cost.is_finite() && p.iter().all(|v| v.is_finite()))
+        .then_some((report.lsq.final_cost, p))
+}
+
+/// The cost of a start candidate `q`: angle residuals over 0.05 rad and range-difference
+/// residuals over 0.3 m, squared (forgiving: the poses are rough).
+fn start_cost(q: &Vector3<f64>, poses: &[Pose], offsets_m: &[f64], terms: &[Term]) -> f64 {
+    terms
+        .iter()
+        .map(|t| match *t {
+            Term::Aoa { sensor, measured } => {
+                let s = poses[sensor].point_in_sensor(q);
+                match crate::geometry::Aoa::from_point_in_sensor(&s) {
+                    Ok(a) if s.x > 0.0 => {
+                        let da =
+                            crate::geometry::wrap_angle_rad(a.azimuth_rad - measured.azimuth_rad);
+                        let de = a.elevation_rad - measured.elevation_rad;
+                        (da * da + de * de) / 0.05f64.powi(2)
+                    }
+                    _ => 1e4,
+                }
+            }
+            Term::Tdoa {
+                sensor,
+                reference,
+                measured_m,
+                ..
+            } => {
+                let d = (poses[sensor].position_m - q).norm() + offsets_m[sensor]
+                    - (poses[reference].position_m - q).norm()
+                    - offsets_m[reference]
+                    - measured_m;
+                d * d / 0.09
+            }
+        })
+        .sum()
 }
 
 /// What one phase estimates.
@@ -556,7 +773,8 @@ fn phase_input(
             .collect(),
         options: AdjustOptions {
             huber_k: Some(HUBER_K),
-            max_iterations: project.settings.max_iterations.max(50),
+            // Weakly conditioned TDOA geometry converges slowly; iterations are cheap.
+            max_iterations: project.settings.max_iterations.max(MAX_ITERATIONS),
             ..AdjustOptions::default()
         },
     };
@@ -673,6 +891,27 @@ pub fn adjust_site(
         poses,
         offsets_m,
     };
+    let mut done = Vec::new();
+    // Cable offsets of several metres make tag fixes from the given offsets (often 0) land
+    // metres off, and the TDOA adjustment then ends in a wrong minimum. When the TDOA has
+    // terms at surveyed points, the offsets are started there first (the cable-offset
+    // configuration at the start positions: one more phase, shown in the report).
+    let at_surveyed = terms.tdoa.iter().any(|t| project.points[t.point].surveyed);
+    if kind != Adjustment::CableOffsets
+        && !terms.tdoa.is_empty()
+        && at_surveyed
+        && solve_cable.iter().any(|&c| c)
+    {
+        let mut start = run_phase(
+            Phase::CableOffsets,
+            project,
+            &mut state,
+            &terms,
+            &solve_cable,
+        )?;
+        start.name = "cable_offsets_start";
+        done.push(start);
+    }
     for (p, point) in project.points.iter().enumerate() {
         if point.surveyed || point.role != crate::model::Role::Calibration {
             continue;
@@ -684,12 +923,39 @@ pub fn adjust_site(
         }
         state.points_m[p] = locate_point(p, project, &state.poses, &state.offsets_m, &terms)?;
     }
-    let mut done = Vec::new();
     for &phase in phases {
         if phase == Phase::Orientation {
             initialise_orientations(project, &mut state, &terms);
         }
-        done.push(run_phase(phase, project, &mut state, &terms, &solve_cable)?);
+        let mut result = run_phase(phase, project, &mut state, &terms, &solve_cable)?;
+        if phase == Phase::Tdoa {
+            // TDOA alone is not convex: a tag start that was off by the rough poses can hold
+            // the solve in a wrong minimum. Re-locate the tags from the solved sensors (the
+            // same candidate search) and solve again while the cost drops by more than noise.
+            for _ in 0..RELOCATE_ROUNDS {
+                let mut retry = state.clone();
+                for (p, point) in project.points.iter().enumerate() {
+                    if point.surveyed || point.role != crate::model::Role::Calibration {
+                        continue;
+                    }
+                    if terms.tdoa.iter().any(|t| t.point == p)
+                        && let Ok(q) =
+                            locate_point(p, project, &retry.poses, &retry.offsets_m, &terms)
+                    {
+                        retry.points_m[p] = q;
+                    }
+                }
+                let again = run_phase(phase, project, &mut retry, &terms, &solve_cable)?;
+                let (old, new) = (result.report.lsq.final_cost, again.report.lsq.final_cost);
+                if new < old - 1.0 {
+                    result = again;
+                    state = retry;
+                } else {
+                    break;
+                }
+            }
+        }
+        done.push(result);
     }
     let skipped = project
         .points
