@@ -113,22 +113,12 @@ fn load_site_data(site: &SiteArgs) -> Result<(Project, Option<PathBuf>), IoError
     match (&site.points, &site.sensors, &site.aoa) {
         (Some(points), Some(sensors), None) if site.tdoa.is_some() => {
             // A TDOA-only site: points and sensors, the TDOA is read by `load_site`.
-            let (points, mut warnings) = crate::io::read_points(points)?;
-            let (sensors_list, w) = crate::io::read_sensors(sensors)?;
-            warnings.extend(w);
+            let name = sensors
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let (project, warnings) = points_and_sensors(points, sensors, &name)?;
             print_warnings(&warnings);
-            let project = Project {
-                name: sensors
-                    .file_stem()
-                    .map(|s| s.to_string_lossy().into_owned())
-                    .unwrap_or_default(),
-                sensors: sensors_list,
-                points,
-                ..Project::default()
-            };
-            project
-                .validate()
-                .map_err(|e| IoError::parse(sensors, 1, 1, e.to_string()))?;
             Ok((project, None))
         }
         (Some(points), Some(sensors), Some(aoa)) => {
@@ -175,6 +165,27 @@ fn tdoa_noise_arg(
         nlos_share: nlos,
         ..crate::sim::TdoaNoise::default()
     })
+}
+
+/// A project of `points.csv` and `sensors.csv` alone (a TDOA-only site before its TDOA).
+fn points_and_sensors(
+    points: &Path,
+    sensors: &Path,
+    name: &str,
+) -> Result<(Project, Vec<Warning>), IoError> {
+    let (points, mut warnings) = crate::io::read_points(points)?;
+    let (sensors_list, w) = crate::io::read_sensors(sensors)?;
+    warnings.extend(w);
+    let project = Project {
+        name: name.to_string(),
+        sensors: sensors_list,
+        points,
+        ..Project::default()
+    };
+    project
+        .validate()
+        .map_err(|e| IoError::parse(sensors, 1, 1, e.to_string()))?;
+    Ok((project, warnings))
 }
 
 pub(super) fn write_output(out: Option<&Path>, text: &str) -> Result<(), IoError> {
@@ -383,24 +394,20 @@ fn import(args: &ImportArgs) -> Result<u8, IoError> {
     let (out, imported) = match (&args.into, &args.sensors) {
         (Some(into), _) => {
             let project = load_project(into)?;
-            let imported = import_run(
-                &project,
-                &args.points,
-                &args.aoa,
-                args.visits.as_deref(),
-                role,
-            )?;
+            let Some(aoa) = &args.aoa else {
+                return Err(IoError::parse(
+                    "<command line>",
+                    1,
+                    1,
+                    "--into adds a recording: give its --aoa (a TDOA log alone: calibrate --tdoa)",
+                ));
+            };
+            let imported = import_run(&project, &args.points, aoa, args.visits.as_deref(), role)?;
             (args.out.clone().unwrap_or_else(|| into.clone()), imported)
         }
         (None, Some(sensors)) => {
             let Some(out) = args.out.clone() else {
                 return Err(IoError::parse("<command line>", 1, 1, "--out is required"));
-            };
-            let paths = SitePaths {
-                points: args.points.clone(),
-                sensors: sensors.clone(),
-                aoa: args.aoa.clone(),
-                visits: args.visits.clone(),
             };
             let fix = fixed_arg(args.fix.as_deref())?;
             let name = args.name.clone().unwrap_or_else(|| {
@@ -408,7 +415,22 @@ fn import(args: &ImportArgs) -> Result<u8, IoError> {
                     .map(|s| s.to_string_lossy().into_owned())
                     .unwrap_or_default()
             });
-            let mut imported = import_site(&paths, &name)?;
+            let mut imported = match &args.aoa {
+                Some(aoa) => {
+                    let paths = SitePaths {
+                        points: args.points.clone(),
+                        sensors: sensors.clone(),
+                        aoa: aoa.clone(),
+                        visits: args.visits.clone(),
+                    };
+                    import_site(&paths, &name)?
+                }
+                None => {
+                    // A TDOA-only site: the TDOA is added below.
+                    let (project, warnings) = points_and_sensors(&args.points, sensors, &name)?;
+                    crate::io::Imported { project, warnings }
+                }
+            };
             for s in &mut imported.project.sensors {
                 s.fixed = s.fixed.union(fix);
             }

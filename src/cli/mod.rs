@@ -175,9 +175,9 @@ pub struct ImportArgs {
     /// calibration) instead of the file's.
     #[arg(long, value_enum)]
     pub role: Option<RoleArg>,
-    /// Raw AOA samples (aoa.csv).
-    #[arg(long)]
-    pub aoa: PathBuf,
+    /// Raw AOA samples (aoa.csv); a new project may have only --tdoa instead.
+    #[arg(long, required_unless_present = "tdoa")]
+    pub aoa: Option<PathBuf>,
     /// Visits (visits.csv), when aoa.csv has no point column.
     #[arg(long)]
     pub visits: Option<PathBuf>,

@@ -97,7 +97,13 @@ pub fn write_site_csv(project: &Project, dir: &Path) -> Result<(), IoError> {
         }
         Ok(())
     })?;
-    let mut files = vec![points, sensors, aoa];
+    let mut files = vec![points, sensors];
+    // A TDOA-only site has no AOA file (an empty one would not read back).
+    if project.samples.is_empty() && !project.tdoa.is_empty() {
+        drop(aoa);
+    } else {
+        files.push(aoa);
+    }
     if !project.tdoa.is_empty() {
         let tdoa_timed = project.tdoa.iter().any(|s| !s.time_s().is_empty());
         files.push(stage_with(&dir.join("tdoa.csv"), |w| {
