@@ -16,14 +16,19 @@
 //!      reweighted means from the median: weights `min(1, k s / |x − μ|)`. It is 95 % as
 //!      efficient as the mean for Gaussian noise and still bounded against outliers.
 //!
+//! A scalar series (a TDOA range difference per window or dwell) is aggregated by the same
+//! steps ([`aggregate_values`]), with the same estimator.
+//!
 //! The standard error of each estimate is reported: `1.2533 s / √n` for the median and the
 //! sandwich form `s · √(mean ψ²) / (mean ψ′) / √n` for Huber.
 
 mod pair;
 mod robust;
+mod value;
 
 pub use pair::{PairAggregate, aggregate_pair};
 pub use robust::{huber_location, mad_scale, median};
+pub use value::{ValueAggregate, aggregate_values};
 
 // The settings are value types the project holds: they live in `model`.
 pub use crate::model::{AggregateSettings, Aggregator};

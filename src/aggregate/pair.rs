@@ -2,7 +2,8 @@ use serde::Serialize;
 
 use crate::geometry::{Aoa, Fov};
 
-use super::{AggregateSettings, Aggregator, huber_location, mad_scale, median};
+use super::robust::robust_estimate;
+use super::{AggregateSettings, mad_scale, median};
 
 /// One (sensor, point) pair's aggregated measurement and what happened to its samples.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -88,23 +89,10 @@ pub fn aggregate_pair(
     az.truncate(keep);
     el.truncate(keep);
     let outliers = before - keep;
-    let n = keep as f64;
 
-    let (aoa, se) = match settings.aggregator {
-        Aggregator::Median => {
-            scratch.clone_from(&az);
-            let a = median(&mut scratch).unwrap_or(med_az);
-            scratch.clone_from(&el);
-            let e = median(&mut scratch).unwrap_or(med_el);
-            let factor = 1.2533 / n.sqrt();
-            (Aoa::new(a, e), [factor * s_az, factor * s_el])
-        }
-        Aggregator::Huber => {
-            let (a, se_a) = huber_location(&az, med_az, s_az, settings.huber_k);
-            let (e, se_e) = huber_location(&el, med_el, s_el, settings.huber_k);
-            (Aoa::new(a, e), [se_a, se_e])
-        }
-    };
+    let (a, se_a) = robust_estimate(&az, med_az, s_az, settings, &mut scratch);
+    let (e, se_e) = robust_estimate(&el, med_el, s_el, settings, &mut scratch);
+    let (aoa, se) = (Aoa::new(a, e), [se_a, se_e]);
     Ok(PairAggregate {
         aoa,
         samples_total: total,

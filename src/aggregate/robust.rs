@@ -2,6 +2,31 @@
 
 pub use crate::stats::median;
 
+use super::{AggregateSettings, Aggregator};
+
+/// Step 4 of the module docs on the kept `values` (median `centre`, robust σ `scale`): the
+/// median, or the Huber M-estimate started from `centre`, and its standard error. The one
+/// estimator of the angles ([`super::aggregate_pair`]) and of scalar series
+/// ([`super::aggregate_values`]). `scratch` is overwritten.
+pub(crate) fn robust_estimate(
+    values: &[f64],
+    centre: f64,
+    scale: f64,
+    settings: &AggregateSettings,
+    scratch: &mut Vec<f64>,
+) -> (f64, f64) {
+    match settings.aggregator {
+        Aggregator::Median => {
+            scratch.clear();
+            scratch.extend_from_slice(values);
+            let v = median(scratch).unwrap_or(centre);
+            let factor = 1.2533 / (values.len() as f64).sqrt();
+            (v, factor * scale)
+        }
+        Aggregator::Huber => huber_location(values, centre, scale, settings.huber_k),
+    }
+}
+
 /// A robust standard deviation about `centre`: `1.4826 · MAD`, or `1.2533 · mean |x − centre|`
 /// when the MAD is zero (more than half the values identical). `scratch` is overwritten.
 pub fn mad_scale(values: &[f64], centre: f64, scratch: &mut Vec<f64>) -> f64 {

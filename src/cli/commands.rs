@@ -195,11 +195,13 @@ fn evaluate_command(args: &EvaluateArgs) -> Result<u8, IoError> {
         super::evaluate::evaluation_table(&project, &e)
     };
     write_output(None, &text)?;
-    // Exit 1 when the flexible calibration located nothing: the result is not usable.
+    // Exit 1 when the flexible calibration located nothing (from any terms, with TDOA): the
+    // result is not usable.
     let located = e
-        .methods_at(e.primary())
-        .find(|m| m.name == "flexible")
-        .is_some_and(|m| m.fixes > m.failed);
+        .methods
+        .iter()
+        .filter(|m| m.granularity == e.primary() && m.name == "flexible")
+        .any(|m| m.fixes > m.failed);
     if located {
         Ok(OK)
     } else {

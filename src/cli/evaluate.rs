@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use serde_json::{Value, json};
 
 use crate::io::{IoError, name_pose_sets, read_pose_set};
-use crate::locate::{EvalOptions, Evaluation, Granularity, Holdout, evaluate};
+use crate::locate::{EvalOptions, Evaluation, Granularity, Holdout, Terms, evaluate};
 use crate::model::Project;
 use crate::solve::SiteData;
 
@@ -24,7 +24,20 @@ pub fn window_json(g: Granularity) -> Value {
     }
 }
 
-/// The CONVENTIONS JSON of an evaluation.
+/// Adds `"terms"` to a method or fix row of a project with TDOA (without, the rows are as they
+/// were before TDOA, byte for byte).
+fn with_terms(mut row: Value, e: &Evaluation, terms: Terms) -> Value {
+    if e.with_tdoa
+        && let Value::Object(map) = &mut row
+    {
+        map.insert("terms".to_owned(), json!(terms.name()));
+    }
+    row
+}
+
+/// The CONVENTIONS JSON of an evaluation. With TDOA every method row and fix has `"terms"`
+/// (`"aoa"`, `"tdoa"` or `"aoa+tdoa"`: what the fixes were made from); the comparisons and the
+/// recommendation are those of the `aoa` rows.
 pub fn evaluation_json(e: &Evaluation) -> Value {
     let q = |a: &[f64; 3]| json!({"p50": finite(a[0]), "p90": finite(a[1]), "p95": finite(a[2])});
     json!({
@@ -34,7 +47,7 @@ pub fn evaluation_json(e: &Evaluation) -> Value {
         },
         "granularities": e.granularities.iter().map(|g| window_json(*g)).collect::<Vec<_>>(),
         "without_times": e.without_times.iter().map(|g| window_json(*g)).collect::<Vec<_>>(),
-        "methods": e.methods.iter().map(|m| json!({
+        "methods": e.methods.iter().map(|m| with_terms(json!({
             "name": m.name,
             "window_s": window_json(m.granularity),
             "fixes": m.fixes,
@@ -44,7 +57,7 @@ pub fn evaluation_json(e: &Evaluation) -> Value {
             // The largest error; null when a fix failed (or there were none).
             "xy_max_m": finite(m.xy_max_m),
             "xyz_max_m": finite(m.xyz_max_m),
-        })).collect::<Vec<_>>(),
+        }), e, m.terms)).collect::<Vec<_>>(),
         "not_evaluated": e.not_evaluated.map(|r| r.explain()),
         "not_held_out": e.not_held_out,
         "versus_manual": e.comparisons().iter().map(|c| json!({
@@ -61,7 +74,7 @@ pub fn evaluation_json(e: &Evaluation) -> Value {
         })).collect::<Vec<_>>(),
         "recommended": e.recommended().map(|m| m.name.clone()),
         "recommended_window_s": window_json(e.primary()),
-        "fixes": e.fixes.iter().map(|f| json!({
+        "fixes": e.fixes.iter().map(|f| with_terms(json!({
             "method": f.method,
             "window_s": window_json(f.granularity),
             "point": f.point,
@@ -69,7 +82,7 @@ pub fn evaluation_json(e: &Evaluation) -> Value {
             "true": [f.truth.x, f.truth.y, f.truth.z],
             "estimate": f.estimate.map(|x| json!([x.x, x.y, x.z])),
             "sensors_used": f.sensors_used,
-        })).collect::<Vec<_>>(),
+        }), e, f.terms)).collect::<Vec<_>>(),
     })
 }
 
@@ -97,9 +110,18 @@ pub fn evaluation_table(project: &Project, e: &Evaluation) -> String {
             return out;
         }
     }
+    // The `terms` column only with TDOA (without, the table is as before TDOA).
+    let terms_cell = |t: &str| {
+        if e.with_tdoa {
+            format!(" {t:<8}")
+        } else {
+            String::new()
+        }
+    };
     out.push_str(&format!(
-        "{:<22} {:>7} {:>6} {:>6} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}\n",
+        "{:<22}{} {:>7} {:>6} {:>6} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}\n",
         "method",
+        terms_cell("terms"),
         "window",
         "fixes",
         "failed",
@@ -113,8 +135,9 @@ pub fn evaluation_table(project: &Project, e: &Evaluation) -> String {
     ));
     for m in &e.methods {
         out.push_str(&format!(
-            "{:<22} {:>7} {:>6} {:>6} {} {} {} {} {} {} {}\n",
+            "{:<22}{} {:>7} {:>6} {:>6} {} {} {} {} {} {} {}\n",
             m.name,
+            terms_cell(m.terms.name()),
             m.granularity.label(),
             m.fixes,
             m.failed,
@@ -126,6 +149,12 @@ pub fn evaluation_table(project: &Project, e: &Evaluation) -> String {
             cm(m.xyz_m[2]),
             cm(m.xyz_max_m)
         ));
+    }
+    if e.with_tdoa {
+        out.push_str(
+            "terms: aoa = angles only, tdoa = time differences only, aoa+tdoa = both in one fix; \
+             the verdicts and the recommendation are on the aoa rows\n",
+        );
     }
     for name in &e.not_held_out {
         out.push_str(&format!(

@@ -30,9 +30,9 @@
 
 use std::collections::BTreeMap;
 
-use crate::aggregate::{AggregateSettings, aggregate_pair};
+use crate::aggregate::{AggregateSettings, aggregate_pair, aggregate_values, mad_scale, median};
 use crate::geometry::{Aoa, Fov};
-use crate::model::SampleSeries;
+use crate::model::{SampleSeries, TdoaSeries};
 
 /// With times, samples of a point more than this many seconds apart (no sample in between)
 /// belong to different visits of it (dwells).
@@ -106,6 +106,208 @@ pub struct Epoch {
     pub bearings: Vec<(String, Aoa)>,
     /// From what samples the bearings come.
     pub granularity: Granularity,
+    /// Time differences of arrival at the same instant (window, dwell), one per (sensor,
+    /// reference) pair; empty without TDOA.
+    pub differences: Vec<TdoaDifference>,
+}
+
+/// One time difference of arrival in an epoch (CONVENTIONS `tdoa.csv`, metres of range).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TdoaDifference {
+    /// The sensor whose arrival comes first in the difference.
+    pub sensor: String,
+    /// The reference sensor (subtracted).
+    pub reference: String,
+    /// The measured range difference (m): one sample, or the robust aggregate of a window.
+    pub tdoa_m: f64,
+    /// Its 1-σ (m), at least [`TDOA_SIGMA_FLOOR_M`] (module docs).
+    pub sigma_m: f64,
+}
+
+/// The smallest 1-σ given to a time difference (m): about one UWB timestamp tick (15.65 ps ≈
+/// 4.7 mm of range), so that identical samples (quantised logs) or a long dwell never weigh a
+/// difference as exact.
+pub const TDOA_SIGMA_FLOOR_M: f64 = 0.005;
+
+/// A TDOA series of a point and the 1-σ (m) of one of its samples (see [`tdoa_sample_sigma_m`]).
+#[derive(Debug, Clone, Copy)]
+pub struct TdoaInput<'a> {
+    /// The series.
+    pub series: &'a TdoaSeries,
+    /// 1-σ of a single sample (m).
+    pub sigma_m: f64,
+}
+
+/// How many measurements of each kind an untimed epoch needs to be formed (fewer of a kind:
+/// that kind is not in the epoch).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct EpochMinimum {
+    /// Bearings (2 in 3D, 1 with the tag height known).
+    pub bearings: usize,
+    /// Time differences (3 in 3D, 2 with the tag height known).
+    pub differences: usize,
+}
+
+/// The robust scale of one TDOA series' samples at its point, `1.4826 · MAD` about the median
+/// ([`mad_scale`]), the tag standing still; `None` with fewer than 3 finite samples (no scale
+/// can be told).
+pub fn tdoa_sample_sigma_m(series: &TdoaSeries) -> Option<f64> {
+    let values: Vec<f64> = series
+        .tdoa_m()
+        .iter()
+        .copied()
+        .filter(|v| v.is_finite())
+        .collect();
+    if values.len() < 3 {
+        return None;
+    }
+    let mut scratch = values.clone();
+    let m = median(&mut scratch)?;
+    Some(mad_scale(&values, m, &mut scratch))
+}
+
+fn timed_series(s: &SampleSeries) -> bool {
+    s.time_s().len() == s.len()
+}
+
+fn timed_tdoa(t: &TdoaInput<'_>) -> bool {
+    t.series.time_s().len() == t.series.len()
+}
+
+/// The length of the `min`-th longest of `lengths` (0 if there are fewer).
+fn kth_longest(mut lengths: Vec<usize>, min: usize) -> usize {
+    lengths.sort_unstable_by(|a, b| b.cmp(a));
+    lengths.get(min.max(1) - 1).copied().unwrap_or(0)
+}
+
+/// [`form_epochs`] with the point's TDOA series joined (module docs, "Time differences"):
+/// exactly [`form_epochs`] without TDOA.
+pub fn form_joint_epochs(
+    point: &str,
+    series: &[&SampleSeries],
+    tdoa: &[TdoaInput<'_>],
+    tolerance_s: f64,
+    min: EpochMinimum,
+) -> Vec<Epoch> {
+    if tdoa.is_empty() {
+        return form_epochs(point, series, tolerance_s, min.bearings);
+    }
+    let tdoa_timed = tdoa.iter().all(timed_tdoa);
+    // No AOA at the point: the TDOA's timing decides.
+    let aoa_timed = if series.is_empty() {
+        tdoa_timed
+    } else {
+        series.iter().all(|s| timed_series(s))
+    };
+    let new_epoch = |time_s| Epoch {
+        point: point.to_owned(),
+        time_s,
+        bearings: Vec::new(),
+        granularity: Granularity::Sample,
+        differences: Vec::new(),
+    };
+    match (aoa_timed, tdoa_timed) {
+        (true, true) => {
+            // One stream in time order (AOA first at equal times), grouped by today's rule: a
+            // new epoch when beyond the tolerance or the sensor (pair) is already in it.
+            enum Item<'a> {
+                Bearing(&'a str, Aoa),
+                Difference(&'a TdoaInput<'a>, f64),
+            }
+            let mut samples: Vec<(f64, Item<'_>)> = series
+                .iter()
+                .flat_map(|s| {
+                    s.time_s()
+                        .iter()
+                        .zip(s.azimuth_rad().iter().zip(s.elevation_rad()))
+                        .map(move |(t, (a, e))| {
+                            (*t, Item::Bearing(s.sensor.as_str(), Aoa::new(*a, *e)))
+                        })
+                })
+                .chain(tdoa.iter().flat_map(|d| {
+                    d.series
+                        .time_s()
+                        .iter()
+                        .zip(d.series.tdoa_m())
+                        .map(move |(t, v)| (*t, Item::Difference(d, *v)))
+                }))
+                .filter(|(t, _)| t.is_finite())
+                .collect();
+            samples.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let mut epochs = Vec::new();
+            let mut current: Option<Epoch> = None;
+            for (t, item) in samples {
+                let start_new = match &current {
+                    None => true,
+                    Some(e) => {
+                        e.time_s.is_some_and(|t0| t - t0 > tolerance_s)
+                            || match &item {
+                                Item::Bearing(sensor, _) => {
+                                    e.bearings.iter().any(|(s, _)| s == sensor)
+                                }
+                                Item::Difference(d, _) => e.differences.iter().any(|x| {
+                                    x.sensor == d.series.sensor && x.reference == d.series.reference
+                                }),
+                            }
+                    }
+                };
+                if start_new {
+                    epochs.extend(current.take());
+                    current = Some(new_epoch(Some(t)));
+                }
+                if let Some(e) = current.as_mut() {
+                    match item {
+                        Item::Bearing(sensor, aoa) => e.bearings.push((sensor.to_owned(), aoa)),
+                        Item::Difference(d, v) => e.differences.push(difference(d, v, d.sigma_m)),
+                    }
+                }
+            }
+            epochs.extend(current);
+            epochs
+        }
+        (false, false) => {
+            // Sample k of every series (both kinds) is one instant; each kind joins the k-th
+            // epoch while enough of its series have a k-th sample.
+            let n_aoa = kth_longest(series.iter().map(|s| s.len()).collect(), min.bearings);
+            let n_tdoa = kth_longest(
+                tdoa.iter().map(|d| d.series.len()).collect(),
+                min.differences,
+            );
+            let only_aoa = form_epochs(point, series, tolerance_s, min.bearings);
+            let mut epochs = Vec::with_capacity(n_aoa.max(n_tdoa));
+            for k in 0..n_aoa.max(n_tdoa) {
+                let mut e = only_aoa.get(k).cloned().unwrap_or_else(|| new_epoch(None));
+                if k < n_tdoa {
+                    for d in tdoa {
+                        if let Some(v) = d.series.tdoa_m().get(k)
+                            && !e.differences.iter().any(|x| {
+                                x.sensor == d.series.sensor && x.reference == d.series.reference
+                            })
+                        {
+                            e.differences.push(difference(d, *v, d.sigma_m));
+                        }
+                    }
+                }
+                epochs.push(e);
+            }
+            epochs
+        }
+        // Only one kind has times: they cannot be joined, each kind forms its own epochs.
+        _ => {
+            let mut epochs = form_epochs(point, series, tolerance_s, min.bearings);
+            epochs.extend(form_joint_epochs(point, &[], tdoa, tolerance_s, min));
+            epochs
+        }
+    }
+}
+
+fn difference(d: &TdoaInput<'_>, tdoa_m: f64, sigma_m: f64) -> TdoaDifference {
+    TdoaDifference {
+        sensor: d.series.sensor.clone(),
+        reference: d.series.reference.clone(),
+        tdoa_m,
+        sigma_m: sigma_m.max(TDOA_SIGMA_FLOOR_M),
+    }
 }
 
 /// Groups the series of one point (any sensors) into epochs.
@@ -145,6 +347,7 @@ pub fn form_epochs(
                     time_s: Some(t),
                     bearings: Vec::new(),
                     granularity: Granularity::Sample,
+                    differences: Vec::new(),
                 });
             }
             if let Some(e) = current.as_mut() {
@@ -163,6 +366,7 @@ pub fn form_epochs(
                 time_s: None,
                 bearings: Vec::new(),
                 granularity: Granularity::Sample,
+                differences: Vec::new(),
             };
             for s in series {
                 if let (Some(a), Some(el)) = (s.azimuth_rad().get(k), s.elevation_rad().get(k))
@@ -274,6 +478,193 @@ pub fn form_aggregate_epochs(
             time_s,
             bearings,
             granularity,
+            differences: Vec::new(),
+        });
+    }
+    epochs
+}
+
+/// [`form_aggregate_epochs`] with the point's TDOA series joined (module docs, "Time
+/// differences"): each (sensor, reference) pair's samples in a window or dwell become one
+/// difference, their robust aggregate ([`aggregate_values`], the project's `settings`) with its
+/// standard error as σ (with fewer than 3 samples, the per-sample σ over `√n`), at least
+/// [`TDOA_SIGMA_FLOOR_M`]. Exactly [`form_aggregate_epochs`] without TDOA.
+pub fn form_joint_aggregate_epochs(
+    point: &str,
+    series: &[&SampleSeries],
+    fovs: &[Fov],
+    tdoa: &[TdoaInput<'_>],
+    settings: &AggregateSettings,
+    granularity: Granularity,
+    min: EpochMinimum,
+) -> Vec<Epoch> {
+    if tdoa.is_empty() {
+        return form_aggregate_epochs(point, series, fovs, settings, granularity, min.bearings);
+    }
+    let window_s = match granularity {
+        Granularity::Sample => return Vec::new(),
+        Granularity::Window(w) if !(w.is_finite() && w > 0.0) => return Vec::new(),
+        Granularity::Window(w) => Some(w),
+        Granularity::Dwell => None,
+    };
+    let tdoa_timed = tdoa.iter().all(timed_tdoa);
+    let aoa_timed = if series.is_empty() {
+        tdoa_timed
+    } else {
+        series.iter().all(|s| timed_series(s))
+    };
+    if aoa_timed != tdoa_timed {
+        // Only one kind has times: each kind forms its own epochs.
+        let mut epochs =
+            form_aggregate_epochs(point, series, fovs, settings, granularity, min.bearings);
+        epochs.extend(form_joint_aggregate_epochs(
+            point,
+            &[],
+            &[],
+            tdoa,
+            settings,
+            granularity,
+            min,
+        ));
+        return epochs;
+    }
+    let timed = aoa_timed;
+    if !timed && window_s.is_some() {
+        return Vec::new();
+    }
+    // Slots: one per distinct sensor (AOA) and per distinct (sensor, reference) pair (TDOA).
+    let mut sensors: Vec<(&str, Fov)> = Vec::new();
+    let mut slot_of = Vec::with_capacity(series.len());
+    for (k, s) in series.iter().enumerate() {
+        let slot = match sensors.iter().position(|(id, _)| *id == s.sensor) {
+            Some(i) => i,
+            None => {
+                sensors.push((&s.sensor, fovs.get(k).copied().unwrap_or_default()));
+                sensors.len() - 1
+            }
+        };
+        slot_of.push(slot);
+    }
+    let mut pairs: Vec<&TdoaInput<'_>> = Vec::new();
+    let mut pair_of = Vec::with_capacity(tdoa.len());
+    for d in tdoa {
+        let same = |p: &&TdoaInput<'_>| {
+            p.series.sensor == d.series.sensor && p.series.reference == d.series.reference
+        };
+        let slot = match pairs.iter().position(same) {
+            Some(i) => i,
+            None => {
+                pairs.push(d);
+                pairs.len() - 1
+            }
+        };
+        pair_of.push(slot);
+    }
+    let mut visit_starts: Vec<f64> = Vec::new();
+    if timed {
+        let mut times: Vec<f64> = series
+            .iter()
+            .flat_map(|s| s.time_s().iter().copied())
+            .chain(tdoa.iter().flat_map(|d| d.series.time_s().iter().copied()))
+            .filter(|t| t.is_finite())
+            .collect();
+        times.sort_by(f64::total_cmp);
+        let mut last = f64::NEG_INFINITY;
+        for t in times {
+            if t - last > VISIT_GAP_S {
+                visit_starts.push(t);
+            }
+            last = t;
+        }
+    }
+    let key_of = |t: Option<f64>| -> Option<(usize, u64)> {
+        match t {
+            None => Some((0, 0)),
+            Some(t) if !t.is_finite() => None,
+            Some(t) => {
+                let visit = visit_starts.partition_point(|&v| v <= t).saturating_sub(1);
+                let start = visit_starts.get(visit).copied().unwrap_or(t);
+                let window = window_s.map_or(0, |w| ((t - start) / w).floor().max(0.0) as u64);
+                Some((visit, window))
+            }
+        }
+    };
+    // (visit, window) → per AOA slot (azimuths, elevations), per pair the differences.
+    struct Cell {
+        angles: Vec<(Vec<f64>, Vec<f64>)>,
+        differences: Vec<Vec<f64>>,
+    }
+    let mut cells: BTreeMap<(usize, u64), Cell> = BTreeMap::new();
+    let new_cell = || Cell {
+        angles: vec![(Vec::new(), Vec::new()); sensors.len()],
+        differences: vec![Vec::new(); pairs.len()],
+    };
+    for (s, &slot) in series.iter().zip(&slot_of) {
+        for (k, (&a, &e)) in s.azimuth_rad().iter().zip(s.elevation_rad()).enumerate() {
+            let Some(key) = key_of(timed.then(|| s.time_s()[k])) else {
+                continue;
+            };
+            let cell = cells.entry(key).or_insert_with(new_cell);
+            cell.angles[slot].0.push(a);
+            cell.angles[slot].1.push(e);
+        }
+    }
+    for (d, &slot) in tdoa.iter().zip(&pair_of) {
+        for (k, &v) in d.series.tdoa_m().iter().enumerate() {
+            let Some(key) = key_of(timed.then(|| d.series.time_s()[k])) else {
+                continue;
+            };
+            cells.entry(key).or_insert_with(new_cell).differences[slot].push(v);
+        }
+    }
+    let mut epochs = Vec::with_capacity(cells.len());
+    for ((visit, window), cell) in cells {
+        let mut bearings: Vec<(String, Aoa)> = cell
+            .angles
+            .iter()
+            .zip(&sensors)
+            .filter(|((az, _), _)| !az.is_empty())
+            .filter_map(|((az, el), (id, fov))| {
+                aggregate_pair(az, el, fov, settings)
+                    .ok()
+                    .map(|p| ((*id).to_owned(), p.aoa))
+            })
+            .collect();
+        let mut differences: Vec<TdoaDifference> = cell
+            .differences
+            .iter()
+            .zip(&pairs)
+            .filter_map(|(values, d)| {
+                let a = aggregate_values(values, settings)?;
+                let sigma_m = if a.samples_used >= 3 {
+                    a.std_error
+                } else {
+                    d.sigma_m / (a.samples_used.max(1) as f64).sqrt()
+                };
+                Some(difference(d, a.value, sigma_m))
+            })
+            .collect();
+        if !timed {
+            // An untimed dwell holds a kind only with enough of it.
+            if bearings.len() < min.bearings.max(1) {
+                bearings.clear();
+            }
+            if differences.len() < min.differences.max(1) {
+                differences.clear();
+            }
+            if bearings.is_empty() && differences.is_empty() {
+                continue;
+            }
+        }
+        let time_s = visit_starts
+            .get(visit)
+            .map(|t0| t0 + window_s.map_or(0.0, |w| window as f64 * w));
+        epochs.push(Epoch {
+            point: point.to_owned(),
+            time_s,
+            bearings,
+            granularity,
+            differences,
         });
     }
     epochs

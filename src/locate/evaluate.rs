@@ -48,11 +48,58 @@ use crate::model::{Project, Role, SampleColumns, SampleSeries};
 use crate::solve::{Method, SensorData, SiteData, Status, solve_sensor};
 use crate::stats::quantile;
 
-use super::{
-    Epoch, FixOptions, Granularity, LocatorSensor, Term, form_aggregate_epochs, form_epochs, locate,
+use super::epochs::{
+    EpochMinimum, TDOA_SIGMA_FLOOR_M, TdoaInput, form_joint_aggregate_epochs, form_joint_epochs,
+    tdoa_sample_sigma_m,
 };
+use super::{Epoch, FixOptions, Granularity, LocatorSensor, Term, locate};
 
 pub use crate::model::PoseSet;
+
+/// Which measurements a fix is made from (module docs, "Time differences").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Terms {
+    /// Angles of arrival only (every fix of a project without TDOA).
+    Aoa,
+    /// Time differences of arrival only.
+    Tdoa,
+    /// Both in one fix.
+    AoaTdoa,
+}
+
+impl Terms {
+    /// The rows of a project with TDOA, in report order.
+    pub const ALL: [Self; 3] = [Self::Aoa, Self::Tdoa, Self::AoaTdoa];
+
+    /// The word of the reports: `aoa`, `tdoa`, `aoa+tdoa`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Aoa => "aoa",
+            Self::Tdoa => "tdoa",
+            Self::AoaTdoa => "aoa+tdoa",
+        }
+    }
+
+    /// Whether fixes of this kind use the angles.
+    pub const fn uses_aoa(self) -> bool {
+        matches!(self, Self::Aoa | Self::AoaTdoa)
+    }
+
+    /// Whether fixes of this kind use the time differences.
+    pub const fn uses_tdoa(self) -> bool {
+        matches!(self, Self::Tdoa | Self::AoaTdoa)
+    }
+
+    /// Whether an epoch is located with this kind: `aoa` every epoch but those formed by time
+    /// differences alone, `tdoa` those with a time difference, `aoa+tdoa` every epoch.
+    pub fn locates(self, epoch: &Epoch) -> bool {
+        match self {
+            Self::Aoa => !(epoch.bearings.is_empty() && !epoch.differences.is_empty()),
+            Self::Tdoa => !epoch.differences.is_empty(),
+            Self::AoaTdoa => true,
+        }
+    }
+}
 
 /// One evaluated fix.
 #[derive(Debug, Clone, PartialEq)]
@@ -73,6 +120,8 @@ pub struct EvalFix {
     pub termination: super::FixTermination,
     /// From what samples its bearings came (single samples, a time window, a dwell).
     pub granularity: Granularity,
+    /// Which measurements it was made from ([`Terms::Aoa`] without TDOA).
+    pub terms: Terms,
 }
 
 impl EvalFix {
@@ -97,6 +146,8 @@ pub struct MethodAccuracy {
     pub name: String,
     /// The granularity of the fixes summarised.
     pub granularity: Granularity,
+    /// Which measurements the fixes were made from ([`Terms::Aoa`] without TDOA).
+    pub terms: Terms,
     /// Fixes attempted.
     pub fixes: usize,
     /// Fixes that failed.
@@ -143,6 +194,9 @@ pub struct Evaluation {
     /// Why nothing can be judged from this evaluation (then `versus_manual` is empty and
     /// nothing is recommended); `None` when it is complete and has fixes.
     pub not_evaluated: Option<NotEvaluated>,
+    /// The project has TDOA samples: every pose set has a row (and fixes) per [`Terms`]; without,
+    /// only [`Terms::Aoa`], as the reports were before TDOA.
+    pub with_tdoa: bool,
 }
 
 /// Why an evaluation cannot judge any pose set.
@@ -435,6 +489,77 @@ pub fn site_bounds_m(project: &Project) -> Option<[Vector3<f64>; 2]> {
     Some([lo - m, hi + m])
 }
 
+/// The 1-σ of one sample of a TDOA series when its own samples cannot tell (fewer than 3) and
+/// no other series of the project can either (m of range): a conservative guess.
+pub const TDOA_SIGMA_DEFAULT_M: f64 = 0.1;
+
+/// Per series of `project.tdoa`, the 1-σ (m) of one of its samples: its robust scale
+/// `1.4826 · MAD` at its point ([`super::tdoa_sample_sigma_m`]); for a series with fewer than 3
+/// samples the median of the others' scales ([`TDOA_SIGMA_DEFAULT_M`] when none has one); at
+/// least [`super::TDOA_SIGMA_FLOOR_M`].
+pub fn tdoa_sigmas_m(project: &Project) -> Vec<f64> {
+    let own: Vec<Option<f64>> = project.tdoa.iter().map(tdoa_sample_sigma_m).collect();
+    let mut known: Vec<f64> = own
+        .iter()
+        .flatten()
+        .copied()
+        .filter(|v| v.is_finite())
+        .collect();
+    let pooled = quantile(&mut known, 0.5).unwrap_or(TDOA_SIGMA_DEFAULT_M);
+    own.iter()
+        .map(|s| {
+            s.filter(|v| v.is_finite())
+                .unwrap_or(pooled)
+                .max(TDOA_SIGMA_FLOOR_M)
+        })
+        .collect()
+}
+
+/// The cable offsets (m of range) that pose set `set` locates time differences with, per project
+/// sensor: the offset the solve estimated (`solved.cable_offset_m`) where the set holds that very
+/// solve's pose (the sensor's `solved` pose, status `ok`: the pose set is the solved one), else
+/// the sensor's given `cable_offset_m`, else 0. A held-out pose, another method's, the rough
+/// pose or a saved file's never takes the solved offset: it was not estimated with that pose.
+pub fn cable_offsets_m(project: &Project, set: &PoseSet) -> Vec<f64> {
+    project
+        .sensors
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let pose = set.poses.get(i).copied().flatten();
+            s.solved
+                .as_ref()
+                .filter(|v| v.status == Status::Ok && pose == Some(v.pose))
+                .and_then(|v| v.cable_offset_m)
+                .or(s.cable_offset_m)
+                .filter(|c| c.is_finite())
+                .unwrap_or(0.0)
+        })
+        .collect()
+}
+
+/// The TDOA series of point `point_index` whose sensor and reference are in the project, each
+/// with the 1-σ of one sample (`tdoa_sigmas`, per `project.tdoa`, from [`tdoa_sigmas_m`]).
+fn point_tdoa<'a>(
+    project: &'a Project,
+    tdoa_sigmas: &[f64],
+    point_index: usize,
+) -> Vec<TdoaInput<'a>> {
+    let point = &project.points[point_index];
+    project
+        .tdoa
+        .iter()
+        .zip(tdoa_sigmas)
+        .filter(|(t, _)| {
+            t.point == point.id
+                && !t.is_empty()
+                && project.sensor_index(&t.sensor).is_some()
+                && project.sensor_index(&t.reference).is_some()
+        })
+        .map(|(series, &sigma_m)| TdoaInput { series, sigma_m })
+        .collect()
+}
+
 /// The sample series of point `point_index` (of sensors the project has), each through its
 /// sensor's correction map where it has one ([`crate::correction`]; a corrected copy, the
 /// others borrowed).
@@ -487,13 +612,22 @@ pub fn point_epochs(
     granularity: Granularity,
 ) -> Vec<Epoch> {
     let corrections = Corrections::for_project(project).unwrap_or_default();
-    point_epochs_with(project, &corrections, point_index, options, granularity)
+    let tdoa_sigmas = tdoa_sigmas_m(project);
+    point_epochs_with(
+        project,
+        &corrections,
+        &tdoa_sigmas,
+        point_index,
+        options,
+        granularity,
+    )
 }
 
 /// [`point_epochs`] with the project's corrections already built (once per evaluation).
 fn point_epochs_with(
     project: &Project,
     corrections: &Corrections,
+    tdoa_sigmas: &[f64],
     point_index: usize,
     options: &EvalOptions,
     granularity: Granularity,
@@ -501,14 +635,15 @@ fn point_epochs_with(
     let point = &project.points[point_index];
     let owned = point_series(project, corrections, point_index);
     let series: Vec<&SampleSeries> = owned.iter().map(|c| c.as_ref()).collect();
-    let min_bearings = if options.fix.known_z_m.is_some() {
-        1
-    } else {
-        2
+    let tdoa = point_tdoa(project, tdoa_sigmas, point_index);
+    let known_z = options.fix.known_z_m.is_some();
+    let min = EpochMinimum {
+        bearings: if known_z { 1 } else { 2 },
+        differences: if known_z { 2 } else { 3 },
     };
     match granularity {
         Granularity::Sample => {
-            form_epochs(&point.id, &series, options.epoch_tolerance_s, min_bearings)
+            form_joint_epochs(&point.id, &series, &tdoa, options.epoch_tolerance_s, min)
         }
         Granularity::Window(_) | Granularity::Dwell => {
             let fovs: Vec<_> = series
@@ -520,19 +655,21 @@ fn point_epochs_with(
                         .unwrap_or_default()
                 })
                 .collect();
-            form_aggregate_epochs(
+            form_joint_aggregate_epochs(
                 &point.id,
                 &series,
                 &fovs,
+                &tdoa,
                 &project.settings.aggregation,
                 granularity,
-                min_bearings,
+                min,
             )
         }
     }
 }
 
-/// Locates `epochs` (of point `point_index`, see [`point_epochs`]) with `set`.
+/// Locates `epochs` (of point `point_index`, see [`point_epochs`]) with `set`, from the angles
+/// ([`Terms::Aoa`]).
 pub fn locate_epochs(
     project: &Project,
     set: &PoseSet,
@@ -541,50 +678,107 @@ pub fn locate_epochs(
     epochs: &[Epoch],
     options: &EvalOptions,
 ) -> Vec<EvalFix> {
+    locate_epochs_with(
+        project,
+        set,
+        sigmas,
+        point_index,
+        epochs,
+        options,
+        Terms::Aoa,
+    )
+}
+
+/// Locates the `epochs` that `terms` locates ([`Terms::locates`]) with `set`, from the
+/// measurements `terms` names: angles with each sensor's σ (`sigmas`), time differences with
+/// their own σ and the set's cable offsets ([`cable_offsets_m`]). A time difference whose sensor
+/// or reference has no pose in the set is left out; a fix with too few equations left (3 in 3D,
+/// 2 with a known height) fails.
+pub fn locate_epochs_with(
+    project: &Project,
+    set: &PoseSet,
+    sigmas: &[f64],
+    point_index: usize,
+    epochs: &[Epoch],
+    options: &EvalOptions,
+    terms: Terms,
+) -> Vec<EvalFix> {
     let point = &project.points[point_index];
-    let locators: Vec<LocatorSensor> = project
+    // (project sensor index, locator) for the sensors with a pose in the set.
+    let (project_index, locators): (Vec<usize>, Vec<LocatorSensor>) = project
         .sensors
         .iter()
         .enumerate()
         .filter_map(|(i, s)| {
-            set.poses
-                .get(i)
-                .copied()
-                .flatten()
-                .map(|pose| LocatorSensor {
-                    id: s.id.clone(),
-                    pose,
-                    sigma_rad: sigmas.get(i).copied().unwrap_or(0.01),
-                    fov: s.fov,
-                })
+            set.poses.get(i).copied().flatten().map(|pose| {
+                (
+                    i,
+                    LocatorSensor {
+                        id: s.id.clone(),
+                        pose,
+                        sigma_rad: sigmas.get(i).copied().unwrap_or(0.01),
+                        fov: s.fov,
+                    },
+                )
+            })
         })
-        .collect();
+        .unzip();
+    let cable_m = if terms.uses_tdoa() {
+        cable_offsets_m(project, set)
+    } else {
+        Vec::new()
+    };
+    let cable_of = |k: usize| {
+        project_index
+            .get(k)
+            .and_then(|&i| cable_m.get(i))
+            .copied()
+            .unwrap_or(0.0)
+    };
+    let locator = |id: &str| locators.iter().position(|l| l.id == id);
     epochs
         .iter()
+        .filter(|epoch| terms.locates(epoch))
         .map(|epoch| {
-            let terms: Vec<Term> = epoch
-                .bearings
-                .iter()
-                .filter_map(|(id, aoa)| {
-                    locators
-                        .iter()
-                        .position(|l| &l.id == id)
-                        .map(|k| Term::Aoa {
-                            sensor: k,
-                            measured: *aoa,
-                        })
-                })
-                .collect();
-            let fix = locate(&locators, &terms, &options.fix);
+            let mut fix_terms: Vec<Term> = Vec::new();
+            if terms.uses_aoa() {
+                fix_terms.extend(epoch.bearings.iter().filter_map(|(id, aoa)| {
+                    locator(id).map(|k| Term::Aoa {
+                        sensor: k,
+                        measured: *aoa,
+                    })
+                }));
+            }
+            if terms.uses_tdoa() {
+                fix_terms.extend(epoch.differences.iter().filter_map(|d| {
+                    let (s, r) = (locator(&d.sensor)?, locator(&d.reference)?);
+                    Some(Term::Tdoa {
+                        sensor: s,
+                        reference: r,
+                        measured_m: d.tdoa_m,
+                        offset_m: cable_of(s) - cable_of(r),
+                        sigma_m: d.sigma_m,
+                    })
+                }));
+            }
+            let fix = locate(&locators, &fix_terms, &options.fix);
+            // The sensors used, then the references of the time differences used.
+            let mut used = fix.used.clone();
+            for &(_, r, _) in &fix.tdoa_residuals_m {
+                if !used.contains(&r) {
+                    used.push(r);
+                }
+            }
             EvalFix {
                 method: set.name.clone(),
                 point: point.id.clone(),
                 time_s: epoch.time_s,
                 truth: point.point_in_world,
                 estimate: fix.position_m,
-                sensors_used: fix.used.iter().map(|&k| locators[k].id.clone()).collect(),
+                sensors_used: used.iter().map(|&k| locators[k].id.clone()).collect(),
                 termination: fix.termination,
                 granularity: epoch.granularity,
+                terms,
             }
         })
         .collect()
@@ -603,6 +797,7 @@ pub fn summarize(name: &str, fixes: &[EvalFix]) -> MethodAccuracy {
     MethodAccuracy {
         name: name.to_owned(),
         granularity: fixes.first().map_or(Granularity::Sample, |f| f.granularity),
+        terms: fixes.first().map_or(Terms::Aoa, |f| f.terms),
         fixes: fixes.len(),
         failed: fixes.iter().filter(|f| f.estimate.is_none()).count(),
         xy_max_m: max(&xy),
@@ -640,11 +835,19 @@ pub fn evaluate_with(
     }
     let options = &options;
     let sigmas = sensor_sigmas(data);
+    let tdoa_sigmas = tdoa_sigmas_m(project);
+    let with_tdoa = project.tdoa.iter().any(|t| !t.is_empty());
+    let terms: Vec<Terms> = if with_tdoa {
+        Terms::ALL.to_vec()
+    } else {
+        vec![Terms::Aoa]
+    };
     let has_samples = |id: &str| {
         project
             .samples
             .iter()
             .any(|s| s.point == id && !s.is_empty())
+            || project.tdoa.iter().any(|t| t.point == id && !t.is_empty())
     };
     let tests: Vec<usize> = (0..project.points.len())
         .filter(|&i| {
@@ -660,9 +863,12 @@ pub fn evaluate_with(
     };
     let candidates: Vec<usize> = match holdout {
         Holdout::TestPoints => tests,
+        // A point that is not surveyed has no truth to measure an error against.
         Holdout::LeaveOneOut => (0..project.points.len())
             .filter(|&i| {
-                project.points[i].role == Role::Calibration && has_samples(&project.points[i].id)
+                project.points[i].role == Role::Calibration
+                    && project.points[i].surveyed
+                    && has_samples(&project.points[i].id)
             })
             .collect(),
     };
@@ -676,7 +882,7 @@ pub fn evaluate_with(
         .map(|&i| {
             let per_g: Vec<Vec<Epoch>> = requested
                 .iter()
-                .map(|&g| point_epochs_with(project, &corrections, i, options, g))
+                .map(|&g| point_epochs_with(project, &corrections, &tdoa_sigmas, i, options, g))
                 .collect();
             (i, per_g)
         })
@@ -704,7 +910,7 @@ pub fn evaluate_with(
         };
         let all_sets = with_extra(all.clone());
         names = all_sets.iter().map(|s| s.name.clone()).collect();
-        per_g = vec![vec![Vec::new(); names.len()]; evaluated.len()];
+        per_g = vec![vec![Vec::new(); names.len() * terms.len()]; evaluated.len()];
         'points: for (done, (i, per_granularity)) in located.iter().enumerate() {
             let budget_over = progress.budget.is_some_and(|b| started.elapsed() > b);
             if progress.cancelled() || budget_over {
@@ -735,8 +941,14 @@ pub fn evaluate_with(
             };
             for (per_set, &k) in per_g.iter_mut().zip(&evaluated) {
                 let epochs = &per_granularity[k];
-                for (set, out) in sets.iter().zip(per_set.iter_mut()) {
-                    out.extend(locate_epochs(project, set, &sigmas, *i, epochs, options));
+                // Rows per pose set, per terms (`aoa` first).
+                let rows = sets
+                    .iter()
+                    .flat_map(|set| terms.iter().map(move |&t| (set, t)));
+                for ((set, t), out) in rows.zip(per_set.iter_mut()) {
+                    out.extend(locate_epochs_with(
+                        project, set, &sigmas, *i, epochs, options, t,
+                    ));
                 }
                 progress.fixes.fetch_add(epochs.len(), Ordering::Relaxed);
             }
@@ -747,11 +959,14 @@ pub fn evaluate_with(
         .iter()
         .zip(&granularities)
         .flat_map(|(per_set, &g)| {
+            let terms = &terms;
             names
                 .iter()
+                .flat_map(move |n| terms.iter().map(move |&t| (n, t)))
                 .zip(per_set)
-                .map(move |(n, own)| MethodAccuracy {
+                .map(move |((n, t), own)| MethodAccuracy {
                     granularity: g,
+                    terms: t,
                     ..summarize(n, own)
                 })
         })
@@ -784,9 +999,10 @@ pub fn evaluate_with(
     let versus_manual = if not_evaluated.is_some() {
         Vec::new()
     } else {
+        // The verdict is on the angle rows (as before TDOA; docs/accuracy.md).
         let compared: Vec<MethodAccuracy> = methods
             .iter()
-            .filter(|m| !not_held_out.contains(&m.name))
+            .filter(|m| !not_held_out.contains(&m.name) && m.terms == Terms::Aoa)
             .cloned()
             .collect();
         super::verdict::compare_with_manual(&compared, &fixes)
@@ -800,5 +1016,6 @@ pub fn evaluate_with(
         versus_manual,
         not_held_out,
         not_evaluated,
+        with_tdoa,
     }
 }

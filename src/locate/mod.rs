@@ -42,10 +42,13 @@ pub use engine::{
     RejectedSensor, SITE_MARGIN_M, SensorRejection, Term, locate, triangulate,
 };
 pub use epochs::{
-    Epoch, Granularity, GranularityError, VISIT_GAP_S, form_aggregate_epochs, form_epochs,
+    Epoch, EpochMinimum, Granularity, GranularityError, TDOA_SIGMA_FLOOR_M, TdoaDifference,
+    TdoaInput, VISIT_GAP_S, form_aggregate_epochs, form_epochs, form_joint_aggregate_epochs,
+    form_joint_epochs, tdoa_sample_sigma_m,
 };
 pub use evaluate::{
     EvalFix, EvalOptions, EvalProgress, Evaluation, Holdout, MethodAccuracy, NotEvaluated, PoseSet,
-    evaluate, evaluate_with, locate_epochs, point_epochs, pose_sets, site_bounds_m, summarize,
+    TDOA_SIGMA_DEFAULT_M, Terms, cable_offsets_m, evaluate, evaluate_with, locate_epochs,
+    locate_epochs_with, point_epochs, pose_sets, site_bounds_m, summarize, tdoa_sigmas_m,
 };
 pub use verdict::{Comparison, MIN_POINTS, RESAMPLES, Verdict, compare, compare_with_manual};

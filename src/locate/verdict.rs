@@ -21,7 +21,7 @@
 //! so a difference hidden per sample can show per dwell (and the sentence says at which
 //! granularity it holds). The recommendation is read at the evaluation's first granularity.
 
-use super::{EvalFix, Evaluation, Granularity, MethodAccuracy};
+use super::{EvalFix, Evaluation, Granularity, MethodAccuracy, Terms};
 use crate::stats::Rng;
 
 /// Bootstrap resamples of the points.
@@ -233,13 +233,15 @@ pub fn compare(a: (&str, &[EvalFix]), reference: (&str, &[EvalFix])) -> Comparis
 /// granularity against the "manual" row of the same granularity (see the module docs); none
 /// at a granularity without rough poses.
 pub fn compare_with_manual(methods: &[MethodAccuracy], fixes: &[EvalFix]) -> Vec<Comparison> {
+    // Angle fixes only: the verdict is on the `aoa` rows (docs/accuracy.md).
     let of = |name: &str, g: Granularity| -> Vec<EvalFix> {
         fixes
             .iter()
-            .filter(|f| f.method == name && f.granularity == g)
+            .filter(|f| f.method == name && f.granularity == g && f.terms == Terms::Aoa)
             .cloned()
             .collect()
     };
+    let methods: Vec<&MethodAccuracy> = methods.iter().filter(|m| m.terms == Terms::Aoa).collect();
     let mut out = Vec::new();
     let mut seen: Vec<Granularity> = Vec::new();
     for g in methods.iter().map(|m| m.granularity) {
@@ -292,20 +294,42 @@ impl Evaluation {
             .filter(move |c| c.granularity == g)
     }
 
-    /// The method rows at granularity `g`.
+    /// The method rows at granularity `g` made from the angles ([`Terms::Aoa`]: every row of a
+    /// project without TDOA; [`Evaluation::rows_at`] for the others).
     pub fn methods_at(&self, g: Granularity) -> impl Iterator<Item = &MethodAccuracy> + Clone {
-        self.methods.iter().filter(move |m| m.granularity == g)
+        self.rows_at(g, Terms::Aoa)
     }
 
-    /// The fixes of pose set `method` at granularity `g`.
+    /// The method rows at granularity `g` made from `terms`.
+    pub fn rows_at(
+        &self,
+        g: Granularity,
+        terms: Terms,
+    ) -> impl Iterator<Item = &MethodAccuracy> + Clone {
+        self.methods
+            .iter()
+            .filter(move |m| m.granularity == g && m.terms == terms)
+    }
+
+    /// The angle fixes ([`Terms::Aoa`]) of pose set `method` at granularity `g`.
     pub fn fixes_of<'a>(
         &'a self,
         method: &'a str,
         g: Granularity,
     ) -> impl Iterator<Item = &'a EvalFix> + Clone {
+        self.fixes_with(method, g, Terms::Aoa)
+    }
+
+    /// The fixes of pose set `method` at granularity `g` made from `terms`.
+    pub fn fixes_with<'a>(
+        &'a self,
+        method: &'a str,
+        g: Granularity,
+        terms: Terms,
+    ) -> impl Iterator<Item = &'a EvalFix> + Clone {
         self.fixes
             .iter()
-            .filter(move |f| f.granularity == g && f.method == method)
+            .filter(move |f| f.granularity == g && f.method == method && f.terms == terms)
     }
 
     /// `Some(places)` when there are comparisons and every one had too few held-out places to
@@ -378,6 +402,7 @@ mod tests {
                         crate::locate::FixTermination::NoDescent
                     },
                     granularity: Granularity::Sample,
+                    terms: Terms::Aoa,
                 });
             }
         }
