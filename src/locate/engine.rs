@@ -492,18 +492,33 @@ pub fn locate(sensors: &[LocatorSensor], terms: &[Term], options: &FixOptions) -
         None if aoa_terms >= needed => {
             return FixReport::failed(FixTermination::Degenerate, rejected);
         }
-        // Time differences carry the fix: start at the sensors' centroid.
+        // Time differences carry the fix: start where the sensors' boresights meet (least
+        // squares, as measured rays are triangulated: the volume they were aimed at), or at
+        // their centroid when the boresights are parallel. The centroid of sensors mounted at
+        // one height lies on the plane that mirrors the TDOA solutions, from where the fit may
+        // fall to the wrong side.
         None => {
             let ids = sensors_in(&active);
-            let mut c = ids
+            let aimed: Vec<Term> = ids
                 .iter()
-                .map(|&i| sensors[i].pose.position_m)
-                .sum::<Vector3<f64>>()
-                / ids.len().max(1) as f64;
-            if let Some(z) = options.known_z_m {
-                c.z = z;
-            }
-            c
+                .map(|&i| Term::Aoa {
+                    sensor: i,
+                    measured: Aoa::new(0.0, 0.0),
+                })
+                .collect();
+            let start = triangulate(sensors, &aimed, options.known_z_m)
+                .filter(|x| x.iter().all(|v| v.is_finite()));
+            start.unwrap_or_else(|| {
+                let mut c = ids
+                    .iter()
+                    .map(|&i| sensors[i].pose.position_m)
+                    .sum::<Vector3<f64>>()
+                    / ids.len().max(1) as f64;
+                if let Some(z) = options.known_z_m {
+                    c.z = z;
+                }
+                c
+            })
         }
     };
     let mut iterations = 0;

@@ -24,8 +24,9 @@
 //! arrival** (as range, CONVENTIONS) between sensor `s` and reference `r` joins the same
 //! least-squares problem with the residual `(|x − p_s| − |x − p_r| + c_s − c_r − d)/σ_d`
 //! (`c` the cable offsets) and the Jacobian row `(x − p_s)/|x − p_s| − (x − p_r)/|x − p_r|`.
-//! The angles start the fit; with too few angles to triangulate, it starts at the sensors'
-//! centroid. A fix needs as many equations (2 per angle pair, 1 per time difference) as
+//! The angles start the fit; with too few angles to triangulate, it starts where the sensors'
+//! boresights meet (the least-squares point of the rays along each sensor's +x), or at their
+//! centroid when those are parallel. A fix needs as many equations (2 per angle pair, 1 per time difference) as
 //! unknowns; the DOP is that of the angles alone.
 //!
 //! A place where Gauss-Newton ends is a fix only when it descended, is not at a sensor it used,
