@@ -27,6 +27,27 @@
 //! error at the place (multipath, a wrong orientation), which is what a calibration changes.
 //! A timed window or dwell is kept as an epoch whatever its sensors (as single-sample timed
 //! epochs are); an untimed dwell needs `min_bearings` sensors.
+//!
+//! **Time differences** ([`form_joint_epochs`], [`form_joint_aggregate_epochs`]; without TDOA
+//! they are exactly [`form_epochs`] and [`form_aggregate_epochs`]). A point's TDOA series
+//! (`tdoa_m = |p_s − q| + c_s − |p_r − q| − c_r`, one per sensor/reference pair) join its
+//! angles:
+//!
+//! * with times on every series of both kinds, all samples are merged in time order and grouped
+//!   by the rule above: an epoch takes the samples within `tolerance_s` of its first one, at most
+//!   one per sensor (angles) and one per pair (differences);
+//! * without times on both, sample `k` of every series — angles and differences — is one
+//!   instant (as [`crate::sim::simulate_tdoa`] makes them); each kind joins the `k`-th epoch while
+//!   [`EpochMinimum`] of its series have a `k`-th sample (the angle epochs are those of
+//!   [`form_epochs`]);
+//! * with times on one kind only, they cannot be matched: each kind forms its own epochs.
+//!
+//! In a window or dwell each pair's differences become one, their robust aggregate
+//! ([`crate::aggregate::aggregate_values`]: outlier cut, then the median or Huber estimate, as
+//! for an angle). The σ of a difference: one sample's is the series' robust scale
+//! `1.4826 · MAD` ([`tdoa_sample_sigma_m`], given by the caller in [`TdoaInput`]); an aggregate's
+//! its standard error (with fewer than 3 samples, the per-sample σ over `√n`); never below
+//! [`TDOA_SIGMA_FLOOR_M`].
 
 use std::collections::BTreeMap;
 
@@ -752,6 +773,134 @@ mod tests {
             aggregate(&[&a], Granularity::Dwell, 2).is_empty(),
             "one sensor, 3D"
         );
+    }
+
+    fn tdoa(sensor: &str, values: &[f64], times: Option<&[f64]>) -> TdoaSeries {
+        let mut t = TdoaSeries::with_columns(sensor, "A", "P1", Default::default());
+        for (k, v) in values.iter().enumerate() {
+            t.push(*v, times.map(|t| t[k]));
+        }
+        t
+    }
+
+    const MIN_3D: EpochMinimum = EpochMinimum {
+        bearings: 2,
+        differences: 3,
+    };
+
+    /// Timed differences join the angle epoch within the tolerance (one per pair); later ones
+    /// start their own epoch; without TDOA the epochs are `form_epochs`'.
+    #[test]
+    fn timed_differences_join_angles_within_the_tolerance() {
+        let a = series("A", &[0.0, 1.0]);
+        let b = series("B", &[0.05, 1.02]);
+        let c = tdoa("C", &[1.5, 1.6, 1.7], Some(&[0.1, 0.15, 3.0]));
+        let d = tdoa("D", &[-2.0], Some(&[1.1]));
+        let inputs = [
+            TdoaInput {
+                series: &c,
+                sigma_m: 0.05,
+            },
+            TdoaInput {
+                series: &d,
+                sigma_m: 0.001,
+            },
+        ];
+        let e = form_joint_epochs("P1", &[&a, &b], &inputs, 0.25, MIN_3D);
+        let shape: Vec<(usize, usize)> = e
+            .iter()
+            .map(|e| (e.bearings.len(), e.differences.len()))
+            .collect();
+        // C at 0.15 repeats the pair of 0.1: a new epoch.
+        assert_eq!(shape, vec![(2, 1), (0, 1), (2, 1), (0, 1)]);
+        assert_eq!(e[2].differences[0].sensor, "D");
+        assert_eq!(e[2].differences[0].sigma_m, TDOA_SIGMA_FLOOR_M, "floored");
+        assert_eq!(e[3].time_s, Some(3.0));
+        assert_eq!(
+            form_joint_epochs("P1", &[&a, &b], &[], 0.25, MIN_3D),
+            form_epochs("P1", &[&a, &b], 0.25, 2)
+        );
+    }
+
+    /// Untimed: sample k of every series is one instant; each kind joins while enough of its
+    /// series have a k-th sample. Times on one kind only: separate epochs.
+    #[test]
+    fn untimed_differences_pair_by_index_with_the_angles() {
+        let mut a = SampleSeries::new("A", "P1");
+        let mut b = SampleSeries::new("B", "P1");
+        for k in 0..2 {
+            a.push(0.1 * k as f64, 0.0, None);
+            b.push(0.2, 0.0, None);
+        }
+        let (c, d) = (tdoa("C", &[1.0; 4], None), tdoa("D", &[2.0; 4], None));
+        let e_series = tdoa("E", &[3.0; 3], None);
+        let inputs: Vec<TdoaInput<'_>> = [&c, &d, &e_series]
+            .iter()
+            .map(|s| TdoaInput {
+                series: s,
+                sigma_m: 0.05,
+            })
+            .collect();
+        let e = form_joint_epochs("P1", &[&a, &b], &inputs, 0.25, MIN_3D);
+        let shape: Vec<(usize, usize)> = e
+            .iter()
+            .map(|e| (e.bearings.len(), e.differences.len()))
+            .collect();
+        // Three series have samples 0..3, so epochs 0..3 have differences; angles only 0..2.
+        assert_eq!(shape, vec![(2, 3), (2, 3), (0, 3)]);
+        assert!(e.iter().all(|e| e.time_s.is_none()));
+        let timed = tdoa("C", &[1.0, 1.1], Some(&[5.0, 6.0]));
+        let mixed = form_joint_epochs(
+            "P1",
+            &[&a, &b],
+            &[TdoaInput {
+                series: &timed,
+                sigma_m: 0.05,
+            }],
+            0.25,
+            EpochMinimum {
+                bearings: 2,
+                differences: 1,
+            },
+        );
+        let shape: Vec<(usize, usize)> = mixed
+            .iter()
+            .map(|e| (e.bearings.len(), e.differences.len()))
+            .collect();
+        assert_eq!(shape, vec![(2, 0), (2, 0), (0, 1), (0, 1)]);
+    }
+
+    /// A dwell's differences are the robust aggregate of the pair's samples, with the standard
+    /// error as σ; one gross outlier does not move it.
+    #[test]
+    fn dwell_differences_are_robust_aggregates() {
+        let times: Vec<f64> = (0..10).map(|k| 0.1 * k as f64).collect();
+        let a = series("A", &times);
+        let b = series("B", &times);
+        let mut values: Vec<f64> = (0..10).map(|k| 1.0 + 0.01 * (k % 3) as f64).collect();
+        values[4] = 9.0;
+        let c = tdoa("C", &values, Some(&times));
+        let fovs = vec![Fov::default(); 2];
+        let e = form_joint_aggregate_epochs(
+            "P1",
+            &[&a, &b],
+            &fovs,
+            &[TdoaInput {
+                series: &c,
+                sigma_m: 0.05,
+            }],
+            &AggregateSettings::default(),
+            Granularity::Dwell,
+            MIN_3D,
+        );
+        assert_eq!(e.len(), 1);
+        assert_eq!(e[0].bearings.len(), 2);
+        let d = &e[0].differences[0];
+        assert!((d.tdoa_m - 1.01).abs() < 0.01, "{d:?}");
+        assert!(d.sigma_m >= TDOA_SIGMA_FLOOR_M && d.sigma_m < 0.05, "{d:?}");
+        // The angle bearings are those without TDOA.
+        let plain = aggregate(&[&a, &b], Granularity::Dwell, 2);
+        assert_eq!(e[0].bearings, plain[0].bearings);
     }
 
     #[test]

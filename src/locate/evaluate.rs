@@ -30,6 +30,15 @@
 //! [`Evaluation::without_times`]. The recommendation and "too few places" are read at the first
 //! granularity evaluated ([`Evaluation::primary`]).
 //!
+//! **Time differences.** When the project has TDOA samples, every pose set is located three
+//! times on the epochs of angles and time differences ([`super::form_joint_epochs`]): from the
+//! angles ([`Terms::Aoa`]), the time differences ([`Terms::Tdoa`]: `|x − p_s| − |x − p_r| +
+//! c_s − c_r = d`, each with its σ from the data) and both ([`Terms::AoaTdoa`]); rows are
+//! ordered granularity, pose set, terms. The cable offsets `c` are the pose set's
+//! ([`cable_offsets_m`]: the solved offset where the set holds the stored solution, else the
+//! given one, else 0). The comparison with the rough poses and the recommendation are made on
+//! the angle rows. Without TDOA there are only angle rows, as before.
+//!
 //! **Nothing to judge.** When no fix can be formed (no point seen by enough sensors at once,
 //! no held-out point), when every fix failed, or when the run was cancelled or ran out of its
 //! time budget, the evaluation says so ([`Evaluation::not_evaluated`], with the reason) and
