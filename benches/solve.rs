@@ -296,6 +296,7 @@ fn locate_bench(c: &mut Criterion) {
                 FixTermination::NoDescent
             },
             granularity: Granularity::Sample,
+            terms: boresight::locate::Terms::Aoa,
         })
         .collect();
     // Two pose sets' 10 000 fixes each at 50 places, for the verdict's bootstrap.
@@ -312,6 +313,7 @@ fn locate_bench(c: &mut Criterion) {
                     sensors_used: Vec::new(),
                     termination: FixTermination::Converged,
                     granularity: Granularity::Sample,
+                    terms: boresight::locate::Terms::Aoa,
                 }
             })
             .collect()

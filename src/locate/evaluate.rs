@@ -103,7 +103,7 @@ impl Terms {
     /// differences alone, `tdoa` those with a time difference, `aoa+tdoa` every epoch.
     pub fn locates(self, epoch: &Epoch) -> bool {
         match self {
-            Self::Aoa => !(epoch.bearings.is_empty() && !epoch.differences.is_empty()),
+            Self::Aoa => !epoch.bearings.is_empty() || epoch.differences.is_empty(),
             Self::Tdoa => !epoch.differences.is_empty(),
             Self::AoaTdoa => true,
         }
