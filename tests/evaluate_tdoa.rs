@@ -171,7 +171,7 @@ fn tdoa_only_fixes_have_the_error_their_covariance_predicts() {
 }
 
 /// Angles and time differences in one fix are no worse than the better of the two alone (at
-/// p50 and p95, 2 % margin), per sample and per dwell; the angle rows are those of the same
+/// p50 and p95; per sample strictly, per dwell within 2 %); the angle rows are those of the same
 /// project without TDOA, fix for fix.
 #[test]
 fn both_together_are_no_worse_than_the_better_alone() {
@@ -192,9 +192,12 @@ fn both_together_are_no_worse_than_the_better_alone() {
             both.xyz_m[2]
         );
         assert_eq!(both.failed, 0);
+        // Per dwell there are 6 fixes (p95 is nearly the largest of them), and the angles keep
+        // their per-sample σ while the differences take the aggregate's standard error: 2 %.
+        let margin = if g == Granularity::Sample { 1.0 } else { 1.02 };
         for k in [0, 2] {
             let better = aoa.xyz_m[k].min(tdoa.xyz_m[k]);
-            assert!(both.xyz_m[k] <= 1.02 * better, "{g:?} quantile {k}");
+            assert!(both.xyz_m[k] <= margin * better, "{g:?} quantile {k}");
         }
     }
     let mut plain = project.clone();
