@@ -1,4 +1,5 @@
-//! Robust aggregation of the raw samples of one (sensor, point) pair into one AOA.
+//! Robust aggregation of the raw samples of one (sensor, point) pair into one AOA (and, the
+//! same way, of one TDOA series into one difference: [`aggregate_values`]).
 //!
 //! Each angle is aggregated on its own (azimuth and elevation are the two coordinates of the
 //! bearing; within a field of view of ±65° neither wraps).

@@ -81,6 +81,12 @@ fn load_site(site: &SiteArgs) -> Result<(Project, Option<PathBuf>), IoError> {
     if site.no_correction {
         project.settings.apply_corrections = false;
     }
+    if let Some(tdoa) = &site.tdoa {
+        // With a visits file, TDOA rows without a point column are assigned by time too.
+        let imported = crate::io::import_tdoa(&project, tdoa, site.visits.as_deref())?;
+        print_warnings(&imported.warnings);
+        project = imported.project;
+    }
     if let Some(mesh) = &site.correction_mesh {
         let name = mesh
             .file_stem()
@@ -105,6 +111,16 @@ fn load_site_data(site: &SiteArgs) -> Result<(Project, Option<PathBuf>), IoError
         return Ok((load_project(path)?, Some(path.clone())));
     }
     match (&site.points, &site.sensors, &site.aoa) {
+        (Some(points), Some(sensors), None) if site.tdoa.is_some() => {
+            // A TDOA-only site: points and sensors, the TDOA is read by `load_site`.
+            let name = sensors
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let (project, warnings) = points_and_sensors(points, sensors, &name)?;
+            print_warnings(&warnings);
+            Ok((project, None))
+        }
         (Some(points), Some(sensors), Some(aoa)) => {
             let paths = SitePaths {
                 points: points.clone(),
@@ -124,9 +140,52 @@ fn load_site_data(site: &SiteArgs) -> Result<(Project, Option<PathBuf>), IoError
             "<command line>",
             1,
             1,
-            "give a project file, --example, or --points, --sensors and --aoa",
+            "give a project file, --example, or --points, --sensors and --aoa (and/or --tdoa)",
         )),
     }
+}
+
+/// The TDOA noise of `--tdoa-noise` / `--nlos`, checked.
+fn tdoa_noise_arg(
+    sigma_m: f64,
+    samples: usize,
+    nlos: f64,
+) -> Result<crate::sim::TdoaNoise, IoError> {
+    if !(sigma_m.is_finite() && sigma_m >= 0.0 && (0.0..=1.0).contains(&nlos)) || samples == 0 {
+        return Err(IoError::parse(
+            "<command line>",
+            1,
+            1,
+            "--tdoa-noise must be a non-negative number of metres, --nlos a share in 0–1 and the TDOA samples at least 1",
+        ));
+    }
+    Ok(crate::sim::TdoaNoise {
+        sigma_m,
+        samples,
+        nlos_share: nlos,
+        ..crate::sim::TdoaNoise::default()
+    })
+}
+
+/// A project of `points.csv` and `sensors.csv` alone (a TDOA-only site before its TDOA).
+fn points_and_sensors(
+    points: &Path,
+    sensors: &Path,
+    name: &str,
+) -> Result<(Project, Vec<Warning>), IoError> {
+    let (points, mut warnings) = crate::io::read_points(points)?;
+    let (sensors_list, w) = crate::io::read_sensors(sensors)?;
+    warnings.extend(w);
+    let project = Project {
+        name: name.to_string(),
+        sensors: sensors_list,
+        points,
+        ..Project::default()
+    };
+    project
+        .validate()
+        .map_err(|e| IoError::parse(sensors, 1, 1, e.to_string()))?;
+    Ok((project, warnings))
 }
 
 pub(super) fn write_output(out: Option<&Path>, text: &str) -> Result<(), IoError> {
@@ -229,9 +288,15 @@ fn calibrate(args: &CalibrateArgs) -> Result<u8, IoError> {
             AggregatorArg::Huber => Aggregator::Huber,
         };
     }
+    if let Some(a) = args.adjust {
+        project.settings.adjustment = a.into();
+    }
     super::in_situ::configure(&args.in_situ, &mut project);
     let data = SiteData::aggregate(&project);
     let mut cal = SiteCalibration::from_data(&project, &data);
+    if crate::adjust::resolve(&project) != crate::model::Adjustment::PerSensor {
+        return calibrate_site(args, project, path, &data, &cal);
+    }
     let in_situ = super::in_situ::run(&args.in_situ, &project, &data, &mut cal);
     // Everything that can fail on input has been read. Write every output to its temporary
     // file first and rename them only when all were written: on any failure (exit 2) nothing
@@ -265,29 +330,86 @@ fn calibrate(args: &CalibrateArgs) -> Result<u8, IoError> {
     Ok(report_untrustworthy(&cal))
 }
 
+/// `calibrate` through the site adjustment (TDOA, the hybrid, a joint adjustment).
+fn calibrate_site(
+    args: &CalibrateArgs,
+    mut project: Project,
+    path: Option<PathBuf>,
+    data: &SiteData,
+    per_sensor: &SiteCalibration,
+) -> Result<u8, IoError> {
+    let adjustment = match crate::adjust::adjust_site(&project, data, per_sensor) {
+        Ok(Some(a)) => a,
+        Ok(None) => return Err(IoError::parse("<command line>", 1, 1, "nothing to adjust")),
+        Err(e) => {
+            // Bad input for this calibration (no TDOA, a point or sensor nothing determines):
+            // exit 2, nothing written.
+            return Err(IoError::parse("<site adjustment>", 1, 1, e.to_string()));
+        }
+    };
+    let stdout_text = if args.json {
+        let value = crate::io::adjusted_json_value(&project, &adjustment);
+        serde_json::to_string_pretty(&value).unwrap_or_default() + "\n"
+    } else {
+        super::table::adjustment_table(&project, &adjustment)
+    };
+    let mut staged = Vec::new();
+    if let Some(out) = &args.out {
+        staged.push(stage(
+            out,
+            crate::io::adjusted_csv(&project, &adjustment).as_bytes(),
+        )?);
+    }
+    if args.save
+        && let Some(path) = &path
+    {
+        adjustment.store_in(&mut project);
+        project
+            .validate()
+            .map_err(|e| IoError::parse(path, 1, 1, format!("refusing to save: {e}")))?;
+        staged.push(stage_with(path, |w: &mut dyn std::io::Write| {
+            write_project(w, &project)
+        })?);
+    }
+    commit_all(staged)?;
+    write_output(None, &stdout_text)?;
+    let mut code = OK;
+    for s in &adjustment.sensors {
+        if s.status != crate::model::Status::Ok {
+            eprintln!(
+                "boresight: sensor {}: {}: {}",
+                s.id,
+                s.status,
+                s.reason.as_deref().unwrap_or("")
+            );
+            code = UNTRUSTWORTHY;
+        }
+    }
+    for n in &adjustment.notes {
+        eprintln!("boresight: note: {n}");
+    }
+    Ok(code)
+}
+
 fn import(args: &ImportArgs) -> Result<u8, IoError> {
     let role = args.role.map(Into::into);
     let (out, imported) = match (&args.into, &args.sensors) {
         (Some(into), _) => {
             let project = load_project(into)?;
-            let imported = import_run(
-                &project,
-                &args.points,
-                &args.aoa,
-                args.visits.as_deref(),
-                role,
-            )?;
+            let Some(aoa) = &args.aoa else {
+                return Err(IoError::parse(
+                    "<command line>",
+                    1,
+                    1,
+                    "--into adds a recording: give its --aoa (a TDOA log alone: calibrate --tdoa)",
+                ));
+            };
+            let imported = import_run(&project, &args.points, aoa, args.visits.as_deref(), role)?;
             (args.out.clone().unwrap_or_else(|| into.clone()), imported)
         }
         (None, Some(sensors)) => {
             let Some(out) = args.out.clone() else {
                 return Err(IoError::parse("<command line>", 1, 1, "--out is required"));
-            };
-            let paths = SitePaths {
-                points: args.points.clone(),
-                sensors: sensors.clone(),
-                aoa: args.aoa.clone(),
-                visits: args.visits.clone(),
             };
             let fix = fixed_arg(args.fix.as_deref())?;
             let name = args.name.clone().unwrap_or_else(|| {
@@ -295,7 +417,22 @@ fn import(args: &ImportArgs) -> Result<u8, IoError> {
                     .map(|s| s.to_string_lossy().into_owned())
                     .unwrap_or_default()
             });
-            let mut imported = import_site(&paths, &name)?;
+            let mut imported = match &args.aoa {
+                Some(aoa) => {
+                    let paths = SitePaths {
+                        points: args.points.clone(),
+                        sensors: sensors.clone(),
+                        aoa: aoa.clone(),
+                        visits: args.visits.clone(),
+                    };
+                    import_site(&paths, &name)?
+                }
+                None => {
+                    // A TDOA-only site: the TDOA is added below.
+                    let (project, warnings) = points_and_sensors(&args.points, sensors, &name)?;
+                    crate::io::Imported { project, warnings }
+                }
+            };
             for s in &mut imported.project.sensors {
                 s.fixed = s.fixed.union(fix);
             }
@@ -316,6 +453,14 @@ fn import(args: &ImportArgs) -> Result<u8, IoError> {
         }
     };
     print_warnings(&imported.warnings);
+    let imported = match &args.tdoa {
+        Some(tdoa) => {
+            let with = crate::io::import_tdoa(&imported.project, tdoa, args.visits.as_deref())?;
+            print_warnings(&with.warnings);
+            with
+        }
+        None => imported,
+    };
     save_project(&out, &imported.project)?;
     let p = &imported.project;
     eprintln!(
@@ -330,6 +475,13 @@ fn import(args: &ImportArgs) -> Result<u8, IoError> {
         p.sample_count(),
         p.samples.len()
     );
+    if !p.tdoa.is_empty() {
+        eprintln!(
+            "boresight: and {} TDOA samples in {} (sensor, reference, point) series",
+            p.tdoa_count(),
+            p.tdoa.len()
+        );
+    }
     Ok(OK)
 }
 
@@ -442,17 +594,96 @@ fn simulate(what: SimulateCommand) -> Result<u8, IoError> {
             out,
             csv_dir,
             distortion,
+            tdoa_noise,
+            nlos,
         } => {
             let distortion = super::simulate_distorted::distortion_arg(&distortion)?;
-            let project = if shared {
+            let mut project = if shared {
                 crate::sim::large_site_shared_distorted(sensors, points, samples, seed, &distortion)
             } else {
                 crate::sim::large_site_distorted(sensors, points, samples, seed, &distortion)
             };
+            if let Some(sigma_m) = tdoa_noise {
+                let noise = tdoa_noise_arg(sigma_m, samples.min(10), nlos)?;
+                let truth: Vec<_> = crate::sim::large_site_poses(sensors)
+                    .iter()
+                    .map(|p| p.position_m)
+                    .collect();
+                crate::sim::add_tdoa(&mut project, &truth, 5.0, &noise, seed ^ 0x7d0a);
+            }
             match csv_dir {
                 Some(dir) => {
                     std::fs::create_dir_all(&dir).map_err(|e| IoError::io(&dir, e))?;
                     crate::io::write_site_csv(&project, &dir)?;
+                }
+                None => write_project_output(out.as_deref(), &project)?,
+            }
+            Ok(OK)
+        }
+        SimulateCommand::Hall {
+            sensors,
+            walk,
+            surveyed,
+            aoa_samples,
+            aoa_noise,
+            tdoa_noise,
+            tdoa_samples,
+            nlos,
+            rough_offset,
+            no_rough,
+            seed,
+            out,
+            csv_dir,
+        } => {
+            if !(1..=6).contains(&sensors) || surveyed > 6 {
+                return Err(IoError::parse(
+                    "<command line>",
+                    1,
+                    1,
+                    "the hall has 1–6 sensors and 0–6 surveyed points",
+                ));
+            }
+            let tdoa = if tdoa_noise > 0.0 {
+                Some(tdoa_noise_arg(tdoa_noise, tdoa_samples, nlos)?)
+            } else {
+                None
+            };
+            let config = crate::sim::HallConfig {
+                sensors,
+                walk_points: walk,
+                surveyed_points: surveyed,
+                aoa_samples,
+                aoa_noise_rad: aoa_noise,
+                tdoa,
+                rough_offset_m: rough_offset,
+                no_rough_pose: no_rough,
+                seed,
+                ..crate::sim::HallConfig::default()
+            };
+            let (project, truth) = crate::sim::hall_site(&config);
+            match csv_dir {
+                Some(dir) => {
+                    std::fs::create_dir_all(&dir).map_err(|e| IoError::io(&dir, e))?;
+                    crate::io::write_site_csv(&project, &dir)?;
+                    let mut text = String::from("sensor,x,y,z,yaw,pitch,roll,cable_offset_m\n");
+                    for (s, (pose, c)) in project
+                        .sensors
+                        .iter()
+                        .zip(truth.poses.iter().zip(&truth.cable_offsets_m))
+                    {
+                        let a = pose.to_array();
+                        text += &format!(
+                            "{},{},{},{},{},{},{},{c}\n",
+                            s.id,
+                            a[0],
+                            a[1],
+                            a[2],
+                            a[3].to_degrees(),
+                            a[4].to_degrees(),
+                            a[5].to_degrees()
+                        );
+                    }
+                    write_atomic(&dir.join("truth.csv"), text.as_bytes())?;
                 }
                 None => write_project_output(out.as_deref(), &project)?,
             }
