@@ -9,7 +9,7 @@
 //!   points are never used. σ is the aggregate's standard error (RMS of azimuth and elevation),
 //!   at least [`MIN_SIGMA_RAD`].
 //! - **TDOA**: each (sensor, reference, point) series aggregated by the project's aggregator
-//!   ([`crate::aggregate::aggregate_scalar`]: gross NLOS outliers dropped, median or Huber).
+//!   ([`crate::aggregate::aggregate_values`]: gross NLOS outliers dropped, median or Huber).
 //!   σ is its standard error, at least the pooled spread (median over series with ≥ 3
 //!   samples, else [`DEFAULT_TDOA_SIGMA_M`]) over √n, so a one-sample series is not trusted
 //!   to the millimetre.
@@ -42,7 +42,7 @@ use std::collections::HashMap;
 use nalgebra::{Matrix3, Vector3};
 use thiserror::Error;
 
-use crate::aggregate::aggregate_scalar;
+use crate::aggregate::aggregate_values;
 use crate::geometry::Pose;
 use crate::locate::{FixOptions, LocatorSensor, Term, locate};
 use crate::model::{Adjustment, FixedParams, Project, Status};
@@ -268,7 +268,7 @@ fn tdoa_terms(project: &Project) -> Vec<TdoaTerm> {
     let aggregates: Vec<_> = project
         .tdoa
         .iter()
-        .map(|t| aggregate_scalar(t.tdoa_m(), settings))
+        .map(|t| aggregate_values(t.tdoa_m(), settings))
         .collect();
     let mut spreads: Vec<f64> = aggregates
         .iter()

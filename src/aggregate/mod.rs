@@ -1,5 +1,5 @@
 //! Robust aggregation of the raw samples of one (sensor, point) pair into one AOA (and, the
-//! same way, of one TDOA series into one difference: [`aggregate_scalar`]).
+//! same way, of one TDOA series into one difference: [`aggregate_values`]).
 //!
 //! Each angle is aggregated on its own (azimuth and elevation are the two coordinates of the
 //! bearing; within a field of view of ±65° neither wraps).
@@ -17,16 +17,19 @@
 //!      reweighted means from the median: weights `min(1, k s / |x − μ|)`. It is 95 % as
 //!      efficient as the mean for Gaussian noise and still bounded against outliers.
 //!
+//! A scalar series (a TDOA range difference per window or dwell) is aggregated by the same
+//! steps ([`aggregate_values`]), with the same estimator.
+//!
 //! The standard error of each estimate is reported: `1.2533 s / √n` for the median and the
 //! sandwich form `s · √(mean ψ²) / (mean ψ′) / √n` for Huber.
 
 mod pair;
 mod robust;
-mod scalar;
+mod value;
 
 pub use pair::{PairAggregate, aggregate_pair};
 pub use robust::{huber_location, mad_scale, median};
-pub use scalar::{ScalarAggregate, aggregate_scalar};
+pub use value::{ValueAggregate, aggregate_values};
 
 // The settings are value types the project holds: they live in `model`.
 pub use crate::model::{AggregateSettings, Aggregator};

@@ -24,8 +24,9 @@
 //! arrival** (as range, CONVENTIONS) between sensor `s` and reference `r` joins the same
 //! least-squares problem with the residual `(|x − p_s| − |x − p_r| + c_s − c_r − d)/σ_d`
 //! (`c` the cable offsets) and the Jacobian row `(x − p_s)/|x − p_s| − (x − p_r)/|x − p_r|`.
-//! The angles start the fit; with too few angles to triangulate, it starts at the sensors'
-//! centroid. A fix needs as many equations (2 per angle pair, 1 per time difference) as
+//! The angles start the fit; with too few angles to triangulate, it starts where the sensors'
+//! boresights meet (the least-squares point of the rays along each sensor's +x), or at their
+//! centroid when those are parallel. A fix needs as many equations (2 per angle pair, 1 per time difference) as
 //! unknowns; the DOP is that of the angles alone.
 //!
 //! A place where Gauss-Newton ends is a fix only when it descended, is not at a sensor it used,
@@ -42,10 +43,13 @@ pub use engine::{
     RejectedSensor, SITE_MARGIN_M, SensorRejection, Term, locate, triangulate,
 };
 pub use epochs::{
-    Epoch, Granularity, GranularityError, VISIT_GAP_S, form_aggregate_epochs, form_epochs,
+    Epoch, EpochMinimum, Granularity, GranularityError, TDOA_SIGMA_FLOOR_M, TdoaDifference,
+    TdoaInput, VISIT_GAP_S, form_aggregate_epochs, form_epochs, form_joint_aggregate_epochs,
+    form_joint_epochs, tdoa_sample_sigma_m,
 };
 pub use evaluate::{
     EvalFix, EvalOptions, EvalProgress, Evaluation, Holdout, MethodAccuracy, NotEvaluated, PoseSet,
-    evaluate, evaluate_with, locate_epochs, point_epochs, pose_sets, site_bounds_m, summarize,
+    TDOA_SIGMA_DEFAULT_M, Terms, cable_offsets_m, evaluate, evaluate_with, locate_epochs,
+    locate_epochs_with, point_epochs, pose_sets, site_bounds_m, summarize, tdoa_sigmas_m,
 };
 pub use verdict::{Comparison, MIN_POINTS, RESAMPLES, Verdict, compare, compare_with_manual};
