@@ -471,3 +471,77 @@ impl Problem for SiteProblem<'_> {
         self.state = state;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::adjust::PointKnowledge;
+    use crate::model::FixedParams;
+    use crate::sim::{AdjustSiteConfig, Rng, adjust_site};
+
+    /// Every analytic Jacobian (AOA w.r.t. pose and point in both rotation modes, TDOA w.r.t.
+    /// positions, offsets and point, the priors) against central differences through
+    /// `retract`, at a state away from the truth (non-zero residuals, rotated priors).
+    #[test]
+    fn jacobians_match_central_differences() {
+        let mut rng = Rng::new(11);
+        let mut input = adjust_site(
+            &AdjustSiteConfig {
+                tags: 6,
+                surveyed: 2,
+                aoa_sigma_rad: Some(0.01),
+                ..AdjustSiteConfig::default()
+            },
+            &mut rng,
+        );
+        // Sensor 2: Euler mode (roll held); sensor 3: priors; a prior point.
+        input.sensors[1].fixed = FixedParams::NONE.with(PoseParam::Roll);
+        input.sensors[2].position_prior_sigma_m = Some(0.1);
+        input.sensors[2].orientation_prior_sigma_rad = Some(0.05);
+        input.sensors[1].orientation_prior_sigma_rad = Some(0.05);
+        input.points[1].knowledge = PointKnowledge::Prior { sigma_m: 0.02 };
+        let mut problem = SiteProblem::new(&input);
+        // Move away from the start so the priors' residuals are not zero.
+        for b in 0..problem.blocks.len() {
+            let d: Vec<f64> = (0..problem.blocks[b].dim())
+                .map(|k| 0.03 * ((b * 7 + k) as f64).sin())
+                .collect();
+            problem.retract(b, &d);
+        }
+        assert!(problem.sensors[1].mode == RotationMode::Euler);
+        assert!(problem.sensors[0].mode == RotationMode::Incremental);
+        let h = 1e-6;
+        let mut checked = 0;
+        for i in 0..problem.residual_block_count() {
+            let rb = problem.residual_block(i, true).unwrap();
+            for (b, j) in &rb.jacobians {
+                for k in 0..problem.blocks[*b].dim() {
+                    let saved = problem.state();
+                    let mut d = vec![0.0; problem.blocks[*b].dim()];
+                    d[k] = h;
+                    problem.retract(*b, &d);
+                    let plus = problem.residual_block(i, false).unwrap().residual;
+                    problem.set_state(saved.clone());
+                    d[k] = -h;
+                    problem.retract(*b, &d);
+                    let minus = problem.residual_block(i, false).unwrap().residual;
+                    problem.set_state(saved);
+                    let num = (plus - minus) / (2.0 * h);
+                    for r in 0..num.len() {
+                        let scale = 1.0 + j[(r, k)].abs();
+                        assert!(
+                            (num[r] - j[(r, k)]).abs() < 1e-5 * scale,
+                            "block {i} param {} row {r}: analytic {} numeric {}",
+                            problem.blocks[*b].param_names[k],
+                            j[(r, k)],
+                            num[r]
+                        );
+                        checked += 1;
+                    }
+                }
+            }
+        }
+        // AOA and TDOA terms of every kind were seen.
+        assert!(checked > 500, "{checked}");
+    }
+}
