@@ -10,9 +10,7 @@
 //! rotation error vector against χ₃).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use boresight::adjust::{
-    AdjustError, AdjustReport, PointKnowledge, SiteInput, UndeterminedKind, adjust, crlb,
-};
+use boresight::adjust::{AdjustError, PointKnowledge, SiteInput, UndeterminedKind, adjust, crlb};
 use boresight::geometry::{Aoa, PoseParam, log_so3};
 use boresight::lsq::LinearSolver;
 use boresight::model::FixedParams;
@@ -27,8 +25,9 @@ fn renoise(truth: &SiteInput, rng: &mut Rng) -> SiteInput {
     let mut out = truth.clone();
     for t in &mut out.aoa {
         let s = &truth.sensors[t.sensor];
-        let a = Aoa::from_point_in_sensor(&s.pose.point_in_sensor(&truth.points[t.point].position_m))
-            .unwrap();
+        let a =
+            Aoa::from_point_in_sensor(&s.pose.point_in_sensor(&truth.points[t.point].position_m))
+                .unwrap();
         t.measured = Aoa::new(
             a.azimuth_rad + t.sigma_rad * rng.normal(),
             a.elevation_rad + t.sigma_rad * rng.normal(),
@@ -61,13 +60,21 @@ fn hall(config: AdjustSiteConfig, seed: u64) -> SiteInput {
     adjust_site(&config, &mut Rng::new(seed))
 }
 
-fn max_position_error(report: &AdjustReport, truth: &SiteInput) -> f64 {
-    report
-        .sensors
-        .iter()
-        .zip(&truth.sensors)
-        .map(|(r, t)| (r.pose.position_m - t.pose.position_m).norm())
-        .fold(0.0, f64::max)
+/// The hall with its four surveyed points where a surveyor would put them: near the corners,
+/// alternately 0.3 m and 2 m high (the measurements regenerated for them).
+fn hall_surveyed_at_corners(config: AdjustSiteConfig, seed: u64) -> SiteInput {
+    let mut truth = hall(config, seed);
+    let corners = [
+        (1.0, 1.0, 0.3),
+        (19.0, 1.5, 2.0),
+        (18.5, 11.0, 0.3),
+        (1.5, 11.0, 2.0),
+    ];
+    for (p, (x, y, z)) in truth.points.iter_mut().zip(corners) {
+        assert_eq!(p.knowledge, PointKnowledge::Surveyed);
+        p.position_m = Vector3::new(x, y, z);
+    }
+    renoise(&truth, &mut Rng::new(seed + 1000))
 }
 
 /// A mixed problem (AOA + TDOA, a sensor in Euler mode with a prior, a prior point, unknown
@@ -93,7 +100,12 @@ fn schur_and_dense_agree() {
     let schur = adjust(&input).unwrap();
     input.options.linear = LinearSolver::Dense;
     let dense = adjust(&input).unwrap();
-    assert!(schur.ok() && dense.ok(), "{:?} {:?}", schur.lsq.termination, schur.undetermined);
+    assert!(
+        schur.ok() && dense.ok(),
+        "{:?} {:?}",
+        schur.lsq.termination,
+        schur.undetermined
+    );
     assert_eq!(schur.lsq.iterations, dense.lsq.iterations);
     assert_eq!(schur.lsq.analysis.rank, dense.lsq.analysis.rank);
     let rel = |a: f64, b: f64, scale: f64| (a - b).abs() <= 1e-9 * scale;
@@ -101,7 +113,10 @@ fn schur_and_dense_agree() {
         for (a, b) in s.pose.to_array().iter().zip(d.pose.to_array()) {
             assert!(rel(*a, b, 1.0 + b.abs()), "{a} vs {b}");
         }
-        let (cs, cd) = (s.covariance.covariance.unwrap(), d.covariance.covariance.unwrap());
+        let (cs, cd) = (
+            s.covariance.covariance.unwrap(),
+            d.covariance.covariance.unwrap(),
+        );
         let scale = cd.amax();
         for (a, b) in cs.iter().zip(cd.iter()) {
             assert!(rel(*a, *b, scale), "{a} vs {b}");
@@ -136,17 +151,34 @@ fn gauge_of_an_unanchored_tdoa_site_is_named() {
     );
     let input = perturbed(&renoise(&truth, &mut rng), 0.2, 0.0, &mut rng);
     let report = adjust(&input).unwrap();
-    assert!(report.lsq.termination.converged(), "{:?}", report.lsq.termination);
+    assert!(
+        report.lsq.termination.converged(),
+        "{:?}",
+        report.lsq.termination
+    );
     let kinds: Vec<&UndeterminedKind> = report.undetermined.iter().map(|u| &u.kind).collect();
     for axis in 0..3 {
-        assert!(kinds.contains(&&UndeterminedKind::Translation { axis }), "{kinds:?}");
-        assert!(kinds.contains(&&UndeterminedKind::Rotation { axis }), "{kinds:?}");
+        assert!(
+            kinds.contains(&&UndeterminedKind::Translation { axis }),
+            "{kinds:?}"
+        );
+        assert!(
+            kinds.contains(&&UndeterminedKind::Rotation { axis }),
+            "{kinds:?}"
+        );
     }
     assert!(!kinds.contains(&&UndeterminedKind::CommonCableOffset));
     assert!(!kinds.contains(&&UndeterminedKind::Scale));
     assert_eq!(report.undetermined.len(), 6, "{:?}", report.undetermined);
-    assert!(report.undetermined[0].message.contains("survey ≥ 3 non-collinear points"));
-    assert_eq!(report.lsq.analysis.parameter_count - report.lsq.analysis.rank, 6);
+    assert!(
+        report.undetermined[0]
+            .message
+            .contains("survey ≥ 3 non-collinear points")
+    );
+    assert_eq!(
+        report.lsq.analysis.parameter_count - report.lsq.analysis.rank,
+        6
+    );
     assert!(report.lsq.analysis.condition_number.is_infinite());
     for s in &report.sensors {
         assert!(s.pose.is_finite() && s.cable_offset_m.is_finite());
@@ -154,10 +186,18 @@ fn gauge_of_an_unanchored_tdoa_site_is_named() {
         assert!(s.covariance.covariance.is_none());
     }
     for s in &report.sensors[1..] {
-        let sigma = s.covariance.sigma_cable_offset_m.expect("offsets are determined");
+        let sigma = s
+            .covariance
+            .sigma_cable_offset_m
+            .expect("offsets are determined");
         assert!(sigma.is_finite() && sigma > 0.0 && sigma < 5.0, "{sigma}");
     }
-    assert!(report.points.iter().all(|p| p.position_m.iter().all(|v| v.is_finite())));
+    assert!(
+        report
+            .points
+            .iter()
+            .all(|p| p.position_m.iter().all(|v| v.is_finite()))
+    );
     assert!(report.lsq.final_cost.is_finite());
     // The step had no component along the gauge: the centroid of the sensors did not drift
     // beyond the noise of the start (the minimum-norm step keeps it near the start's).
@@ -184,11 +224,28 @@ fn free_common_cable_offset_is_named() {
     let input = perturbed(&renoise(&truth, &mut rng), 0.2, 0.0, &mut rng);
     let report = adjust(&input).unwrap();
     assert_eq!(report.undetermined.len(), 1, "{:?}", report.undetermined);
-    assert_eq!(report.undetermined[0].kind, UndeterminedKind::CommonCableOffset);
-    assert!(report.undetermined[0].message.contains("fix one sensor's cable_offset"));
-    assert!(report.sensors.iter().all(|s| s.covariance.sigma_cable_offset_m.is_none()));
+    assert_eq!(
+        report.undetermined[0].kind,
+        UndeterminedKind::CommonCableOffset
+    );
+    assert!(
+        report.undetermined[0]
+            .message
+            .contains("fix one sensor's cable_offset")
+    );
+    assert!(
+        report
+            .sensors
+            .iter()
+            .all(|s| s.covariance.sigma_cable_offset_m.is_none())
+    );
     // Positions are still determined (the surveyed points fix the frame).
-    assert!(report.sensors.iter().all(|s| s.covariance.sigma[0].is_some()));
+    assert!(
+        report
+            .sensors
+            .iter()
+            .all(|s| s.covariance.sigma[0].is_some())
+    );
     assert!(!report.ok());
 }
 
@@ -218,20 +275,33 @@ fn bad_input_is_refused() {
         other => panic!("{other:?}"),
     }
     let err = adjust(&truth).unwrap_err().to_string();
-    assert!(err.contains(&id) && err.contains("≥ 4 TDOA sensors"), "{err}");
+    assert!(
+        err.contains(&id) && err.contains("≥ 4 TDOA sensors"),
+        "{err}"
+    );
     let base = hall(AdjustSiteConfig::default(), 7);
     let mut bad = base.clone();
     bad.tdoa[0].reference = bad.tdoa[0].sensor;
-    assert!(matches!(adjust(&bad), Err(AdjustError::SelfReference { .. })));
+    assert!(matches!(
+        adjust(&bad),
+        Err(AdjustError::SelfReference { .. })
+    ));
     let mut bad = base.clone();
     bad.tdoa[3].point = 999;
     assert!(matches!(
         adjust(&bad),
-        Err(AdjustError::IndexOutOfRange { what: "point", index: 999, .. })
+        Err(AdjustError::IndexOutOfRange {
+            what: "point",
+            index: 999,
+            ..
+        })
     ));
     let mut bad = base.clone();
     bad.tdoa[2].sigma_m = 0.0;
-    assert!(matches!(adjust(&bad), Err(AdjustError::NonPositiveSigma { .. })));
+    assert!(matches!(
+        adjust(&bad),
+        Err(AdjustError::NonPositiveSigma { .. })
+    ));
     let mut bad = base.clone();
     bad.sensors[2].pose.yaw_rad = f64::NAN;
     assert!(matches!(adjust(&bad), Err(AdjustError::NonFinite { .. })));
@@ -245,4 +315,359 @@ fn bad_input_is_refused() {
     }
     assert!(matches!(adjust(&bad), Err(AdjustError::NothingToEstimate)));
     assert!(matches!(crlb(&bad), Err(AdjustError::NothingToEstimate)));
+}
+
+/// Normalised errors of a Monte Carlo run set.
+#[derive(Default)]
+struct Mc {
+    /// Per run and solved sensor: Mahalanobis norm of the position error.
+    position: Vec<f64>,
+    /// Per run and solved offset: |e| / σ.
+    offset: Vec<f64>,
+    /// Per run and solved orientation: Mahalanobis norm of the Euler-angle error.
+    orientation: Vec<f64>,
+    /// Per run and unknown point: Mahalanobis norm of its error.
+    point: Vec<f64>,
+    /// Per run: RMS sensor position error (m) and RMS orientation error angle (rad).
+    rms_position_m: Vec<f64>,
+    rms_orientation_rad: Vec<f64>,
+    /// Per converged run (also at a wrong minimum): RMS sensor position error (m).
+    rms_all_m: Vec<f64>,
+    /// Runs that did not converge to a correct answer.
+    failed: usize,
+}
+
+impl Mc {
+    fn ratio(v: &[f64], bound: f64) -> f64 {
+        q95(v.to_vec()) / bound
+    }
+    fn mean(v: &[f64]) -> f64 {
+        v.iter().sum::<f64>() / v.len() as f64
+    }
+}
+
+/// `runs` adjustments of `truth` with fresh noise from rough starts, compared with the CRLB.
+fn monte_carlo(
+    truth: &SiteInput,
+    runs: usize,
+    offset_m: f64,
+    angle_rad: f64,
+    seed: u64,
+    huber_k: Option<f64>,
+    outliers: Option<(f64, f64, f64)>,
+) -> Mc {
+    let bound = crlb(truth).unwrap();
+    let mut rng = Rng::new(seed);
+    let mut mc = Mc::default();
+    for _ in 0..runs {
+        let mut noisy = renoise(truth, &mut rng);
+        if let Some((share, lo, hi)) = outliers {
+            for t in &mut noisy.tdoa {
+                if rng.uniform() < share {
+                    t.tdoa_m += rng.range(lo, hi);
+                }
+            }
+        }
+        let mut input = perturbed(&noisy, offset_m, angle_rad, &mut rng);
+        input.options.huber_k = huber_k;
+        // The pseudorange hall converges linearly in its weak directions (σ of a sensor's z
+        // and cable offset 0.3–0.6 m): up to ~200 Gauss-Newton steps.
+        input.options.max_iterations = 400;
+        let report = adjust(&input).unwrap();
+        // A converged run at the right minimum: every sensor within 8 of its CRLB
+        // Mahalanobis norm (χ₃ > 8 has probability 10⁻¹³).
+        let wrong = report
+            .sensors
+            .iter()
+            .zip(&truth.sensors)
+            .enumerate()
+            .any(|(i, (r, t))| {
+                bound.sensors[i].sigma[0].is_some()
+                    && maha(
+                        &(r.pose.position_m - t.pose.position_m),
+                        &position_cov(&bound.sensors[i]),
+                    ) > 8.0
+            });
+        if !report.lsq.termination.converged() {
+            mc.failed += 1;
+            continue;
+        }
+        let rms = (report
+            .sensors
+            .iter()
+            .zip(&truth.sensors)
+            .map(|(r, t)| (r.pose.position_m - t.pose.position_m).norm_squared())
+            .sum::<f64>()
+            / truth.sensors.len() as f64)
+            .sqrt();
+        mc.rms_all_m.push(rms);
+        if wrong {
+            mc.failed += 1;
+            continue;
+        }
+        let (mut sp, mut so, mut n) = (0.0, 0.0, 0.0);
+        for (i, (r, t)) in report.sensors.iter().zip(&truth.sensors).enumerate() {
+            let b = &bound.sensors[i];
+            let e = r.pose.position_m - t.pose.position_m;
+            sp += e.norm_squared();
+            n += 1.0;
+            if b.sigma[0].is_some() {
+                mc.position.push(maha(&e, &position_cov(b)));
+            }
+            if let Some(s) = b.sigma_cable_offset_m {
+                mc.offset
+                    .push((r.cable_offset_m - t.cable_offset_m).abs() / s);
+            }
+            if b.sigma[3].is_some() {
+                let c = b.covariance.unwrap().fixed_view::<3, 3>(3, 3).into_owned();
+                let (a, tp) = (r.pose.to_array(), t.pose.to_array());
+                let e = Vector3::new(
+                    boresight::geometry::wrap_angle_rad(a[3] - tp[3]),
+                    a[4] - tp[4],
+                    boresight::geometry::wrap_angle_rad(a[5] - tp[5]),
+                );
+                mc.orientation.push(maha(&e, &c));
+                let rel = t.pose.world_from_sensor_rotation().transpose()
+                    * r.pose.world_from_sensor_rotation();
+                so += log_so3(&rel).norm_squared();
+            }
+        }
+        mc.rms_position_m.push((sp / n).sqrt());
+        mc.rms_orientation_rad.push((so / n).sqrt());
+        for (j, (r, t)) in report.points.iter().zip(&truth.points).enumerate() {
+            if let Some(Some(c)) = bound
+                .points
+                .get(j)
+                .map(|c| c.as_ref().and_then(|c| c.covariance))
+            {
+                mc.point.push(maha(&(r.position_m - t.position_m), &c));
+            }
+        }
+    }
+    mc
+}
+
+/// Thesis 5.1 pseudorange self-calibration: 6 sensors near the ceiling of a 20 × 12 × 4 m
+/// hall, 40 unknown tag positions + 4 surveyed points, TDOA σ = 5 cm, unknown sensor
+/// positions and cable offsets (S1's held), starts 0.5 m off; 120 runs. The four surveyed
+/// points are near the hall's corners; even so the geometry is weak (CRLB σ of a sensor's x/y
+/// 0.1–0.26 m, of a cable offset 0.2–0.45 m), and in it the estimator is not fully efficient:
+/// measured (seed 21) position ratio 1.09, cable-offset ratio 1.29, no failed run. The same
+/// site at σ = 1 cm (`pseudorange_is_efficient_at_small_noise`) is at the bound, so the
+/// excess is the model's nonlinearity, not a wrong bound.
+#[test]
+fn pseudorange_self_calibration_attains_the_crlb() {
+    let truth = hall_surveyed_at_corners(AdjustSiteConfig::default(), 21);
+    let mc = monte_carlo(&truth, 120, 0.5, 0.0, 21, None, None);
+    let pos = Mc::ratio(&mc.position, SQRT_CHI2_3_95);
+    let off = Mc::ratio(&mc.offset, 1.959_964);
+    eprintln!(
+        "pseudorange: position ratio {pos:.3}, offset ratio {off:.3}, failed {}, rms position {:.4} m",
+        mc.failed,
+        Mc::mean(&mc.rms_position_m)
+    );
+    assert_eq!(mc.failed, 0);
+    assert_eq!(mc.position.len(), 120 * 6);
+    assert_eq!(mc.offset.len(), 120 * 5);
+    assert!((0.8..=1.3).contains(&pos), "{pos}");
+    assert!((0.8..=1.3).contains(&off), "{off}");
+}
+
+/// Convergence of the pseudorange self-calibration from rough sensor and tag positions off by
+/// 0.5 / 1 / 2 / 5 m (random directions, cable offsets started at 0), 40 runs each: the share
+/// converging to the right minimum (every sensor within Mahalanobis 8 of the truth).
+/// Measured (seed 22): 100 %, 95 %, 87.5 %, 52.5 %; median 12.5 iterations from 0.5 m (up to
+/// ~200 in the slowest runs: Gauss-Newton converges linearly along the weak directions).
+#[test]
+fn pseudorange_convergence_from_rough_positions() {
+    let truth = hall_surveyed_at_corners(AdjustSiteConfig::default(), 21);
+    let mut rates = Vec::new();
+    for offset in [0.5, 1.0, 2.0, 5.0] {
+        let mc = monte_carlo(&truth, 40, offset, 0.0, 22, None, None);
+        rates.push(1.0 - mc.failed as f64 / 40.0);
+    }
+    let its = |offset: f64| {
+        let mut rng = Rng::new(27);
+        let mut v: Vec<f64> = (0..20)
+            .map(|_| {
+                let mut input = perturbed(&renoise(&truth, &mut rng), offset, 0.0, &mut rng);
+                input.options.max_iterations = 400;
+                adjust(&input).unwrap().lsq.iterations as f64
+            })
+            .collect();
+        quantile(&mut v, 0.5).unwrap()
+    };
+    let median = its(0.5);
+    eprintln!("convergence rates at 0.5/1/2/5 m: {rates:?}, median iterations at 0.5 m {median}");
+    assert_eq!(rates[0], 1.0);
+    assert!(
+        rates[1] >= 0.85 && rates[2] >= 0.75 && rates[3] >= 0.35,
+        "{rates:?}"
+    );
+    // Far starts fail more often (the test can tell).
+    assert!(rates[3] < rates[0]);
+    assert!(median <= 30.0, "{median}");
+}
+
+/// The Ubisense LE method: sensor and point positions known, only the cable offsets
+/// estimated (a linear problem) from TDOA at 20 surveyed points; 200 runs.
+/// Measured (seed 23): ratio 1.005.
+#[test]
+fn cable_offsets_at_known_points_attain_the_crlb() {
+    let mut truth = hall(
+        AdjustSiteConfig {
+            tags: 0,
+            surveyed: 20,
+            ..AdjustSiteConfig::default()
+        },
+        23,
+    );
+    for s in &mut truth.sensors {
+        s.fixed = FixedParams::POSITION;
+    }
+    let mc = monte_carlo(&truth, 200, 0.0, 0.0, 23, None, None);
+    let off = Mc::ratio(&mc.offset, 1.959_964);
+    let bound = crlb(&truth).unwrap();
+    eprintln!(
+        "cable offsets: ratio {off:.3}, failed {}, crlb σ {:?}",
+        mc.failed,
+        bound
+            .sensors
+            .iter()
+            .map(|s| s.sigma_cable_offset_m)
+            .collect::<Vec<_>>()
+    );
+    assert_eq!(mc.failed, 0);
+    assert_eq!(mc.offset.len(), 200 * 5);
+    assert!(mc.position.is_empty());
+    assert!((0.8..=1.3).contains(&off), "{off}");
+}
+
+fn walked_tag(seed: u64, tdoa: bool) -> SiteInput {
+    hall(
+        AdjustSiteConfig {
+            aoa_sigma_rad: Some(0.01),
+            tdoa_sigma_m: tdoa.then_some(0.05),
+            ..AdjustSiteConfig::default()
+        },
+        seed,
+    )
+}
+
+/// Joint AOA adjustment with a walked tag: 40 unsurveyed tag positions, 4 surveyed points
+/// for the gauge, AOA σ = 0.01 rad; all six pose parameters of every sensor free, starts
+/// 0.3 m and 3° off; 100 runs.
+/// Measured (seed 24): position ratio 0.997, orientation 1.039, tag positions 0.988.
+#[test]
+fn walked_tag_aoa_adjustment_attains_the_crlb() {
+    let truth = walked_tag(24, false);
+    let mc = monte_carlo(&truth, 100, 0.3, 0.05, 24, None, None);
+    let pos = Mc::ratio(&mc.position, SQRT_CHI2_3_95);
+    let rot = Mc::ratio(&mc.orientation, SQRT_CHI2_3_95);
+    let pts = Mc::ratio(&mc.point, SQRT_CHI2_3_95);
+    eprintln!(
+        "walked tag: position {pos:.3}, orientation {rot:.3}, points {pts:.3}, failed {}",
+        mc.failed
+    );
+    assert_eq!(mc.failed, 0);
+    assert_eq!(mc.orientation.len(), 600);
+    assert_eq!(mc.point.len(), 4000);
+    for r in [pos, rot, pts] {
+        assert!((0.8..=1.3).contains(&r), "{r}");
+    }
+}
+
+/// The hybrid one-step fit (TDOA + AOA at the same data) determines orientations at least as
+/// well as AOA alone: in the CRLB (information only adds) and in the Monte Carlo RMS
+/// orientation error.
+/// Measured (seed 25, 60 runs each): orientation RMS 0.663° hybrid vs 0.747° AOA-only,
+/// position RMS 0.086 m vs 0.118 m.
+#[test]
+fn hybrid_orientation_is_no_worse_than_aoa_only() {
+    let hybrid = walked_tag(25, true);
+    let mut aoa_only = hybrid.clone();
+    aoa_only.tdoa.clear();
+    for s in &mut aoa_only.sensors {
+        s.solve_cable_offset = false;
+        s.cable_offset_m = 0.0;
+    }
+    let (bh, ba) = (crlb(&hybrid).unwrap(), crlb(&aoa_only).unwrap());
+    let trace = |c: &boresight::adjust::SensorCovariance| {
+        let m = c.covariance.unwrap();
+        m[(3, 3)] + m[(4, 4)] + m[(5, 5)]
+    };
+    for (h, a) in bh.sensors.iter().zip(&ba.sensors) {
+        assert!(
+            trace(h) <= trace(a) * (1.0 + 1e-9),
+            "{} > {}",
+            trace(h),
+            trace(a)
+        );
+    }
+    let mh = monte_carlo(&hybrid, 60, 0.3, 0.05, 25, None, None);
+    let ma = monte_carlo(&aoa_only, 60, 0.3, 0.05, 25, None, None);
+    let (rh, ra) = (
+        Mc::mean(&mh.rms_orientation_rad),
+        Mc::mean(&ma.rms_orientation_rad),
+    );
+    let (ph, pa) = (Mc::mean(&mh.rms_position_m), Mc::mean(&ma.rms_position_m));
+    eprintln!(
+        "hybrid: orientation rms {:.4}° vs AOA-only {:.4}°, position {ph:.4} vs {pa:.4} m, failed {} {}",
+        rh.to_degrees(),
+        ra.to_degrees(),
+        mh.failed,
+        ma.failed
+    );
+    assert_eq!(mh.failed + ma.failed, 0);
+    assert!(rh <= ra, "{rh} > {ra}");
+}
+
+/// 5 % NLOS outliers (+0.5–3 m on TDOA) in the hybrid walked-tag data (AOA σ 0.01 rad, TDOA
+/// σ 5 cm): Huber (k = 1.5 σ) keeps the RMS sensor position error within 1.5× of the clean
+/// run; plain least squares does not. (TDOA alone in the six-sensor hall has too little
+/// redundancy — 2 per tag — for any robust loss to see the outliers.)
+/// Measured (seed 26, 40 runs): clean 0.100 m, Huber 0.096 m, plain 0.343 m.
+#[test]
+fn huber_resists_nlos_outliers() {
+    let truth = walked_tag(26, true);
+    let clean = monte_carlo(&truth, 40, 0.3, 0.05, 26, None, None);
+    let huber = monte_carlo(&truth, 40, 0.3, 0.05, 26, Some(1.5), Some((0.05, 0.5, 3.0)));
+    let plain = monte_carlo(&truth, 40, 0.3, 0.05, 26, None, Some((0.05, 0.5, 3.0)));
+    let (c, h, p) = (
+        Mc::mean(&clean.rms_all_m),
+        Mc::mean(&huber.rms_all_m),
+        Mc::mean(&plain.rms_all_m),
+    );
+    eprintln!(
+        "nlos: clean {c:.4} m, huber {h:.4} m, plain {p:.4} m, failed {} {} {}",
+        clean.failed, huber.failed, plain.failed
+    );
+    assert_eq!(clean.rms_all_m.len(), 40);
+    assert_eq!(huber.rms_all_m.len(), 40);
+    assert!(h <= 1.5 * c, "{h} vs {c}");
+    assert!(p > 2.0 * c, "{p} vs {c}");
+}
+
+/// The pseudorange hall at σ = 1 cm: the estimator attains the bound (ratios near 1), so the
+/// excess at 5 cm is nonlinearity.
+/// Measured (seed 28, 100 runs): position ratio 0.985, cable-offset ratio 1.064.
+#[test]
+fn pseudorange_is_efficient_at_small_noise() {
+    let truth = hall_surveyed_at_corners(
+        AdjustSiteConfig {
+            tdoa_sigma_m: Some(0.01),
+            ..AdjustSiteConfig::default()
+        },
+        21,
+    );
+    let mc = monte_carlo(&truth, 100, 0.3, 0.0, 28, None, None);
+    let pos = Mc::ratio(&mc.position, SQRT_CHI2_3_95);
+    let off = Mc::ratio(&mc.offset, 1.959_964);
+    eprintln!(
+        "pseudorange 1 cm: position ratio {pos:.3}, offset ratio {off:.3}, failed {}",
+        mc.failed
+    );
+    assert_eq!(mc.failed, 0);
+    assert!((0.85..=1.15).contains(&pos), "{pos}");
+    assert!((0.85..=1.15).contains(&off), "{off}");
 }

@@ -155,6 +155,7 @@ pub fn solve<P: Problem>(problem: &mut P, options: &LsqOptions) -> Result<LsqRep
         };
         history.push(c);
         iterations += 1;
+
         if full && normal.cost - c <= COST_TOLERANCE * normal.cost {
             termination = Termination::CostChange;
             break;

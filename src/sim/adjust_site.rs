@@ -166,7 +166,8 @@ pub fn adjust_site(config: &AdjustSiteConfig, rng: &mut Rng) -> SiteInput {
             }
         }
         if let (Some(sigma), Some(&r)) = (config.tdoa_sigma_m, visible.first()) {
-            let range = |s: usize| (sensors[s].pose.position_m - q).norm() + sensors[s].cable_offset_m;
+            let range =
+                |s: usize| (sensors[s].pose.position_m - q).norm() + sensors[s].cable_offset_m;
             for &s in &visible[1..] {
                 tdoa.push(TdoaTerm {
                     sensor: s,
