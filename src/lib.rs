@@ -11,6 +11,9 @@
 //! * [`model`] — the project: sensors, points, samples, settings;
 //! * [`correction`] — angle-correction maps applied to raw samples (thesis 5.2.4);
 //! * [`aggregate`] — robust per-(sensor, point) aggregation of raw samples;
+//! * [`lsq`] — the one least-squares core (Gauss-Newton/LM, robust weights, dense or Schur
+//!   solves, covariance blocks, named null directions);
+//! * [`adjust`] — the site adjustment: poses, cable offsets and tag positions from AOA/TDOA;
 //! * [`solve`] — the flexible calibration (Gauss-Newton), the Ubisense baselines, reports;
 //! * [`io`] — CSV interchange files, the RON project file, solved-pose outputs;
 //! * [`locate`] — tag positions from the AOA of calibrated sensors (triangulation, robust GN, covariance);

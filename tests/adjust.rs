@@ -671,3 +671,33 @@ fn pseudorange_is_efficient_at_small_noise() {
     assert!((0.85..=1.15).contains(&pos), "{pos}");
     assert!((0.85..=1.15).contains(&off), "{off}");
 }
+
+/// A sensor whose orientation is to be solved but that has no AOA terms: its rotation is
+/// named as an undetermined combination of its own parameters.
+#[test]
+fn an_orientation_without_aoa_is_named() {
+    let mut rng = Rng::new(8);
+    let mut truth = hall(AdjustSiteConfig::default(), 8);
+    truth.sensors[2].solve_orientation = true;
+    let input = perturbed(&renoise(&truth, &mut rng), 0.1, 0.0, &mut rng);
+    let report = adjust(&input).unwrap();
+    assert_eq!(report.undetermined.len(), 3, "{:?}", report.undetermined);
+    for u in &report.undetermined {
+        let UndeterminedKind::Other { parameters } = &u.kind else {
+            panic!("{u:?}");
+        };
+        assert!(
+            parameters
+                .iter()
+                .all(|p| p.starts_with("sensor S3 rotation")),
+            "{parameters:?}"
+        );
+    }
+    assert!(
+        report.sensors[2].covariance.sigma[3..]
+            .iter()
+            .all(Option::is_none)
+    );
+    assert!(report.sensors[2].covariance.sigma[0].is_some());
+    assert!(report.sensors[1].covariance.covariance.is_some());
+}

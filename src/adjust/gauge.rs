@@ -93,7 +93,6 @@ pub(crate) fn undetermined(problem: &SiteProblem<'_>, analysis: &Analysis) -> Ve
     candidates.push(Candidate::Scale);
     let mut out = Vec::new();
     let mut matched: Vec<DVector<f64>> = Vec::new();
-    let mut site = Vec::new();
     for c in &candidates {
         let v = direction(problem, analysis, c);
         if v.norm() == 0.0 || !analysis.null_space_contains(&v) {
@@ -123,22 +122,22 @@ pub(crate) fn undetermined(problem: &SiteProblem<'_>, analysis: &Analysis) -> Ve
                     .to_string()
             }
         };
-        if !matches!(c, Candidate::Offset) {
-            site.push(message.clone());
-        }
         out.push(Undetermined { kind, message });
     }
-    // How many null dimensions the named freedoms explain.
-    let explained = if matched.is_empty() {
-        0
-    } else {
-        let m = DMatrix::from_columns(&matched);
-        let sv = m.singular_values();
-        let max = sv.max();
-        sv.iter().filter(|&&s| s > 1e-8 * max).count()
-    };
-    if nullity > explained {
-        for dir in analysis.undetermined.iter().skip(explained) {
+    // The null directions the named freedoms leave: the null basis with their span
+    // projected out (scaled coordinates), by SVD.
+    let mut rest = analysis.null_basis_scaled.clone();
+    if !matched.is_empty() {
+        let q = DMatrix::from_columns(&matched).qr().q();
+        rest -= &q * (q.transpose() * &rest);
+    }
+    let svd = rest.svd(true, false);
+    if let Some(u) = svd.u {
+        for (c, &sv) in svd.singular_values.iter().enumerate() {
+            if sv <= 1e-4 {
+                continue;
+            }
+            let dir = analysis.describe_scaled(&u.column(c).into_owned());
             let parameters: Vec<String> = dir
                 .components
                 .iter()

@@ -21,7 +21,8 @@
 //! Robust: a Huber threshold (σ units) down-weights whole AOA/TDOA terms (priors are never
 //! down-weighted). Gauge: only differences of cable offsets, and only relative geometry when
 //! nothing surveyed or held fixes the frame, are observable; such freedoms are not errors but
-//! are named in [`AdjustReport::undetermined`] (see [`gauge`](self)). [`crlb`] evaluates the
+//! are named in [`AdjustReport::undetermined`] (translation, rotation, scale, the common
+//! cable offset, or the parameters of any other null direction). [`crlb`] evaluates the
 //! same model's Fisher information at the given (true) values without iterating.
 
 mod error;

@@ -91,6 +91,8 @@ pub struct Analysis {
     pub scale: DVector<f64>,
     /// Orthonormal basis of the null space of `D N D` (full ordering, scaled).
     pub null_basis_scaled: DMatrix<f64>,
+    /// The name of every parameter (full ordering).
+    pub parameter_names: Vec<String>,
 }
 
 impl Analysis {
@@ -109,6 +111,23 @@ impl Analysis {
             .all(|&d| d)
             .then(|| self.covariance_blocks.get(block))
             .flatten()
+    }
+
+    /// A direction given in the scaled full ordering, unscaled, normalised and named.
+    pub fn describe_scaled(&self, v_scaled: &DVector<f64>) -> UndeterminedDirection {
+        let v = v_scaled.component_mul(&self.scale);
+        let norm = v.norm();
+        let v = if norm > 0.0 { v / norm } else { v };
+        let max = v.amax();
+        let mut components: Vec<NamedComponent> = (0..v.len())
+            .filter(|&i| max > 0.0 && v[i].abs() >= 0.05 * max)
+            .map(|i| NamedComponent {
+                name: self.parameter_names.get(i).cloned().unwrap_or_default(),
+                weight: v[i],
+            })
+            .collect();
+        components.sort_by(|a, b| b.weight.abs().total_cmp(&a.weight.abs()));
+        UndeterminedDirection { components }
     }
 
     /// True if the direction `v` (full ordering, the problem's units) lies in the null space:

@@ -5,7 +5,7 @@ use nalgebra::DVector;
 use super::linear::{Layout, LinearSolver, Normal, assemble, cost_at, solve_scaled};
 use super::loss::Loss;
 use super::problem::Problem;
-use super::report::{Analysis, LsqReport, NamedComponent, Termination, UndeterminedDirection};
+use super::report::{Analysis, LsqReport, Termination};
 
 /// Remaining step, in units of the parameters' σ, below which the iteration has converged.
 const STATISTICAL_TOLERANCE: f64 = 0.01;
@@ -210,6 +210,7 @@ fn non_finite_report<P: Problem>(
             block_offsets: layout.offset.clone(),
             scale: DVector::from_element(layout.n, 1.0),
             null_basis_scaled: nalgebra::DMatrix::zeros(layout.n, 0),
+            parameter_names: Vec::new(),
         },
     }
 }
@@ -257,23 +258,6 @@ pub fn analyse<P: Problem>(
             names[layout.offset[b] + k] = name.clone();
         }
     }
-    let undetermined = (0..null.ncols())
-        .map(|c| {
-            let v = null.column(c).component_mul(&d);
-            let norm = v.norm();
-            let v = if norm > 0.0 { v / norm } else { v };
-            let max = v.amax();
-            let mut components: Vec<NamedComponent> = (0..layout.n)
-                .filter(|&i| v[i].abs() >= 0.05 * max)
-                .map(|i| NamedComponent {
-                    name: names[i].clone(),
-                    weight: v[i],
-                })
-                .collect();
-            components.sort_by(|a, b| b.weight.abs().total_cmp(&a.weight.abs()));
-            UndeterminedDirection { components }
-        })
-        .collect();
     let covariance_blocks = sol
         .cov_blocks
         .iter()
@@ -289,18 +273,120 @@ pub fn analyse<P: Problem>(
             c
         })
         .collect();
-    Ok(Analysis {
+    let mut analysis = Analysis {
         cost: normal.cost,
         residual_count: normal.residual_count,
         parameter_count: layout.n,
         rank,
         condition_number,
         block_residuals: normal.block_residuals,
-        undetermined,
+        undetermined: Vec::new(),
         covariance_blocks,
         determined,
         block_offsets: layout.offset,
         scale: d,
         null_basis_scaled: null,
-    })
+        parameter_names: names,
+    };
+    analysis.undetermined = (0..analysis.null_basis_scaled.ncols())
+        .map(|c| analysis.describe_scaled(&analysis.null_basis_scaled.column(c).into_owned()))
+        .collect();
+    Ok(analysis)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lsq::{ParamBlock, ResidualBlock};
+    use nalgebra::DMatrix;
+
+    /// `yᵢ = (a + b) tᵢ + c`: only `a + b` is determined.
+    struct Line {
+        t: Vec<f64>,
+        y: Vec<f64>,
+        x: [f64; 3],
+        blocks: Vec<ParamBlock>,
+    }
+
+    impl Problem for Line {
+        type State = [f64; 3];
+        fn blocks(&self) -> &[ParamBlock] {
+            &self.blocks
+        }
+        fn residual_block_count(&self) -> usize {
+            self.t.len()
+        }
+        fn residual_block(&self, i: usize, with_jacobians: bool) -> Option<ResidualBlock> {
+            let r = (self.x[0] + self.x[1]) * self.t[i] + self.x[2] - self.y[i];
+            let jacobians = if with_jacobians {
+                vec![(
+                    0,
+                    DMatrix::from_row_slice(1, 3, &[self.t[i], self.t[i], 1.0]),
+                )]
+            } else {
+                Vec::new()
+            };
+            Some(ResidualBlock {
+                residual: DVector::from_element(1, r / 0.1),
+                jacobians: jacobians.into_iter().map(|(b, j)| (b, j / 0.1)).collect(),
+            })
+        }
+        fn retract(&mut self, _block: usize, delta: &[f64]) {
+            for k in 0..3 {
+                self.x[k] += delta[k];
+            }
+        }
+        fn state(&self) -> [f64; 3] {
+            self.x
+        }
+        fn set_state(&mut self, s: [f64; 3]) {
+            self.x = s;
+        }
+    }
+
+    #[test]
+    fn rank_deficiency_gives_the_minimum_norm_step_and_names_the_direction() {
+        let t: Vec<f64> = (0..10).map(f64::from).collect();
+        let y: Vec<f64> = t.iter().map(|t| 3.0 * t + 1.0).collect();
+        let mut p = Line {
+            t,
+            y,
+            x: [0.0; 3],
+            blocks: vec![ParamBlock {
+                param_names: vec!["a".into(), "b".into(), "c".into()],
+                eliminable: false,
+            }],
+        };
+        let report = solve(&mut p, &LsqOptions::default()).unwrap();
+        assert!(report.termination.converged(), "{:?}", report.termination);
+        // Minimum-norm: the step splits a + b = 3 evenly; nothing moved along (1, −1, 0).
+        assert!(
+            (p.x[0] - 1.5).abs() < 1e-9 && (p.x[1] - 1.5).abs() < 1e-9,
+            "{:?}",
+            p.x
+        );
+        assert!((p.x[2] - 1.0).abs() < 1e-9);
+        let a = &report.analysis;
+        assert_eq!(a.rank, 2);
+        assert_eq!(report.dof, 8);
+        assert!(a.condition_number.is_infinite());
+        assert_eq!(a.sigma(0, 0), None);
+        assert_eq!(a.sigma(0, 1), None);
+        // c is determined: σ of the intercept of a 10-point fit with σ = 0.1.
+        let sc = a.sigma(0, 2).unwrap();
+        let n: f64 = 10.0;
+        let (st, stt): (f64, f64) = (45.0, 285.0);
+        let expected = 0.1 * (stt / (n * stt - st * st)).sqrt();
+        assert!(
+            (sc - expected).abs() < 1e-9 * expected,
+            "{sc} vs {expected}"
+        );
+        let dir = &a.undetermined[0];
+        let names: Vec<&str> = dir.components.iter().map(|c| c.name.as_str()).collect();
+        assert_eq!(names.len(), 2, "{names:?}");
+        assert!(names.contains(&"a") && names.contains(&"b"));
+        assert!((dir.components[0].weight + dir.components[1].weight).abs() < 1e-9);
+        assert!(a.null_space_contains(&DVector::from_vec(vec![1.0, -1.0, 0.0])));
+        assert!(!a.null_space_contains(&DVector::from_vec(vec![1.0, 1.0, 0.0])));
+    }
 }
