@@ -121,9 +121,9 @@ impl<'a> SiteProblem<'a> {
             match mode {
                 RotationMode::Held => {}
                 RotationMode::Incremental => {
-                    for k in 0..3 {
+                    for (k, a) in axis.iter().enumerate() {
                         cols.push(3 + k);
-                        names.push(format!("sensor {} rotation about its {}", s.id, axis[k]));
+                        names.push(format!("sensor {} rotation about its {a}", s.id));
                     }
                 }
                 RotationMode::Euler => {

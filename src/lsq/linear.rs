@@ -162,36 +162,48 @@ pub(crate) fn assemble<P: Problem>(
                 elim = Some(e);
             }
         }
-        let wr = &rb.residual * w;
         for (bk, jk) in &rb.jacobians {
-            let jtw = jk.transpose() * w;
-            let g = jk.transpose() * &wr;
+            let rows = jk.nrows();
+            let dk = jk.ncols();
             match layout.elim_index[*bk] {
                 None => {
                     let ok = layout.offset[*bk];
-                    let mut gv = g_r.rows_mut(ok, g.len());
-                    gv += &g;
+                    for c in 0..dk {
+                        let mut g = 0.0;
+                        for r in 0..rows {
+                            g += jk[(r, c)] * rb.residual[r];
+                        }
+                        g_r[ok + c] += w * g;
+                    }
                     for (bl, jl) in &rb.jacobians {
-                        let prod = &jtw * jl;
                         match layout.elim_index[*bl] {
                             None => {
                                 let ol = layout.offset[*bl];
-                                let mut v = a.view_mut((ok, ol), (prod.nrows(), prod.ncols()));
-                                v += &prod;
+                                add_atb(&mut a, ok, ol, jk, jl, w);
                             }
                             Some(e) => {
                                 let list = &mut bmat[e];
-                                match list.iter_mut().find(|(k, _)| k == bk) {
-                                    Some((_, m)) => *m += &prod,
-                                    None => list.push((*bk, prod)),
-                                }
+                                let at = match list.iter().position(|(k, _)| k == bk) {
+                                    Some(at) => at,
+                                    None => {
+                                        list.push((*bk, DMatrix::zeros(dk, jl.ncols())));
+                                        list.len() - 1
+                                    }
+                                };
+                                add_atb(&mut list[at].1, 0, 0, jk, jl, w);
                             }
                         }
                     }
                 }
                 Some(e) => {
-                    g_p[e] += &g;
-                    c[e] += &jtw * jk;
+                    for c in 0..dk {
+                        let mut g = 0.0;
+                        for r in 0..rows {
+                            g += jk[(r, c)] * rb.residual[r];
+                        }
+                        g_p[e][c] += w * g;
+                    }
+                    add_atb(&mut c[e], 0, 0, jk, jk, w);
                 }
             }
         }
@@ -211,6 +223,27 @@ pub(crate) fn assemble<P: Problem>(
         residual_count,
         block_residuals,
     })
+}
+
+/// `dst[r0.., c0..] += w · aᵀ b` (small blocks: plain loops, no allocation).
+fn add_atb(
+    dst: &mut DMatrix<f64>,
+    r0: usize,
+    c0: usize,
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    w: f64,
+) {
+    let rows = a.nrows();
+    for i in 0..a.ncols() {
+        for j in 0..b.ncols() {
+            let mut s = 0.0;
+            for r in 0..rows {
+                s += a[(r, i)] * b[(r, j)];
+            }
+            dst[(r0 + i, c0 + j)] += w * s;
+        }
+    }
 }
 
 impl Normal {
@@ -295,6 +328,45 @@ pub(crate) struct SymSolve {
     pub eig_range: Option<(f64, f64)>,
 }
 
+/// Above this size the condition number of a full-rank system is estimated (power
+/// iteration on `M` and on `M⁻¹` through its Cholesky factor) instead of computing every
+/// eigenvalue (`O(n³)` with a large constant).
+const EXACT_EIGEN_MAX: usize = 300;
+
+/// The largest and smallest eigenvalue of an SPD matrix by power iteration (Rayleigh
+/// quotients: the largest from below, the smallest from above; ~1 % after 60 steps on
+/// the matrices here).
+fn extreme_eigenvalues(
+    mat: &DMatrix<f64>,
+    ch: &nalgebra::Cholesky<f64, nalgebra::Dyn>,
+) -> (f64, f64) {
+    let n = mat.nrows();
+    let start = DVector::from_fn(n, |i, _| 1.0 + ((i * 7919) % 13) as f64 / 13.0);
+    let mut v = start.normalize();
+    let mut hi = 0.0;
+    for _ in 0..60 {
+        let w = mat * &v;
+        hi = v.dot(&w);
+        let norm = w.norm();
+        if norm == 0.0 {
+            break;
+        }
+        v = w / norm;
+    }
+    let mut v = start.normalize();
+    let mut inv = 0.0;
+    for _ in 0..60 {
+        let w = ch.solve(&v);
+        inv = v.dot(&w);
+        let norm = w.norm();
+        if norm == 0.0 {
+            break;
+        }
+        v = w / norm;
+    }
+    (hi, if inv > 0.0 { 1.0 / inv } else { 0.0 })
+}
+
 fn sym_solve(mat: DMatrix<f64>, rhs: &DVector<f64>, analyse: bool) -> SymSolve {
     let n = mat.nrows();
     if n == 0 {
@@ -314,10 +386,15 @@ fn sym_solve(mat: DMatrix<f64>, rhs: &DVector<f64>, analyse: bool) -> SymSolve {
         if min_pivot > RANK_CUTOFF * max_diag.max(1.0) {
             let x = ch.solve(rhs);
             let (inverse, eig_range) = if analyse {
-                let ev = mat.symmetric_eigenvalues();
-                let hi = ev.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-                let lo = ev.iter().copied().fold(f64::INFINITY, f64::min);
-                (Some(ch.inverse()), Some((hi, lo)))
+                let range = if n <= EXACT_EIGEN_MAX {
+                    let ev = mat.symmetric_eigenvalues();
+                    let hi = ev.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                    let lo = ev.iter().copied().fold(f64::INFINITY, f64::min);
+                    (hi, lo)
+                } else {
+                    extreme_eigenvalues(&mat, &ch)
+                };
+                (Some(ch.inverse()), Some(range))
             } else {
                 (None, None)
             };

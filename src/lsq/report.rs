@@ -74,6 +74,8 @@ pub struct Analysis {
     pub rank: usize,
     /// Condition number (largest / smallest eigenvalue) of the scaled matrix factored — the
     /// full `D N D` for the dense solver, the reduced `S` for Schur; ∞ when rank-deficient.
+    /// Exact up to 300 parameters in that matrix, above it estimated by power iteration
+    /// (≈ 1 %, from below).
     pub condition_number: f64,
     /// Per residual block, its whitened norm and weight.
     pub block_residuals: Vec<BlockResidual>,

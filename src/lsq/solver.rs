@@ -332,8 +332,8 @@ mod tests {
             })
         }
         fn retract(&mut self, _block: usize, delta: &[f64]) {
-            for k in 0..3 {
-                self.x[k] += delta[k];
+            for (x, d) in self.x.iter_mut().zip(delta) {
+                *x += d;
             }
         }
         fn state(&self) -> [f64; 3] {
