@@ -102,7 +102,8 @@ pub struct TdoaTerm {
 pub struct AdjustOptions {
     /// Huber threshold in σ units (`None`: plain least squares).
     pub huber_k: Option<f64>,
-    /// Iteration limit.
+    /// Iteration limit (default 200: weakly determined TDOA sites converge linearly, e.g.
+    /// the six-sensor pseudorange hall of the tests needs a median 12 and up to ~200 steps).
     pub max_iterations: usize,
     /// The linear solver.
     pub linear: LinearSolver,
@@ -112,7 +113,7 @@ impl Default for AdjustOptions {
     fn default() -> Self {
         Self {
             huber_k: None,
-            max_iterations: 50,
+            max_iterations: 200,
             linear: LinearSolver::Schur,
         }
     }
