@@ -55,5 +55,23 @@ fn lower_layers_name_nothing_above_them() {
         &["app", "cli", "session", "sim"],
     ));
     bad.extend(references(&src.join("stats"), &above_model));
+    // The least-squares core is below every user of it; the site adjustment takes plain data.
+    bad.extend(references(
+        &src.join("lsq"),
+        &[&above_model[..], &["model", "adjust", "correction"]].concat(),
+    ));
+    bad.extend(references(
+        &src.join("adjust"),
+        &[
+            "aggregate",
+            "solve",
+            "io",
+            "session",
+            "sim",
+            "locate",
+            "app",
+            "cli",
+        ],
+    ));
     assert!(bad.is_empty(), "layer violations:\n{}", bad.join("\n"));
 }

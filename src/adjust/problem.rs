@@ -475,25 +475,85 @@ impl Problem for SiteProblem<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::adjust::PointKnowledge;
+    use crate::adjust::{
+        AdjustOptions, AdjustPoint, AdjustSensor, AoaTerm, PointKnowledge, TdoaTerm,
+    };
+    use crate::geometry::Aoa;
     use crate::model::FixedParams;
-    use crate::sim::{AdjustSiteConfig, Rng, adjust_site};
+
+    /// Four ceiling sensors, two surveyed points and six tags, every sensor seeing every point
+    /// by AOA and TDOA (against S1); the measurements are arbitrary (the test moves the state).
+    fn site() -> SiteInput {
+        let sensors = [
+            (0.3, 0.3, 3.6),
+            (9.7, 0.3, 3.9),
+            (9.7, 7.7, 3.4),
+            (0.3, 7.7, 3.8),
+        ]
+        .iter()
+        .enumerate()
+        .map(|(i, &(x, y, z))| AdjustSensor {
+            id: format!("S{}", i + 1),
+            pose: Pose::new(Vector3::new(x, y, z), 0.7 + 1.6 * i as f64, -0.4, 0.05),
+            fixed: FixedParams::NONE,
+            solve_orientation: true,
+            cable_offset_m: 0.3 * i as f64,
+            solve_cable_offset: i != 0,
+            position_prior_sigma_m: None,
+            orientation_prior_sigma_rad: None,
+        })
+        .collect();
+        let points: Vec<AdjustPoint> = (0..8)
+            .map(|j| AdjustPoint {
+                id: format!("T{j}"),
+                position_m: Vector3::new(
+                    2.0 + 0.8 * j as f64,
+                    1.5 + (j as f64 * 1.3) % 5.0,
+                    0.3 + 0.2 * j as f64,
+                ),
+                knowledge: if j < 2 {
+                    PointKnowledge::Surveyed
+                } else {
+                    PointKnowledge::Unknown
+                },
+            })
+            .collect();
+        let mut aoa = Vec::new();
+        let mut tdoa = Vec::new();
+        for point in 0..points.len() {
+            for sensor in 0..4 {
+                aoa.push(AoaTerm {
+                    sensor,
+                    point,
+                    measured: Aoa::new(0.1 * sensor as f64, -0.3),
+                    sigma_rad: 0.01,
+                });
+                if sensor > 0 {
+                    tdoa.push(TdoaTerm {
+                        sensor,
+                        reference: 0,
+                        point,
+                        tdoa_m: 0.5,
+                        sigma_m: 0.05,
+                    });
+                }
+            }
+        }
+        SiteInput {
+            sensors,
+            points,
+            aoa,
+            tdoa,
+            options: AdjustOptions::default(),
+        }
+    }
 
     /// Every analytic Jacobian (AOA w.r.t. pose and point in both rotation modes, TDOA w.r.t.
     /// positions, offsets and point, the priors) against central differences through
     /// `retract`, at a state away from the truth (non-zero residuals, rotated priors).
     #[test]
     fn jacobians_match_central_differences() {
-        let mut rng = Rng::new(11);
-        let mut input = adjust_site(
-            &AdjustSiteConfig {
-                tags: 6,
-                surveyed: 2,
-                aoa_sigma_rad: Some(0.01),
-                ..AdjustSiteConfig::default()
-            },
-            &mut rng,
-        );
+        let mut input = site();
         // Sensor 2: Euler mode (roll held); sensor 3: priors; a prior point.
         input.sensors[1].fixed = FixedParams::NONE.with(PoseParam::Roll);
         input.sensors[2].position_prior_sigma_m = Some(0.1);
