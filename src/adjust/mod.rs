@@ -32,6 +32,7 @@ mod problem;
 mod report;
 mod validate;
 
+pub use crate::lsq::LinearSolver;
 pub use error::AdjustError;
 pub use input::{
     AdjustOptions, AdjustPoint, AdjustSensor, AoaTerm, PointKnowledge, SiteInput, TdoaTerm,
