@@ -74,6 +74,8 @@ pub struct Analysis {
     pub rank: usize,
     /// Condition number (largest / smallest eigenvalue) of the scaled matrix factored — the
     /// full `D N D` for the dense solver, the reduced `S` for Schur; ∞ when rank-deficient.
+    /// Exact up to 300 parameters in that matrix, above it estimated by power iteration
+    /// (≈ 1 %, from below).
     pub condition_number: f64,
     /// Per residual block, its whitened norm and weight.
     pub block_residuals: Vec<BlockResidual>,
@@ -91,6 +93,8 @@ pub struct Analysis {
     pub scale: DVector<f64>,
     /// Orthonormal basis of the null space of `D N D` (full ordering, scaled).
     pub null_basis_scaled: DMatrix<f64>,
+    /// The name of every parameter (full ordering).
+    pub parameter_names: Vec<String>,
 }
 
 impl Analysis {
@@ -109,6 +113,23 @@ impl Analysis {
             .all(|&d| d)
             .then(|| self.covariance_blocks.get(block))
             .flatten()
+    }
+
+    /// A direction given in the scaled full ordering, unscaled, normalised and named.
+    pub fn describe_scaled(&self, v_scaled: &DVector<f64>) -> UndeterminedDirection {
+        let v = v_scaled.component_mul(&self.scale);
+        let norm = v.norm();
+        let v = if norm > 0.0 { v / norm } else { v };
+        let max = v.amax();
+        let mut components: Vec<NamedComponent> = (0..v.len())
+            .filter(|&i| max > 0.0 && v[i].abs() >= 0.05 * max)
+            .map(|i| NamedComponent {
+                name: self.parameter_names.get(i).cloned().unwrap_or_default(),
+                weight: v[i],
+            })
+            .collect();
+        components.sort_by(|a, b| b.weight.abs().total_cmp(&a.weight.abs()));
+        UndeterminedDirection { components }
     }
 
     /// True if the direction `v` (full ordering, the problem's units) lies in the null space:
