@@ -15,12 +15,12 @@ use std::time::{Duration, Instant};
 
 use boresight::adjust::{SiteInput, adjust};
 use boresight::lsq::LinearSolver;
-use boresight::sim::{AdjustSiteConfig, Rng, adjust_site, perturbed};
+use boresight::sim::{AdjustSiteConfig, Rng, adjust_input, perturbed};
 use criterion::Criterion;
 
 fn site(sensors: usize, tags: usize, surveyed: usize, radius: Option<f64>) -> SiteInput {
     let mut rng = Rng::new(77);
-    let truth = adjust_site(
+    let truth = adjust_input(
         &AdjustSiteConfig {
             sensors,
             tags,

@@ -14,7 +14,7 @@ use boresight::adjust::{AdjustError, PointKnowledge, SiteInput, UndeterminedKind
 use boresight::geometry::{Aoa, PoseParam, log_so3};
 use boresight::lsq::LinearSolver;
 use boresight::model::FixedParams;
-use boresight::sim::{AdjustSiteConfig, Rng, adjust_site, perturbed};
+use boresight::sim::{AdjustSiteConfig, Rng, adjust_input, perturbed};
 use boresight::stats::quantile;
 use nalgebra::{Matrix3, Vector3};
 
@@ -57,7 +57,7 @@ fn position_cov(c: &boresight::adjust::SensorCovariance) -> Matrix3<f64> {
 }
 
 fn hall(config: AdjustSiteConfig, seed: u64) -> SiteInput {
-    adjust_site(&config, &mut Rng::new(seed))
+    adjust_input(&config, &mut Rng::new(seed))
 }
 
 /// The hall with its four surveyed points where a surveyor would put them: near the corners,

@@ -5,7 +5,7 @@
 //! All randomness comes from [`Rng`], a xoshiro256++ generator seeded through SplitMix64, so a
 //! seed gives the same numbers on every platform and with every version of this crate.
 
-mod adjust_site;
+mod adjust_input;
 mod convergence;
 mod crlb;
 mod distorted;
@@ -17,7 +17,7 @@ mod scenario;
 mod tdoa;
 
 pub use crate::stats::Rng;
-pub use adjust_site::{AdjustSiteConfig, adjust_site, perturbed};
+pub use adjust_input::{AdjustSiteConfig, adjust_input, perturbed};
 pub use convergence::{
     ConvergenceConfig, ConvergenceRow, Outcomes, StartOffset, format_convergence, run_convergence,
 };

@@ -65,7 +65,7 @@ fn look_at(p: Vector3<f64>, target: Vector3<f64>) -> Pose {
 /// A simulated site (true values as start values, noisy measurements). Every sensor is free;
 /// the orientation is solved when there are AOA terms, cable offsets when there are TDOA
 /// terms (sensor 0's held at its true value, 0).
-pub fn adjust_site(config: &AdjustSiteConfig, rng: &mut Rng) -> SiteInput {
+pub fn adjust_input(config: &AdjustSiteConfig, rng: &mut Rng) -> SiteInput {
     let [l, w, h] = config.hall_m;
     let mut poses = Vec::new();
     let (extent_x, extent_y);
