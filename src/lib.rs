@@ -16,7 +16,9 @@
 //! * [`adjust`] — the site adjustment: poses, cable offsets and tag positions from AOA/TDOA;
 //! * [`solve`] — the flexible calibration (Gauss-Newton), the Ubisense baselines, reports;
 //! * [`io`] — CSV interchange files, the RON project file, solved-pose outputs;
-//! * [`locate`] — tag positions from the AOA of calibrated sensors (triangulation, robust GN, covariance);
+//! * [`locate`] — tag positions from the AOA (and TDOA) of calibrated sensors (triangulation, robust GN, covariance);
+//! * [`calibrate`] — a project's calibration: per sensor, or a configuration of the site
+//!   adjustment (TDOA self-calibration, cable offsets, the hybrid, a joint adjustment);
 //! * [`sim`] — seeded simulation: the example project, Monte Carlo and the Cramér-Rao bound;
 //! * [`session`] — editing live: edits with inverses, undo/redo, re-solving what changed;
 //! * `app` (feature `gui`) — the desktop app (egui), a thin layer over [`session`];
@@ -26,6 +28,7 @@ pub mod adjust;
 pub mod aggregate;
 #[cfg(feature = "gui")]
 pub mod app;
+pub mod calibrate;
 pub mod cli;
 pub mod correction;
 pub mod geometry;

@@ -1,5 +1,5 @@
-//! The layers stay in order (geometry → model → aggregate → solve → io → session/sim → locate →
-//! app/cli): the lower layers name nothing above them, so the value types both layers use
+//! The layers stay in order (geometry → model → aggregate / lsq → solve / adjust → io → locate →
+//! calibrate → session/sim → app/cli): the lower layers name nothing above them, so the value types both layers use
 //! live in `model` and the core never needs the app.
 #![allow(clippy::unwrap_used)] // test helpers fail loudly
 
@@ -43,16 +43,22 @@ fn lower_layers_name_nothing_above_them() {
     bad.extend(references(&src.join("model"), &above_model));
     bad.extend(references(
         &src.join("solve"),
-        &["io", "session", "sim", "locate", "app", "cli"],
+        &["io", "session", "sim", "locate", "calibrate", "app", "cli"],
     ));
     bad.extend(references(
         &src.join("io"),
-        &["session", "locate", "app", "cli"],
+        &["session", "locate", "calibrate", "app", "cli"],
     ));
     // The statistics (quantiles, the seeded RNG) are `stats`, not the simulation's.
     bad.extend(references(
         &src.join("locate"),
-        &["app", "cli", "session", "sim"],
+        &["app", "cli", "session", "sim", "calibrate"],
+    ));
+    // A project's calibration (the site adjustment's configurations) is above the solvers and
+    // positioning and below the session, the command line and the app.
+    bad.extend(references(
+        &src.join("calibrate"),
+        &["io", "session", "sim", "app", "cli"],
     ));
     bad.extend(references(&src.join("stats"), &above_model));
     // The least-squares core is below every user of it; the site adjustment takes plain data.
@@ -69,6 +75,7 @@ fn lower_layers_name_nothing_above_them() {
             "session",
             "sim",
             "locate",
+            "calibrate",
             "app",
             "cli",
         ],

@@ -300,3 +300,47 @@ fn workers_share_the_project_and_edits_copy_on_write() {
     doc.undo().unwrap();
     assert_eq!(std::sync::Arc::as_ptr(&doc.shared()), p0);
 }
+
+#[test]
+fn deleting_or_renaming_keeps_the_tdoa_series_consistent_and_undo_restores_them() {
+    // A sensor deleted takes the TDOA series it is in (as sensor or reference) with it, a
+    // point its series; renames carry over; undo puts every series back where it was.
+    let (project, _) = boresight::sim::hall_site(&boresight::sim::HallConfig {
+        walk_points: 4,
+        ..Default::default()
+    });
+    let mut doc = Document::new(project, None);
+    let before = doc.project().clone();
+    doc.apply(Edit::RemoveSensor { index: 0 }, "delete S1", None)
+        .unwrap();
+    assert!(
+        doc.project()
+            .tdoa
+            .iter()
+            .all(|t| t.sensor != "S1" && t.reference != "S1")
+    );
+    doc.project().validate().unwrap();
+    doc.undo().unwrap().unwrap();
+    assert_eq!(doc.project().tdoa, before.tdoa);
+    let mut s = doc.project().sensors[0].clone();
+    s.id = "North".into();
+    doc.apply(
+        Edit::SetSensor {
+            index: 0,
+            sensor: Box::new(s),
+        },
+        "rename",
+        None,
+    )
+    .unwrap();
+    assert!(doc.project().tdoa.iter().any(|t| t.reference == "North"));
+    doc.project().validate().unwrap();
+    let w = doc.project().point_index("W01").unwrap();
+    doc.apply(Edit::RemovePoint { index: w }, "delete W01", None)
+        .unwrap();
+    assert!(doc.project().tdoa.iter().all(|t| t.point != "W01"));
+    doc.project().validate().unwrap();
+    doc.undo().unwrap().unwrap();
+    doc.undo().unwrap().unwrap();
+    assert_eq!(doc.project().tdoa, before.tdoa);
+}

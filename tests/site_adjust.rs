@@ -5,7 +5,7 @@
 //! estimator-level Monte Carlo against the Cramér-Rao bound is in `tests/adjust.rs`).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use boresight::adjust::{SiteAdjustError, SiteAdjustment, adjust_site, resolve};
+use boresight::calibrate::{SiteAdjustError, SiteAdjustment, adjust_site, resolve};
 use boresight::geometry::Pose;
 use boresight::model::{Adjustment, Project, Status};
 use boresight::sim::{HallConfig, HallTruth, hall_site};

@@ -30,7 +30,6 @@ mod gauge;
 mod input;
 mod problem;
 mod report;
-mod site;
 mod validate;
 
 pub use crate::lsq::LinearSolver;
@@ -41,10 +40,6 @@ pub use input::{
 pub use report::{
     AdjustReport, Covariances, Matrix7, PointCovariance, PointResult, SensorCovariance,
     SensorResult, Undetermined, UndeterminedKind,
-};
-pub use site::{
-    AdjustPhase, DEFAULT_TDOA_SIGMA_M, HUBER_K, MIN_SIGMA_M, MIN_SIGMA_RAD, PointAdjusted,
-    SensorAdjusted, SiteAdjustError, SiteAdjustment, adjust_site, resolve,
 };
 
 use crate::lsq::{self, Loss, LsqOptions};

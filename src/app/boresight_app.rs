@@ -624,6 +624,7 @@ impl BoresightApp {
         }
         // Current: collecting the reports waits for nothing.
         let (cal, data) = files::calibration(&mut self.doc);
+        let adjustment = self.doc.site_adjustment().cloned();
         let project = self.doc.shared();
         self.status = format!("Exporting to {}…", path.display());
         let file = path.clone();
@@ -634,7 +635,8 @@ impl BoresightApp {
             move |job| {
                 job.begin(0);
                 let result = write_unless_exists(&path, replace, || {
-                    let text = files::export_text_of(&project, &cal, &data, format);
+                    let text =
+                        files::export_text_of(&project, &cal, &data, adjustment.as_ref(), format);
                     if job.cancelled() {
                         return Err(IoError::Cancelled { file: path.clone() });
                     }
@@ -813,7 +815,7 @@ impl BoresightApp {
             JobDone::UnknownCsv(path) => self.message(
                 "Unknown CSV file",
                 format!(
-                    "{}: the header names no known columns (points.csv: point,x,y,z; sensors.csv: sensor,x,y,z,yaw,…; aoa.csv: sensor,point,azimuth,elevation)",
+                    "{}: the header names no known columns (points.csv: point,x,y,z; sensors.csv: sensor,x,y,z,yaw,…; aoa.csv: sensor,point,azimuth,elevation; tdoa.csv: point,sensor,reference,tdoa)",
                     path.display()
                 ),
             ),
@@ -1490,6 +1492,7 @@ impl BoresightApp {
                         index,
                         sensor: Box::new(sensor),
                         samples: Vec::new(),
+                        tdoa: Vec::new(),
                     },
                     format!("add sensor {id}"),
                     None,
@@ -1510,6 +1513,7 @@ impl BoresightApp {
                         index: i + 1,
                         sensor: Box::new(sensor),
                         samples: Vec::new(),
+                        tdoa: Vec::new(),
                     },
                     format!("duplicate sensor as {id}"),
                     None,
@@ -1545,6 +1549,7 @@ impl BoresightApp {
                         index,
                         point,
                         samples: Vec::new(),
+                        tdoa: Vec::new(),
                     },
                     format!("add point {id}"),
                     None,

@@ -23,6 +23,9 @@ pub enum ImportKind {
     /// `mesh.csv`: an internal-calibration wall mesh, becoming a correction map (named after
     /// the file) used by every sensor, or one map per sensor with a `sensor` column.
     Mesh,
+    /// `tdoa.csv`: time-difference samples (with `visits.csv` when it has no point column),
+    /// read by [`crate::io::import_tdoa`] as the command line reads them.
+    Tdoa,
 }
 
 impl ImportKind {
@@ -33,7 +36,22 @@ impl ImportKind {
             Self::Sensors => "sensors (sensors.csv)",
             Self::Samples => "AOA samples (aoa.csv)",
             Self::Mesh => "correction mesh (mesh.csv)",
+            Self::Tdoa => "TDOA (tdoa.csv)",
         }
+    }
+
+    /// Every kind, in menu order.
+    pub const ALL: [Self; 5] = [
+        Self::Points,
+        Self::Sensors,
+        Self::Samples,
+        Self::Tdoa,
+        Self::Mesh,
+    ];
+
+    /// True for the kinds that may name a `visits.csv` (samples without a point column).
+    pub fn takes_visits(self) -> bool {
+        matches!(self, Self::Samples | Self::Tdoa)
     }
 
     /// Guesses the kind from the header line of a CSV file (only its first lines are read).
@@ -48,6 +66,8 @@ impl ImportKind {
         let has = |c: &str| cols.iter().any(|x| x == c);
         if has("azimuth_true") || has("azimuth_true_rad") {
             Some(Self::Mesh)
+        } else if has("tdoa") || has("tdoa_m") || has("reference") {
+            Some(Self::Tdoa)
         } else if has("azimuth") || has("azimuth_rad") {
             Some(Self::Samples)
         } else if has("yaw") || has("sensor") {
@@ -314,6 +334,35 @@ fn build(
                 }
             }
         }
+        ImportKind::Tdoa => {
+            // The command line's import (io::import_tdoa): the same checks and warnings.
+            let imported = crate::io::import_tdoa(&out, path, visits)?;
+            warnings.extend(imported.warnings.iter().map(ToString::to_string));
+            let series = imported.project.tdoa;
+            let n: usize = series.iter().map(|s| s.len()).sum();
+            let before: usize = out.tdoa.iter().map(|s| s.len()).sum();
+            match mode {
+                ImportMode::Merge => {
+                    summary.push(format!(
+                        "{n} TDOA samples in {} (sensor, reference, point) series added to the {before} there",
+                        series.len()
+                    ));
+                    out.tdoa.extend(series);
+                }
+                ImportMode::Replace => {
+                    summary.push(format!(
+                        "{n} TDOA samples in {} (sensor, reference, point) series replace the {before} there",
+                        series.len()
+                    ));
+                    out.tdoa = series;
+                }
+            }
+            let kind = crate::calibrate::resolve(&out);
+            summary.push(format!(
+                "calibration with it: {} (the solver panel's Calibration choice)",
+                super::views::adjustment_title(kind)
+            ));
+        }
         ImportKind::Mesh => {
             let name = path
                 .file_stem()
@@ -434,15 +483,22 @@ pub fn calibration(doc: &mut Document) -> (SiteCalibration, SiteData) {
     (SiteCalibration { sensors }, SiteData { sensors: data })
 }
 
-/// The sensor configuration text of a calibration (see [`calibration`]).
+/// The sensor configuration text of a calibration (see [`calibration`]); with a site
+/// adjustment, its poses, cable offsets and estimated points (as `calibrate` writes them).
 pub fn export_text_of(
     project: &Project,
     cal: &SiteCalibration,
     data: &SiteData,
+    adjustment: Option<&crate::calibrate::SiteAdjustment>,
     format: ExportFormat,
 ) -> String {
-    match format {
-        ExportFormat::Csv => solved_csv(project, cal),
-        ExportFormat::Json => solved_json(project, cal, Some(data)),
+    match (format, adjustment) {
+        (ExportFormat::Csv, Some(a)) => crate::calibrate::adjusted_csv(project, a),
+        (ExportFormat::Json, Some(a)) => {
+            let value = crate::calibrate::adjusted_json_value(project, a);
+            serde_json::to_string_pretty(&value).unwrap_or_default() + "\n"
+        }
+        (ExportFormat::Csv, None) => solved_csv(project, cal),
+        (ExportFormat::Json, None) => solved_json(project, cal, Some(data)),
     }
 }

@@ -79,6 +79,9 @@ pub struct PointShape {
     pub at: [[f64; 2]; 2],
     /// Calibration or test.
     pub role: Role,
+    /// False for a tag position that was not surveyed: drawn hollow, at the site
+    /// adjustment's estimate when it ran (else at its start value).
+    pub surveyed: bool,
 }
 
 /// Everything of one site view (plan or elevation) as point lists, for single plot items.
@@ -98,6 +101,133 @@ pub struct SiteLayer {
     pub calibration: Vec<PlotPoint>,
     /// Test points.
     pub test: Vec<PlotPoint>,
+    /// Calibration points that were not surveyed (estimated tag positions).
+    pub estimated: Vec<PlotPoint>,
+    /// The 95 % error ellipses of the estimated points in this view (closed outlines).
+    pub ellipses: Vec<Vec<PlotPoint>>,
+}
+
+/// The TDOA residuals of the site adjustment's last phase, per sensor pair, in mm.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct TdoaResiduals {
+    /// The phase they are of.
+    pub phase: String,
+    /// Pair names (`sensor–reference`), in x order.
+    pub pairs: Vec<String>,
+    /// (pair index, residual mm) per TDOA term, spread a little sideways per point.
+    pub residuals: Vec<PlotPoint>,
+    /// Terms whose residual exceeds 3 σ (drawn in the warning colour).
+    pub outliers: Vec<PlotPoint>,
+    /// Per pair, the median σ (mm) as a short horizontal segment at +σ and at −σ.
+    pub sigma_lines: Vec<[PlotPoint; 2]>,
+    /// Per pair: (RMS mm, terms).
+    pub stats: Vec<(f64, usize)>,
+    /// RMS over every term (mm).
+    pub rms_mm: f64,
+}
+
+/// The TDOA residual plot's data from a site adjustment (`None` without TDOA terms).
+pub fn tdoa_residuals(
+    project: &crate::model::Project,
+    adjustment: &crate::calibrate::SiteAdjustment,
+) -> Option<TdoaResiduals> {
+    let phase = adjustment.last()?;
+    let input = &phase.input;
+    let res = &phase.report.tdoa_residuals_m;
+    if input.tdoa.is_empty() || res.len() != input.tdoa.len() {
+        return None;
+    }
+    let name = |i: usize| {
+        input
+            .sensors
+            .get(i)
+            .map(|s| s.id.clone())
+            .or_else(|| project.sensors.get(i).map(|s| s.id.clone()))
+            .unwrap_or_else(|| format!("#{i}"))
+    };
+    let mut keys: Vec<(usize, usize)> =
+        input.tdoa.iter().map(|t| (t.sensor, t.reference)).collect();
+    keys.sort_unstable();
+    keys.dedup();
+    let mut out = TdoaResiduals {
+        phase: phase.name.to_owned(),
+        pairs: keys
+            .iter()
+            .map(|&(s, r)| format!("{}-{}", name(s), name(r)))
+            .collect(),
+        ..TdoaResiduals::default()
+    };
+    let mut per_pair: Vec<(Vec<f64>, Vec<f64>)> = vec![(Vec::new(), Vec::new()); keys.len()];
+    for (t, r) in input.tdoa.iter().zip(res) {
+        let Ok(k) = keys.binary_search(&(t.sensor, t.reference)) else {
+            continue;
+        };
+        per_pair[k].0.push(r * 1000.0);
+        per_pair[k].1.push(t.sigma_m * 1000.0);
+    }
+    let mut sum = 0.0;
+    let mut n = 0usize;
+    for (k, (values, sigmas)) in per_pair.iter_mut().enumerate() {
+        let count = values.len();
+        for (j, (v, sigma)) in values.iter().zip(sigmas.iter()).enumerate() {
+            // Spread the points of one pair over ±0.25 so they do not hide each other.
+            let dx = if count > 1 {
+                -0.25 + 0.5 * j as f64 / (count - 1) as f64
+            } else {
+                0.0
+            };
+            let p = PlotPoint::new(k as f64 + dx, *v);
+            if v.abs() > 3.0 * sigma {
+                out.outliers.push(p);
+            } else {
+                out.residuals.push(p);
+            }
+            sum += v * v;
+            n += 1;
+        }
+        let rms = if count > 0 {
+            (values.iter().map(|v| v * v).sum::<f64>() / count as f64).sqrt()
+        } else {
+            0.0
+        };
+        out.stats.push((rms, count));
+        let sigma = crate::stats::median(sigmas).unwrap_or(0.0);
+        let (a, b) = (k as f64 - 0.4, k as f64 + 0.4);
+        out.sigma_lines
+            .push([PlotPoint::new(a, sigma), PlotPoint::new(b, sigma)]);
+        out.sigma_lines
+            .push([PlotPoint::new(a, -sigma), PlotPoint::new(b, -sigma)]);
+    }
+    out.rms_mm = if n > 0 { (sum / n as f64).sqrt() } else { 0.0 };
+    Some(out)
+}
+
+/// Scale of the 1-σ ellipse that holds 95 % of a 2-D normal (√χ²₂(0.95)).
+pub const ELLIPSE_95: f64 = 2.447_746_830_680_816;
+
+/// The 95 % ellipse of a 2 × 2 covariance block (m²) around `at`, as a closed outline.
+fn ellipse(at: [f64; 2], c: [[f64; 2]; 2]) -> Option<Vec<PlotPoint>> {
+    let (a, b, d) = (c[0][0], c[0][1], c[1][1]);
+    if !(a.is_finite() && b.is_finite() && d.is_finite()) {
+        return None;
+    }
+    let tr = a + d;
+    let disc = (((a - d) / 2.0).powi(2) + b * b).sqrt();
+    let l1 = (tr / 2.0 + disc).max(0.0);
+    let l2 = (tr / 2.0 - disc).max(0.0);
+    let theta = 0.5 * (2.0 * b).atan2(a - d);
+    let (r1, r2) = (ELLIPSE_95 * l1.sqrt(), ELLIPSE_95 * l2.sqrt());
+    let (c_t, s_t) = (theta.cos(), theta.sin());
+    let n = 32;
+    Some(
+        (0..=n)
+            .map(|k| {
+                let t = std::f64::consts::TAU * f64::from(k) / f64::from(n);
+                let (x, y) = (r1 * t.cos(), r2 * t.sin());
+                PlotPoint::new(at[0] + c_t * x - s_t * y, at[1] + s_t * x + c_t * y)
+            })
+            .collect(),
+    )
 }
 
 /// The selected sensor's image plane.
@@ -174,6 +304,11 @@ pub struct PlotCache {
     pub image: Option<ImagePlane>,
     /// Residual plots.
     pub residuals: Residuals,
+    /// The site adjustment's TDOA residuals, when it ran with TDOA.
+    pub tdoa: Option<TdoaResiduals>,
+    /// Per point (project order): its 3 × 3 covariance from the site adjustment, when
+    /// estimated and determined.
+    pub point_covariance: Vec<Option<nalgebra::Matrix3<f64>>>,
     /// Per point (project order): (samples, sample series).
     pub point_samples: Vec<(usize, usize)>,
     /// Plan (0) and elevation (1) layers.
@@ -526,9 +661,10 @@ impl PlotCache {
             .iter()
             .enumerate()
             .map(|(index, s)| {
-                let report = doc.report(index);
-                let status = report.map(|r| r.status());
-                let solved_pose = report.filter(|r| r.status() == Status::Ok).map(|r| r.pose);
+                // The pose shown is the pose exported: the site adjustment's when it ran.
+                let shown = doc.shown_pose(index);
+                let status = shown.map(|(_, s)| s);
+                let solved_pose = shown.filter(|(_, s)| *s == Status::Ok).map(|(p, _)| p);
                 let inputs = (s.rough_pose, s.rough_known, s.fov, solved_pose);
                 if let Some(prev) = old.get(s.id.as_str())
                     && prev.inputs == inputs
@@ -557,19 +693,41 @@ impl PlotCache {
         self.sensors = sensors;
         // Points and their sample counts: only when the points or the samples changed.
         let points_key = (doc.series_count(), doc.sample_count());
-        if self.points_key != Some(points_key) || self.points_source != project.points {
-            self.points = project
-                .points
-                .iter()
-                .map(|p| PointShape {
+        // Estimated tag positions: where the site adjustment put them.
+        let estimates: std::collections::HashMap<&str, &crate::calibrate::PointAdjusted> = doc
+            .site_adjustment()
+            .map(|a| a.points.iter().map(|p| (p.id.as_str(), p)).collect())
+            .unwrap_or_default();
+        self.points = project
+            .points
+            .iter()
+            .map(|p| {
+                let at = estimates
+                    .get(p.id.as_str())
+                    .filter(|_| !p.surveyed)
+                    .map_or(p.point_in_world, |e| e.position_m);
+                PointShape {
                     id: p.id.clone(),
-                    at: [
-                        project_point(&p.point_in_world, 0),
-                        project_point(&p.point_in_world, 1),
-                    ],
+                    at: [project_point(&at, 0), project_point(&at, 1)],
                     role: p.role,
-                })
-                .collect();
+                    surveyed: p.surveyed,
+                }
+            })
+            .collect();
+        self.point_covariance = project
+            .points
+            .iter()
+            .map(|p| {
+                estimates
+                    .get(p.id.as_str())
+                    .filter(|_| !p.surveyed)
+                    .and_then(|e| e.covariance)
+            })
+            .collect();
+        self.tdoa = doc
+            .site_adjustment()
+            .and_then(|a| tdoa_residuals(project, a));
+        if self.points_key != Some(points_key) || self.points_source != project.points {
             let mut counts: std::collections::HashMap<&str, (usize, usize)> =
                 std::collections::HashMap::new();
             for s in &project.samples {
@@ -600,10 +758,17 @@ impl PlotCache {
                     layer.solved_tip.push(pt(solved[view].tip));
                 }
             }
-            for p in &self.points {
+            for (p, cov) in self.points.iter().zip(&self.point_covariance) {
                 match p.role {
+                    Role::Calibration if !p.surveyed => layer.estimated.push(pt(p.at[view])),
                     Role::Calibration => layer.calibration.push(pt(p.at[view])),
                     Role::Test => layer.test.push(pt(p.at[view])),
+                }
+                // The plan's x-y block, the elevation's x-z block.
+                if let Some(c) = cov {
+                    let j = if view == 0 { 1 } else { 2 };
+                    let block = [[c[(0, 0)], c[(0, j)]], [c[(j, 0)], c[(j, j)]]];
+                    layer.ellipses.extend(ellipse(p.at[view], block));
                 }
             }
         }
@@ -751,7 +916,40 @@ fn image_plane(doc: &Document, index: usize, map: Option<&Result<MeshMap, String
                 out.predicted_rough.push(p);
             }
         }
-        if let Some(report) = doc.report(index) {
+        // With a site adjustment the predictions are its pose's (the pose shown and
+        // exported), at the estimated positions of tags that were not surveyed.
+        if let (Some(a), Some(s)) = (doc.site_adjustment(), doc.site_sensor(index)) {
+            for o in &data.unsurveyed_observations {
+                let m = PlotPoint::new(o.measured_image.u, o.measured_image.v);
+                out.measured.push(m);
+                out.labels.push((o.point.to_string(), m));
+            }
+            for o in data
+                .observations
+                .iter()
+                .chain(&data.unsurveyed_observations)
+            {
+                let q = a
+                    .points
+                    .iter()
+                    .find(|p| !p.surveyed && *p.id == *o.point)
+                    .map_or(o.point_in_world, |p| p.position_m);
+                let m = PlotPoint::new(o.measured_image.u, o.measured_image.v);
+                match predict_image(&s.pose, &q) {
+                    Some(p) => {
+                        out.residual_from.push(m);
+                        out.predicted.push(p);
+                    }
+                    None => out.unused.push(m),
+                }
+            }
+            for r in data.held_out_residuals(&s.pose) {
+                out.test_residual_from
+                    .push(PlotPoint::new(r.measured_image.u, r.measured_image.v));
+                out.test_predicted
+                    .push(PlotPoint::new(r.predicted_image.u, r.predicted_image.v));
+            }
+        } else if let Some(report) = doc.report(index) {
             for r in &report.residuals {
                 let m = PlotPoint::new(r.measured_image.u, r.measured_image.v);
                 if r.used {
@@ -810,6 +1008,58 @@ fn residuals(doc: &Document, selected: Option<usize>) -> Residuals {
     out.p90_all_deg = crate::stats::nearest_rank(&all, 0.9);
     out.cdf_test = cdf(&mut test);
     out.p90_test_deg = crate::stats::nearest_rank(&test, 0.9);
+    if let Some(a) = doc.site_adjustment()
+        && let Some(phase) = a.last()
+        && !phase.input.aoa.is_empty()
+    {
+        // The site adjustment's AOA residuals: those of the poses shown.
+        let input = &phase.input;
+        let res = &phase.report.aoa_residuals_rad;
+        all = res.iter().map(|r| r[0].hypot(r[1]).to_degrees()).collect();
+        out.cdf_all = cdf(&mut all);
+        out.p90_all_deg = crate::stats::nearest_rank(&all, 0.9);
+        let mut test = Vec::new();
+        for i in 0..doc.project().sensors.len() {
+            if let (Some(d), Some(s)) = (doc.live().data(i), doc.site_sensor(i))
+                && s.status == Status::Ok
+            {
+                test.extend(d.held_out_residuals(&s.pose).iter().map(magnitude));
+            }
+        }
+        out.cdf_test = cdf(&mut test);
+        out.p90_test_deg = crate::stats::nearest_rank(&test, 0.9);
+        if let Some(i) = selected {
+            let mut mine = Vec::new();
+            for (t, r) in input.aoa.iter().zip(res).filter(|(t, _)| t.sensor == i) {
+                out.points.push(
+                    input
+                        .points
+                        .get(t.point)
+                        .map(|p| p.id.clone())
+                        .unwrap_or_default(),
+                );
+                out.azimuth_deg.push(r[0].to_degrees());
+                out.elevation_deg.push(r[1].to_degrees());
+                mine.push(r[0].hypot(r[1]).to_degrees());
+            }
+            out.test_from = out.points.len();
+            if let Some(data) = doc.live().data(i)
+                && let Some(s) = doc.site_sensor(i)
+            {
+                for r in data.held_out_residuals(&s.pose) {
+                    let [az, el] = r.angles_rad();
+                    out.points.push(r.point.to_string());
+                    out.azimuth_deg.push(az.to_degrees());
+                    out.elevation_deg.push(el.to_degrees());
+                }
+            }
+            out.cdf_selected = cdf(&mut mine);
+            if let Some(report) = doc.report(i) {
+                out.cost_log10 = cost_log10(&report.cost_history);
+            }
+        }
+        return out;
+    }
     if let Some(i) = selected
         && let Some(report) = doc.report(i)
     {
@@ -832,14 +1082,17 @@ fn residuals(doc: &Document, selected: Option<usize>) -> Residuals {
             .map(magnitude)
             .collect();
         out.cdf_selected = cdf(&mut selected);
-        out.cost_log10 = report
-            .cost_history
-            .iter()
-            .enumerate()
-            .map(|(k, c)| PlotPoint::new(k as f64, c.max(1e-300).log10()))
-            .collect();
+        out.cost_log10 = cost_log10(&report.cost_history);
     }
     out
+}
+
+fn cost_log10(history: &[f64]) -> Vec<PlotPoint> {
+    history
+        .iter()
+        .enumerate()
+        .map(|(k, c)| PlotPoint::new(k as f64, c.max(1e-300).log10()))
+        .collect()
 }
 
 #[cfg(test)]

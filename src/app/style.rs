@@ -52,6 +52,8 @@ pub fn status_badge(status: Status) -> String {
 pub enum Swatch {
     /// A filled circle.
     Dot,
+    /// A hollow circle (estimated positions).
+    Ring,
     /// A small filled circle (sample clouds).
     SmallDot,
     /// A filled square.
@@ -145,6 +147,9 @@ fn paint_swatch(p: &egui::Painter, rect: egui::Rect, color: Color32, swatch: Swa
     match swatch {
         Swatch::Dot => {
             p.circle_filled(c, r - 0.5, color);
+        }
+        Swatch::Ring => {
+            p.circle_stroke(c, r - 0.5, egui::Stroke::new(1.5, color));
         }
         Swatch::SmallDot => {
             // Sample clouds are faint: draw a few dots, as the cloud looks.

@@ -294,7 +294,7 @@ fn calibrate(args: &CalibrateArgs) -> Result<u8, IoError> {
     super::in_situ::configure(&args.in_situ, &mut project);
     let data = SiteData::aggregate(&project);
     let mut cal = SiteCalibration::from_data(&project, &data);
-    if crate::adjust::resolve(&project) != crate::model::Adjustment::PerSensor {
+    if crate::calibrate::resolve(&project) != crate::model::Adjustment::PerSensor {
         return calibrate_site(args, project, path, &data, &cal);
     }
     let in_situ = super::in_situ::run(&args.in_situ, &project, &data, &mut cal);
@@ -338,7 +338,7 @@ fn calibrate_site(
     data: &SiteData,
     per_sensor: &SiteCalibration,
 ) -> Result<u8, IoError> {
-    let adjustment = match crate::adjust::adjust_site(&project, data, per_sensor) {
+    let adjustment = match crate::calibrate::adjust_site(&project, data, per_sensor) {
         Ok(Some(a)) => a,
         Ok(None) => return Err(IoError::parse("<command line>", 1, 1, "nothing to adjust")),
         Err(e) => {
@@ -348,7 +348,7 @@ fn calibrate_site(
         }
     };
     let stdout_text = if args.json {
-        let value = crate::io::adjusted_json_value(&project, &adjustment);
+        let value = crate::calibrate::adjusted_json_value(&project, &adjustment);
         serde_json::to_string_pretty(&value).unwrap_or_default() + "\n"
     } else {
         super::table::adjustment_table(&project, &adjustment)
@@ -357,7 +357,7 @@ fn calibrate_site(
     if let Some(out) = &args.out {
         staged.push(stage(
             out,
-            crate::io::adjusted_csv(&project, &adjustment).as_bytes(),
+            crate::calibrate::adjusted_csv(&project, &adjustment).as_bytes(),
         )?);
     }
     if args.save

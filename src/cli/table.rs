@@ -132,7 +132,7 @@ pub fn correction_lines(data: &crate::solve::SiteData) -> String {
 
 /// The table of a site adjustment: sensors with cable offsets, estimated points, the phases
 /// and the notes.
-pub fn adjustment_table(project: &Project, a: &crate::adjust::SiteAdjustment) -> String {
+pub fn adjustment_table(project: &Project, a: &crate::calibrate::SiteAdjustment) -> String {
     let opt = |v: Option<f64>, scale: f64, prec: usize| {
         v.filter(|x| x.is_finite())
             .map_or_else(|| "-".to_string(), |x| format!("{:.prec$}", x * scale))

@@ -2,7 +2,6 @@
 //! pose outputs. Every parse error names the file, line and column; nothing is written unless
 //! everything was read, and every write is atomic (a temporary file renamed over the target).
 
-mod adjusted_output;
 mod aoa;
 mod aoa_fast;
 mod atomic;
@@ -20,7 +19,6 @@ mod site_csv;
 mod tdoa_csv;
 mod writeback;
 
-pub use adjusted_output::{adjusted_csv, adjusted_json_value};
 pub use atomic::{Staged, commit_all, stage, stage_with, write_atomic};
 pub use csv::{CsvField, CsvRecord, CsvTable, parse_csv, parse_csv_bytes};
 pub use error::{IoError, Located, Warning};

@@ -113,6 +113,42 @@ impl Document {
         self.live.report(index)
     }
 
+    /// The configuration of the site adjustment the project gets (`PerSensor`: none runs);
+    /// `auto` resolved ([`crate::calibrate::resolve`]).
+    pub fn site_kind(&self) -> crate::model::Adjustment {
+        self.live.site_kind()
+    }
+
+    /// The site adjustment of the current solutions, once it ran (TDOA, the hybrid, a joint
+    /// adjustment). While it is there, the project's solutions are its poses.
+    pub fn site_adjustment(&self) -> Option<&crate::calibrate::SiteAdjustment> {
+        self.live.site_adjustment()
+    }
+
+    /// Why the site adjustment could not run (the per-sensor solutions show meanwhile).
+    pub fn site_adjustment_error(&self) -> Option<&str> {
+        self.live.site_adjustment_error()
+    }
+
+    /// True while the site adjustment is wanted and not yet computed.
+    pub fn site_adjustment_pending(&self) -> bool {
+        self.live.site_adjustment_pending()
+    }
+
+    /// Sensor `index` as the site adjustment solved it, when it ran.
+    pub fn site_sensor(&self, index: usize) -> Option<&crate::calibrate::SensorAdjusted> {
+        self.live.site_adjustment()?.sensors.get(index)
+    }
+
+    /// The pose shown (and exported) for sensor `index` and its status: the site
+    /// adjustment's when it ran, else the per-sensor solve's.
+    pub fn shown_pose(&self, index: usize) -> Option<(Pose, crate::model::Status)> {
+        match self.site_sensor(index) {
+            Some(s) => Some((s.pose, s.status)),
+            None => self.report(index).map(|r| (r.pose, r.status())),
+        }
+    }
+
     /// The rough pose a sensor had when the project was opened.
     pub fn opened_rough_pose(&self, sensor_id: &str) -> Option<Pose> {
         self.opened_rough.get(sensor_id).copied()

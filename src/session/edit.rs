@@ -4,7 +4,7 @@
 //! returns the edit that undoes it, so undo/redo is a stack of inverse edits (no project
 //! snapshots: a 200-sensor site with 600 000 samples is never copied for a drag).
 
-use crate::model::{Project, SampleSeries, Sensor, SurveyPoint};
+use crate::model::{Project, SampleSeries, Sensor, SurveyPoint, TdoaSeries};
 use crate::solve::SolverSettings;
 
 /// One change to a project.
@@ -26,8 +26,11 @@ pub enum Edit {
         sensor: Box<Sensor>,
         /// Sample series restored with it, with their positions in `Project::samples`.
         samples: Vec<(usize, SampleSeries)>,
+        /// TDOA series restored with it (as sensor or reference), with their positions in
+        /// `Project::tdoa`.
+        tdoa: Vec<(usize, TdoaSeries)>,
     },
-    /// Delete the sensor at `index` with its samples.
+    /// Delete the sensor at `index` with its samples and the TDOA series it is in.
     RemoveSensor {
         /// Position in `Project::sensors`.
         index: usize,
@@ -47,8 +50,10 @@ pub enum Edit {
         point: SurveyPoint,
         /// Sample series restored with it, with their positions in `Project::samples`.
         samples: Vec<(usize, SampleSeries)>,
+        /// TDOA series restored with it, with their positions in `Project::tdoa`.
+        tdoa: Vec<(usize, TdoaSeries)>,
     },
-    /// Delete the point at `index` with its samples.
+    /// Delete the point at `index` with its samples and TDOA series.
     RemovePoint {
         /// Position in `Project::points`.
         index: usize,
@@ -213,6 +218,32 @@ fn take_samples(
 }
 
 /// Puts series back at their positions (ascending), the inverse of [`take_samples`].
+/// Removes the TDOA series `pred` selects, returning them with their positions.
+fn take_tdoa(
+    project: &mut Project,
+    pred: impl Fn(&TdoaSeries) -> bool,
+) -> Vec<(usize, TdoaSeries)> {
+    let mut taken = Vec::new();
+    let mut kept = Vec::with_capacity(project.tdoa.len());
+    for (i, s) in std::mem::take(&mut project.tdoa).into_iter().enumerate() {
+        if pred(&s) {
+            taken.push((i, s));
+        } else {
+            kept.push(s);
+        }
+    }
+    project.tdoa = kept;
+    taken
+}
+
+/// Puts back TDOA series taken by [`take_tdoa`], at their old positions.
+fn restore_tdoa(project: &mut Project, tdoa: Vec<(usize, TdoaSeries)>) {
+    for (i, s) in tdoa {
+        let at = i.min(project.tdoa.len());
+        project.tdoa.insert(at, s);
+    }
+}
+
 fn restore_samples(project: &mut Project, samples: Vec<(usize, SampleSeries)>) {
     for (i, s) in samples {
         let at = i.min(project.samples.len());
@@ -290,10 +321,20 @@ impl Edit {
                     for s in project.samples.iter_mut().filter(|s| s.sensor == old.id) {
                         s.sensor = sensor.id.clone();
                     }
+                    for t in &mut project.tdoa {
+                        if t.sensor == old.id {
+                            t.sensor = sensor.id.clone();
+                        }
+                        if t.reference == old.id {
+                            t.reference = sensor.id.clone();
+                        }
+                    }
                 }
+                // A cable offset is a start value (or held value) of the site adjustment.
                 let pose_changed = old.rough_pose != sensor.rough_pose
                     || old.rough_known != sensor.rough_known
-                    || old.fixed != sensor.fixed;
+                    || old.fixed != sensor.fixed
+                    || old.cable_offset_m != sensor.cable_offset_m;
                 let old = std::mem::replace(&mut project.sensors[index], *sensor);
                 let change = if data_changed {
                     Change::SensorData(index)
@@ -314,6 +355,7 @@ impl Edit {
                 index,
                 sensor,
                 samples,
+                tdoa,
             } => {
                 if index > project.sensors.len() {
                     return Err(EditError::NoSuchIndex {
@@ -333,6 +375,7 @@ impl Edit {
                 }
                 project.sensors.insert(index, *sensor);
                 restore_samples(project, samples);
+                restore_tdoa(project, tdoa);
                 Ok((
                     Edit::RemoveSensor { index },
                     vec![Change::SensorInserted(index)],
@@ -347,11 +390,15 @@ impl Edit {
                 }
                 let sensor = project.sensors.remove(index);
                 let samples = take_samples(project, |s| s.sensor == sensor.id);
+                let tdoa = take_tdoa(project, |t| {
+                    t.sensor == sensor.id || t.reference == sensor.id
+                });
                 Ok((
                     Edit::InsertSensor {
                         index,
                         sensor: Box::new(sensor),
                         samples,
+                        tdoa,
                     },
                     vec![Change::SensorRemoved(index)],
                 ))
@@ -362,7 +409,10 @@ impl Edit {
                     index,
                 })?;
                 check_point(project, &point, Some(index))?;
-                let change = if old.id != point.id || old.role != point.role {
+                let change = if old.id != point.id
+                    || old.role != point.role
+                    || old.surveyed != point.surveyed
+                {
                     Change::SensorsOfPoint(sensors_seeing(project, &old.id))
                 } else if old.point_in_world != point.point_in_world || old.sigma_m != point.sigma_m
                 {
@@ -375,6 +425,9 @@ impl Edit {
                     for s in project.samples.iter_mut().filter(|s| s.point == old_id) {
                         s.point = point.id.clone();
                     }
+                    for t in project.tdoa.iter_mut().filter(|t| t.point == old_id) {
+                        t.point = point.id.clone();
+                    }
                 }
                 let old = std::mem::replace(&mut project.points[index], point);
                 Ok((Edit::SetPoint { index, point: old }, vec![change]))
@@ -383,6 +436,7 @@ impl Edit {
                 index,
                 point,
                 samples,
+                tdoa,
             } => {
                 if index > project.points.len() {
                     return Err(EditError::NoSuchIndex {
@@ -403,6 +457,7 @@ impl Edit {
                 let id = point.id.clone();
                 project.points.insert(index, point);
                 restore_samples(project, samples);
+                restore_tdoa(project, tdoa);
                 let change = Change::SensorsOfPoint(sensors_seeing(project, &id));
                 Ok((Edit::RemovePoint { index }, vec![change]))
             }
@@ -416,11 +471,13 @@ impl Edit {
                 let affected = sensors_seeing(project, &project.points[index].id);
                 let point = project.points.remove(index);
                 let samples = take_samples(project, |s| s.point == point.id);
+                let tdoa = take_tdoa(project, |t| t.point == point.id);
                 Ok((
                     Edit::InsertPoint {
                         index,
                         point,
                         samples,
+                        tdoa,
                     },
                     vec![Change::SensorsOfPoint(affected)],
                 ))

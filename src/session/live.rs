@@ -14,11 +14,21 @@
 //! running in-situ fit: its result is dropped, the uncorrected solutions show again, and a new
 //! fit starts once the old worker is done (one at a time). With in-situ off nothing of this
 //! runs.
+//!
+//! The site adjustment (TDOA, the hybrid, a joint adjustment: whenever
+//! [`crate::calibrate::resolve`] is not `per_sensor`) follows the same pattern: once every sensor
+//! has its report (and the in-situ fit, when on, is done), a worker runs
+//! [`crate::calibrate::adjust_site`] on a snapshot (the shared project, the aggregated data and
+//! the reports as its start); its poses and cable offsets then become the project's solutions
+//! (what is shown, saved and exported) until anything it read changes — an edit that touches a
+//! solve, a cable offset, a point's survey state, the TDOA. A stale result is dropped; while
+//! pending, and when it fails (its error is kept, as text), the per-sensor solutions show.
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, mpsc};
 
-use crate::model::{InSitu, Project, SolvedPose};
+use crate::calibrate::{SiteAdjustment, adjust_site};
+use crate::model::{Adjustment, InSitu, Project, SolvedPose};
 use crate::solve::in_situ::{InSituGroup, calibrate_in_situ};
 use crate::solve::{
     SensorCalibration, SensorData, SiteCalibration, SiteData, SolveReport, solve_sensor,
@@ -80,6 +90,54 @@ fn solved_pose(report: &SolveReport) -> SolvedPose {
     }
 }
 
+/// A running site adjustment, for the site generation it started at.
+struct SiteJob {
+    generation: u64,
+    result: mpsc::Receiver<Result<Option<SiteAdjustment>, String>>,
+}
+
+/// What the site adjustment reads that an edit may change without touching any per-sensor
+/// solve (cable offsets, the cable gauge, whether a point is surveyed, labels do not count).
+#[derive(Debug, Clone, PartialEq)]
+struct SiteInputs {
+    sensors: Vec<(String, Option<f64>, crate::model::FixedParams)>,
+    points: Vec<(String, bool, Option<f64>, crate::model::Role)>,
+    tdoa_series: usize,
+}
+
+impl SiteInputs {
+    fn of(project: &Project) -> Self {
+        Self {
+            sensors: project
+                .sensors
+                .iter()
+                .map(|s| (s.id.clone(), s.cable_offset_m, s.fixed))
+                .collect(),
+            points: project
+                .points
+                .iter()
+                .map(|p| (p.id.clone(), p.surveyed, p.sigma_m, p.role))
+                .collect(),
+            tdoa_series: project.tdoa.len(),
+        }
+    }
+}
+
+/// The site adjustment of a project as a solved pose (what is stored and exported).
+fn adjusted_pose(s: &crate::calibrate::SensorAdjusted, iterations: usize) -> SolvedPose {
+    SolvedPose {
+        pose: s.pose,
+        status: s.status,
+        method: crate::model::Method::Flexible,
+        // CONVENTIONS: 0 for held parameters.
+        sigma: std::array::from_fn(|k| s.sigma[k].unwrap_or(0.0)),
+        rms_rad: s.rms_aoa_rad.unwrap_or(0.0),
+        iterations,
+        cable_offset_m: s.cable_offset_m,
+        sigma_cable_offset_m: s.sigma_cable_offset_m,
+    }
+}
+
 /// Aggregated data and reports per sensor, in project order.
 pub struct LiveSolve {
     data: Vec<Option<Arc<SensorData>>>,
@@ -93,6 +151,17 @@ pub struct LiveSolve {
     in_situ_job: Option<InSituJob>,
     /// The in-situ result of the current reports.
     in_situ: Option<InSituResult>,
+    /// The configuration the site adjustment runs (`PerSensor`: none).
+    site_kind: Adjustment,
+    /// Increases whenever a site adjustment would be stale.
+    site_generation: u64,
+    site_job: Option<SiteJob>,
+    /// The site adjustment of the current reports: its result, or why it could not run.
+    site: Option<Result<SiteAdjustment, String>>,
+    /// The project's solutions are the site adjustment's.
+    shows_site: bool,
+    /// What the current (or running) site adjustment read, besides the reports.
+    site_inputs: Option<SiteInputs>,
     generation: Vec<u64>,
     epoch: u64,
     job: Option<Job>,
@@ -129,6 +198,12 @@ impl LiveSolve {
             in_situ_generation: 0,
             in_situ_job: None,
             in_situ: None,
+            site_kind: Adjustment::PerSensor,
+            site_generation: 0,
+            site_job: None,
+            site: None,
+            shows_site: false,
+            site_inputs: None,
             generation: Vec::new(),
             epoch: 0,
             job: None,
@@ -183,10 +258,42 @@ impl LiveSolve {
         self.in_situ_mode != InSitu::Off && self.in_situ.is_none()
     }
 
-    /// Forgets the in-situ result (the reports it was fitted to changed).
+    /// Forgets the in-situ result (the reports it was fitted to changed), and with it the site
+    /// adjustment that started from them.
     fn drop_in_situ(&mut self) {
         self.in_situ_generation += 1;
         self.in_situ = None;
+        self.drop_site();
+    }
+
+    /// Forgets the site adjustment (what it was computed from changed).
+    fn drop_site(&mut self) {
+        self.site_generation += 1;
+        self.site = None;
+    }
+
+    /// The configuration of the site adjustment the project gets (`PerSensor`: none runs).
+    pub fn site_kind(&self) -> Adjustment {
+        self.site_kind
+    }
+
+    /// The site adjustment of the current reports, once it ran (`None` while pending, with
+    /// the per-sensor calibration, or when it failed).
+    pub fn site_adjustment(&self) -> Option<&SiteAdjustment> {
+        self.site.as_ref().and_then(|r| r.as_ref().ok())
+    }
+
+    /// Why the site adjustment could not run, in words.
+    pub fn site_adjustment_error(&self) -> Option<&str> {
+        self.site
+            .as_ref()
+            .and_then(|r| r.as_ref().err())
+            .map(String::as_str)
+    }
+
+    /// True while a site adjustment is wanted but not yet computed for the current reports.
+    pub fn site_adjustment_pending(&self) -> bool {
+        self.site_kind != Adjustment::PerSensor && self.site.is_none()
     }
 
     /// The aggregated data of sensor `index`, once aggregated.
@@ -203,7 +310,10 @@ impl LiveSolve {
 
     /// True when every sensor has a report (and the in-situ fit, when on, is done).
     pub fn is_current(&self) -> bool {
-        self.job.is_none() && self.reports.iter().all(Option::is_some) && !self.in_situ_pending()
+        self.job.is_none()
+            && self.reports.iter().all(Option::is_some)
+            && !self.in_situ_pending()
+            && !self.site_adjustment_pending()
     }
 
     fn invalidate_data(&mut self, i: usize) {
@@ -235,6 +345,17 @@ impl LiveSolve {
         }
         if changes.iter().any(|c| !matches!(c, Change::Nothing)) {
             self.drop_in_situ();
+        }
+        // The site adjustment also reads what changes nothing per sensor (cable offsets,
+        // whether a point is surveyed): such an edit makes it stale too (a rename or a label
+        // does not).
+        if !changes.is_empty()
+            && self
+                .site_inputs
+                .as_ref()
+                .is_some_and(|i| *i != SiteInputs::of(project))
+        {
+            self.drop_site();
         }
         for change in changes {
             match change {
@@ -426,10 +547,127 @@ impl LiveSolve {
             self.drop_in_situ();
         }
         changed |= self.step_in_situ(project, wait);
+        changed |= self.step_site(project, wait);
         if changed {
             self.version += 1;
         }
         changed
+    }
+
+    /// Takes in a finished site adjustment (if still current), puts its solutions into the
+    /// project (or the per-sensor ones back when it is gone) and starts one when wanted.
+    fn step_site(&mut self, project: &mut Arc<Project>, wait: bool) -> bool {
+        self.site_kind = crate::calibrate::resolve(project);
+        if self.site_kind == Adjustment::PerSensor {
+            self.site = None;
+        }
+        let mut changed = false;
+        if let Some(job) = &self.site_job {
+            let outcome = if wait {
+                Some(job.result.recv().ok())
+            } else {
+                match job.result.try_recv() {
+                    Ok(r) => Some(Some(r)),
+                    Err(mpsc::TryRecvError::Empty) => None,
+                    Err(mpsc::TryRecvError::Disconnected) => Some(None),
+                }
+            };
+            if let Some(outcome) = outcome
+                && let Some(job) = self.site_job.take()
+                && job.generation == self.site_generation
+                && self.site_kind != Adjustment::PerSensor
+            {
+                self.site = Some(match outcome {
+                    Some(Ok(Some(a))) => Ok(a),
+                    Some(Ok(None)) => {
+                        Err("the per-sensor calibration needs no site adjustment".into())
+                    }
+                    Some(Err(e)) => Err(e),
+                    None => {
+                        Err("the site adjustment stopped unexpectedly (a bug in Boresight)".into())
+                    }
+                });
+                changed = true;
+            }
+        }
+        match self.site_adjustment() {
+            Some(a) if !self.shows_site => {
+                let iterations: usize = a.phases.iter().map(|p| p.report.lsq.iterations).sum();
+                let solved: Vec<SolvedPose> = a
+                    .sensors
+                    .iter()
+                    .map(|s| adjusted_pose(s, iterations))
+                    .collect();
+                let p = Arc::make_mut(project);
+                for (sensor, s) in p.sensors.iter_mut().zip(solved) {
+                    sensor.solved = Some(s);
+                }
+                self.shows_site = true;
+                changed = true;
+            }
+            None if self.shows_site => {
+                // The per-sensor solutions (corrected where in-situ is used) show again.
+                let solved: Vec<Option<SolvedPose>> = (0..self.reports.len())
+                    .map(|i| self.report(i).map(solved_pose))
+                    .collect();
+                let p = Arc::make_mut(project);
+                for (sensor, s) in p.sensors.iter_mut().zip(solved) {
+                    sensor.solved = s;
+                }
+                self.shows_site = false;
+                changed = true;
+            }
+            _ => {}
+        }
+        let ready = self.job.is_none()
+            && self.reports.iter().all(Option::is_some)
+            && self.data.iter().all(Option::is_some)
+            && !self.in_situ_pending();
+        if self.site_adjustment_pending() && self.site_job.is_none() && ready {
+            self.start_site(project);
+        }
+        changed
+    }
+
+    /// Starts the site adjustment of the current reports on a worker, from a snapshot (the
+    /// project is shared, not copied: an edit meanwhile copies it once, on write).
+    fn start_site(&mut self, project: &Arc<Project>) {
+        self.site_inputs = Some(SiteInputs::of(project));
+        let snapshot = Arc::clone(project);
+        let data: Vec<Arc<SensorData>> = self.data.iter().flatten().cloned().collect();
+        let per_sensor = SiteCalibration {
+            sensors: project
+                .sensors
+                .iter()
+                .enumerate()
+                .filter_map(|(i, s)| {
+                    self.report(i).map(|r| SensorCalibration {
+                        sensor: s.id.clone(),
+                        report: r.clone(),
+                    })
+                })
+                .collect(),
+        };
+        let (tx, rx) = mpsc::channel();
+        let notify = self.notify.clone();
+        std::thread::spawn(move || {
+            let data = SiteData {
+                sensors: data.iter().map(|d| (**d).clone()).collect(),
+            };
+            let result = adjust_site(&snapshot, &data, &per_sensor).map_err(|e| e.to_string());
+            // Let go of the snapshot before saying so: taking the result in then writes the
+            // solutions into the project without copying it.
+            drop(snapshot);
+            // The receiver is gone if the document was closed; nothing to do then.
+            let _ = tx.send(result);
+            if let Some(n) = &notify {
+                n();
+            }
+        });
+        self.site_job = Some(SiteJob {
+            generation: self.site_generation,
+            result: rx,
+        });
     }
 
     /// Takes in a finished in-situ fit (if still current), puts the chosen solutions into the

@@ -50,14 +50,9 @@ fn body(
     reading: Option<&FileActivity>,
 ) {
     let mut reread = false;
-    ui.horizontal(|ui| {
+    ui.horizontal_wrapped(|ui| {
         ui.label("File holds:");
-        for kind in [
-            ImportKind::Points,
-            ImportKind::Sensors,
-            ImportKind::Samples,
-            ImportKind::Mesh,
-        ] {
+        for kind in ImportKind::ALL {
             reread |= ui
                 .radio_value(&mut dialog.kind, kind, kind.title())
                 .changed();
@@ -73,9 +68,14 @@ fn body(
             v.commands.push(AppCommand::ImportBrowse { visits: false });
         }
     });
-    if dialog.kind == ImportKind::Samples {
+    if dialog.kind.takes_visits() {
         ui.horizontal(|ui| {
-            let l = ui.label("visits.csv (if aoa.csv has no point column)");
+            let file = if dialog.kind == ImportKind::Tdoa {
+                "tdoa.csv"
+            } else {
+                "aoa.csv"
+            };
+            let l = ui.label(format!("visits.csv (if {file} has no point column)"));
             let r = ui
                 .add(egui::TextEdit::singleline(&mut dialog.visits_text).desired_width(220.0))
                 .labelled_by(l.id);
@@ -103,6 +103,13 @@ fn body(
                 .changed();
         });
     }
+    if dialog.kind == ImportKind::Tdoa {
+        ui.weak(
+            "point,sensor,reference,tdoa[,time]: tdoa in seconds (or tdoa_m in metres), the \
+             arrival at sensor minus the arrival at reference. Calibrates positions and cable \
+             offsets (and tag positions that were not surveyed).",
+        );
+    }
     if dialog.kind == ImportKind::Mesh {
         ui.weak(
             "azimuth_true,elevation_true,azimuth,elevation[,sensor] in degrees, several rows \
@@ -113,7 +120,7 @@ fn body(
     ui.horizontal(|ui| {
         if dialog.kind != ImportKind::Mesh {
             let merge = match dialog.kind {
-                ImportKind::Samples => "Add to the samples there",
+                ImportKind::Samples | ImportKind::Tdoa => "Add to the samples there",
                 _ => "Merge by id (update and add)",
             };
             reread |= ui

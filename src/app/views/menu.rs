@@ -48,12 +48,7 @@ pub fn menu_bar(ui: &mut egui::Ui, v: &mut ViewCtx<'_>, help: &mut HelpWindows) 
                 command_button(ui, v, command, None, true);
             }
             ui.separator();
-            for kind in [
-                ImportKind::Points,
-                ImportKind::Sensors,
-                ImportKind::Samples,
-                ImportKind::Mesh,
-            ] {
+            for kind in ImportKind::ALL {
                 if ui.button(format!("Import {}…", kind.title())).clicked() {
                     v.commands.push(AppCommand::ImportDialog(kind));
                     ui.close();

@@ -40,6 +40,38 @@ pub use sensors_table::SensorsTable;
 pub use site_view::SiteView;
 pub use solver_panel::SolverPanel;
 
+/// The Calibration choice as the solver panel names it.
+pub(crate) fn adjustment_title(kind: crate::model::Adjustment) -> &'static str {
+    use crate::model::Adjustment as A;
+    match kind {
+        A::Auto => "auto",
+        A::PerSensor => "per sensor",
+        A::Tdoa => "TDOA (pseudorange)",
+        A::CableOffsets => "cable offsets",
+        A::Hybrid => "hybrid",
+        A::Joint => "joint",
+    }
+}
+
+/// One line on what a (resolved) calibration does.
+pub(crate) fn adjustment_explained(kind: crate::model::Adjustment) -> &'static str {
+    use crate::model::Adjustment as A;
+    match kind {
+        A::Auto => "chosen from the data",
+        A::PerSensor => "each sensor's pose from its own AOA at surveyed points",
+        A::Tdoa => {
+            "TDOA alone: sensor positions, cable offsets and tag positions; orientations as given"
+        }
+        A::CableOffsets => "cable offsets from TDOA at surveyed points; positions held",
+        A::Hybrid => {
+            "TDOA gives positions and cable offsets, AOA the orientations, then one joint adjustment"
+        }
+        A::Joint => {
+            "one joint adjustment of every AOA and TDOA term: poses, offsets, tag positions"
+        }
+    }
+}
+
 /// What every view reads, and where it puts its commands.
 pub struct ViewCtx<'a> {
     /// The document.
@@ -89,6 +121,8 @@ pub struct Views {
     pub accuracy: AccuracyView,
     /// The Help windows.
     pub help: HelpWindows,
+    /// The lower right shows the cost per step even when there are TDOA residuals.
+    pub show_cost: bool,
 }
 
 /// The solver panel's minimum width (px): narrow enough for a 1024-px window (its maximum is
@@ -225,6 +259,17 @@ pub fn draw(app: &mut BoresightApp, ui: &mut egui::Ui) {
                 residuals::cdf(ui, &mut v)
             });
             column(ui, egui::vec2(third_w, bottom_h), &mut |ui| {
+                // With TDOA in the site adjustment, its residuals share this place.
+                if v.cache.tdoa.is_some() {
+                    ui.horizontal(|ui| {
+                        ui.selectable_value(&mut views.show_cost, false, "TDOA residuals");
+                        ui.selectable_value(&mut views.show_cost, true, "Cost per step");
+                    });
+                    if !views.show_cost {
+                        residuals::tdoa(ui, &mut v);
+                        return;
+                    }
+                }
                 residuals::cost_history(ui, &mut v)
             });
         });
@@ -294,6 +339,12 @@ impl BoresightApp {
     /// The correction view's plot rectangle in the last frame.
     pub fn correction_view_frame(&self) -> Option<egui::Rect> {
         self.views.correction.frame()
+    }
+
+    /// Shows the cost per step (true) or the TDOA residuals (false, when there are any) in
+    /// the lower right.
+    pub fn show_cost_history(&mut self, show: bool) {
+        self.views.show_cost = show;
     }
 
     /// Which tab the bottom panel shows.

@@ -8,7 +8,7 @@
 //! with the solver panel's iteration count (a second pass, or per-point baseline solves, make
 //! the count larger than the plotted steps).
 
-use egui_plot::{Bar, BarChart, Line, Plot, PlotPoints, Points, VLine};
+use egui_plot::{Bar, BarChart, HLine, Line, Plot, PlotPoints, Points, VLine};
 
 use super::ViewCtx;
 use crate::app::style;
@@ -186,4 +186,84 @@ pub(super) fn cost_steps_text(report: &crate::solve::SolveReport) -> (String, St
         "rough pose and result".to_owned()
     };
     (text, tip)
+}
+
+/// The site adjustment's TDOA residuals (last phase, predicted − measured) per sensor pair in
+/// mm, with each pair's median σ as lines at ±σ; terms beyond 3 σ in the warning colour.
+pub fn tdoa(ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
+    let Some(t) = &v.cache.tdoa else {
+        ui.strong("TDOA residual per pair (mm)");
+        ui.weak("No TDOA terms in the site adjustment.");
+        return;
+    };
+    ui.horizontal_wrapped(|ui| {
+        ui.strong("TDOA residual (mm)");
+        use style::{LegendEntry as E, Swatch};
+        style::legend_entries(
+            ui,
+            &[
+                E::new("residual", style::SOLVED, Swatch::Dot),
+                E::new("beyond 3σ", style::PREDICTED, Swatch::Dot),
+                E::new("±1σ", style::ROUGH, Swatch::Line),
+            ],
+        );
+        ui.weak(format!("RMS {:.1} mm", t.rms_mm)).on_hover_text(
+            "Predicted minus measured time difference (as range) of each aggregated \
+                 (sensor, reference, point) series in the adjustment's last phase; the lines \
+                 are each pair's median ±1σ",
+        );
+    });
+    let names = t.pairs.clone();
+    Plot::new("tdoa-residuals")
+        .width(ui.available_width())
+        .height(ui.available_height())
+        .y_axis_label("residual (mm)")
+        // One mark per pair, so each pair is named.
+        .x_grid_spacer(|input| {
+            let (a, b) = input.bounds;
+            let (a, b) = (a.ceil().max(0.0) as i64, b.floor().max(0.0) as i64);
+            (a..=b.min(a + 400))
+                .map(|k| egui_plot::GridMark {
+                    value: k as f64,
+                    step_size: 1.0,
+                })
+                .collect()
+        })
+        // Pair names are short: name every pair even when they stand close.
+        .custom_x_axes(vec![
+            egui_plot::AxisHints::new_x()
+                .label_spacing(24.0..=36.0)
+                .formatter(move |mark, _| {
+                    let k = mark.value.round();
+                    if (mark.value - k).abs() < 1e-6 && k >= 0.0 {
+                        names.get(k as usize).cloned().unwrap_or_default()
+                    } else {
+                        String::new()
+                    }
+                }),
+        ])
+        .allow_drag(false)
+        .allow_scroll(false)
+        .show(ui, |plot| {
+            plot.hline(HLine::new("zero", 0.0).color(style::ROUGH).width(0.5));
+            for seg in &t.sigma_lines {
+                plot.line(
+                    Line::new("±1σ", PlotPoints::Borrowed(&seg[..]))
+                        .color(style::ROUGH)
+                        .width(1.5),
+                );
+            }
+            plot.add(
+                Points::new("residual", PlotPoints::Borrowed(&t.residuals))
+                    .color(style::SOLVED)
+                    .radius(2.5),
+            );
+            if !t.outliers.is_empty() {
+                plot.add(
+                    Points::new("beyond 3σ", PlotPoints::Borrowed(&t.outliers))
+                        .color(style::PREDICTED)
+                        .radius(3.0),
+                );
+            }
+        });
 }

@@ -44,6 +44,7 @@ const W_LABEL: f32 = 74.0;
 const W_ROUGH: f32 = 60.0;
 const W_SOLVED: f32 = 94.0;
 const W_RMS: f32 = 64.0;
+const W_CABLE: f32 = 104.0;
 const GAP: f32 = 4.0;
 
 /// `(parameter, header, unit, drag speed)` of the six pose columns.
@@ -81,16 +82,58 @@ fn cell(ui: &mut egui::Ui, width: f32, text: impl Into<egui::WidgetText>) {
 const FROZEN_W: f32 = W_STATUS + W_ID + 2.0 * GAP;
 const SCROLLED_W: f32 = W_LABEL + 6.0 * W_ROUGH + 6.0 * W_SOLVED + W_RMS + 14.0 * GAP;
 
+/// The width of the scrolled columns: with the cable offset column when the project has TDOA.
+fn scrolled_w(v: &ViewCtx<'_>) -> f32 {
+    if v.doc.project().tdoa.is_empty() {
+        SCROLLED_W
+    } else {
+        SCROLLED_W + W_CABLE + GAP
+    }
+}
+
+/// The status shown for sensor `i`: the site adjustment's when it ran.
+fn status_of(v: &ViewCtx<'_>, i: usize) -> Option<crate::solve::Status> {
+    v.doc.shown_pose(i).map(|(_, s)| s)
+}
+
+/// The cable offset cell: the solved value ± σ (mm) when the site adjustment ran, else the
+/// value given.
+fn cable_text(v: &ViewCtx<'_>, i: usize) -> (String, String) {
+    if let Some(s) = v.doc.site_sensor(i)
+        && let Some(c) = s.cable_offset_m
+    {
+        return match s.sigma_cable_offset_m {
+            Some(e) => (
+                format!("{:.1} ±{:.1}", c * 1000.0, e * 1000.0),
+                "Cable offset solved by the site adjustment ± 1σ (mm of range)".into(),
+            ),
+            None => (
+                format!("{:.1} held", c * 1000.0),
+                "Cable offset held (fixed, or the reference of the offsets) (mm of range)".into(),
+            ),
+        };
+    }
+    match v
+        .doc
+        .project()
+        .sensors
+        .get(i)
+        .and_then(|s| s.cable_offset_m)
+    {
+        Some(c) => (
+            format!("{:.1} given", c * 1000.0),
+            "Cable offset as given (not solved yet) (mm of range)".into(),
+        ),
+        None => ("—".into(), "No cable offset given; not solved yet".into()),
+    }
+}
+
 /// Whether `sensor` passes the filter.
 fn shown(table: &SensorsTable, v: &ViewCtx<'_>, i: usize) -> bool {
     let Some(sensor) = v.doc.project().sensors.get(i) else {
         return false;
     };
-    if table.only_untrustworthy
-        && v.doc
-            .report(i)
-            .is_none_or(|r| r.status() == crate::solve::Status::Ok)
-    {
+    if table.only_untrustworthy && status_of(v, i).is_none_or(|s| s == crate::solve::Status::Ok) {
         return false;
     }
     let find = table.find.trim().to_lowercase();
@@ -139,10 +182,7 @@ impl SensorsTable {
             SensorSort::Project => {}
             SensorSort::Id => rows.sort_by(|&a, &b| p.sensors[a].id.cmp(&p.sensors[b].id)),
             SensorSort::Status => rows.sort_by_key(|&i| {
-                let ok = v
-                    .doc
-                    .report(i)
-                    .is_some_and(|r| r.status() == crate::solve::Status::Ok);
+                let ok = status_of(v, i) == Some(crate::solve::Status::Ok);
                 (ok, p.sensors[i].id.clone())
             }),
             SensorSort::Rms => rows.sort_by(|&a, &b| rms(b).total_cmp(&rms(a))),
@@ -193,6 +233,8 @@ impl SensorsTable {
         }
         ui.spacing_mut().item_spacing.x = GAP;
         let columns = self.columns.clone();
+        let scrolled = scrolled_w(v);
+        let tdoa = !v.doc.project().tdoa.is_empty();
         let current = self.sort;
         let clicked = std::cell::Cell::new(None);
         let header = |ui: &mut egui::Ui, width: f32, title: &str, sort: SensorSort| {
@@ -203,7 +245,7 @@ impl SensorsTable {
         columns.row(
             ui,
             FROZEN_W,
-            SCROLLED_W,
+            scrolled,
             ROW_H,
             |ui| {
                 header(ui, W_STATUS, "status", SensorSort::Status);
@@ -211,6 +253,16 @@ impl SensorsTable {
             },
             |ui| {
                 cell(ui, W_LABEL, RichText::new("label").strong());
+                if tdoa {
+                    ui.add_sized(
+                        [W_CABLE, ROW_H],
+                        egui::Label::new(RichText::new("cable offset (mm)").strong()).truncate(),
+                    )
+                    .on_hover_text(
+                        "The sensor's timing-cable delay as metres of range (shown in mm): \
+                         solved ± 1σ by the site adjustment, else as given",
+                    );
+                }
                 for (_, name, unit, _) in PARAMS {
                     ui.add_sized(
                         [W_ROUGH, ROW_H],
@@ -241,39 +293,48 @@ impl SensorsTable {
         }
         ui.separator();
         self.columns
-            .body(ui, "sensors-h", FROZEN_W, SCROLLED_W, |ui, columns| {
+            .body(ui, "sensors-h", FROZEN_W, scrolled, |ui, columns| {
                 egui::ScrollArea::vertical()
                     .id_salt("sensors-v")
                     .auto_shrink([false, false])
                     .show_rows(ui, ROW_H, rows.len(), |ui, range| {
                         for &i in &rows[range] {
-                            Self::row(ui, v, columns, i);
+                            Self::row(ui, v, columns, i, (scrolled, tdoa));
                         }
                     });
             });
     }
 
-    fn row(ui: &mut egui::Ui, v: &mut ViewCtx<'_>, columns: &FrozenColumns, i: usize) {
+    fn row(
+        ui: &mut egui::Ui,
+        v: &mut ViewCtx<'_>,
+        columns: &FrozenColumns,
+        i: usize,
+        (scrolled, tdoa): (f32, bool),
+    ) {
         let Some(sensor) = v.doc.project().sensors.get(i) else {
             return;
         };
         let report = v.doc.report(i);
+        let site = v.doc.site_sensor(i);
+        let cable = tdoa.then(|| cable_text(v, i));
         let selected = v.selection.sensor() == Some(sensor.id.as_str());
         let commands = &mut *v.commands;
         let select = std::cell::Cell::new(false);
         columns.row(
             ui,
             FROZEN_W,
-            SCROLLED_W,
+            scrolled,
             ROW_H,
             |ui| {
-                let (badge, color) = match report {
+                let (badge, color) = match (site, report) {
                     // In words; the tooltip gives the CONVENTIONS word and why.
-                    Some(r) => (
+                    (Some(s), _) => (s.status.words().to_owned(), style::status_color(s.status)),
+                    (None, Some(r)) => (
                         r.status().words().to_owned(),
                         style::status_color(r.status()),
                     ),
-                    None => ("solving…".to_owned(), ui.visuals().weak_text_color()),
+                    (None, None) => ("solving…".to_owned(), ui.visuals().weak_text_color()),
                 };
                 let r = ui
                     .add_sized(
@@ -281,15 +342,25 @@ impl SensorsTable {
                         egui::Button::selectable(selected, RichText::new(badge).color(color))
                             .truncate(),
                     )
-                    .on_hover_text(match report {
-                        Some(r) => format!(
+                    .on_hover_text(match (site, report) {
+                        (Some(s), _) => format!(
+                            "{}: {} (status {}, site adjustment){}",
+                            sensor.id,
+                            s.status.words(),
+                            s.status.name(),
+                            s.reason
+                                .as_deref()
+                                .map(|r| format!(": {r}"))
+                                .unwrap_or_default()
+                        ),
+                        (None, Some(r)) => format!(
                             "{}: {} (status {}): {}",
                             sensor.id,
                             r.status().words(),
                             r.status().name(),
                             r.termination.explain()
                         ),
-                        None => format!("{}: solving", sensor.id),
+                        (None, None) => format!("{}: solving", sensor.id),
                     });
                 let id = ui.add_sized(
                     [W_ID, ROW_H],
@@ -299,6 +370,10 @@ impl SensorsTable {
             },
             |ui| {
                 cell(ui, W_LABEL, sensor.label.as_deref().unwrap_or(""));
+                if let Some((text, tip)) = &cable {
+                    ui.add_sized([W_CABLE, ROW_H], egui::Label::new(text.as_str()).truncate())
+                        .on_hover_text(tip.as_str());
+                }
                 let pose = sensor.rough_pose.to_array();
                 // Unknown parts (empty cells: found automatically) show "auto"; a drag starts
                 // from the solved value, and a value typed or dragged makes the part known,
@@ -376,25 +451,42 @@ impl SensorsTable {
                 }
                 let ok = report.filter(|r| r.status() == crate::solve::Status::Ok);
                 for (k, (param, _, _, _)) in PARAMS.iter().enumerate() {
-                    let text = match ok {
-                        Some(r) => {
+                    let d = if param.is_angle() { 2 } else { 3 };
+                    let text = match (site, ok) {
+                        (Some(s), _) if s.status == crate::solve::Status::Ok => {
+                            let value = display_value(*param, s.pose.wrapped().to_array()[k]);
+                            match s.sigma[k] {
+                                Some(e) => format!("{value:.d$} ±{:.d$}", display_value(*param, e)),
+                                None if param.is_angle() && !s.orientation_estimated => {
+                                    format!("{value:.d$} given")
+                                }
+                                None => format!("{value:.d$} fixed"),
+                            }
+                        }
+                        (Some(_), _) => "—".into(),
+                        (None, Some(r)) => {
                             let value = display_value(*param, r.pose.to_array()[k]);
                             let sigma = display_value(*param, r.sigma()[k]);
-                            let d = if param.is_angle() { 2 } else { 3 };
                             if sensor.fixed.contains(*param) {
                                 format!("{value:.d$} fixed")
                             } else {
                                 format!("{value:.d$} ±{sigma:.d$}")
                             }
                         }
-                        None => "—".into(),
+                        (None, None) => "—".into(),
                     };
                     cell(ui, W_SOLVED, text);
                 }
-                let rms = report
-                    .filter(|r| !r.used_points.is_empty())
-                    .map(|r| format!("{:.2}", r.rms_rad().to_degrees()))
-                    .unwrap_or_default();
+                let rms = match site {
+                    Some(s) => s
+                        .rms_aoa_rad
+                        .map(|r| format!("{:.2}", r.to_degrees()))
+                        .unwrap_or_default(),
+                    None => report
+                        .filter(|r| !r.used_points.is_empty())
+                        .map(|r| format!("{:.2}", r.rms_rad().to_degrees()))
+                        .unwrap_or_default(),
+                };
                 cell(ui, W_RMS, rms);
             },
         );

@@ -155,7 +155,11 @@ impl SiteView {
             self.hide_key = !show_key;
         });
         if !self.hide_key {
-            style::legend_row(ui, &legend_entries(fixes.filter(|_| !self.hide_fixes)));
+            let estimated = v.cache.layers.iter().any(|l| !l.estimated.is_empty());
+            style::legend_row(
+                ui,
+                &legend_entries(fixes.filter(|_| !self.hide_fixes), estimated),
+            );
         }
         let view = match self.projection {
             SiteProjection::Plan => 0,
@@ -314,6 +318,26 @@ impl SiteView {
                         .filled(true)
                         .radius(point_radius + 0.5),
                 );
+                // Tag positions that were not surveyed: hollow, with their 95 % error ellipses.
+                for e in &layer.ellipses {
+                    plot.line(
+                        Line::new("estimated tags (95 %)", PlotPoints::Borrowed(e))
+                            .color(style::CALIBRATION.gamma_multiply(0.7))
+                            .width(0.8),
+                    );
+                }
+                if !layer.estimated.is_empty() {
+                    plot.add(
+                        Points::new(
+                            "estimated tags (95 %)",
+                            PlotPoints::Borrowed(&layer.estimated),
+                        )
+                        .color(style::CALIBRATION)
+                        .shape(MarkerShape::Circle)
+                        .filled(false)
+                        .radius(point_radius + 1.0),
+                    );
+                }
                 for (k, s) in cache.sensors.iter().enumerate() {
                     let selected = selected_id.sensor() == Some(s.id.as_str());
                     let rough = &s.rough[view];
@@ -533,7 +557,10 @@ impl SiteView {
 
 /// The legend row: every series with its own colour and marker (rough and solved poses
 /// differ in both), and the fix bins when fixes are drawn.
-fn legend_entries(fixes: Option<&super::accuracy::FixArrows>) -> Vec<style::LegendEntry> {
+fn legend_entries(
+    fixes: Option<&super::accuracy::FixArrows>,
+    estimated: bool,
+) -> Vec<style::LegendEntry> {
     use style::{LegendEntry as E, Swatch};
     let mut out = vec![
         E::new("rough pose", style::ROUGH, Swatch::Dashed),
@@ -547,6 +574,13 @@ fn legend_entries(fixes: Option<&super::accuracy::FixArrows>) -> Vec<style::Lege
         E::new("calibration points", style::CALIBRATION, Swatch::Dot),
         E::new("test points", style::TEST, Swatch::Diamond),
     ];
+    if estimated {
+        out.push(E::new(
+            "estimated tags (95 %)",
+            style::CALIBRATION,
+            Swatch::Ring,
+        ));
+    }
     if let Some(f) = fixes {
         out.push(E::new(
             format!("fix <= {:.0} cm (p50)", 100.0 * f.limits_m[0]),

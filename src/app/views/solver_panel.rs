@@ -82,6 +82,143 @@ const TIP_DOF: &str = "Measurements minus free parameters (two angles per used p
     free parameters of the pose). Zero means the pose fits any data exactly and nothing checks \
     it; a few or more lets the residuals reveal a bad point.";
 
+const TIP_CALIBRATION: &str = "Which calibration the site gets: per sensor (each pose from its \
+    own AOA at surveyed points), or the site adjustment over sensors, cable offsets and tag \
+    positions that were not surveyed: TDOA alone (pseudorange), cable offsets at surveyed \
+    points, the hybrid (TDOA, then AOA, then both), or one joint adjustment. Auto picks from the \
+    data. With an adjustment, the poses shown and exported are its poses.";
+
+/// The site adjustment: what runs, and per phase how it ended.
+fn site_adjustment(ui: &mut egui::Ui, v: &ViewCtx<'_>) {
+    let doc = v.doc;
+    let kind = doc.site_kind();
+    let chosen = doc.project().settings.adjustment;
+    let what = if chosen == crate::model::Adjustment::Auto {
+        format!("auto: {}", super::adjustment_title(kind))
+    } else {
+        super::adjustment_title(kind).to_owned()
+    };
+    if kind == crate::model::Adjustment::PerSensor {
+        // The usual case says nothing more (the choice's tooltip explains it).
+        return;
+    }
+    ui.label(RichText::new(format!("{what}: {}", super::adjustment_explained(kind))).weak());
+    if doc.site_adjustment_pending() {
+        ui.horizontal(|ui| {
+            ui.spinner();
+            ui.label("solving…");
+        });
+        return;
+    }
+    if let Some(e) = doc.site_adjustment_error() {
+        ui.colored_label(
+            ui.visuals().error_fg_color,
+            format!(
+                "The {} calibration could not run: {e}",
+                super::adjustment_title(kind)
+            ),
+        );
+        ui.label("The per-sensor solutions are shown meanwhile.");
+        return;
+    }
+    let Some(a) = doc.site_adjustment() else {
+        return;
+    };
+    let ok = a.sensors.iter().filter(|s| s.status == Status::Ok).count();
+    let estimated = a.points.iter().filter(|p| !p.surveyed).count();
+    ui.label(format!(
+        "{ok} of {} sensors ok; {estimated} tag positions estimated",
+        a.sensors.len()
+    ));
+    for note in &a.notes {
+        ui.label(RichText::new(format!("note: {note}")).small());
+    }
+    egui::CollapsingHeader::new("Adjustment phases")
+        .id_salt("adjust-phases")
+        .default_open(true)
+        .show(ui, |ui| {
+            for phase in &a.phases {
+                let lsq = &phase.report.lsq;
+                let an = &lsq.analysis;
+                let colour = if phase.report.ok() {
+                    ui.visuals().text_color()
+                } else {
+                    style::status_color(Status::IllConditioned)
+                };
+                ui.label(RichText::new(phase.name).strong().color(colour));
+                ui.label(format!(
+                    "{}, {} iterations; rank {}/{}; {} AOA + {} TDOA terms",
+                    lsq.termination.name().replace('_', " "),
+                    lsq.iterations,
+                    an.rank,
+                    an.parameter_count,
+                    phase.input.aoa.len(),
+                    phase.input.tdoa.len()
+                ))
+                .on_hover_text(format!(
+                    "condition {:.3e}; variance factor {}",
+                    an.condition_number,
+                    lsq.variance_factor
+                        .map_or("—".to_owned(), |f| format!("{f:.2}"))
+                ));
+                for u in &phase.report.undetermined {
+                    ui.colored_label(
+                        style::status_color(Status::IllConditioned),
+                        format!("undetermined: {}", u.message.replace('≤', "<=")),
+                    );
+                }
+            }
+        });
+}
+
+/// The selected sensor as the site adjustment solved it.
+fn site_sensor(ui: &mut egui::Ui, s: &crate::calibrate::SensorAdjusted) {
+    ui.label(
+        RichText::new(format!(
+            "{} (site adjustment)",
+            style::status_badge(s.status)
+        ))
+        .color(style::status_color(s.status))
+        .strong(),
+    );
+    if let Some(why) = &s.reason {
+        ui.label(
+            RichText::new(format!("Do not use this pose: {}.", why.replace('≤', "<=")))
+                .color(style::status_color(s.status)),
+        );
+    }
+    egui::Grid::new("site-sensor-facts")
+        .num_columns(2)
+        .show(ui, |ui| {
+            if let Some(c) = s.cable_offset_m {
+                let sigma = s
+                    .sigma_cable_offset_m
+                    .map_or(" (held)".to_owned(), |e| format!(" ±{:.1}", e * 1000.0));
+                ui.label("cable offset (mm)");
+                ui.label(format!("{:.1}{sigma}", c * 1000.0));
+                ui.end_row();
+            }
+            ui.label("AOA / TDOA terms");
+            ui.label(format!("{} / {}", s.aoa_terms, s.tdoa_terms));
+            ui.end_row();
+            if let Some(r) = s.rms_aoa_rad {
+                ui.label("RMS AOA");
+                ui.label(format!("{:.3}°", r.to_degrees()));
+                ui.end_row();
+            }
+            if let Some(r) = s.rms_tdoa_m {
+                ui.label("RMS TDOA");
+                ui.label(format!("{:.1} mm", r * 1000.0));
+                ui.end_row();
+            }
+            if !s.orientation_estimated {
+                ui.label("orientation");
+                ui.label("as given (not estimated)");
+                ui.end_row();
+            }
+        });
+}
+
 /// One row of the fit facts: the name and the value, both with the explanation as tooltip.
 fn fact(ui: &mut egui::Ui, name: &str, value: String, tip: &str) {
     ui.label(name).on_hover_text(tip);
@@ -166,17 +303,34 @@ impl SolverPanel {
             })
             .response
             .on_hover_text(TIP_IN_SITU);
+        let mut adjustment = settings.adjustment;
+        egui::ComboBox::from_label("Calibration")
+            .selected_text(super::adjustment_title(adjustment))
+            .show_ui(ui, |ui| {
+                for a in crate::model::Adjustment::ALL {
+                    ui.selectable_value(&mut adjustment, a, super::adjustment_title(a))
+                        .on_hover_text(super::adjustment_explained(a));
+                }
+            })
+            .response
+            .on_hover_text(TIP_CALIBRATION);
         if method != settings.method
             || aggregator != settings.aggregation.aggregator
             || apply != settings.apply_corrections
             || in_situ != settings.in_situ
+            || adjustment != settings.adjustment
         {
             let mut s = settings;
             s.method = method;
             s.aggregation.aggregator = aggregator;
             s.apply_corrections = apply;
             s.in_situ = in_situ;
-            let label = if in_situ != settings.in_situ {
+            s.adjustment = adjustment;
+            let calibration_label;
+            let label = if adjustment != settings.adjustment {
+                calibration_label = format!("calibration: {}", super::adjustment_title(adjustment));
+                calibration_label.as_str()
+            } else if in_situ != settings.in_situ {
                 match in_situ {
                     InSitu::Off => "switch the in-situ correction off",
                     InSitu::PerSensor => "in-situ correction per sensor",
@@ -227,6 +381,7 @@ impl SolverPanel {
                 ui.label("fitting in-situ correction");
             }
         });
+        site_adjustment(ui, v);
         ui.separator();
         match v.selection.clone() {
             Selection::Sensor(id) => {
@@ -281,6 +436,10 @@ impl SolverPanel {
         let sensor = v.doc.project().sensors[i].clone();
         let report = v.doc.report(i);
         ui.heading(format!("Sensor {}", sensor.id));
+        if let Some(s) = v.doc.site_sensor(i) {
+            site_sensor(ui, s);
+            ui.label(RichText::new("Per-sensor AOA solve (the adjustment's start):").weak());
+        }
         match report {
             Some(r) => {
                 let status = r.status();
@@ -583,6 +742,34 @@ impl SolverPanel {
             p.point_in_world.z,
             super::points_table::role_name(p.role)
         ));
+        if !p.surveyed {
+            let estimate = v
+                .doc
+                .site_adjustment()
+                .and_then(|a| a.points.iter().find(|q| q.id == p.id));
+            match estimate {
+                Some(e) => {
+                    let sigma = |k: usize| {
+                        e.sigma_m[k].map_or("—".to_owned(), |s| format!("{:.1}", s * 1000.0))
+                    };
+                    ui.label(format!(
+                        "not surveyed: estimated at ({:.3}, {:.3}, {:.3}) m, σ ({}, {}, {}) mm",
+                        e.position_m.x,
+                        e.position_m.y,
+                        e.position_m.z,
+                        sigma(0),
+                        sigma(1),
+                        sigma(2)
+                    ));
+                }
+                None => {
+                    ui.label(
+                        "not surveyed: the value above is a start; the site adjustment \
+                         estimates it",
+                    );
+                }
+            }
+        }
         ui.label(RichText::new("Seen by").strong());
         let mut any = false;
         for (k, s) in v.doc.project().sensors.iter().enumerate() {

@@ -1,4 +1,4 @@
-//! A project's calibration as a configuration of the site adjustment (the
+//! A project's calibration as a configuration of the site adjustment ([`crate::adjust`]; the
 //! [`Adjustment`] setting): the project, its aggregated data and the settings become a
 //! [`SiteInput`], [`adjust`] runs (once, or in phases), and the result comes back per sensor
 //! and per estimated point, with a status per sensor as the per-sensor solve gives.
@@ -48,7 +48,7 @@ use crate::locate::{FixOptions, LocatorSensor, Term, locate};
 use crate::model::{Adjustment, FixedParams, Project, Status};
 use crate::solve::{SiteCalibration, SiteData};
 
-use super::{
+use crate::adjust::{
     AdjustError, AdjustOptions, AdjustPoint, AdjustReport, AdjustSensor, AoaTerm, PointKnowledge,
     SiteInput, TdoaTerm, adjust,
 };

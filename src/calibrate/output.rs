@@ -1,12 +1,12 @@
 //! The solved-pose outputs of CONVENTIONS ("Solved poses") for a site adjustment
-//! ([`crate::adjust::SiteAdjustment`]): the same CSV columns and fixed JSON keys as the
+//! ([`super::SiteAdjustment`]): the same CSV columns and fixed JSON keys as the
 //! per-sensor calibration, plus `cable_offset_m` (and `sigma.cable_offset_m`) per sensor and a
 //! top-level `points` list of every estimated point, and an `adjustment` object (the
 //! configuration, its phases and what the user should know).
 
 use serde_json::{Value, json};
 
-use crate::adjust::SiteAdjustment;
+use super::SiteAdjustment;
 use crate::model::{Project, SPEED_OF_LIGHT_M_PER_S};
 
 fn opt(v: Option<f64>) -> Value {
