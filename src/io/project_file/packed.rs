@@ -109,6 +109,11 @@ fn unpack_column(
             base64::DecodeError::InvalidLastSymbol(at, _) => at,
             _ => text.len(),
         };
+        // The decoder counts bytes; a non-ASCII character in the column must not be split.
+        let mut offset = offset.min(text.len());
+        while !text.is_char_boundary(offset) {
+            offset -= 1;
+        }
         let shown = text
             .get(offset..)
             .and_then(|rest| rest.chars().next())
@@ -117,7 +122,7 @@ fn unpack_column(
             offset,
             format!(
                 "not valid base64 at character {}{shown}: {e}",
-                text[..offset.min(text.len())].chars().count() + 1
+                text[..offset].chars().count() + 1
             ),
         ));
     }
@@ -361,6 +366,21 @@ mod tests {
         let back = unpack(&p, &mut scratch).unwrap();
         assert_eq!(back, s);
         assert_eq!(back.elevation_rad()[1].to_bits(), (-0.0f64).to_bits());
+    }
+
+    #[test]
+    fn a_non_ascii_character_in_a_column_is_an_error_not_a_panic() {
+        let mut packed = pack(&series(), &mut Vec::new());
+        let mut text = packed.azimuth_rad.to_string();
+        text.replace_range(3..4, "\u{fffd}");
+        packed.azimuth_rad = std::borrow::Cow::Owned(text);
+        let e = unpack(&packed, &mut Vec::new()).unwrap_err();
+        assert_eq!(e.field, "azimuth_rad");
+        assert!(
+            e.detail.contains("not valid base64 at character 4"),
+            "{}",
+            e.detail
+        );
     }
 
     #[test]
