@@ -971,13 +971,12 @@ pub fn adjust_site(
             "{skipped} point(s) that are not surveyed have no terms in this calibration and were not estimated"
         ));
     }
-    Ok(Some(finish(kind, project, &terms, done, notes)))
+    Ok(Some(finish(kind, project, done, notes)))
 }
 
 fn finish(
     kind: Adjustment,
     project: &Project,
-    terms: &Terms,
     phases: Vec<AdjustPhase>,
     notes: Vec<String>,
 ) -> SiteAdjustment {
@@ -1066,7 +1065,6 @@ fn finish(
             } else {
                 (Status::Ok, None)
             };
-            let _ = terms;
             SensorAdjusted {
                 id: s.id.clone(),
                 status,

@@ -36,6 +36,19 @@ use crate::solve::{
 
 use super::Change;
 
+/// A worker's result: `None` while it runs (never with `wait`), `Some(None)` when the worker
+/// died, `Some(Some(r))` when it finished.
+fn poll<T>(result: &mpsc::Receiver<T>, wait: bool) -> Option<Option<T>> {
+    if wait {
+        return Some(result.recv().ok());
+    }
+    match result.try_recv() {
+        Ok(r) => Some(Some(r)),
+        Err(mpsc::TryRecvError::Empty) => None,
+        Err(mpsc::TryRecvError::Disconnected) => Some(None),
+    }
+}
+
 /// Called from the worker thread when its result is ready (e.g. to request a repaint).
 pub type Notify = Arc<dyn Fn() + Send + Sync>;
 
@@ -563,15 +576,7 @@ impl LiveSolve {
         }
         let mut changed = false;
         if let Some(job) = &self.site_job {
-            let outcome = if wait {
-                Some(job.result.recv().ok())
-            } else {
-                match job.result.try_recv() {
-                    Ok(r) => Some(Some(r)),
-                    Err(mpsc::TryRecvError::Empty) => None,
-                    Err(mpsc::TryRecvError::Disconnected) => Some(None),
-                }
-            };
+            let outcome = poll(&job.result, wait);
             if let Some(outcome) = outcome
                 && let Some(job) = self.site_job.take()
                 && job.generation == self.site_generation
@@ -679,15 +684,7 @@ impl LiveSolve {
         let mut changed = false;
         if let Some(job) = &self.in_situ_job {
             // `Some(None)`: the worker died (nothing to show; not retried until an edit).
-            let outcome = if wait {
-                Some(job.result.recv().ok())
-            } else {
-                match job.result.try_recv() {
-                    Ok(r) => Some(Some(r)),
-                    Err(mpsc::TryRecvError::Empty) => None,
-                    Err(mpsc::TryRecvError::Disconnected) => Some(None),
-                }
-            };
+            let outcome = poll(&job.result, wait);
             if let Some(outcome) = outcome
                 && let Some(job) = self.in_situ_job.take()
                 && job.generation == self.in_situ_generation
