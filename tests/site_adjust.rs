@@ -203,12 +203,18 @@ fn cable_offsets_at_known_positions_beside_the_joint_result() {
             ej * 1e3,
             j.sigma_cable_offset_m
         );
-        if let Some(s) = c.sigma_cable_offset_m {
-            assert!(ec.abs() < 4.0 * s, "{ec} vs σ {s}");
+        // S1 holds its offset (the gauge): no σ; every other offset is estimated.
+        if c.id == "S1" {
+            assert!(c.sigma_cable_offset_m.is_none() && j.sigma_cable_offset_m.is_none());
+            assert_eq!((ec, ej), (0.0, 0.0));
+            continue;
         }
-        if let Some(s) = j.sigma_cable_offset_m {
-            assert!(ej.abs() < 4.0 * s, "{ej} vs σ {s}");
-        }
+        let (sc, sj) = (
+            c.sigma_cable_offset_m.unwrap(),
+            j.sigma_cable_offset_m.unwrap(),
+        );
+        assert!(ec.abs() < 4.0 * sc, "{ec} vs σ {sc}");
+        assert!(ej.abs() < 4.0 * sj, "{ej} vs σ {sj}");
     }
 }
 
