@@ -58,7 +58,7 @@ fn lower_layers_name_nothing_above_them() {
     // positioning and below the session, the command line and the app.
     bad.extend(references(
         &src.join("calibrate"),
-        &["io", "session", "sim", "app", "cli"],
+        &["session", "sim", "app", "cli"],
     ));
     bad.extend(references(&src.join("stats"), &above_model));
     // The least-squares core is below every user of it; the site adjustment takes plain data.

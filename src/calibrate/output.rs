@@ -6,20 +6,14 @@
 
 use serde_json::{Value, json};
 
+use crate::io::csv_field;
+
 use super::SiteAdjustment;
 use crate::model::{Project, SPEED_OF_LIGHT_M_PER_S};
 
 fn opt(v: Option<f64>) -> Value {
     v.filter(|x| x.is_finite())
         .map_or(Value::Null, |x| json!(x))
-}
-
-fn csv_field(text: &str) -> String {
-    if text.contains([',', '"', '\n', '\r']) || text.starts_with('#') || text != text.trim() {
-        format!("\"{}\"", text.replace('"', "\"\""))
-    } else {
-        text.to_string()
-    }
 }
 
 /// The solved-pose CSV of an adjustment (CONVENTIONS columns; `cable_offset` in seconds as in

@@ -314,3 +314,14 @@ mod tests {
         assert_eq!(e, "t.csv:2:3: 'b': \"nan\" is not a finite number");
     }
 }
+
+/// A text as a CSV field (the ids in every file Boresight writes): quoted when it holds a
+/// comma, a quote, a line break, a leading or trailing blank or a leading `#`.
+pub fn csv_field(id: &str) -> std::borrow::Cow<'_, str> {
+    let plain = !id.contains([',', '"', '\n', '\r']) && id.trim() == id && !id.starts_with('#');
+    if plain {
+        id.into()
+    } else {
+        format!("\"{}\"", id.replace('"', "\"\"")).into()
+    }
+}

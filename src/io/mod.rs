@@ -20,7 +20,7 @@ mod tdoa_csv;
 mod writeback;
 
 pub use atomic::{Staged, commit_all, stage, stage_with, write_atomic};
-pub use csv::{CsvField, CsvRecord, CsvTable, parse_csv, parse_csv_bytes};
+pub use csv::{CsvField, CsvRecord, CsvTable, csv_field, parse_csv, parse_csv_bytes};
 pub use error::{IoError, Located, Warning};
 pub use file_access::{
     mark_ui_thread, note as note_file_access, read_text, take_ui_thread_accesses,

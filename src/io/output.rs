@@ -3,17 +3,10 @@
 
 use serde_json::{Value, json};
 
+use super::csv_field;
+
 use crate::model::Project;
 use crate::solve::{SiteCalibration, SolveReport};
-
-/// Quotes a CSV field if it needs it.
-fn csv_field(text: &str) -> String {
-    if text.contains([',', '"', '\n', '\r']) || text.starts_with('#') || text != text.trim() {
-        format!("\"{}\"", text.replace('"', "\"\""))
-    } else {
-        text.to_string()
-    }
-}
 
 /// The solved-pose CSV: the `sensors.csv` columns, then status, iterations, rms and 1-σ.
 pub fn solved_csv(project: &Project, calibration: &SiteCalibration) -> String {

@@ -9,7 +9,7 @@ use std::path::Path;
 
 use crate::model::Project;
 
-use super::{IoError, commit_all, stage_with};
+use super::{IoError, commit_all, csv_field, stage_with};
 
 /// Writes `points.csv`, `sensors.csv` and `aoa.csv` of `project` into `dir` (which must exist);
 /// `aoa.csv` gets a `time` column when any series has times.
@@ -19,10 +19,10 @@ pub fn write_site_csv(project: &Project, dir: &Path) -> Result<(), IoError> {
         for p in &project.points {
             let v = p.point_in_world;
             if p.surveyed {
-                write!(w, "{},{},{},{},", field(&p.id), v.x, v.y, v.z)?;
+                write!(w, "{},{},{},{},", csv_field(&p.id), v.x, v.y, v.z)?;
             } else {
                 // CONVENTIONS "Unknown values": a tag position not surveyed.
-                write!(w, "{},,,,", field(&p.id))?;
+                write!(w, "{},,,,", csv_field(&p.id))?;
             }
             if let Some(s) = p.sigma_m {
                 write!(w, "{s}")?;
@@ -66,44 +66,45 @@ pub fn write_site_csv(project: &Project, dir: &Path) -> Result<(), IoError> {
                 writeln!(
                     w,
                     "{},{position},{orientation},{cable},{}",
-                    field(&s.id),
+                    csv_field(&s.id),
                     s.fixed
                 )?;
             } else {
-                writeln!(w, "{},{position},{orientation}", field(&s.id))?;
+                writeln!(w, "{},{position},{orientation}", csv_field(&s.id))?;
             }
         }
         Ok(())
     })?;
     let timed = project.samples.iter().any(|s| !s.time_s().is_empty());
-    let aoa = stage_with(&dir.join("aoa.csv"), |w| {
-        if timed {
-            writeln!(w, "sensor,point,azimuth,elevation,time")?;
-        } else {
-            writeln!(w, "sensor,point,azimuth,elevation")?;
-        }
-        for s in &project.samples {
-            let prefix = format!("{},{},", field(&s.sensor), field(&s.point));
-            let times = s.time_s();
-            for (k, (az, el)) in s.azimuth_rad().iter().zip(s.elevation_rad()).enumerate() {
-                w.write_all(prefix.as_bytes())?;
-                write!(w, "{},{}", az.to_degrees(), el.to_degrees())?;
-                match times.get(k) {
-                    Some(t) => writeln!(w, ",{t}")?,
-                    None if timed => writeln!(w, ",")?,
-                    None => writeln!(w)?,
-                }
-            }
-        }
-        Ok(())
-    })?;
-    let mut files = vec![points, sensors];
     // A TDOA-only site has no AOA file (an empty one would not read back).
-    if project.samples.is_empty() && !project.tdoa.is_empty() {
-        drop(aoa);
-    } else {
-        files.push(aoa);
-    }
+    let tdoa_only = project.samples.is_empty() && !project.tdoa.is_empty();
+    let aoa = (!tdoa_only)
+        .then(|| {
+            stage_with(&dir.join("aoa.csv"), |w| {
+                if timed {
+                    writeln!(w, "sensor,point,azimuth,elevation,time")?;
+                } else {
+                    writeln!(w, "sensor,point,azimuth,elevation")?;
+                }
+                for s in &project.samples {
+                    let prefix = format!("{},{},", csv_field(&s.sensor), csv_field(&s.point));
+                    let times = s.time_s();
+                    for (k, (az, el)) in s.azimuth_rad().iter().zip(s.elevation_rad()).enumerate() {
+                        w.write_all(prefix.as_bytes())?;
+                        write!(w, "{},{}", az.to_degrees(), el.to_degrees())?;
+                        match times.get(k) {
+                            Some(t) => writeln!(w, ",{t}")?,
+                            None if timed => writeln!(w, ",")?,
+                            None => writeln!(w)?,
+                        }
+                    }
+                }
+                Ok(())
+            })
+        })
+        .transpose()?;
+    let mut files = vec![points, sensors];
+    files.extend(aoa);
     if !project.tdoa.is_empty() {
         let tdoa_timed = project.tdoa.iter().any(|s| !s.time_s().is_empty());
         files.push(stage_with(&dir.join("tdoa.csv"), |w| {
@@ -115,9 +116,9 @@ pub fn write_site_csv(project: &Project, dir: &Path) -> Result<(), IoError> {
             for s in &project.tdoa {
                 let prefix = format!(
                     "{},{},{},",
-                    field(&s.point),
-                    field(&s.sensor),
-                    field(&s.reference)
+                    csv_field(&s.point),
+                    csv_field(&s.sensor),
+                    csv_field(&s.reference)
                 );
                 for (k, d) in s.tdoa_m().iter().enumerate() {
                     w.write_all(prefix.as_bytes())?;
@@ -133,15 +134,4 @@ pub fn write_site_csv(project: &Project, dir: &Path) -> Result<(), IoError> {
         })?);
     }
     commit_all(files)
-}
-
-/// An id as a CSV field: quoted when it holds a comma, a quote, a line break, a leading or
-/// trailing blank or a leading `#`.
-fn field(id: &str) -> std::borrow::Cow<'_, str> {
-    let plain = !id.contains([',', '"', '\n', '\r']) && id.trim() == id && !id.starts_with('#');
-    if plain {
-        id.into()
-    } else {
-        format!("\"{}\"", id.replace('"', "\"\"")).into()
-    }
 }
