@@ -272,6 +272,17 @@ pub(crate) fn parse_number(text: &str) -> Result<f64, String> {
     }
 }
 
+/// A text as a CSV field (the ids in every file Boresight writes): quoted when it holds a
+/// comma, a quote, a line break, a leading or trailing blank or a leading `#`.
+pub fn csv_field(id: &str) -> std::borrow::Cow<'_, str> {
+    let plain = !id.contains([',', '"', '\n', '\r']) && id.trim() == id && !id.starts_with('#');
+    if plain {
+        id.into()
+    } else {
+        format!("\"{}\"", id.replace('"', "\"\"")).into()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -312,16 +323,5 @@ mod tests {
         let t = parse("a,b\n1,nan\n").unwrap();
         let e = t.number(&t.rows[0], 1, "b").unwrap_err().to_string();
         assert_eq!(e, "t.csv:2:3: 'b': \"nan\" is not a finite number");
-    }
-}
-
-/// A text as a CSV field (the ids in every file Boresight writes): quoted when it holds a
-/// comma, a quote, a line break, a leading or trailing blank or a leading `#`.
-pub fn csv_field(id: &str) -> std::borrow::Cow<'_, str> {
-    let plain = !id.contains([',', '"', '\n', '\r']) && id.trim() == id && !id.starts_with('#');
-    if plain {
-        id.into()
-    } else {
-        format!("\"{}\"", id.replace('"', "\"\"")).into()
     }
 }
