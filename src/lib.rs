@@ -29,6 +29,7 @@ pub mod aggregate;
 #[cfg(feature = "gui")]
 pub mod app;
 pub mod calibrate;
+pub mod capture;
 pub mod cli;
 pub mod correction;
 pub mod geometry;

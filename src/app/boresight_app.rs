@@ -98,6 +98,8 @@ pub struct BoresightApp {
     /// Which parts of each sensor's rough pose were known when the project was opened (for
     /// "Reset rough pose", with [`Document::opened_rough_pose`]).
     opened_known: std::collections::HashMap<String, RoughKnown>,
+    /// The live capture source and its recorder.
+    pub(super) capture: super::LiveCapture,
 }
 
 /// A write waiting for the solve (see [`BoresightApp::deferred`]).
@@ -159,6 +161,7 @@ impl BoresightApp {
             auto_init: None,
             auto_init_deferred: None,
             repaint: ctx.clone(),
+            capture: super::LiveCapture::default(),
         };
         app.status = match app.doc.path() {
             Some(p) => format!("Opened {}", p.display()),
@@ -302,6 +305,8 @@ impl BoresightApp {
 
     fn replace_document(&mut self, ctx: &egui::Context, project: Project, path: Option<PathBuf>) {
         let background = self.doc.live().background_samples;
+        // The source keeps running for the next project; a recording belonged to this one.
+        self.capture.abandon_recording("another project was opened");
         self.opened_known = known_parts(&project);
         let mut doc = Document::new(project, path);
         doc.live_mut().background_samples = background;
@@ -1024,7 +1029,12 @@ impl BoresightApp {
         }
     }
 
-    fn edit(&mut self, edit: Edit, label: String, merge: Option<crate::session::MergeKey>) {
+    pub(super) fn edit(
+        &mut self,
+        edit: Edit,
+        label: String,
+        merge: Option<crate::session::MergeKey>,
+    ) {
         // A renamed sensor or point stays selected under its new id.
         let p = self.doc.project();
         let follow = match &edit {
@@ -1626,6 +1636,7 @@ impl BoresightApp {
             AppCommand::Quit => self.guarded(ctx, Pending::Quit),
             AppCommand::DismissMessage => self.modal = None,
             AppCommand::Notify(text) => self.status = text,
+            AppCommand::Capture(c) => self.capture_command(c),
         }
     }
 
@@ -1696,6 +1707,7 @@ impl BoresightApp {
         }
         self.doc.update();
         self.poll_initialisation();
+        self.poll_capture(ctx);
         if !self.deferred.is_empty() && self.doc.live().is_current() {
             self.send_deferred();
         }

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use crate::session::{Edit, MergeKey};
 
-use super::{ExportFormat, ImportKind, Selection};
+use super::{CaptureCommand, ExportFormat, ImportKind, Selection};
 
 /// A user action.
 #[derive(Debug, Clone, PartialEq)]
@@ -122,6 +122,8 @@ pub enum AppCommand {
     PromptCancel,
     /// Stop a file job (open, save, import, export): what it read or wrote stays as it was.
     CancelFileJob(u64),
+    /// Live capture: connect, record at a point, stop.
+    Capture(CaptureCommand),
     /// Say something in the status bar (a refused entry, a hint).
     Notify(String),
 }

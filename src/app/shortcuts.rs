@@ -12,7 +12,7 @@
 use egui::os::OperatingSystem;
 use egui::{Key, KeyboardShortcut, ModifierNames, Modifiers};
 
-use super::AppCommand;
+use super::{AppCommand, CaptureCommand};
 
 /// A command of the menus, with its label and shortcuts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -39,6 +39,12 @@ pub enum UiCommand {
     InitialiseSelected,
     /// Initialise every sensor's pose automatically.
     InitialiseAll,
+    /// Show the live capture window.
+    LiveCapture,
+    /// Record at the selected point, or stop recording.
+    RecordToggle,
+    /// Stop, and record at the next point.
+    RecordNext,
 }
 
 const CMD: Modifiers = Modifiers::COMMAND;
@@ -52,7 +58,7 @@ const CMD_SHIFT: Modifiers = Modifiers {
 
 impl UiCommand {
     /// Every command, in menu order.
-    pub const ALL: [UiCommand; 11] = [
+    pub const ALL: [UiCommand; 14] = [
         UiCommand::New,
         UiCommand::Open,
         UiCommand::OpenExample,
@@ -64,6 +70,9 @@ impl UiCommand {
         UiCommand::ResolveAll,
         UiCommand::InitialiseSelected,
         UiCommand::InitialiseAll,
+        UiCommand::LiveCapture,
+        UiCommand::RecordToggle,
+        UiCommand::RecordNext,
     ];
 
     /// The menu label.
@@ -80,6 +89,9 @@ impl UiCommand {
             UiCommand::ResolveAll => "Re-solve all",
             UiCommand::InitialiseSelected => "Initialise selected sensor automatically",
             UiCommand::InitialiseAll => "Initialise all automatically",
+            UiCommand::LiveCapture => "Live capture…",
+            UiCommand::RecordToggle => "Record at point / Stop",
+            UiCommand::RecordNext => "Record at next point",
         }
     }
 
@@ -101,6 +113,13 @@ impl UiCommand {
             UiCommand::InitialiseAll => {
                 "Find every sensor's pose from its measurements alone and make it the rough pose"
             }
+            UiCommand::LiveCapture => {
+                "Connect to Silicon Labs locators (MQTT) or a u-blox anchor (serial) and record at points"
+            }
+            UiCommand::RecordToggle => {
+                "Record the tag's samples at the selected point, or stop the recording"
+            }
+            UiCommand::RecordNext => "Stop, and record at the next point of the Points table",
         }
     }
 
@@ -111,6 +130,8 @@ impl UiCommand {
         const SAVE: [KeyboardShortcut; 1] = [KeyboardShortcut::new(CMD, Key::S)];
         const SAVE_AS: [KeyboardShortcut; 1] = [KeyboardShortcut::new(CMD_SHIFT, Key::S)];
         const QUIT: [KeyboardShortcut; 1] = [KeyboardShortcut::new(CMD, Key::Q)];
+        const RECORD: [KeyboardShortcut; 1] = [KeyboardShortcut::new(CMD, Key::R)];
+        const NEXT: [KeyboardShortcut; 1] = [KeyboardShortcut::new(CMD_SHIFT, Key::R)];
         const UNDO: [KeyboardShortcut; 1] = [KeyboardShortcut::new(CMD, Key::Z)];
         const REDO: [KeyboardShortcut; 2] = [
             KeyboardShortcut::new(CMD_SHIFT, Key::Z),
@@ -124,7 +145,10 @@ impl UiCommand {
             UiCommand::Quit => &QUIT,
             UiCommand::Undo => &UNDO,
             UiCommand::Redo => &REDO,
-            UiCommand::OpenExample
+            UiCommand::RecordToggle => &RECORD,
+            UiCommand::RecordNext => &NEXT,
+            UiCommand::LiveCapture
+            | UiCommand::OpenExample
             | UiCommand::ResolveAll
             | UiCommand::InitialiseSelected
             | UiCommand::InitialiseAll => &[],
@@ -145,6 +169,9 @@ impl UiCommand {
             UiCommand::ResolveAll => AppCommand::ResolveAll,
             UiCommand::InitialiseSelected => AppCommand::InitialiseSelected,
             UiCommand::InitialiseAll => AppCommand::InitialiseAll,
+            UiCommand::LiveCapture => AppCommand::Capture(CaptureCommand::ShowWindow(true)),
+            UiCommand::RecordToggle => AppCommand::Capture(CaptureCommand::Toggle),
+            UiCommand::RecordNext => AppCommand::Capture(CaptureCommand::RecordNext),
         }
     }
 

@@ -91,6 +91,22 @@ impl SampleSeries {
         Arc::ptr_eq(&self.columns, &other.columns)
     }
 
+    /// Appends `more`'s samples; the times are kept only if both have a time for every
+    /// sample.
+    pub fn append(&mut self, more: &SampleColumns) {
+        let c = self.columns_mut();
+        let timed = c.time_s.len() == c.azimuth_rad.len()
+            && more.time_s.len() == more.azimuth_rad.len()
+            && !(c.azimuth_rad.is_empty() && more.azimuth_rad.is_empty());
+        if timed {
+            c.time_s.extend_from_slice(&more.time_s);
+        } else {
+            c.time_s.clear();
+        }
+        c.azimuth_rad.extend_from_slice(&more.azimuth_rad);
+        c.elevation_rad.extend_from_slice(&more.elevation_rad);
+    }
+
     /// Appends one sample; `time_s` is kept only if every sample has one.
     pub fn push(&mut self, azimuth_rad: f64, elevation_rad: f64, time_s: Option<f64>) {
         let c = self.columns_mut();

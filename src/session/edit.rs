@@ -70,6 +70,25 @@ pub enum Edit {
         /// Per sensor (project order): the map it uses.
         sensor_maps: Vec<Option<String>>,
     },
+    /// Append recorded samples at one point (live capture): each series' samples go after
+    /// those of the (sensor, point) series already in the project, or start one. A sample
+    /// without a time drops the series' times (times are kept only when every sample has one).
+    AppendSamples {
+        /// The point every series is at (it must exist).
+        point: String,
+        /// The new samples, one series per sensor (every sensor in the project).
+        series: Vec<SampleSeries>,
+    },
+    /// Make the samples at `point` exactly `series` again: a series at the point is replaced
+    /// by the one of its sensor (in place) or removed when `series` has none for it. The
+    /// inverse of [`Edit::AppendSamples`], also of several merged into one recording; the
+    /// series share their stored columns with the project they came from, so it is cheap.
+    RestoreSamples {
+        /// The point.
+        point: String,
+        /// Every series the point is to have.
+        series: Vec<SampleSeries>,
+    },
     /// Replace the whole project (import, new).
     ReplaceProject(Box<Project>),
     /// Several edits undone as one, applied in order.
@@ -132,6 +151,80 @@ pub enum Change {
 }
 
 /// Ids must be non-empty (the same rule as [`Project::validate`]; CSV output quotes the rest).
+/// The series at `point`, in project order (sharing their stored columns).
+fn series_at(project: &Project, point: &str) -> Vec<SampleSeries> {
+    project
+        .samples
+        .iter()
+        .filter(|s| s.point == point)
+        .cloned()
+        .collect()
+}
+
+/// [`Edit::AppendSamples`]: checks every series first, so a refused edit changes nothing.
+fn append_samples(
+    project: &mut Project,
+    point: String,
+    series: Vec<SampleSeries>,
+) -> Result<(Edit, Vec<Change>), EditError> {
+    if project.point_index(&point).is_none() {
+        return Err(EditError::BadValue(format!(
+            "no point '{point}' to record samples at"
+        )));
+    }
+    let half_pi = std::f64::consts::FRAC_PI_2;
+    for s in &series {
+        if s.point != point {
+            return Err(EditError::BadValue(format!(
+                "samples of sensor '{}' are at point '{}', not '{point}'",
+                s.sensor, s.point
+            )));
+        }
+        if project.sensor_index(&s.sensor).is_none() {
+            return Err(EditError::BadValue(format!(
+                "unknown sensor '{}' (not in the project)",
+                s.sensor
+            )));
+        }
+        let bad = s
+            .azimuth_rad()
+            .iter()
+            .any(|a| !a.is_finite() || a.abs() > std::f64::consts::PI)
+            || s.elevation_rad()
+                .iter()
+                .any(|e| !e.is_finite() || e.abs() > half_pi)
+            || s.time_s().iter().any(|t| !t.is_finite());
+        if bad {
+            return Err(EditError::BadValue(format!(
+                "sensor '{}': a sample is not finite or out of range (azimuth within ±180°, elevation within ±90°)",
+                s.sensor
+            )));
+        }
+    }
+    let before = series_at(project, &point);
+    let mut affected = Vec::new();
+    for new in series.into_iter().filter(|s| !s.is_empty()) {
+        affected.push(new.sensor.clone());
+        let existing = project
+            .samples
+            .iter_mut()
+            .find(|s| s.point == point && s.sensor == new.sensor);
+        match existing {
+            Some(s) => s.append(new.columns()),
+            None => project.samples.push(new),
+        }
+    }
+    affected.sort();
+    affected.dedup();
+    Ok((
+        Edit::RestoreSamples {
+            point,
+            series: before,
+        },
+        vec![Change::SensorsOfPoint(affected)],
+    ))
+}
+
 fn valid_id(id: &str) -> bool {
     !id.trim().is_empty()
 }
@@ -279,6 +372,7 @@ impl Edit {
                         .all(|(s, m)| &s.correction == m)
             }
             Edit::Batch(edits) => edits.iter().all(|e| e.is_noop(project)),
+            Edit::AppendSamples { series, .. } => series.iter().all(SampleSeries::is_empty),
             _ => false,
         }
     }
@@ -544,6 +638,42 @@ impl Edit {
                         sensor_maps: old_sensor_maps,
                     },
                     vec![Change::All],
+                ))
+            }
+            Edit::AppendSamples { point, series } => append_samples(project, point, series),
+            Edit::RestoreSamples { point, series } => {
+                let before = series_at(project, &point);
+                let mut affected: Vec<String> = before.iter().map(|s| s.sensor.clone()).collect();
+                let mut wanted: std::collections::HashMap<String, SampleSeries> =
+                    series.into_iter().map(|s| (s.sensor.clone(), s)).collect();
+                let mut k = 0;
+                while k < project.samples.len() {
+                    if project.samples[k].point != point {
+                        k += 1;
+                        continue;
+                    }
+                    match wanted.remove(&project.samples[k].sensor) {
+                        Some(s) => {
+                            project.samples[k] = s;
+                            k += 1;
+                        }
+                        None => {
+                            project.samples.remove(k);
+                        }
+                    }
+                }
+                let mut rest: Vec<SampleSeries> = wanted.into_values().collect();
+                rest.sort_by(|a, b| a.sensor.cmp(&b.sensor));
+                affected.extend(rest.iter().map(|s| s.sensor.clone()));
+                project.samples.extend(rest);
+                affected.sort();
+                affected.dedup();
+                Ok((
+                    Edit::RestoreSamples {
+                        point,
+                        series: before,
+                    },
+                    vec![Change::SensorsOfPoint(affected)],
                 ))
             }
             Edit::ReplaceProject(new) => {

@@ -54,6 +54,7 @@ pub fn menu_bar(ui: &mut egui::Ui, v: &mut ViewCtx<'_>, help: &mut HelpWindows) 
                     ui.close();
                 }
             }
+            command_button(ui, v, UiCommand::LiveCapture, None, true);
             ui.separator();
             for (label, format) in [
                 ("Export sensor configuration (CSV)…", ExportFormat::Csv),

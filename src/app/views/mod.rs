@@ -11,6 +11,7 @@
 //! 40 % of the window, and the plots share what is left.
 
 mod accuracy;
+mod capture_window;
 mod correction_view;
 mod file_progress;
 mod frozen_columns;
@@ -32,6 +33,7 @@ use crate::session::Document;
 use super::{AppCommand, BoresightApp, PlotCache, Selection};
 
 pub use accuracy::AccuracyView;
+pub use capture_window::CaptureWindow;
 pub use correction_view::CorrectionView;
 pub use image_plane::ImagePlaneView;
 pub use menu::HelpWindows;
@@ -123,6 +125,8 @@ pub struct Views {
     pub help: HelpWindows,
     /// The lower right shows the cost per step even when there are TDOA residuals.
     pub show_cost: bool,
+    /// The live capture window.
+    pub capture: CaptureWindow,
 }
 
 /// The solver panel's minimum width (px): narrow enough for a 1024-px window (its maximum is
@@ -147,6 +151,7 @@ pub fn draw(app: &mut BoresightApp, ui: &mut egui::Ui) {
         frame_ms,
         doc_generation,
         jobs,
+        capture,
         ..
     } = app;
     let generation = *doc_generation;
@@ -275,6 +280,9 @@ pub fn draw(app: &mut BoresightApp, ui: &mut egui::Ui) {
         });
     });
     menu::help_windows(ui.ctx(), &mut views.help);
+    if views.capture.open {
+        capture_window::window(ui.ctx(), &mut views.capture, capture, &mut v);
+    }
     let of = |id: Option<u64>| activity.as_ref().filter(|a| Some(a.id) == id);
     if let Some(dialog) = import.as_mut() {
         let reading = of(dialog.job);
