@@ -34,6 +34,7 @@ pub fn run(cli: Cli) -> u8 {
         Some(Command::Export(args)) => export(&args),
         Some(Command::Evaluate(args)) => evaluate_command(&args),
         Some(Command::Simulate(args)) => simulate(args.what),
+        Some(Command::Capture(args)) => super::capture::capture(&args),
         None => return open_app(cli.project, cli.frame_log),
     };
     match result {

@@ -2,6 +2,7 @@
 //! is not trustworthy (reason on stderr); 2 bad input or usage (file:line:column on stderr), and
 //! then nothing on disk has changed.
 
+mod capture;
 mod commands;
 mod evaluate;
 mod in_situ;
@@ -57,6 +58,33 @@ pub enum Command {
     Evaluate(EvaluateArgs),
     /// Simulations: the Monte Carlo accuracy study, or regenerate the example project.
     Simulate(SimulateArgs),
+    /// Record live samples of the tag standing at one point into a project (MQTT, serial, or
+    /// a replayed log), then save it.
+    Capture(CaptureArgs),
+}
+
+/// `capture` options.
+#[derive(Debug, Args)]
+pub struct CaptureArgs {
+    /// The project file to record into (saved atomically afterwards, or to --out).
+    pub project: PathBuf,
+    /// Where the samples come from: mqtt://HOST[:PORT][/TOPIC], serial:PATH[@BAUD] or
+    /// replay:LOG[@SPEED] (docs/live-capture.md).
+    #[arg(long, value_name = "SOURCE")]
+    pub source: String,
+    /// The point the tag stands on.
+    #[arg(long, value_name = "POINT")]
+    pub at_point: String,
+    /// Record for this many seconds (counted from the first sample); a replayed log also
+    /// ends at its end.
+    #[arg(long, value_name = "S")]
+    pub seconds: f64,
+    /// The tag to record (required when several are heard).
+    #[arg(long, value_name = "ID")]
+    pub tag: Option<String>,
+    /// Save to this file instead of the project file.
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
 }
 
 /// What to read from a vendor log given as --aoa.
