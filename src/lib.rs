@@ -19,6 +19,8 @@
 //! * [`locate`] — tag positions from the AOA (and TDOA) of calibrated sensors (triangulation, robust GN, covariance);
 //! * [`calibrate`] — a project's calibration: per sensor, or a configuration of the site
 //!   adjustment (TDOA self-calibration, cable offsets, the hybrid, a joint adjustment);
+//! * [`capture`] — live angle samples: an MQTT broker (Silicon Labs), a serial port (u-blox),
+//!   a replayed vendor log; UI-free workers and a channel of events;
 //! * [`sim`] — seeded simulation: the example project, Monte Carlo and the Cramér-Rao bound;
 //! * [`session`] — editing live: edits with inverses, undo/redo, re-solving what changed;
 //! * `app` (feature `gui`) — the desktop app (egui), a thin layer over [`session`];
@@ -29,6 +31,7 @@ pub mod aggregate;
 #[cfg(feature = "gui")]
 pub mod app;
 pub mod calibrate;
+pub mod capture;
 pub mod cli;
 pub mod correction;
 pub mod geometry;

@@ -47,7 +47,9 @@ pub use tdoa_csv::read_tdoa;
 pub use vendor_config::{
     pose_from_silabs, silabs_locator, silabs_orientation_deg, silabs_positioning_config,
 };
+pub(crate) use vendor_log::stream_log;
 pub use vendor_log::{
-    SILABS_ANGLE_TOPIC, VendorFormat, VendorOptions, boresight_to_silabs, boresight_to_ublox,
+    MessageError, MessagePlace, SILABS_ANGLE_TOPIC, VendorFormat, VendorMessage, VendorOptions,
+    VendorSample, boresight_to_silabs, boresight_to_ublox, parse_silabs_message, parse_ublox_line,
     read_vendor_log, silabs_to_boresight, sniff_vendor_format, ublox_to_boresight,
 };

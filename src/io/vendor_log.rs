@@ -142,17 +142,88 @@ pub fn boresight_to_silabs(azimuth_rad: f64, elevation_rad: f64) -> (f64, f64) {
     )
 }
 
-/// One angle sample of a vendor log, already in the Boresight convention, borrowing its ids
-/// from the line it was read from.
+/// Where in one vendor line or message a problem is (1-based, in characters).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MessagePlace {
+    /// A column of a u-blox line.
+    Line {
+        /// 1-based column.
+        column: usize,
+    },
+    /// A column of a Silicon Labs message's MQTT topic.
+    Topic {
+        /// 1-based column.
+        column: usize,
+    },
+    /// A place in a Silicon Labs message's JSON payload.
+    Payload {
+        /// 1-based line of the payload (`cJSON_Print` spreads one over several).
+        line: usize,
+        /// Column in that line (serde_json's count).
+        column: usize,
+    },
+}
+
+impl std::fmt::Display for MessagePlace {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            Self::Line { column } => write!(f, "column {column}"),
+            Self::Topic { column } => write!(f, "topic column {column}"),
+            Self::Payload { line: 1, column } => write!(f, "payload column {column}"),
+            Self::Payload { line, column } => write!(f, "payload line {line}, column {column}"),
+        }
+    }
+}
+
+/// Why one vendor line or message could not be read (the file reader adds the file and line;
+/// a live source the topic or the line number).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{place}: {message}")]
+pub struct MessageError {
+    /// Where in the line or message.
+    pub place: MessagePlace,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl MessageError {
+    fn new(place: MessagePlace, message: impl Into<String>) -> Self {
+        Self {
+            place,
+            message: message.into(),
+        }
+    }
+}
+
+/// One angle sample of a vendor line or message, already in the Boresight convention,
+/// borrowing its ids from the text it was read from.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Sample<'a> {
-    tag: &'a str,
-    sensor: &'a str,
-    azimuth_rad: f64,
-    elevation_rad: f64,
-    time_s: Option<f64>,
-    /// Line (1-based) and column of the sensor id, for messages.
-    at: (usize, usize),
+pub struct VendorSample<'a> {
+    /// The tag id.
+    pub tag: &'a str,
+    /// The sensor id (u-blox anchor id, Silicon Labs locator id).
+    pub sensor: &'a str,
+    /// Azimuth (rad), CONVENTIONS sensor frame: positive to the sensor's left.
+    pub azimuth_rad: f64,
+    /// Elevation (rad): positive up.
+    pub elevation_rad: f64,
+    /// The sensor's time of the sample (s; u-blox `timestamp_ms / 1000`; Silicon Labs: none).
+    pub time_s: Option<f64>,
+    /// Where the sensor id is, for messages about it.
+    pub sensor_place: MessagePlace,
+}
+
+/// What one vendor line or message held.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum VendorMessage<'a> {
+    /// An angle sample.
+    Angle(VendorSample<'a>),
+    /// A Silicon Labs angle message whose angle the locator could not compute (`null`): not
+    /// an error, not a sample.
+    NoAngle,
+    /// Not angle data: other AT output between u-blox events (`OK`, `+STARTUP`, echoes), or
+    /// another topic than [`SILABS_ANGLE_TOPIC`] (positions, corrections).
+    Other,
 }
 
 /// Splits `line` at commas outside double quotes: `(field without its quotes, 1-based column)`.
@@ -182,15 +253,15 @@ fn split_fields(line: &str, first_column: usize) -> Vec<(&str, usize)> {
     out
 }
 
-fn parse_line_ublox<'a>(
-    file: &Path,
-    number: usize,
-    line: &'a str,
-) -> Result<Option<Sample<'a>>, IoError> {
-    let err = |column: usize, message: String| IoError::parse(file, number, column, message);
+/// Reads one u-blox line (without its line end; leading blanks already trimmed): a `+UUDF`
+/// event is an [`VendorMessage::Angle`], any other AT output [`VendorMessage::Other`]. This
+/// one function reads the lines of a log file and of a live serial port alike.
+pub fn parse_ublox_line(line: &str) -> Result<VendorMessage<'_>, MessageError> {
+    let err =
+        |column: usize, message: String| MessageError::new(MessagePlace::Line { column }, message);
     let Some(rest) = line.strip_prefix("+UUDF:") else {
         // Other AT output (OK, +STARTUP, echoes) between the events is not angle data.
-        return Ok(None);
+        return Ok(VendorMessage::Other);
     };
     let fields = split_fields(rest, 7);
     if fields.len() < 9 {
@@ -202,7 +273,7 @@ fn parse_line_ublox<'a>(
             ),
         ));
     }
-    let number_at = |k: usize, name: &str| -> Result<f64, IoError> {
+    let number_at = |k: usize, name: &str| -> Result<f64, MessageError> {
         let (text, column) = fields[k];
         let v: f64 = text.parse().map_err(|_| {
             err(
@@ -232,13 +303,15 @@ fn parse_line_ublox<'a>(
         return Err(err(anchor_column, "the anchor id is empty".into()));
     }
     let (azimuth_rad, elevation_rad) = ublox_to_boresight(azimuth_deg, elevation_deg);
-    Ok(Some(Sample {
+    Ok(VendorMessage::Angle(VendorSample {
         tag: fields[0].0,
         sensor: anchor,
         azimuth_rad,
         elevation_rad,
         time_s: Some(timestamp_ms / 1000.0),
-        at: (number, anchor_column),
+        sensor_place: MessagePlace::Line {
+            column: anchor_column,
+        },
     }))
 }
 
@@ -266,31 +339,24 @@ fn brace_depth(text: &str, state: &mut (i64, bool, bool)) {
     }
 }
 
-/// What one Silicon Labs message held.
-enum Message<'a> {
-    /// An angle sample.
-    Angle(Sample<'a>),
-    /// An angle the locator could not compute (`null`).
-    NoAngle,
-}
-
-/// One Silicon Labs message: the topic on line `number` (`ids` = `<locator>/<tag>`), the JSON
-/// `payload` starting at `json_column` of that line (it may span lines, as `cJSON_Print`
-/// writes it).
-fn parse_silabs_message<'a>(
-    file: &Path,
-    number: usize,
-    ids: &'a str,
+/// Reads one Silicon Labs MQTT message: `topic` (`silabs/aoa/angle/<locator>/<tag>`; any other
+/// topic is [`VendorMessage::Other`]) and its JSON `payload` (`{"azimuth": …, "elevation": …,
+/// …}`, in degrees). A `null` angle is [`VendorMessage::NoAngle`]. This one function reads the
+/// messages of a `mosquitto_sub -v` log and of a live broker alike.
+pub fn parse_silabs_message<'a>(
+    topic: &'a str,
     payload: &str,
-    json_column: usize,
-) -> Result<Message<'a>, IoError> {
-    let err =
-        |line: usize, column: usize, message: String| IoError::parse(file, line, column, message);
-    let topic_column = SILABS_ANGLE_TOPIC.len() + 1;
+) -> Result<VendorMessage<'a>, MessageError> {
+    let Some(ids) = topic.strip_prefix(SILABS_ANGLE_TOPIC) else {
+        return Ok(VendorMessage::Other);
+    };
+    let topic_place = MessagePlace::Topic {
+        column: SILABS_ANGLE_TOPIC.len() + 1,
+    };
+    let payload_start = MessagePlace::Payload { line: 1, column: 1 };
     let bad_topic = || {
-        err(
-            number,
-            topic_column,
+        MessageError::new(
+            topic_place,
             format!("the topic needs <locator>/<tag> after {SILABS_ANGLE_TOPIC}"),
         )
     };
@@ -299,36 +365,32 @@ fn parse_silabs_message<'a>(
         return Err(bad_topic());
     }
     let value: serde_json::Value = serde_json::from_str(payload).map_err(|e| {
-        let (line, column) = if e.line() <= 1 {
-            (number, json_column + e.column().saturating_sub(1))
-        } else {
-            (number + e.line() - 1, e.column())
-        };
-        // serde_json's message ends with its place in the payload; the error has the file's.
+        // serde_json's message ends with its place in the payload; the error has it apart.
         let text = e.to_string();
         let what = text
             .rsplit_once(" at line ")
             .map_or(text.as_str(), |(w, _)| w);
-        err(line, column, format!("the payload is not JSON: {what}"))
+        MessageError::new(
+            MessagePlace::Payload {
+                line: e.line().max(1),
+                column: e.column(),
+            },
+            format!("the payload is not JSON: {what}"),
+        )
     })?;
-    let angle = |key: &str, range: f64| -> Result<Option<f64>, IoError> {
-        let v = value
-            .get(key)
-            .ok_or_else(|| err(number, json_column, format!("the payload has no \"{key}\"")))?;
+    let angle = |key: &str, range: f64| -> Result<Option<f64>, MessageError> {
+        let v = value.get(key).ok_or_else(|| {
+            MessageError::new(payload_start, format!("the payload has no \"{key}\""))
+        })?;
         if v.is_null() {
             return Ok(None);
         }
         let x = v.as_f64().ok_or_else(|| {
-            err(
-                number,
-                json_column,
-                format!("\"{key}\" is not a number ({v})"),
-            )
+            MessageError::new(payload_start, format!("\"{key}\" is not a number ({v})"))
         })?;
         if !(-range..=range).contains(&x) {
-            return Err(err(
-                number,
-                json_column,
+            return Err(MessageError::new(
+                payload_start,
                 format!("\"{key}\" = {x} is outside [-{range}, {range}]"),
             ));
         }
@@ -337,17 +399,34 @@ fn parse_silabs_message<'a>(
     let azimuth = angle("azimuth", 180.0)?;
     let elevation = angle("elevation", 90.0)?;
     let (Some(azimuth_deg), Some(elevation_deg)) = (azimuth, elevation) else {
-        return Ok(Message::NoAngle);
+        return Ok(VendorMessage::NoAngle);
     };
     let (azimuth_rad, elevation_rad) = silabs_to_boresight(azimuth_deg, elevation_deg);
-    Ok(Message::Angle(Sample {
+    Ok(VendorMessage::Angle(VendorSample {
         tag,
         sensor: locator,
         azimuth_rad,
         elevation_rad,
         time_s: None,
-        at: (number, topic_column),
+        sensor_place: topic_place,
     }))
+}
+
+/// One line or message of a vendor log file as [`stream_log`] meets it.
+pub(crate) struct LogItem<'a> {
+    /// What it held.
+    pub(crate) message: VendorMessage<'a>,
+    /// `(line, column)` of the sample's sensor id in the file, for messages.
+    pub(crate) sensor_at: (usize, usize),
+}
+
+/// A line or message of a log file that could not be read: the error (file:line:column) and
+/// the item's text.
+pub(crate) struct LogItemError {
+    /// The error, placed in the file.
+    pub(crate) error: IoError,
+    /// The text of the line or message.
+    pub(crate) raw: String,
 }
 
 /// The samples of one tag, grouped as they are read.
@@ -381,7 +460,7 @@ struct Groups<'p> {
 }
 
 impl<'p> Groups<'p> {
-    fn add(&mut self, s: &Sample<'_>) {
+    fn add(&mut self, s: &VendorSample<'_>, at: (usize, usize)) {
         let t = match self.tag_index.get(s.tag) {
             Some(&t) => t,
             None => {
@@ -397,8 +476,8 @@ impl<'p> Groups<'p> {
             if group.unknown_sensor.is_none() {
                 group.unknown_sensor = Some(IoError::parse(
                     self.file,
-                    s.at.0,
-                    s.at.1,
+                    at.0,
+                    at.1,
                     format!("unknown sensor '{}' (not in the sensors file)", s.sensor),
                 ));
             }
@@ -507,16 +586,40 @@ pub fn read_vendor_log(
     super::note_file_access("read", path);
     let file = std::fs::File::open(path).map_err(|e| IoError::io(path, e))?;
     let mut reader = std::io::BufReader::with_capacity(1 << 16, file);
-    stream(path, format, &mut reader, &mut groups)?;
+    stream_log(path, format, &mut reader, &mut |item| {
+        let item = item.map_err(|e| e.error)?;
+        match item.message {
+            VendorMessage::Angle(s) => groups.add(&s, item.sensor_at),
+            VendorMessage::NoAngle => groups.no_angle += 1,
+            VendorMessage::Other => {}
+        }
+        Ok(())
+    })?;
     finish(path, format, groups, options.tag, warnings)
 }
 
-/// Reads every line of `reader` into `groups`.
-fn stream(
+/// Place of a [`MessagePlace`] of the item starting on line `number` in the file:
+/// `(line, column)`; `json_column` is where the payload starts on that line.
+fn place_in_file(place: MessagePlace, number: usize, json_column: usize) -> (usize, usize) {
+    match place {
+        MessagePlace::Line { column } | MessagePlace::Topic { column } => (number, column),
+        MessagePlace::Payload { line, column } if line <= 1 => {
+            (number, json_column + column.saturating_sub(1))
+        }
+        MessagePlace::Payload { line, column } => (number + line - 1, column),
+    }
+}
+
+/// Reads every line of `reader` (the vendor log `path` of `format`) and hands each line or
+/// message to `each`, read by [`parse_ublox_line`] or [`parse_silabs_message`], with its
+/// errors placed at file:line:column. `each` decides whether an error stops the reading
+/// (returning it) or not; an error of the file itself (I/O, not UTF-8, a payload that never
+/// closes) always does.
+pub(crate) fn stream_log(
     path: &Path,
     format: VendorFormat,
     reader: &mut impl BufRead,
-    groups: &mut Groups<'_>,
+    each: &mut dyn FnMut(Result<LogItem<'_>, LogItemError>) -> Result<(), IoError>,
 ) -> Result<(), IoError> {
     let mut line = String::new();
     let mut bytes = Vec::new();
@@ -548,6 +651,13 @@ fn stream(
         }
         Ok(n > 0)
     };
+    let located = |e: MessageError, number: usize, json_column: usize, raw: &str| {
+        let (line, column) = place_in_file(e.place, number, json_column);
+        LogItemError {
+            error: IoError::parse(path, line, column, e.message),
+            raw: raw.to_owned(),
+        }
+    };
     while read(&mut line, &mut number)? {
         let trimmed = line.trim_start();
         if trimmed.is_empty() || trimmed.starts_with('#') {
@@ -555,19 +665,26 @@ fn stream(
         }
         match format {
             VendorFormat::UbloxUudf => {
-                if let Some(s) = parse_line_ublox(path, number, trimmed)? {
-                    groups.add(&s);
-                }
+                let item = match parse_ublox_line(trimmed) {
+                    Ok(message) => {
+                        let sensor_at = match message {
+                            VendorMessage::Angle(s) => place_in_file(s.sensor_place, number, 1),
+                            _ => (number, 1),
+                        };
+                        Ok(LogItem { message, sensor_at })
+                    }
+                    Err(e) => Err(located(e, number, 1, trimmed)),
+                };
+                each(item)?;
             }
             VendorFormat::SilabsMqtt => {
                 // Other topics of the same subscription (positions, corrections) are not
                 // angles; their payloads are skipped with them.
                 let start = number;
-                let angle = trimmed.strip_prefix(SILABS_ANGLE_TOPIC);
-                let rest = angle.unwrap_or(trimmed);
-                let (ids, payload) = match rest.find(char::is_whitespace) {
-                    Some(at) => rest.split_at(at),
-                    None if angle.is_some() => {
+                let is_angle = trimmed.starts_with(SILABS_ANGLE_TOPIC);
+                let (topic, payload) = match trimmed.find(char::is_whitespace) {
+                    Some(at) => trimmed.split_at(at),
+                    None if is_angle => {
                         return Err(IoError::parse(
                             path,
                             start,
@@ -575,11 +692,11 @@ fn stream(
                             "no payload after the topic (expected `topic {json}`, as mosquitto_sub -v prints)",
                         ));
                     }
-                    None => (rest, ""),
+                    None => (trimmed, ""),
                 };
                 let first = payload.trim_start();
                 let json_column = line[..line.len() - first.len()].chars().count() + 1;
-                let (ids, is_angle) = (ids.to_owned(), angle.is_some());
+                let topic = topic.to_owned();
                 // The payload: this line's rest, and the following lines until its braces close.
                 let mut message = first.to_owned();
                 let mut state = (0i64, false, false);
@@ -600,10 +717,27 @@ fn stream(
                 if !is_angle {
                     continue;
                 }
-                match parse_silabs_message(path, start, &ids, &message, json_column)? {
-                    Message::Angle(s) => groups.add(&s),
-                    Message::NoAngle => groups.no_angle += 1,
-                }
+                let item = match parse_silabs_message(&topic, &message) {
+                    Ok(m) => {
+                        let sensor_at = match m {
+                            VendorMessage::Angle(s) => {
+                                place_in_file(s.sensor_place, start, json_column)
+                            }
+                            _ => (start, 1),
+                        };
+                        Ok(LogItem {
+                            message: m,
+                            sensor_at,
+                        })
+                    }
+                    Err(e) => Err(located(
+                        e,
+                        start,
+                        json_column,
+                        &format!("{topic} {message}"),
+                    )),
+                };
+                each(item)?;
             }
         }
     }
