@@ -41,7 +41,7 @@ pub enum CaptureCommand {
 }
 
 /// The running source and its recorder.
-#[derive(Debug, Default)]
+#[derive(Default)]
 pub struct LiveCapture {
     capture: Option<Capture>,
     recorder: Recorder,
@@ -70,6 +70,16 @@ impl LiveCapture {
     /// True while a source runs.
     pub fn is_running(&self) -> bool {
         self.capture.is_some()
+    }
+}
+
+impl std::fmt::Debug for LiveCapture {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LiveCapture")
+            .field("source", &self.source())
+            .field("recorder", &self.recorder)
+            .field("duration_s", &self.duration_s)
+            .finish()
     }
 }
 

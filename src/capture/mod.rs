@@ -1,126 +1,74 @@
-//! PLACEHOLDER (replaced by the capture branch): the live-capture API the session builds on.
+//! Live capture: angle samples as they arrive from the sensors, for recording at a point
+//! (issue 13). UI-free: the app polls a [`Capture`] from its frame loop, the CLI and the tests
+//! wait on it.
+//!
+//! A [`CaptureSource`] is one of
+//!
+//! * an **MQTT broker** that Silicon Labs locators publish their angles to
+//!   (`silabs/aoa/angle/<locator>/<tag>`, JSON payload) — client: `rumqttc`, no TLS;
+//! * a **serial port** of a u-blox anchor printing `+UUDF` events — `serialport`, no libudev;
+//! * a **recorded vendor log** replayed at a multiple of real time (demos, tests, a CLI dry run).
+//!
+//! Every source parses with the same functions as the vendor-log file reader
+//! ([`crate::io::parse_ublox_line`], [`crate::io::parse_silabs_message`]), so a live sample is
+//! exactly the sample the same line in a log file gives: already in the Boresight convention
+//! (CONVENTIONS "Vendor logs": azimuth positive to the sensor's left, elevation up, radians).
+//!
+//! [`Capture::start`] never blocks: connecting, reading and reconnecting happen on worker
+//! threads, and everything that happens — connected, samples (batched, at most every ~50 ms or
+//! 1000 samples), a malformed message, a dropped connection, the end — arrives as a
+//! [`CaptureEvent`] on a channel. A network source that drops retries by itself (about once a
+//! second) until stopped; see docs/live-capture.md.
 
-use std::path::PathBuf;
-use std::time::Duration;
+mod capture;
+mod event;
+mod mqtt;
+mod replay;
+mod serial;
+mod sink;
+mod source;
 
-/// One angle sample as it arrived, in the Boresight convention.
+pub use capture::Capture;
+pub use event::CaptureEvent;
+pub use source::{CaptureSource, DEFAULT_MQTT_PORT, DEFAULT_SERIAL_BAUD, SourceParseError};
+
+/// One angle sample as it arrived, already in the Boresight convention (the same mapping as the
+/// vendor-log reader: [`crate::io::ublox_to_boresight`], [`crate::io::silabs_to_boresight`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct LiveSample {
-    /// Tag id.
+    /// The tag id.
     pub tag: String,
-    /// Sensor id.
+    /// The sensor id (u-blox anchor id, Silicon Labs locator id).
     pub sensor: String,
-    /// Azimuth.
+    /// Azimuth (rad): positive to the sensor's left.
     pub azimuth_rad: f64,
-    /// Elevation.
+    /// Elevation (rad): positive up.
     pub elevation_rad: f64,
-    /// Time (s), when the source gives one.
+    /// The sensor's own time of the sample (s): u-blox `timestamp_ms / 1000`; none for
+    /// Silicon Labs (their angle messages carry no time).
     pub time_s: Option<f64>,
 }
 
-/// Where samples come from.
-#[derive(Debug, Clone, PartialEq)]
-pub enum CaptureSource {
-    /// MQTT.
-    Mqtt {
-        /// Host.
-        host: String,
-        /// Port.
-        port: u16,
-        /// Topic filter.
-        topic: String,
-    },
-    /// Serial.
-    Serial {
-        /// Port path.
-        path: PathBuf,
-        /// Baud.
-        baud_rate: u32,
-    },
-    /// Replay.
-    Replay {
-        /// Log.
-        path: PathBuf,
-        /// Speed.
-        speed: f64,
-    },
-}
-
-impl std::fmt::Display for CaptureSource {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Self::Mqtt { host, port, topic } => write!(f, "mqtt://{host}:{port} {topic}"),
-            Self::Serial { path, baud_rate } => {
-                write!(f, "serial {} @ {baud_rate}", path.display())
-            }
-            Self::Replay { path, speed } => write!(f, "replay {} x{speed}", path.display()),
+impl LiveSample {
+    /// The owned copy of a sample parsed from a vendor line or message.
+    pub fn from_vendor(s: &crate::io::VendorSample<'_>) -> Self {
+        Self {
+            tag: s.tag.to_owned(),
+            sensor: s.sensor.to_owned(),
+            azimuth_rad: s.azimuth_rad,
+            elevation_rad: s.elevation_rad,
+            time_s: s.time_s,
         }
     }
 }
 
-/// What a source reports.
-#[derive(Debug, Clone, PartialEq)]
-pub enum CaptureEvent {
-    /// Connected.
-    Connected {
-        /// Description.
-        description: String,
-    },
-    /// Samples.
-    Samples(Vec<LiveSample>),
-    /// Malformed.
-    Malformed {
-        /// Error.
-        error: String,
-        /// Raw text.
-        raw: String,
-    },
-    /// Disconnected.
-    Disconnected {
-        /// Why.
-        reason: String,
-        /// Retrying.
-        retrying: bool,
-    },
-    /// Ended.
-    Ended {
-        /// Why.
-        reason: String,
-    },
+/// `text` cut to at most `max` characters (with "…" when cut), for the raw text of messages.
+pub(crate) fn truncate(text: &str, max: usize) -> String {
+    match text.char_indices().nth(max) {
+        Some((at, _)) => format!("{}…", &text[..at]),
+        None => text.to_owned(),
+    }
 }
 
-/// A running source.
-#[derive(Debug)]
-pub struct Capture {
-    source: CaptureSource,
-    events: std::sync::Mutex<Vec<CaptureEvent>>,
-}
-
-impl Capture {
-    /// Starts.
-    pub fn start(source: CaptureSource) -> Capture {
-        Capture {
-            source,
-            events: std::sync::Mutex::new(vec![CaptureEvent::Ended {
-                reason: "placeholder".into(),
-            }]),
-        }
-    }
-    /// The source.
-    pub fn source(&self) -> &CaptureSource {
-        &self.source
-    }
-    /// Queued events.
-    pub fn poll(&self) -> Vec<CaptureEvent> {
-        self.events
-            .lock()
-            .map(|mut e| std::mem::take(&mut *e))
-            .unwrap_or_default()
-    }
-    /// One event.
-    pub fn recv_timeout(&self, _t: Duration) -> Option<CaptureEvent> {
-        self.poll().into_iter().next()
-    }
-    /// Stops.
-    pub fn stop(&mut self) {}
-}
+/// How much of a malformed message's text a [`CaptureEvent::Malformed`] keeps.
+pub(crate) const RAW_CHARS: usize = 200;

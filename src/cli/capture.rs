@@ -62,7 +62,7 @@ pub fn capture(args: &CaptureArgs) -> Result<u8, IoError> {
                     eprintln!("boresight: connected: {description}")
                 }
                 CaptureEvent::Ended { reason } => eprintln!("boresight: source ended: {reason}"),
-                CaptureEvent::Samples(_) => {}
+                CaptureEvent::Samples(_) | CaptureEvent::NoAngle { .. } => {}
             }
             recorder.feed(event, doc.project(), now);
         }
@@ -106,8 +106,14 @@ pub fn capture(args: &CaptureArgs) -> Result<u8, IoError> {
         println!("{sensor}: {} samples recorded{note}", feed.recorded);
     }
     println!(
-        "{} samples recorded at {}; {} malformed, {} disconnects, {} of other tags, {} of sensors not in the project",
-        c.recorded, args.at_point, c.malformed, c.disconnects, c.other_tag, c.unknown_sensor
+        "{} samples recorded at {}; {} malformed, {} without an angle, {} disconnects, {} of other tags, {} of sensors not in the project",
+        c.recorded,
+        args.at_point,
+        c.malformed,
+        c.no_angle,
+        c.disconnects,
+        c.other_tag,
+        c.unknown_sensor
     );
     if c.other_tag > 0 && args.tag.is_none() {
         let tags: Vec<&str> = recorder.tags().keys().map(String::as_str).collect();

@@ -98,6 +98,8 @@ pub struct FeedCounts {
     pub other_tag: usize,
     /// Samples of sensors not in the project.
     pub unknown_sensor: usize,
+    /// Messages without an angle (the locator could not compute one).
+    pub no_angle: usize,
 }
 
 /// The recording in progress.
@@ -215,6 +217,7 @@ impl Recorder {
                     self.sample(s, project, now);
                 }
             }
+            CaptureEvent::NoAngle { count } => self.counts.no_angle += count,
             CaptureEvent::Malformed { error, raw } => {
                 self.counts.malformed += 1;
                 self.note(format!("malformed: {error} ({raw})"));

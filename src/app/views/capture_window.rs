@@ -221,8 +221,8 @@ fn body(ui: &mut egui::Ui, w: &mut CaptureWindow, live: &LiveCapture, v: &mut Vi
     ui.colored_label(colour, text);
     let c = rec.counts();
     ui.label(format!(
-        "{} samples received, {} recorded; {} malformed, {} disconnects, {} of other tags, {} of sensors not in the project",
-        c.samples, c.recorded, c.malformed, c.disconnects, c.other_tag, c.unknown_sensor
+        "{} samples received, {} recorded; {} malformed, {} without an angle, {} disconnects, {} of other tags, {} of sensors not in the project",
+        c.samples, c.recorded, c.malformed, c.no_angle, c.disconnects, c.other_tag, c.unknown_sensor
     ));
     if let Some(e) = rec.last_malformed() {
         ui.colored_label(ui.visuals().warn_fg_color, format!("Last malformed: {e}"));
