@@ -34,6 +34,7 @@ fn app_harness(doc: Document) -> Harness<'static, BoresightApp> {
                     recovery: None,
                     autosave_interval_s: 1e9,
                     frame_log: None,
+                    capture: None,
                 },
             )
         });

@@ -33,6 +33,9 @@ pub struct AppOptions {
     /// Record how long each frame's app code takes and write it to this CSV file at exit
     /// (`boresight --frame-log FILE`).
     pub frame_log: Option<PathBuf>,
+    /// Connect to this live-capture source at start, with the capture window open
+    /// (`boresight --capture SOURCE`).
+    pub capture: Option<crate::capture::CaptureSource>,
 }
 
 impl AppOptions {
@@ -42,6 +45,7 @@ impl AppOptions {
             recovery: Recovery::default_location(),
             autosave_interval_s: 10.0,
             frame_log: None,
+            capture: None,
         }
     }
 
@@ -51,6 +55,7 @@ impl AppOptions {
             recovery: Some(Recovery::in_dir(dir)),
             autosave_interval_s: 10.0,
             frame_log: None,
+            capture: None,
         }
     }
 }
@@ -167,6 +172,10 @@ impl BoresightApp {
             Some(p) => format!("Opened {}", p.display()),
             None => "The embedded example project (File > Open for a site of yours)".into(),
         };
+        if let Some(source) = app.options.capture.clone() {
+            app.capture_command(super::CaptureCommand::ShowWindow(true));
+            app.capture_command(super::CaptureCommand::Connect(source));
+        }
         if let Some(recovery) = app.options.recovery.clone() {
             app.jobs.spawn("Looking for unsaved work", move || {
                 JobDone::RecoveryRead(recovery.read().map(|r| {

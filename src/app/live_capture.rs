@@ -137,6 +137,7 @@ impl BoresightApp {
             CaptureCommand::Connect(source) => {
                 self.stop_capture(now);
                 self.status = format!("Connecting to {source}");
+                self.views.capture.show_source(&source);
                 self.capture.recorder = Recorder::connecting();
                 self.capture.capture = Some(Capture::start(source));
             }
@@ -203,8 +204,8 @@ impl BoresightApp {
             .start(point, d, self.doc.project(), now)
         {
             Ok(()) => {
+                // The selection stays (a sensor's image plane shows the samples arriving).
                 self.views.capture.point = Some(point.to_owned());
-                self.selection = Selection::Point(point.to_owned());
                 self.status = match d {
                     Some(d) => format!("Recording at {point} for {:.0} s", d.as_secs_f64()),
                     None => format!("Recording at {point} until Stop"),

@@ -57,7 +57,11 @@ pub const MIN_WINDOW_SIZE: [f32; 2] = [1024.0, 600.0];
 /// Runs the app: on `path`, or on the embedded example; `frame_log`: write the frame times
 /// there at exit ([`FrameLog`]). Returns the process exit code (2 if the project cannot be
 /// read or no window can be opened).
-pub fn run(path: Option<PathBuf>, frame_log: Option<PathBuf>) -> u8 {
+pub fn run(
+    path: Option<PathBuf>,
+    frame_log: Option<PathBuf>,
+    capture: Option<crate::capture::CaptureSource>,
+) -> u8 {
     // A small project file is read here, before any window, so a bad one is reported on the
     // terminal (exit 2) at once. A large one (a site of millions of samples takes seconds) is
     // read on the app's file worker once the window is up, which says that it is opening; a
@@ -109,6 +113,7 @@ pub fn run(path: Option<PathBuf>, frame_log: Option<PathBuf>) -> u8 {
     };
     let app_options = AppOptions {
         frame_log,
+        capture,
         ..AppOptions::from_env()
     };
     let result = eframe::run_native(

@@ -35,7 +35,21 @@ pub fn run(cli: Cli) -> u8 {
         Some(Command::Evaluate(args)) => evaluate_command(&args),
         Some(Command::Simulate(args)) => simulate(args.what),
         Some(Command::Capture(args)) => super::capture::capture(&args),
-        None => return open_app(cli.project, cli.frame_log),
+        None => {
+            let capture = match cli
+                .capture
+                .as_deref()
+                .map(crate::capture::CaptureSource::parse)
+            {
+                None => None,
+                Some(Ok(source)) => Some(source),
+                Some(Err(e)) => {
+                    eprintln!("boresight: --capture: {e}");
+                    return BAD_INPUT;
+                }
+            };
+            return open_app(cli.project, cli.frame_log, capture);
+        }
     };
     match result {
         Ok(code) => code,
@@ -48,12 +62,20 @@ pub fn run(cli: Cli) -> u8 {
 
 /// `boresight [PROJECT]` with no subcommand: the desktop app, or help when it is not built.
 #[cfg(feature = "gui")]
-fn open_app(project: Option<std::path::PathBuf>, frame_log: Option<std::path::PathBuf>) -> u8 {
-    crate::app::run(project, frame_log)
+fn open_app(
+    project: Option<std::path::PathBuf>,
+    frame_log: Option<std::path::PathBuf>,
+    capture: Option<crate::capture::CaptureSource>,
+) -> u8 {
+    crate::app::run(project, frame_log, capture)
 }
 
 #[cfg(not(feature = "gui"))]
-fn open_app(project: Option<std::path::PathBuf>, _frame_log: Option<std::path::PathBuf>) -> u8 {
+fn open_app(
+    project: Option<std::path::PathBuf>,
+    _frame_log: Option<std::path::PathBuf>,
+    _capture: Option<crate::capture::CaptureSource>,
+) -> u8 {
     if let Some(path) = project {
         eprintln!(
             "boresight: built without the desktop app (feature `gui`); to solve {} run: boresight calibrate {}",

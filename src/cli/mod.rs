@@ -25,6 +25,10 @@ pub struct Cli {
     /// (frame,start_s,duration_ms,busy).
     #[arg(long, value_name = "FILE")]
     pub frame_log: Option<PathBuf>,
+    /// The desktop app: connect to this live-capture source at start (mqtt://HOST[:PORT],
+    /// serial:PATH[@BAUD], replay:LOG[@SPEED]; docs/live-capture.md).
+    #[arg(long, value_name = "SOURCE")]
+    pub capture: Option<String>,
     /// What to do.
     #[command(subcommand)]
     pub command: Option<Command>,
@@ -41,6 +45,8 @@ const AFTER_HELP: &str = "Examples:
   boresight export site.ron --format json --out sensors.json
   boresight evaluate site.ron --poses solved.csv
   boresight simulate monte-carlo --runs 1000
+  boresight site.ron --capture mqtt://gateway.local   (the app, connected to the locators' broker)
+  boresight capture site.ron --source serial:/dev/ttyACM0 --at-point P03 --seconds 30
 
 Exit codes: 0 done, 1 a pose is not trustworthy, 2 bad input (nothing written).";
 

@@ -75,6 +75,28 @@ impl Default for CaptureWindow {
 }
 
 impl CaptureWindow {
+    /// Fills the form with `source` (the one connected, e.g. from `--capture`).
+    pub fn show_source(&mut self, source: &CaptureSource) {
+        match source {
+            CaptureSource::Mqtt { host, port, topic } => {
+                self.kind = SourceKind::Mqtt;
+                self.host.clone_from(host);
+                self.port = port.to_string();
+                self.topic.clone_from(topic);
+            }
+            CaptureSource::Serial { path, baud_rate } => {
+                self.kind = SourceKind::Serial;
+                self.serial_path = path.display().to_string();
+                self.baud = baud_rate.to_string();
+            }
+            CaptureSource::Replay { path, speed } => {
+                self.kind = SourceKind::Replay;
+                self.replay_path = path.display().to_string();
+                self.speed = *speed;
+            }
+        }
+    }
+
     /// The source the form describes, or what is wrong with it.
     pub fn source(&self) -> Result<CaptureSource, String> {
         match self.kind {
@@ -125,6 +147,13 @@ fn field(ui: &mut egui::Ui, label: &str, text: &mut String, width: f32) {
     let l = ui.label(label);
     ui.add(egui::TextEdit::singleline(text).desired_width(width))
         .labelled_by(l.id);
+}
+
+/// A button with a shortcut text is announced (and found by tests) by its name alone.
+fn named(response: egui::Response, name: &str) -> egui::Response {
+    let enabled = response.enabled();
+    response.widget_info(|| egui::WidgetInfo::labeled(egui::Role::Button, enabled, name));
+    response
 }
 
 /// Shows the window.
@@ -306,7 +335,7 @@ fn body(ui: &mut egui::Ui, w: &mut CaptureWindow, live: &LiveCapture, v: &mut Vi
                 let ok = live.is_running() && w.point.is_some();
                 let record = egui::Button::new("Record")
                     .shortcut_text(shortcut(crate::app::UiCommand::RecordToggle));
-                if ui.add_enabled(ok, record).clicked()
+                if named(ui.add_enabled(ok, record), "Record").clicked()
                     && let Some(point) = w.point.clone()
                 {
                     let duration_s = (w.duration_s > 0.0).then_some(w.duration_s);
@@ -317,13 +346,9 @@ fn body(ui: &mut egui::Ui, w: &mut CaptureWindow, live: &LiveCapture, v: &mut Vi
                 }
             }
             Some(r) => {
-                if ui
-                    .add(
-                        egui::Button::new("Stop")
-                            .shortcut_text(shortcut(crate::app::UiCommand::RecordToggle)),
-                    )
-                    .clicked()
-                {
+                let stop = egui::Button::new("Stop")
+                    .shortcut_text(shortcut(crate::app::UiCommand::RecordToggle));
+                if named(ui.add(stop), "Stop").clicked() {
                     v.commands.push(AppCommand::Capture(CaptureCommand::Stop));
                 }
                 let left = r
@@ -340,8 +365,7 @@ fn body(ui: &mut egui::Ui, w: &mut CaptureWindow, live: &LiveCapture, v: &mut Vi
         }
         let next = egui::Button::new("Next point")
             .shortcut_text(shortcut(crate::app::UiCommand::RecordNext));
-        if ui
-            .add_enabled(live.is_running(), next)
+        if named(ui.add_enabled(live.is_running(), next), "Next point")
             .on_hover_text(
                 "Stop, and record at the next point in the Points table (move the tag there first)",
             )
