@@ -343,7 +343,6 @@ fn the_file_menu_shows_the_table_shortcuts() {
     let mut h = small_example(&dir.path("recovery"));
     h.get_by_label("File").click();
     h.run();
-    let os = h.ctx.os();
     for c in [
         UiCommand::New,
         UiCommand::Open,
@@ -351,7 +350,7 @@ fn the_file_menu_shows_the_table_shortcuts() {
         UiCommand::SaveAs,
         UiCommand::Quit,
     ] {
-        let key = c.shortcut_text(os).unwrap();
+        let key = c.shortcut_label(&h.ctx).unwrap();
         // The menu item reads "label shortcut", both from the table.
         h.get_by_label(&format!("{} {key}", c.label()));
     }
@@ -394,10 +393,9 @@ fn help_windows_list_the_shortcuts_and_the_version() {
     h.get_by_label("Keyboard shortcuts").click();
     h.run();
     assert!(h.state().help_windows().shortcuts);
-    let os = h.ctx.os();
     for c in UiCommand::ALL {
         if !c.shortcuts().is_empty() {
-            h.get_by_label(&c.all_shortcuts_text(os));
+            h.get_by_label(&c.all_shortcuts_label(&h.ctx));
             h.get_by_label(c.description());
         }
     }

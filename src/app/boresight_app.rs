@@ -18,7 +18,9 @@ use super::file_jobs::{FileJobs, JobDone, SaveError};
 use super::files::{self, ExportFormat, ImportKind, ImportMode, ImportPreview, VendorChoice};
 use super::frame_log::FrameLog;
 use super::path_prompt::{PathPrompt, PathPurpose, file_stem};
+use super::recent::RecentFiles;
 use super::recovery::{Recovered, Recovery};
+use super::settings::AppSettings;
 use super::views::{self, Views};
 use super::{AppCommand, PlotCache, Selection};
 
@@ -98,6 +100,10 @@ pub struct BoresightApp {
     /// Which parts of each sensor's rough pose were known when the project was opened (for
     /// "Reset rough pose", with [`Document::opened_rough_pose`]).
     opened_known: std::collections::HashMap<String, RoughKnown>,
+    /// Project files opened or saved lately (File > Open recent; remembered in the settings).
+    pub(super) recent: RecentFiles,
+    /// Data files imported lately (the import window's Recent).
+    pub(super) recent_data: RecentFiles,
 }
 
 /// A write waiting for the solve (see [`BoresightApp::deferred`]).
@@ -159,6 +165,8 @@ impl BoresightApp {
             auto_init: None,
             auto_init_deferred: None,
             repaint: ctx.clone(),
+            recent: RecentFiles::default(),
+            recent_data: RecentFiles::default(),
         };
         app.status = match app.doc.path() {
             Some(p) => format!("Opened {}", p.display()),
@@ -388,6 +396,83 @@ impl BoresightApp {
     /// The frame-time log, when `--frame-log` asked for one.
     pub fn frame_log(&self) -> Option<&FrameLog> {
         self.frame_log.as_ref()
+    }
+
+    /// Project files opened or saved lately, most recent first (File > Open recent).
+    pub fn recent_files(&self) -> &RecentFiles {
+        &self.recent
+    }
+
+    /// Data files imported lately, most recent first (the import window's Recent).
+    pub fn recent_data_files(&self) -> &RecentFiles {
+        &self.recent_data
+    }
+
+    /// The settings the app would remember now: the recent files and the view choices.
+    pub fn settings(&self) -> AppSettings {
+        let v = &self.views;
+        AppSettings {
+            recent_projects: self.recent.paths().to_vec(),
+            recent_data: self.recent_data.paths().to_vec(),
+            tab: super::settings::tab_name(v.tab).into(),
+            site_projection: super::settings::projection_name(v.site.projection).into(),
+            site_hide_key: v.site.hide_key,
+            site_hide_fixes: v.site.hide_fixes,
+            residual_scale: v.image.residual_scale,
+            show_test_points: v.image.show_test,
+            show_image_key: v.image.show_key,
+            show_cost: v.show_cost,
+            sensor_sort: super::settings::sort_name(v.sensors.sort).into(),
+        }
+    }
+
+    /// Takes on remembered settings (the project open stays first in the recent files).
+    pub fn apply_settings(&mut self, s: &AppSettings) {
+        self.recent = RecentFiles::from_paths(s.recent_projects.iter().cloned());
+        self.recent_data = RecentFiles::from_paths(s.recent_data.iter().cloned());
+        if let Some(p) = self.doc.path().map(Path::to_path_buf) {
+            self.recent.add(&p);
+        }
+        let v = &mut self.views;
+        v.tab = s.table_tab();
+        v.site.projection = s.projection();
+        v.site.hide_key = s.site_hide_key;
+        v.site.hide_fixes = s.site_hide_fixes;
+        v.image.residual_scale = s.residual_scale;
+        v.image.show_test = s.show_test_points;
+        v.image.show_key = s.show_image_key;
+        v.show_cost = s.show_cost;
+        v.sensors.sort = s.sort();
+    }
+
+    /// Restores the settings eframe stored (`None`: none, the defaults stay); a stored value
+    /// that does not parse gives the defaults. Whether the recent files still exist is checked
+    /// on the file worker.
+    pub fn restore_settings(&mut self, storage: Option<&dyn eframe::Storage>) {
+        let settings = storage.map(AppSettings::load).unwrap_or_default();
+        self.apply_settings(&settings);
+        self.check_recent();
+    }
+
+    /// Writes the settings to eframe's storage (at exit and every 30 s: [`eframe::App::save`]).
+    pub fn save_settings(&self, storage: &mut dyn eframe::Storage) {
+        self.settings().store(storage);
+    }
+
+    /// Looks on the file worker for recent files that are gone (the menus show them greyed).
+    fn check_recent(&mut self) {
+        let projects = self.recent.paths().to_vec();
+        let data = self.recent_data.paths().to_vec();
+        if projects.is_empty() && data.is_empty() {
+            return;
+        }
+        self.jobs.spawn("Looking for the recent files", move || {
+            let gone = |v: Vec<PathBuf>| v.into_iter().filter(|p| !p.is_file()).collect();
+            JobDone::RecentChecked {
+                projects: gone(projects),
+                data: gone(data),
+            }
+        });
     }
 
     /// The path prompt (Open, Save as, Export, Compare), if open.
@@ -721,6 +806,7 @@ impl BoresightApp {
                 match result {
                     Ok(project) => {
                         self.replace_document(ctx, project, Some(path.clone()));
+                        self.recent.add(&path);
                         self.status = format!("Opened {}", path.display());
                     }
                     Err(IoError::Cancelled { .. }) => {
@@ -730,6 +816,10 @@ impl BoresightApp {
                         );
                     }
                     Err(e) => {
+                        // A recent file may be gone: the menu then shows it so.
+                        if self.recent.paths().contains(&path) {
+                            self.check_recent();
+                        }
                         self.status = "Open failed: the open project is unchanged".into();
                         self.message(
                             "Cannot open the project",
@@ -747,9 +837,11 @@ impl BoresightApp {
             } => match result {
                 // The document it was saved from is gone (New, Open…): nothing to mark.
                 Ok(()) if generation != self.doc_generation => {
+                    self.recent.add(&path);
                     self.status = format!("Saved {} (the project then open)", path.display());
                 }
                 Ok(()) => {
+                    self.recent.add(&path);
                     self.doc.mark_saved(path.clone(), state);
                     self.status = format!("Saved {}", path.display());
                     if self.prompt_for(&path).is_some() {
@@ -861,6 +953,10 @@ impl BoresightApp {
                     None => {}
                 }
             }
+            JobDone::RecentChecked { projects, data } => {
+                self.recent.set_missing(projects);
+                self.recent_data.set_missing(data);
+            }
             JobDone::Nothing => {}
             JobDone::Crashed(what) => {
                 self.autosave_queued = false;
@@ -958,6 +1054,7 @@ impl BoresightApp {
                 .map(|f| f.to_string_lossy().into_owned())
                 .unwrap_or_default();
             let project = project.clone();
+            self.recent_data.add(&preview.path);
             self.import = None;
             // A mesh changes only the correction maps and which sensor uses which.
             let edit = match preview.kind {
@@ -1358,6 +1455,13 @@ impl BoresightApp {
             AppCommand::New => self.guarded(ctx, Pending::New),
             AppCommand::OpenExample => self.guarded(ctx, Pending::OpenExample),
             AppCommand::OpenDialog => self.guarded(ctx, Pending::OpenDialog),
+            AppCommand::ClearRecent { data } => {
+                if data {
+                    self.recent_data.clear();
+                } else {
+                    self.recent.clear();
+                }
+            }
             AppCommand::Open(path) => self.guarded(ctx, Pending::Open(path)),
             AppCommand::Save => match self.doc.path().map(Path::to_path_buf) {
                 Some(p) => self.save_to(&p),
@@ -1943,6 +2047,10 @@ impl eframe::App for BoresightApp {
                 });
             }
         }
+    }
+
+    fn save(&mut self, storage: &mut dyn eframe::Storage) {
+        self.save_settings(storage);
     }
 
     fn on_exit(&mut self) {

@@ -31,6 +31,12 @@ pub enum AppCommand {
     OpenExample,
     /// Ask for a project file to open.
     OpenDialog,
+    /// Empty the recent files list: the projects' (File > Open recent), or (`data`) the
+    /// import window's.
+    ClearRecent {
+        /// The import window's list.
+        data: bool,
+    },
     /// Open a project file (asks first if there are unsaved changes).
     Open(PathBuf),
     /// Save to the project's file, or ask for one.

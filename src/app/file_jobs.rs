@@ -82,6 +82,13 @@ pub enum JobDone {
     },
     /// The recovery file left by the last session (`None`: there is none).
     RecoveryRead(Option<Result<Recovered, String>>),
+    /// The recent files that no longer exist (projects, data files).
+    RecentChecked {
+        /// Project files gone.
+        projects: Vec<PathBuf>,
+        /// Data files gone.
+        data: Vec<PathBuf>,
+    },
     /// Nothing to report (a recovery file deleted).
     Nothing,
     /// A job failed unexpectedly (a bug): what it was doing.

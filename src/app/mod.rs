@@ -21,8 +21,10 @@ mod files;
 mod frame_log;
 mod path_prompt;
 mod plot_cache;
+mod recent;
 mod recovery;
 mod selection;
+mod settings;
 pub mod shortcuts;
 mod style;
 mod views;
@@ -37,10 +39,12 @@ pub use files::{ExportFormat, ImportKind, ImportMode, ImportPreview};
 pub use frame_log::{FrameLog, FrameTime};
 pub use path_prompt::{PathPrompt, PathPurpose};
 pub use plot_cache::PlotCache;
+pub use recent::RecentFiles;
 pub use recovery::Recovery;
 pub use selection::Selection;
+pub use settings::AppSettings;
 pub use shortcuts::UiCommand;
-pub use views::{HelpWindows, TableTab};
+pub use views::{HelpWindows, SensorSort, SiteProjection, TableTab};
 
 use crate::io::load_project;
 use crate::session::Document;
@@ -48,6 +52,10 @@ use crate::session::Document;
 /// Project files up to this size are read before the window opens (a fraction of a second);
 /// larger ones on the file worker with the window showing that it is opening.
 const READ_BEFORE_WINDOW_BYTES: u64 = 4 << 20;
+
+/// The app id: the settings folder's name (`~/.local/share/boresight` on Linux) and the
+/// window's class on Linux desktops.
+pub const APP_ID: &str = "boresight";
 
 /// The smallest window the layout is made for (px): every panel, header and plot fits.
 pub const MIN_WINDOW_SIZE: [f32; 2] = [1024.0, 600.0];
@@ -97,12 +105,19 @@ pub fn run(path: Option<PathBuf>, frame_log: Option<PathBuf>) -> u8 {
             }
         },
     };
+    // The settings (recent files, view choices, window size, panel sizes) are eframe's
+    // storage of app id "boresight", or the file $BORESIGHT_SETTINGS (docs/file-formats.md,
+    // "Settings of the app").
     let options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
+            .with_app_id(APP_ID)
             .with_inner_size([1366.0, 768.0])
             .with_min_inner_size(MIN_WINDOW_SIZE)
             .with_drag_and_drop(true)
             .with_title("Boresight"),
+        persistence_path: std::env::var_os("BORESIGHT_SETTINGS")
+            .filter(|v| !v.is_empty())
+            .map(PathBuf::from),
         ..Default::default()
     };
     let app_options = AppOptions {
@@ -114,6 +129,7 @@ pub fn run(path: Option<PathBuf>, frame_log: Option<PathBuf>) -> u8 {
         options,
         Box::new(move |cc| {
             let mut app = BoresightApp::new(&cc.egui_ctx, document, app_options);
+            app.restore_settings(cc.storage);
             if let Some(p) = open {
                 app.open_path(&cc.egui_ctx, &p);
             }

@@ -278,6 +278,42 @@ mod tests {
         assert_eq!(again.text, "/x/y.ron");
     }
 
+    /// No desktop portal: rfd answers "nothing" at once. The prompt says the dialog could not
+    /// open (the path field still works); a "nothing" after a while is the user's cancel.
+    #[test]
+    fn a_dialog_that_cannot_open_says_so_and_the_typed_path_still_works() {
+        let dir = Path::new("/data/site");
+        let mut p = PathPrompt::new(PathPurpose::OpenProject, dir, None, "hall");
+        let (tx, rx) = channel();
+        p.native = Some((rx, std::time::Instant::now()));
+        assert!(p.browsing());
+        assert_eq!(p.poll_browse(), None, "no answer yet");
+        tx.send(None).unwrap();
+        assert_eq!(p.poll_browse(), None);
+        assert!(!p.browsing());
+        let said = p.error.clone().unwrap_or_default();
+        assert!(said.contains("could not open"), "{said}");
+        assert!(said.contains("type the path"), "{said}");
+        p.text = "/data/site/hall.ron".into();
+        assert_eq!(p.path(), Ok(PathBuf::from("/data/site/hall.ron")));
+
+        let (tx, rx) = channel();
+        let earlier = std::time::Instant::now()
+            .checked_sub(std::time::Duration::from_secs(5))
+            .unwrap();
+        p.native = Some((rx, earlier));
+        tx.send(None).unwrap();
+        assert_eq!(p.poll_browse(), None);
+        assert_eq!(p.error.as_deref(), Some("No file was chosen."));
+
+        let (tx, rx) = channel();
+        p.native = Some((rx, std::time::Instant::now()));
+        tx.send(Some(PathBuf::from("/x/chosen.ron"))).unwrap();
+        assert_eq!(p.poll_browse(), Some(PathBuf::from("/x/chosen.ron")));
+        assert_eq!(p.text, "/x/chosen.ron");
+        assert_eq!(p.error, None);
+    }
+
     #[test]
     fn stems_have_no_spaces_or_slashes() {
         assert_eq!(file_stem("Hall 3/north"), "Hall-3-north");

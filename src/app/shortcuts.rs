@@ -7,7 +7,8 @@
 //! the three can never disagree.
 //!
 //! Shortcuts use [`Modifiers::COMMAND`]: Ctrl on Linux and Windows, Cmd on macOS; the texts
-//! say so ([`shortcut_text`]).
+//! say so ([`shortcut_text`]): "Ctrl+S" on Linux and Windows, "⌘S" on macOS (the symbols macOS
+//! menus use; "Cmd+S" if the font lacks them, as egui decides: [`symbols_shown`]).
 
 use egui::os::OperatingSystem;
 use egui::{Key, KeyboardShortcut, ModifierNames, Modifiers};
@@ -148,24 +149,51 @@ impl UiCommand {
         }
     }
 
-    /// The shown shortcut as text for `os` ("Ctrl+S", or "Cmd+S" on macOS), if it has one.
-    pub fn shortcut_text(self, os: OperatingSystem) -> Option<String> {
-        self.shortcuts().first().map(|s| shortcut_text(s, os))
+    /// The shown shortcut as text for `os` ("Ctrl+S"; on macOS "⌘S", or "Cmd+S" without
+    /// `symbols`), if it has one.
+    pub fn shortcut_text(self, os: OperatingSystem, symbols: bool) -> Option<String> {
+        self.shortcuts()
+            .first()
+            .map(|s| shortcut_text(s, os, symbols))
     }
 
     /// All its shortcuts as text for `os`, joined by " or ".
-    pub fn all_shortcuts_text(self, os: OperatingSystem) -> String {
+    pub fn all_shortcuts_text(self, os: OperatingSystem, symbols: bool) -> String {
         self.shortcuts()
             .iter()
-            .map(|s| shortcut_text(s, os))
+            .map(|s| shortcut_text(s, os, symbols))
             .collect::<Vec<_>>()
             .join(" or ")
     }
+
+    /// [`UiCommand::shortcut_text`] for the platform `ctx` runs on and its fonts.
+    pub fn shortcut_label(self, ctx: &egui::Context) -> Option<String> {
+        self.shortcut_text(ctx.os(), symbols_shown(ctx))
+    }
+
+    /// [`UiCommand::all_shortcuts_text`] for the platform `ctx` runs on and its fonts.
+    pub fn all_shortcuts_label(self, ctx: &egui::Context) -> String {
+        self.all_shortcuts_text(ctx.os(), symbols_shown(ctx))
+    }
 }
 
-/// A shortcut as text: "Ctrl" on Linux and Windows, "Cmd" on macOS (words, not symbols).
-pub fn shortcut_text(shortcut: &KeyboardShortcut, os: OperatingSystem) -> String {
-    shortcut.format(&ModifierNames::NAMES, os == OperatingSystem::Mac)
+/// A shortcut as text: "Ctrl+Shift+Z" on Linux and Windows; on macOS "⇧⌘Z" with `symbols`,
+/// else "Shift+Cmd+Z".
+pub fn shortcut_text(shortcut: &KeyboardShortcut, os: OperatingSystem, symbols: bool) -> String {
+    let mac = os == OperatingSystem::Mac;
+    let names = if mac && symbols {
+        &ModifierNames::SYMBOLS
+    } else {
+        &ModifierNames::NAMES
+    };
+    shortcut.format(names, mac)
+}
+
+/// True when `ctx` shows modifier symbols (⌘ ⇧ ⌥ ⌃): on macOS with a font that has them
+/// (egui's own rule for [`egui::Context::format_shortcut`]).
+pub fn symbols_shown(ctx: &egui::Context) -> bool {
+    ctx.os() == OperatingSystem::Mac
+        && ctx.format_modifiers(Modifiers::COMMAND) == ModifierNames::SYMBOLS.mac_cmd
 }
 
 /// Every (shortcut, command) pair, the ones with more modifiers first: egui matches Ctrl+Z
@@ -197,37 +225,45 @@ mod tests {
     use super::*;
 
     #[test]
-    fn ctrl_on_linux_and_windows_cmd_on_mac() {
+    fn ctrl_on_linux_and_windows_command_symbol_on_mac() {
+        let text = |c: UiCommand, os, symbols| c.shortcut_text(os, symbols);
+        for symbols in [true, false] {
+            assert_eq!(
+                text(UiCommand::Save, OperatingSystem::Nix, symbols).as_deref(),
+                Some("Ctrl+S")
+            );
+            assert_eq!(
+                text(UiCommand::Save, OperatingSystem::Windows, symbols).as_deref(),
+                Some("Ctrl+S")
+            );
+        }
         assert_eq!(
-            UiCommand::Save
-                .shortcut_text(OperatingSystem::Nix)
-                .as_deref(),
-            Some("Ctrl+S")
+            text(UiCommand::Save, OperatingSystem::Mac, true).as_deref(),
+            Some("⌘S")
         );
         assert_eq!(
-            UiCommand::Save
-                .shortcut_text(OperatingSystem::Windows)
-                .as_deref(),
-            Some("Ctrl+S")
+            text(UiCommand::Redo, OperatingSystem::Mac, true).as_deref(),
+            Some("⇧⌘Z")
         );
+        // A font without the symbols: words.
         assert_eq!(
-            UiCommand::Save
-                .shortcut_text(OperatingSystem::Mac)
-                .as_deref(),
+            text(UiCommand::Save, OperatingSystem::Mac, false).as_deref(),
             Some("Cmd+S")
         );
         assert_eq!(
-            UiCommand::Redo
-                .shortcut_text(OperatingSystem::Mac)
-                .as_deref(),
+            text(UiCommand::Redo, OperatingSystem::Mac, false).as_deref(),
             Some("Shift+Cmd+Z")
         );
         assert_eq!(
-            UiCommand::Redo.all_shortcuts_text(OperatingSystem::Nix),
+            UiCommand::Redo.all_shortcuts_text(OperatingSystem::Nix, true),
             "Ctrl+Shift+Z or Ctrl+Y"
         );
         assert_eq!(
-            UiCommand::OpenExample.shortcut_text(OperatingSystem::Nix),
+            UiCommand::Redo.all_shortcuts_text(OperatingSystem::Mac, true),
+            "⇧⌘Z or ⌘Y"
+        );
+        assert_eq!(
+            text(UiCommand::OpenExample, OperatingSystem::Nix, true),
             None
         );
     }

@@ -21,6 +21,39 @@ fn browse_button(ui: &mut egui::Ui, label: &str, browsing: bool) -> bool {
         .clicked()
 }
 
+/// The Recent button: the data files imported lately (by name, the full path on hover); one
+/// chosen fills the path field (true: read it).
+fn recent_data_menu(ui: &mut egui::Ui, dialog: &mut ImportDialog, v: &mut ViewCtx<'_>) -> bool {
+    let recent = v.recent_data;
+    let mut chosen = false;
+    ui.add_enabled_ui(!recent.paths().is_empty(), |ui| {
+        ui.menu_button("Recent", |ui| {
+            for (path, label) in recent.labelled() {
+                let gone = recent.is_missing(path);
+                let shown = path.display().to_string();
+                let r = ui
+                    .add_enabled(!gone, egui::Button::new(label))
+                    .on_hover_text(&shown)
+                    .on_disabled_hover_text(format!("{shown} is no longer there"));
+                if r.clicked() {
+                    dialog.path_text = shown;
+                    chosen = true;
+                    ui.close();
+                }
+            }
+            ui.separator();
+            if ui.button("Clear recent data files").clicked() {
+                v.commands.push(AppCommand::ClearRecent { data: true });
+                ui.close();
+            }
+        })
+        .response
+        .on_hover_text("Data files imported lately")
+        .on_disabled_hover_text("No data file imported yet");
+    });
+    chosen
+}
+
 /// Shows the window (disabled while a modal is open); `reading`: the read of its file, whose
 /// progress it shows (its Cancel button then stops the read).
 pub fn window(
@@ -67,6 +100,7 @@ fn body(
         if browse_button(ui, "Browse…", dialog.browsing) {
             v.commands.push(AppCommand::ImportBrowse { visits: false });
         }
+        reread |= recent_data_menu(ui, dialog, v);
     });
     if dialog.kind.takes_visits() {
         ui.horizontal(|ui| {

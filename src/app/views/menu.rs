@@ -25,7 +25,7 @@ fn command_button(
     enabled: bool,
 ) {
     let mut button = egui::Button::new(label.unwrap_or(command.label()));
-    if let Some(text) = command.shortcut_text(ui.ctx().os()) {
+    if let Some(text) = command.shortcut_label(ui.ctx()) {
         button = button.shortcut_text(text);
     }
     if ui.add_enabled(enabled, button).clicked() {
@@ -34,17 +34,48 @@ fn command_button(
     }
 }
 
+/// File > Open recent: the recent project files by name (the full path on hover), those no
+/// longer there greyed, and Clear recent. Opening one asks about unsaved changes first, as
+/// File > Open does.
+fn recent_menu(ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
+    let recent = v.recent;
+    if recent.paths().is_empty() {
+        ui.add_enabled(false, egui::Button::new("No recent files"));
+    }
+    for (path, label) in recent.labelled() {
+        let gone = recent.is_missing(path);
+        let shown = path.display().to_string();
+        let r = ui
+            .add_enabled(!gone, egui::Button::new(label))
+            .on_hover_text(&shown)
+            .on_disabled_hover_text(format!("{shown} is no longer there"));
+        if r.clicked() {
+            v.commands.push(AppCommand::Open(path.to_path_buf()));
+            ui.close();
+        }
+    }
+    ui.separator();
+    if ui
+        .add_enabled(
+            !recent.paths().is_empty(),
+            egui::Button::new("Clear recent"),
+        )
+        .clicked()
+    {
+        v.commands.push(AppCommand::ClearRecent { data: false });
+        ui.close();
+    }
+}
+
 /// File, Edit and Help menus.
 pub fn menu_bar(ui: &mut egui::Ui, v: &mut ViewCtx<'_>, help: &mut HelpWindows) {
     egui::MenuBar::new().ui(ui, |ui| {
         ui.menu_button("File", |ui| {
-            for command in [
-                UiCommand::New,
-                UiCommand::Open,
-                UiCommand::OpenExample,
-                UiCommand::Save,
-                UiCommand::SaveAs,
-            ] {
+            for command in [UiCommand::New, UiCommand::Open] {
+                command_button(ui, v, command, None, true);
+            }
+            ui.menu_button("Open recent", |ui| recent_menu(ui, v));
+            for command in [UiCommand::OpenExample, UiCommand::Save, UiCommand::SaveAs] {
                 command_button(ui, v, command, None, true);
             }
             ui.separator();
@@ -103,8 +134,8 @@ pub fn menu_bar(ui: &mut egui::Ui, v: &mut ViewCtx<'_>, help: &mut HelpWindows) 
         });
         // Undo/redo also as buttons, where a laptop user looks for them.
         ui.separator();
-        let os = ui.ctx().os();
-        let key = |c: UiCommand| c.shortcut_text(os).unwrap_or_default();
+        let ctx = ui.ctx().clone();
+        let key = |c: UiCommand| c.shortcut_label(&ctx).unwrap_or_default();
         let undo_tip = v
             .doc
             .undo_label()
@@ -119,7 +150,7 @@ pub fn menu_bar(ui: &mut egui::Ui, v: &mut ViewCtx<'_>, help: &mut HelpWindows) 
         let redo_tip = v
             .doc
             .redo_label()
-            .map(|l| format!("Redo {l} ({})", UiCommand::Redo.all_shortcuts_text(os)));
+            .map(|l| format!("Redo {l} ({})", UiCommand::Redo.all_shortcuts_label(&ctx)));
         if ui
             .add_enabled(v.doc.redo_label().is_some(), egui::Button::new("Redo"))
             .on_hover_text(redo_tip.as_deref().unwrap_or("Nothing to redo"))
@@ -149,7 +180,6 @@ pub fn help_windows(ctx: &egui::Context, help: &mut HelpWindows) {
         .collapsible(false)
         .resizable(false)
         .show(ctx, |ui| {
-            let os = ctx.os();
             egui::Grid::new("shortcuts")
                 .num_columns(3)
                 .striped(true)
@@ -158,7 +188,7 @@ pub fn help_windows(ctx: &egui::Context, help: &mut HelpWindows) {
                         if command.shortcuts().is_empty() {
                             continue;
                         }
-                        ui.strong(command.all_shortcuts_text(os));
+                        ui.strong(command.all_shortcuts_label(ctx));
                         ui.label(command.label());
                         ui.weak(command.description());
                         ui.end_row();

@@ -36,8 +36,8 @@ pub use correction_view::CorrectionView;
 pub use image_plane::ImagePlaneView;
 pub use menu::HelpWindows;
 pub use points_table::PointsTable;
-pub use sensors_table::SensorsTable;
-pub use site_view::SiteView;
+pub use sensors_table::{SensorSort, SensorsTable};
+pub use site_view::{SiteProjection, SiteView};
 pub use solver_panel::SolverPanel;
 
 /// The Calibration choice as the solver panel names it.
@@ -84,6 +84,10 @@ pub struct ViewCtx<'a> {
     pub commands: &'a mut Vec<AppCommand>,
     /// "Initialise all automatically" at work: (sensors computed, sensors to compute).
     pub initialising: Option<(usize, usize)>,
+    /// Project files opened or saved lately (File > Open recent).
+    pub recent: &'a super::RecentFiles,
+    /// Data files imported lately (the import window's Recent).
+    pub recent_data: &'a super::RecentFiles,
 }
 
 /// Which table the bottom panel shows.
@@ -147,6 +151,8 @@ pub fn draw(app: &mut BoresightApp, ui: &mut egui::Ui) {
         frame_ms,
         doc_generation,
         jobs,
+        recent,
+        recent_data,
         ..
     } = app;
     let generation = *doc_generation;
@@ -165,6 +171,8 @@ pub fn draw(app: &mut BoresightApp, ui: &mut egui::Ui) {
         selection,
         commands,
         initialising,
+        recent,
+        recent_data,
     };
     egui::Panel::top("menu").show(ui, |ui| menu::menu_bar(ui, &mut v, &mut views.help));
     views.accuracy.update(ui.ctx(), &v, generation);
