@@ -328,8 +328,8 @@ fn body(ui: &mut egui::Ui, w: &mut CaptureWindow, live: &LiveCapture, v: &mut Vi
         });
     });
     ui.horizontal(|ui| {
-        let os = ui.ctx().os();
-        let shortcut = |c: crate::app::UiCommand| c.shortcut_text(os).unwrap_or_default();
+        let ctx = ui.ctx().clone();
+        let shortcut = |c: crate::app::UiCommand| c.shortcut_label(&ctx).unwrap_or_default();
         match recording {
             None => {
                 let ok = live.is_running() && w.point.is_some();
