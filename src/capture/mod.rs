@@ -20,16 +20,16 @@
 //! [`CaptureEvent`] on a channel. A network source that drops retries by itself (about once a
 //! second) until stopped; see docs/live-capture.md.
 
-mod capture;
 mod event;
 mod mqtt;
 mod replay;
+mod running;
 mod serial;
 mod sink;
 mod source;
 
-pub use capture::Capture;
 pub use event::CaptureEvent;
+pub use running::Capture;
 pub use source::{CaptureSource, DEFAULT_MQTT_PORT, DEFAULT_SERIAL_BAUD, SourceParseError};
 
 /// One angle sample as it arrived, already in the Boresight convention (the same mapping as the

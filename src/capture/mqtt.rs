@@ -4,9 +4,10 @@
 //! sends something) and passes every message on; the *reader* thread parses the messages with
 //! [`crate::io::parse_silabs_message`] and batches the samples on a timer. After an error the
 //! network thread reports [`CaptureEvent::Disconnected`] once (retrying), waits about a second
-//! and lets rumqttc connect again; every connection acknowledged by the broker is reported as
-//! [`CaptureEvent::Connected`] and subscribes again (the session is clean: the broker forgets
-//! subscriptions with the connection).
+//! and lets rumqttc connect again. Every connection subscribes again (the session is clean: the
+//! broker forgets subscriptions with the connection) and is reported as
+//! [`CaptureEvent::Connected`] once the broker has acknowledged the subscription, so every
+//! message published after `Connected` arrives.
 
 use std::sync::mpsc::{Receiver, RecvTimeoutError, Sender, channel};
 use std::time::Duration;
@@ -15,7 +16,7 @@ use rumqttc::{Client, ConnectionError, Event, MqttOptions, NetworkOptions, Packe
 
 use crate::io::{VendorMessage, parse_silabs_message};
 
-use super::capture::{StopFlag, Workers, spawn};
+use super::running::{StopFlag, Workers, spawn};
 use super::sink::{BATCH_AGE, Sink};
 use super::{CaptureEvent, LiveSample};
 
@@ -111,6 +112,12 @@ fn describe(e: &ConnectionError, host: &str, port: u16) -> String {
         ConnectionError::Io(io) if io.kind() == std::io::ErrorKind::UnexpectedEof => {
             format!("the broker at {host}:{port} closed the connection")
         }
+        ConnectionError::MqttState(rumqttc::StateError::ConnectionAborted) => {
+            format!("the broker at {host}:{port} closed the connection")
+        }
+        ConnectionError::MqttState(rumqttc::StateError::AwaitPingResp) => {
+            format!("the broker at {host}:{port} stopped answering (no keep-alive reply)")
+        }
         ConnectionError::Io(io) => format!("{host}:{port}: {io}"),
         ConnectionError::ConnectionRefused(code) => {
             format!("the broker at {host}:{port} refused the connection ({code:?})")
@@ -138,6 +145,8 @@ fn run(
     let dropped = || "the capture was dropped".to_owned();
     // Whether the last connection attempt failed (report a drop once, not once a second).
     let mut down = false;
+    // Connected, waiting for the broker to acknowledge the subscription.
+    let mut subscribing = false;
     while !stop.is_set() {
         let event = match connection.recv() {
             Ok(e) => e,
@@ -153,12 +162,7 @@ fn run(
                 if client.try_subscribe(topic, QoS::AtMostOnce).is_err() {
                     return "the MQTT client closed".into();
                 }
-                let connected = CaptureEvent::Connected {
-                    description: description.to_owned(),
-                };
-                if raw.send(Raw::Event(connected)).is_err() {
-                    return dropped();
-                }
+                subscribing = true;
             }
             Ok(Event::Incoming(Packet::SubAck(ack))) => {
                 let refused = ack
@@ -169,6 +173,15 @@ fn run(
                     return format!(
                         "the broker at {host}:{port} refused the subscription to '{topic}'"
                     );
+                }
+                // Connected once subscribed: from now on every message published arrives.
+                if std::mem::replace(&mut subscribing, false) {
+                    let connected = CaptureEvent::Connected {
+                        description: description.to_owned(),
+                    };
+                    if raw.send(Raw::Event(connected)).is_err() {
+                        return dropped();
+                    }
                 }
             }
             Ok(Event::Incoming(Packet::Publish(p))) => {
@@ -182,6 +195,7 @@ fn run(
             }
             Ok(_) => {}
             Err(e) => {
+                subscribing = false;
                 if !down {
                     down = true;
                     let event = CaptureEvent::Disconnected {

@@ -14,7 +14,7 @@ use std::time::{Duration, Instant};
 
 use crate::io::{IoError, VendorFormat, VendorMessage, sniff_vendor_format, stream_log};
 
-use super::capture::{StopFlag, Workers, send_ended, spawn};
+use super::running::{StopFlag, Workers, send_ended, spawn};
 use super::sink::{BATCH_AGE, Sink};
 use super::{CaptureEvent, LiveSample};
 

@@ -15,7 +15,7 @@ use std::time::Duration;
 
 use crate::io::{VendorMessage, parse_ublox_line};
 
-use super::capture::{StopFlag, Workers, send_ended, spawn};
+use super::running::{StopFlag, Workers, send_ended, spawn};
 use super::sink::{BATCH_AGE, Sink};
 use super::{CaptureEvent, LiveSample};
 

@@ -420,6 +420,9 @@ pub(crate) struct LogItem<'a> {
     pub(crate) sensor_at: (usize, usize),
 }
 
+/// A line or message of a log file as read: its content, or why it could not be read.
+pub(crate) type LogItemResult<'a> = Result<LogItem<'a>, LogItemError>;
+
 /// A line or message of a log file that could not be read: the error (file:line:column) and
 /// the item's text.
 pub(crate) struct LogItemError {
@@ -619,7 +622,7 @@ pub(crate) fn stream_log(
     path: &Path,
     format: VendorFormat,
     reader: &mut impl BufRead,
-    each: &mut dyn FnMut(Result<LogItem<'_>, LogItemError>) -> Result<(), IoError>,
+    each: &mut dyn FnMut(LogItemResult<'_>) -> Result<(), IoError>,
 ) -> Result<(), IoError> {
     let mut line = String::new();
     let mut bytes = Vec::new();
