@@ -1,4 +1,4 @@
-//! The layers stay in order (geometry → model → aggregate / lsq → solve / adjust → io → locate →
+//! The layers stay in order (geometry → model → aggregate / lsq → solve / adjust → io → capture / locate →
 //! calibrate → session/sim → app/cli): the lower layers name nothing above them, so the value types both layers use
 //! live in `model` and the core never needs the app.
 #![allow(clippy::unwrap_used)] // test helpers fail loudly
@@ -47,7 +47,22 @@ fn lower_layers_name_nothing_above_them() {
     ));
     bad.extend(references(
         &src.join("io"),
-        &["session", "locate", "calibrate", "app", "cli"],
+        &["session", "locate", "calibrate", "app", "cli", "capture"],
+    ));
+    // Live capture reads with io's vendor-log parsers and gives plain samples to the session
+    // and the app above it; it never needs the solvers.
+    bad.extend(references(
+        &src.join("capture"),
+        &[
+            "session",
+            "locate",
+            "calibrate",
+            "solve",
+            "adjust",
+            "sim",
+            "app",
+            "cli",
+        ],
     ));
     // The statistics (quantiles, the seeded RNG) are `stats`, not the simulation's.
     bad.extend(references(

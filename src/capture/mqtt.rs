@@ -86,14 +86,7 @@ pub(crate) fn start(
         );
         // The reader sends it after everything before it, then ends (the channel closes).
         let _ = raw_tx.send(Raw::Event(CaptureEvent::Ended { reason }));
-    });
-    let network = match network {
-        Ok(t) => t,
-        Err(e) => {
-            // The reader ends when its channel closes (the network closure is dropped).
-            return Err(e);
-        }
-    };
+    })?; // On failure the closure and its sender are dropped: the reader ends too.
     Ok(Workers {
         threads: vec![network, reader],
         wake: Some(Box::new(move || {

@@ -38,6 +38,13 @@ pub(crate) fn start(
     })
 }
 
+/// The instant `seconds` after `start` (a wait longer than a day is taken as a day: a
+/// replay that slow is stopped by hand, not awaited).
+fn after(start: Instant, seconds: f64) -> Instant {
+    let wait = Duration::try_from_secs_f64(seconds.clamp(0.0, 86_400.0)).unwrap_or(Duration::ZERO);
+    start.checked_add(wait).unwrap_or(start)
+}
+
 /// Replays the log; the reason it ended.
 fn run(
     path: &std::path::Path,
@@ -92,15 +99,13 @@ fn run(
             (_, VendorMessage::Other) => return Ok(()),
             (VendorFormat::SilabsMqtt, _) => {
                 messages += 1;
-                started
-                    + Duration::from_secs_f64(
-                        (messages - 1) as f64 / (SILABS_REPLAY_RATE_HZ * speed),
-                    )
+                after(
+                    started,
+                    (messages - 1) as f64 / (SILABS_REPLAY_RATE_HZ * speed),
+                )
             }
             (VendorFormat::UbloxUudf, VendorMessage::Angle(s)) => match (s.time_s, origin) {
-                (Some(t), Some((t0, w0))) if t >= t0 => {
-                    w0 + Duration::try_from_secs_f64((t - t0) / speed).unwrap_or(Duration::ZERO)
-                }
+                (Some(t), Some((t0, w0))) if t >= t0 => after(w0, (t - t0) / speed),
                 (Some(t), _) => {
                     let now = Instant::now();
                     origin = Some((t, now));
