@@ -22,6 +22,7 @@
 //! * [`sim`] — seeded simulation: the example project, Monte Carlo and the Cramér-Rao bound;
 //! * [`session`] — editing live: edits with inverses, undo/redo, re-solving what changed;
 //! * `app` (feature `gui`) — the desktop app (egui), a thin layer over [`session`];
+//! * [`report`] — the calibration report: one self-contained HTML file to hand over;
 //! * [`cli`] — the `boresight` command line.
 
 pub mod adjust;
@@ -37,6 +38,7 @@ mod linalg;
 pub mod locate;
 pub mod lsq;
 pub mod model;
+pub mod report;
 pub mod session;
 pub mod sim;
 pub mod solve;

@@ -628,16 +628,10 @@ fn cdf(values: &mut Vec<f64>) -> Vec<PlotPoint> {
 /// The empirical CDF as steps over `total` values of which `values` are the finite ones (so a
 /// curve with failures stops below 1); sorts `values` in place.
 pub fn cdf_of(values: &mut Vec<f64>, total: usize) -> Vec<PlotPoint> {
-    values.retain(|v| v.is_finite());
-    values.sort_by(f64::total_cmp);
-    let n = total.max(values.len()).max(1) as f64;
-    let mut out = Vec::with_capacity(2 * values.len() + 1);
-    out.push(PlotPoint::new(0.0, 0.0));
-    for (i, v) in values.iter().enumerate() {
-        out.push(PlotPoint::new(*v, i as f64 / n));
-        out.push(PlotPoint::new(*v, (i + 1) as f64 / n));
-    }
-    out
+    crate::stats::cdf_steps(values, total)
+        .into_iter()
+        .map(|[x, y]| PlotPoint::new(x, y))
+        .collect()
 }
 
 impl PlotCache {

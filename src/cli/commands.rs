@@ -19,7 +19,7 @@ use crate::solve::{Method, SiteCalibration, SiteData};
 use super::table::calibration_table;
 use super::{
     AggregatorArg, CalibrateArgs, Cli, Command, EvaluateArgs, ExportArgs, FormatArg, ImportArgs,
-    MethodArg, SimulateCommand, SiteArgs,
+    MethodArg, ReportArgs, SimulateCommand, SiteArgs,
 };
 
 const OK: u8 = 0;
@@ -33,6 +33,7 @@ pub fn run(cli: Cli) -> u8 {
         Some(Command::Import(args)) => import(&args),
         Some(Command::Export(args)) => export(&args),
         Some(Command::Evaluate(args)) => evaluate_command(&args),
+        Some(Command::Report(args)) => report(&args),
         Some(Command::Simulate(args)) => simulate(args.what),
         None => return open_app(cli.project, cli.frame_log),
     };
@@ -289,6 +290,34 @@ fn evaluate_command(args: &EvaluateArgs) -> Result<u8, IoError> {
         eprintln!("boresight: no fix succeeded with the flexible calibration");
         Ok(UNTRUSTWORTHY)
     }
+}
+
+/// `report`: the HTML calibration report of a project (the calibration `calibrate` makes with
+/// the project's settings); exit 1 when a pose is not trustworthy, as `calibrate`.
+fn report(args: &ReportArgs) -> Result<u8, IoError> {
+    let (project, path) = if args.example {
+        (example_project()?, None)
+    } else if let Some(path) = &args.project {
+        (load_project(path)?, Some(path.clone()))
+    } else {
+        return Err(IoError::parse(
+            "<command line>",
+            1,
+            1,
+            "give a project file or --example",
+        ));
+    };
+    let provenance = crate::report::Provenance::now(path.as_deref());
+    let source = path
+        .as_deref()
+        .map_or_else(|| PathBuf::from("<example>"), Path::to_path_buf);
+    let report = crate::report::Report::compute(project, provenance, !args.no_accuracy)
+        .map_err(|e| IoError::parse(&source, 1, 1, e.to_string()))?;
+    write_atomic(&args.out, report.to_html().as_bytes())?;
+    Ok(match &report.adjustment {
+        Some(a) => report_adjustment(a),
+        None => report_untrustworthy(&report.calibration),
+    })
 }
 
 fn calibrate(args: &CalibrateArgs) -> Result<u8, IoError> {

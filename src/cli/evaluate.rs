@@ -86,15 +86,42 @@ pub fn evaluation_json(e: &Evaluation) -> Value {
     })
 }
 
+/// The columns of the `evaluate` table (the `terms` column is printed only with TDOA).
+pub const ACCURACY_COLUMNS: [&str; 12] = [
+    "method", "terms", "window", "fixes", "failed", "xy50 cm", "xy90 cm", "xy95 cm", "3d50 cm",
+    "3d90 cm", "3d95 cm", "3dmax cm",
+];
+
+/// An error in centimetres as the table shows it (one decimal), or `failed`.
+fn cm(v: f64) -> String {
+    if v.is_finite() {
+        format!("{:.1}", 100.0 * v)
+    } else {
+        "failed".to_owned()
+    }
+}
+
+/// The cells of one method row of the `evaluate` table, unpadded (see [`ACCURACY_COLUMNS`]):
+/// the table pads them and the HTML report shows them as they are.
+pub fn accuracy_cells(m: &crate::locate::MethodAccuracy) -> [String; 12] {
+    [
+        m.name.clone(),
+        m.terms.name().to_owned(),
+        m.granularity.label(),
+        m.fixes.to_string(),
+        m.failed.to_string(),
+        cm(m.xy_m[0]),
+        cm(m.xy_m[1]),
+        cm(m.xy_m[2]),
+        cm(m.xyz_m[0]),
+        cm(m.xyz_m[1]),
+        cm(m.xyz_m[2]),
+        cm(m.xyz_max_m),
+    ]
+}
+
 /// The table `evaluate` prints (Table 4.4 layout: percentiles of XY and 3D error).
 pub fn evaluation_table(project: &Project, e: &Evaluation) -> String {
-    let cm = |v: f64| {
-        if v.is_finite() {
-            format!("{:8.1}", 100.0 * v)
-        } else {
-            format!("{:>8}", "failed")
-        }
-    };
     let mut out = format!(
         "{} — positioning accuracy on {}\n",
         project.name,
@@ -118,38 +145,36 @@ pub fn evaluation_table(project: &Project, e: &Evaluation) -> String {
             String::new()
         }
     };
-    out.push_str(&format!(
-        "{:<22}{} {:>7} {:>6} {:>6} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}\n",
-        "method",
-        terms_cell("terms"),
-        "window",
-        "fixes",
-        "failed",
-        "xy50 cm",
-        "xy90 cm",
-        "xy95 cm",
-        "3d50 cm",
-        "3d90 cm",
-        "3d95 cm",
-        "3dmax cm"
-    ));
+    let line = |c: &[String; 12]| {
+        format!(
+            "{:<22}{} {:>7} {:>6} {:>6} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}\n",
+            c[0],
+            terms_cell(&c[1]),
+            c[2],
+            c[3],
+            c[4],
+            c[5],
+            c[6],
+            c[7],
+            c[8],
+            c[9],
+            c[10],
+            c[11]
+        )
+    };
+    out.push_str(&line(&ACCURACY_COLUMNS.map(String::from)));
     for m in &e.methods {
-        out.push_str(&format!(
-            "{:<22}{} {:>7} {:>6} {:>6} {} {} {} {} {} {} {}\n",
-            m.name,
-            terms_cell(m.terms.name()),
-            m.granularity.label(),
-            m.fixes,
-            m.failed,
-            cm(m.xy_m[0]),
-            cm(m.xy_m[1]),
-            cm(m.xy_m[2]),
-            cm(m.xyz_m[0]),
-            cm(m.xyz_m[1]),
-            cm(m.xyz_m[2]),
-            cm(m.xyz_max_m)
-        ));
+        out.push_str(&line(&accuracy_cells(m)));
     }
+    out.push_str(&evaluation_notes(e));
+    out
+}
+
+/// The lines `evaluate` prints under its table: what the `terms` mean, pose sets not held
+/// out, windows without times, each verdict sentence, the verdict summary and the
+/// recommendation (the HTML report shows the same text).
+pub fn evaluation_notes(e: &Evaluation) -> String {
+    let mut out = String::new();
     if e.with_tdoa {
         out.push_str(
             "terms: aoa = angles only, tdoa = time differences only, aoa+tdoa = both in one fix; \

@@ -3,10 +3,10 @@
 //! then nothing on disk has changed.
 
 mod commands;
-mod evaluate;
-mod in_situ;
+pub(crate) mod evaluate;
+pub(crate) mod in_situ;
 mod simulate_distorted;
-mod table;
+pub(crate) mod table;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -39,6 +39,7 @@ const AFTER_HELP: &str = "Examples:
   boresight import --into site.ron --points p2.csv --aoa a2.csv --visits v2.csv --role test
   boresight export site.ron --format json --out sensors.json
   boresight evaluate site.ron --poses solved.csv
+  boresight report site.ron --out report.html
   boresight simulate monte-carlo --runs 1000
 
 Exit codes: 0 done, 1 a pose is not trustworthy, 2 bad input (nothing written).";
@@ -55,8 +56,29 @@ pub enum Command {
     /// Positioning accuracy per calibration method: locate the tag at test points (or leave
     /// each calibration point out) and print XY/3D error percentiles.
     Evaluate(EvaluateArgs),
+    /// Write the calibration report: one self-contained HTML file (site plan, per-sensor fits
+    /// and residuals, CDFs, accuracy and verdict, poses with σ, provenance) to hand over.
+    Report(ReportArgs),
     /// Simulations: the Monte Carlo accuracy study, or regenerate the example project.
     Simulate(SimulateArgs),
+}
+
+/// `report` options.
+#[derive(Debug, Args)]
+pub struct ReportArgs {
+    /// The project file (.ron).
+    #[arg(required_unless_present = "example")]
+    pub project: Option<PathBuf>,
+    /// Report on the embedded example project.
+    #[arg(long, conflicts_with = "project")]
+    pub example: bool,
+    /// The HTML file to write (atomically).
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+    /// Leave out the positioning-accuracy evaluation (it locates the tag at every held-out
+    /// point with every pose set: the slow part on a large site).
+    #[arg(long)]
+    pub no_accuracy: bool,
 }
 
 /// What to read from a vendor log given as --aoa.

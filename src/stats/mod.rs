@@ -14,6 +14,8 @@
 //! * [`nearest_rank`] — the smallest value with at least a share `q` of the values at or below
 //!   it (no interpolation: always one of the values). Used where the number is read as "q of
 //!   the residuals are below this": the residual CDF's 90 % mark and the status bar.
+//! * [`cdf_steps`] — the empirical CDF as a staircase `(value, share)`: the residual and error
+//!   CDFs of the app and of the HTML report.
 //! * [`Rng`] — the seeded generator (xoshiro256++) of simulations and bootstrap resamples.
 
 mod rng;
@@ -48,6 +50,22 @@ pub fn quantile(values: &mut [f64], q: f64) -> Option<f64> {
 /// values; reorders the slice. `None` if empty or holding a NaN.
 pub fn median(values: &mut [f64]) -> Option<f64> {
     quantile(values, 0.5)
+}
+
+/// The empirical CDF of the finite `values` among `total` values (so a curve with failures
+/// stops below 1) as a staircase of `(value, share)` points starting at `(0, 0)`; sorts
+/// `values` in place and drops the non-finite ones.
+pub fn cdf_steps(values: &mut Vec<f64>, total: usize) -> Vec<[f64; 2]> {
+    values.retain(|v| v.is_finite());
+    values.sort_by(f64::total_cmp);
+    let n = total.max(values.len()).max(1) as f64;
+    let mut out = Vec::with_capacity(2 * values.len() + 1);
+    out.push([0.0, 0.0]);
+    for (i, v) in values.iter().enumerate() {
+        out.push([*v, i as f64 / n]);
+        out.push([*v, (i + 1) as f64 / n]);
+    }
+    out
 }
 
 /// The smallest of `sorted` (ascending) with at least a share `q` of the values at or below it:
