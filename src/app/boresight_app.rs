@@ -640,6 +640,8 @@ impl BoresightApp {
         let (cal, data) = files::calibration(&mut self.doc);
         let adjustment = self.doc.site_adjustment().cloned();
         let project = self.doc.shared();
+        // The report names the project file and the time; the rest is made on the worker.
+        let provenance = crate::report::Provenance::now(self.doc.path());
         self.status = format!("Exporting to {}…", path.display());
         let file = path.clone();
         let id = self.jobs.spawn_tracked(
@@ -649,8 +651,14 @@ impl BoresightApp {
             move |job| {
                 job.begin(0);
                 let result = write_unless_exists(&path, replace, || {
-                    let text =
-                        files::export_text_of(&project, &cal, &data, adjustment.as_ref(), format);
+                    let text = files::export_text_of(
+                        &project,
+                        &cal,
+                        &data,
+                        adjustment.as_ref(),
+                        format,
+                        &provenance,
+                    );
                     if job.cancelled() {
                         return Err(IoError::Cancelled { file: path.clone() });
                     }

@@ -496,6 +496,8 @@ pub enum ExportFormat {
     Json,
     /// The Silicon Labs positioning configuration (`ok` poses only).
     Silabs,
+    /// The calibration report: one self-contained HTML file ([`crate::report`]).
+    Report,
 }
 
 impl ExportFormat {
@@ -504,6 +506,7 @@ impl ExportFormat {
         match self {
             Self::Csv => "csv",
             Self::Json | Self::Silabs => "json",
+            Self::Report => "html",
         }
     }
 }
@@ -528,14 +531,27 @@ pub fn calibration(doc: &mut Document) -> (SiteCalibration, SiteData) {
 
 /// The sensor configuration text of a calibration (see [`calibration`]); with a site
 /// adjustment, its poses, cable offsets and estimated points (as `calibrate` writes them).
+/// The report ([`ExportFormat::Report`]) is the HTML of the calibration shown, its accuracy
+/// evaluated as `evaluate` does (slow on a large site: call this on a worker).
 pub fn export_text_of(
     project: &Project,
     cal: &SiteCalibration,
     data: &SiteData,
     adjustment: Option<&crate::calibrate::SiteAdjustment>,
     format: ExportFormat,
+    provenance: &crate::report::Provenance,
 ) -> String {
     match (format, adjustment) {
+        (ExportFormat::Report, _) => crate::report::Report::from_parts(
+            project.clone(),
+            data.clone(),
+            cal.clone(),
+            adjustment.cloned(),
+            Vec::new(),
+            true,
+            provenance.clone(),
+        )
+        .to_html(),
         (ExportFormat::Csv, Some(a)) => crate::calibrate::adjusted_csv(project, a),
         (ExportFormat::Json, Some(a)) => {
             let value = crate::calibrate::adjusted_json_value(project, a);

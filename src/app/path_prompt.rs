@@ -40,6 +40,7 @@ impl PathPurpose {
             Self::Export(ExportFormat::Csv) => "Export sensor configuration (CSV)",
             Self::Export(ExportFormat::Json) => "Export sensor configuration (JSON)",
             Self::Export(ExportFormat::Silabs) => "Export Silicon Labs positioning config",
+            Self::Export(ExportFormat::Report) => "Export report",
             Self::ComparePoses => "Compare a pose file",
         }
     }
@@ -140,6 +141,10 @@ impl PathPrompt {
             (PathPurpose::SaveProject { .. }, Some(p)) => p.display().to_string(),
             (PathPurpose::Export(ExportFormat::Silabs), _) => dir
                 .join(format!("{stem}-positioning_config.json"))
+                .display()
+                .to_string(),
+            (PathPurpose::Export(ExportFormat::Report), _) => dir
+                .join(format!("{stem}-report.html"))
                 .display()
                 .to_string(),
             (PathPurpose::Export(f), _) => dir
@@ -266,6 +271,8 @@ mod tests {
         assert_eq!(save.text, "/data/site/Hall 3.ron");
         let export = PathPrompt::new(PathPurpose::Export(ExportFormat::Csv), dir, None, "hall");
         assert_eq!(export.text, "/data/site/hall-sensors.csv");
+        let report = PathPrompt::new(PathPurpose::Export(ExportFormat::Report), dir, None, "hall");
+        assert_eq!(report.text, "/data/site/hall-report.html");
         let open = PathPrompt::new(PathPurpose::OpenProject, dir, None, "hall");
         assert_eq!(open.text, "/data/site/");
         assert!(open.path().is_err(), "a folder is not a file");

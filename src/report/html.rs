@@ -31,6 +31,12 @@ pre { background: #f6f6f6; border: 1px solid #ddd; padding: 6px 8px; font-size: 
 .legend span { display: inline-block; margin-right: 14px; font-size: 12.5px; }
 .sw { display: inline-block; width: 11px; height: 11px; border-radius: 6px; margin-right: 4px;
   vertical-align: -1px; }
+figure.cdf { display: inline-block; margin: 0 12px 8px 0; vertical-align: top; }
+.cdf-legend { font-size: 12.5px; } .cdf-legend span { margin-right: 12px; }
+i.line { display: inline-block; width: 18px; height: 0; border-top: 3px solid; margin-right: 4px;
+  vertical-align: 3px; }
+i.c0 { border-color: #3c6fb4; } i.c1 { border-color: #7b3fb5; } i.c2 { border-color: #d22; }
+i.c3 { border-color: #1f8a3a; } i.c4 { border-color: #e08a1e; } i.c5 { border-color: #555; }
 .pair { display: flex; flex-wrap: wrap; gap: 10px; align-items: flex-start; }
 .sensor { border-top: 1px solid #ddd; padding-top: 4px; break-inside: avoid; }
 .note { color: #555; font-size: 12.5px; }
@@ -57,9 +63,6 @@ svg polyline { fill: none; stroke-width: 2; }
 svg polyline.c0 { stroke: #3c6fb4; } svg polyline.c1 { stroke: #7b3fb5; }
 svg polyline.c2 { stroke: #d22; } svg polyline.c3 { stroke: #1f8a3a; }
 svg polyline.c4 { stroke: #e08a1e; } svg polyline.c5 { stroke: #555; }
-svg text.legend { font-size: 12px; font-weight: bold; }
-svg text.c0 { fill: #3c6fb4; } svg text.c1 { fill: #7b3fb5; } svg text.c2 { fill: #d22; }
-svg text.c3 { fill: #1f8a3a; } svg text.c4 { fill: #e08a1e; } svg text.c5 { fill: #555; }
 svg .ghost { fill: none; stroke: #999; stroke-dasharray: 3 2; stroke-width: 1.2; }
 svg .ghost-arrow { fill: none; stroke: #999; stroke-dasharray: 3 2; stroke-width: 1.2; }
 svg .sensor { fill: #1d4f91; } svg .sensor-bad { fill: #c62828; }
@@ -122,14 +125,17 @@ pub fn calibrate_text(r: &Report) -> String {
 fn provenance(out: &mut String, r: &Report) {
     let p = &r.project;
     let s = &p.settings;
-    let calibration_points = p.points.iter().filter(|q| q.role == Role::Calibration).count();
+    let calibration_points = p
+        .points
+        .iter()
+        .filter(|q| q.role == Role::Calibration)
+        .count();
     let test_points = p.points.len() - calibration_points;
     let unsurveyed = p.points.iter().filter(|q| !q.surveyed).count();
-    let file = r
-        .provenance
-        .project_file
-        .as_ref()
-        .map_or_else(|| "none (the embedded example, or CSV files read directly)".to_owned(), |f| f.display().to_string());
+    let file = r.provenance.project_file.as_ref().map_or_else(
+        || "none (the embedded example, or CSV files read directly)".to_owned(),
+        |f| f.display().to_string(),
+    );
     let resolved = crate::calibrate::resolve(p);
     let loss = match &r.adjustment {
         None => "squared (least squares on the aggregated measurements; the aggregator is the robust step)".to_owned(),
@@ -170,7 +176,11 @@ fn provenance(out: &mut String, r: &Report) {
         ),
         (
             "AOA samples",
-            format!("{} in {} (sensor, point) series", p.sample_count(), p.samples.len()),
+            format!(
+                "{} in {} (sensor, point) series",
+                p.sample_count(),
+                p.samples.len()
+            ),
         ),
         ("TDOA samples", p.tdoa_count().to_string()),
         (
@@ -187,7 +197,11 @@ fn provenance(out: &mut String, r: &Report) {
                 format!(
                     "{}{}",
                     maps.join(", "),
-                    if s.apply_corrections { "" } else { " — switched off" }
+                    if s.apply_corrections {
+                        ""
+                    } else {
+                        " — switched off"
+                    }
                 )
             },
         ),
@@ -203,7 +217,9 @@ fn provenance(out: &mut String, r: &Report) {
         (
             "Residuals",
             match s.residuals {
-                crate::model::Residuals::Angle => "angle (maximum likelihood for equal angle noise)",
+                crate::model::Residuals::Angle => {
+                    "angle (maximum likelihood for equal angle noise)"
+                }
                 crate::model::Residuals::ImagePlane => "image_plane (the thesis's eq. 5.19)",
             }
             .to_owned(),
@@ -298,7 +314,12 @@ fn sensor_facts(out: &mut String, r: &Report) {
                         },
                     )
                 }
-                None => (Status::TooFewPoints, "not solved".into(), "—".into(), "—".into()),
+                None => (
+                    Status::TooFewPoints,
+                    "not solved".into(),
+                    "—".into(),
+                    "—".into(),
+                ),
             },
         };
         let fixed = s.fixed.to_string();
@@ -306,7 +327,11 @@ fn sensor_facts(out: &mut String, r: &Report) {
             out,
             r#"<tr data-sensor="{}"{}><td class="l">{}</td><td class="l st" data-col="status">{}</td><td class="l" data-col="why">{}</td><td class="l" data-col="fixed">{}</td><td class="l">{}</td><td class="l">{}</td><td class="l">{}</td></tr>"#,
             escape(&s.id),
-            if status == Status::Ok { "" } else { r#" class="bad""# },
+            if status == Status::Ok {
+                ""
+            } else {
+                r#" class="bad""#
+            },
             escape(&s.id),
             escape(status.name()),
             escape(&why),
@@ -328,7 +353,12 @@ fn residual_magnitudes(r: &Report) -> (Vec<f64>, Vec<f64>) {
     match &r.adjustment {
         Some(a) => {
             if let Some(ph) = a.last() {
-                all = ph.report.aoa_residuals_rad.iter().map(|x| mag(*x)).collect();
+                all = ph
+                    .report
+                    .aoa_residuals_rad
+                    .iter()
+                    .map(|x| mag(*x))
+                    .collect();
             }
         }
         None => {
@@ -345,7 +375,11 @@ fn residual_magnitudes(r: &Report) -> (Vec<f64>, Vec<f64>) {
     }
     for (i, d) in r.data.sensors.iter().enumerate() {
         if let Some((pose, Status::Ok)) = plots::shown_pose(r, i) {
-            test.extend(d.held_out_residuals(&pose).iter().map(|x| mag(x.angles_rad())));
+            test.extend(
+                d.held_out_residuals(&pose)
+                    .iter()
+                    .map(|x| mag(x.angles_rad())),
+            );
         }
     }
     (all, test)
@@ -506,7 +540,11 @@ fn plotted_sensors(r: &Report) -> Vec<usize> {
     let rms = |i: usize| -> f64 {
         match &r.adjustment {
             Some(a) => a.sensors.get(i).and_then(|s| s.rms_aoa_rad).unwrap_or(0.0),
-            None => r.calibration.sensors.get(i).map_or(0.0, |c| c.report.rms_rad()),
+            None => r
+                .calibration
+                .sensors
+                .get(i)
+                .map_or(0.0, |c| c.report.rms_rad()),
         }
     };
     let mut order: Vec<usize> = (0..n).collect();
@@ -534,7 +572,11 @@ fn per_sensor(out: &mut String, r: &Report) {
     }
     out.push_str(r#"<p class="legend"><span><i class="sw" style="background:#222"></i>measured (aggregated)</span><span><i class="sw" style="background:#d22"></i>predicted + and residual ×M</span><span><i class="sw" style="background:#999"></i>rough pose × / field of view</span><span><i class="sw" style="background:#7b3fb5"></i>test point (held out)</span><span><i class="sw" style="background:#3c6fb4"></i>azimuth residual</span><span><i class="sw" style="background:#e08a1e"></i>elevation residual</span></p>"#);
     let small = chosen.len() > 12;
-    let (ip, bars) = if small { (300.0, 360.0) } else { (400.0, 480.0) };
+    let (ip, bars) = if small {
+        (300.0, 360.0)
+    } else {
+        (400.0, 480.0)
+    };
     for i in chosen {
         let s = &r.project.sensors[i];
         let fit = plots::sensor_fit(r, i);
@@ -542,12 +584,17 @@ fn per_sensor(out: &mut String, r: &Report) {
         let status = plots::shown_pose(r, i).map_or(Status::TooFewPoints, |(_, st)| st);
         let _ = write!(
             out,
-            r#"<div class="sensor" data-sensor="{}"><h3>{} <span class="{}">{}</span></h3><p class="note">residual vectors ×{mag}; {} point(s){}</p><div class="pair">{svg}{}</div></div>"#,
+            r#"<div class="sensor" data-sensor="{}"><h3>{} <span class="{}">{}</span></h3><p class="note">residual vectors ×{mag}; {} point(s){}{}</p><div class="pair">{svg}{}</div></div>"#,
             escape(&s.id),
             escape(&s.id),
             if status == Status::Ok { "ok" } else { "notok" },
             escape(status.words()),
             fit.points.len(),
+            if fit.points.len() > plots::MANY_POINTS {
+                "; residuals as azimuth against elevation (one dot per point)"
+            } else {
+                ""
+            },
             if s.label.is_some() {
                 format!(" — {}", escape(s.label.as_deref().unwrap_or("")))
             } else {
@@ -634,11 +681,15 @@ pub fn render(r: &Report) -> String {
     out.push_str(r#"<section class="page" id="accuracy-section"><h2>Positioning accuracy</h2>"#);
     match &r.evaluation {
         Some(e) => accuracy(&mut out, r, e),
-        None => out.push_str(r#"<p class="note">Not evaluated (skipped when the report was made).</p>"#),
+        None => {
+            out.push_str(r#"<p class="note">Not evaluated (skipped when the report was made).</p>"#)
+        }
     }
     out.push_str("</section>");
 
-    out.push_str(r#"<section class="page" id="sensors"><h2>Per sensor: image-plane fit and residuals</h2>"#);
+    out.push_str(
+        r#"<section class="page" id="sensors"><h2>Per sensor: image-plane fit and residuals</h2>"#,
+    );
     per_sensor(&mut out, r);
     out.push_str("</section></body></html>\n");
     out

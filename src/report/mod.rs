@@ -114,7 +114,8 @@ impl Report {
             }
         } else {
             // As `calibrate` (its default of one radial term).
-            in_situ = crate::solve::in_situ::calibrate_in_situ(&project, &data, &mut calibration, 1);
+            in_situ =
+                crate::solve::in_situ::calibrate_in_situ(&project, &data, &mut calibration, 1);
         }
         Ok(Self::from_parts(
             project,
@@ -139,12 +140,7 @@ impl Report {
         provenance: Provenance,
     ) -> Self {
         let evaluation = accuracy.then(|| {
-            crate::locate::evaluate(
-                &project,
-                &data,
-                &[],
-                &crate::locate::EvalOptions::default(),
-            )
+            crate::locate::evaluate(&project, &data, &[], &crate::locate::EvalOptions::default())
         });
         Self {
             project,

@@ -165,8 +165,8 @@ fn fov_outline(fov: &Fov) -> Vec<[f64; 2]> {
     out
 }
 
-/// The magnification that makes the median residual vector about 4 % of the plot's width
-/// (the nearest power of ten, 1 to 10⁴).
+/// The magnification that makes the median residual vector about 5 % of the plot's width at
+/// most: the largest of 1, 2, 5 × 10ᵏ (up to 10⁴) not above that.
 pub fn magnification(fit: &SensorFit, span: f64) -> f64 {
     let mut lengths: Vec<f64> = fit
         .points
@@ -180,9 +180,17 @@ pub fn magnification(fit: &SensorFit, span: f64) -> f64 {
     let Some(median) = crate::stats::median(&mut lengths) else {
         return 1.0;
     };
-    let want = 0.04 * span / median;
-    let k = want.log10().round().clamp(0.0, 4.0);
-    10f64.powf(k)
+    let want = 0.05 * span / median;
+    let mut best = 1.0;
+    for k in 0..=4 {
+        for m in [1.0, 2.0, 5.0] {
+            let v = m * 10f64.powi(k);
+            if v <= want && v <= 1e4 {
+                best = v;
+            }
+        }
+    }
+    best
 }
 
 /// The image-plane fit of one sensor (the app's Image plane view on paper): measured points,
@@ -223,7 +231,11 @@ pub fn image_plane(fit: &SensorFit, id: &str, size_px: f64) -> (String, f64) {
     plot.axes("u = tan(azimuth), left positive", "v");
     plot.polyline(&outline, "fov");
     let mag = magnification(fit, hi[0] - lo[0]);
-    for p in &fit.points {
+    // With many points the rough pose's predictions are left out and the marks made smaller:
+    // the plot stays legible and small.
+    let many = fit.points.len() > MANY_POINTS;
+    let (dot_px, cross_px) = if many { (1.8, 2.5) } else { (3.0, 4.0) };
+    for p in fit.points.iter().filter(|_| !many) {
         if let Some(r) = p.rough {
             plot.cross(r, 3.0, true, "rough");
         }
@@ -240,11 +252,11 @@ pub fn image_plane(fit: &SensorFit, id: &str, size_px: f64) -> (String, f64) {
                 p.measured[1] + mag * (q[1] - p.measured[1]),
             ];
             plot.line(p.measured, end, line);
-            plot.cross(q, 4.0, false, cross);
+            plot.cross(q, cross_px, false, cross);
         }
         plot.dot(
             p.measured,
-            3.0,
+            dot_px,
             if p.predicted.is_none() { "unused" } else { dot },
         );
     }
@@ -257,13 +269,54 @@ pub fn image_plane(fit: &SensorFit, id: &str, size_px: f64) -> (String, f64) {
     )
 }
 
-/// Azimuth and elevation residuals (degrees) per point, test points after the calibration
-/// points.
-pub fn residual_bars(fit: &SensorFit, id: &str, width_px: f64) -> String {
+/// Above this many points a sensor's residuals are a scatter (azimuth against elevation)
+/// rather than a bar per point, and its image plane has no rough-pose marks.
+pub const MANY_POINTS: usize = 60;
+
+/// Azimuth against elevation residual (degrees), one dot per point: the residual plot of a
+/// sensor with many points.
+pub fn residual_scatter(fit: &SensorFit, id: &str, width_px: f64) -> String {
     let pts: Vec<(&FitPoint, [f64; 2])> = fit
         .points
         .iter()
-        .filter_map(|p| p.residual_rad.map(|r| (p, [r[0].to_degrees(), r[1].to_degrees()])))
+        .filter_map(|p| {
+            p.residual_rad
+                .map(|r| (p, [r[0].to_degrees(), r[1].to_degrees()]))
+        })
+        .filter(|(_, r)| r[0].is_finite() && r[1].is_finite())
+        .collect();
+    let max = pts
+        .iter()
+        .flat_map(|(_, r)| r.iter().map(|v| v.abs()))
+        .fold(0.0f64, f64::max)
+        .max(1e-3)
+        * 1.1;
+    let mut plot = Plot::new(width_px, 0.75 * width_px, [-max, max], [-max, max]).equal_scales();
+    plot.axes("azimuth residual (°)", "elevation residual (°)");
+    plot.line([-max, 0.0], [max, 0.0], "zero");
+    plot.line([0.0, -max], [0.0, max], "zero");
+    for (p, r) in &pts {
+        plot.dot(*r, 1.8, if p.test { "test" } else { "meas" });
+    }
+    plot.finish(
+        &format!("residuals-{id}"),
+        &format!("Residuals of sensor {id}"),
+    )
+}
+
+/// Azimuth and elevation residuals (degrees) per point, test points after the calibration
+/// points ([`residual_scatter`] above [`MANY_POINTS`]).
+pub fn residual_bars(fit: &SensorFit, id: &str, width_px: f64) -> String {
+    if fit.points.len() > MANY_POINTS {
+        return residual_scatter(fit, id, 0.75 * width_px);
+    }
+    let pts: Vec<(&FitPoint, [f64; 2])> = fit
+        .points
+        .iter()
+        .filter_map(|p| {
+            p.residual_rad
+                .map(|r| (p, [r[0].to_degrees(), r[1].to_degrees()]))
+        })
         .collect();
     let max = pts
         .iter()
@@ -273,12 +326,20 @@ pub fn residual_bars(fit: &SensorFit, id: &str, width_px: f64) -> String {
         .max(1e-3)
         * 1.1;
     let n = pts.len().max(1) as f64;
-    let mut plot =
-        Plot::new(width_px, 0.45 * width_px, [0.0, n], [-max, max]).without_x_ticks();
+    let mut plot = Plot::new(width_px, 0.45 * width_px, [0.0, n], [-max, max]).without_x_ticks();
     plot.axes("point (azimuth | elevation)", "residual (°)");
     plot.line([0.0, 0.0], [n, 0.0], "zero");
-    // Point names under the axis where there is room for them.
-    let label_every = ((pts.len() as f64 * 26.0 / width_px).ceil() as usize).max(1);
+    // Point names under the axis where there is room for them (9 px text: about 5.5 px a
+    // character, and a gap).
+    let longest = pts
+        .iter()
+        .map(|(p, _)| p.id.chars().count())
+        .max()
+        .unwrap_or(1);
+    let inner = plot.inner_x_px();
+    let label_px = 5.5 * longest as f64 + 6.0;
+    let label_every =
+        ((pts.len() as f64 * label_px / (inner[1] - inner[0])).ceil() as usize).max(1);
     for (k, (p, r)) in pts.iter().enumerate() {
         let x = k as f64;
         let (a, e) = if p.test {
@@ -301,6 +362,25 @@ pub fn residual_bars(fit: &SensorFit, id: &str, width_px: f64) -> String {
         &format!("residuals-{id}"),
         &format!("Residuals of sensor {id}"),
     )
+}
+
+/// A long staircase (sorted by value) read at `columns + 1` evenly spaced values over
+/// `[0, x_max]`: the share at or below each, drawn as steps. Sub-pixel detail is all it loses,
+/// and a CDF of 100 000 fixes stays a few kilobytes.
+fn resampled(steps: &[[f64; 2]], x_max: f64, columns: usize) -> Vec<[f64; 2]> {
+    let mut out = Vec::with_capacity(2 * columns + 2);
+    let mut previous = 0.0;
+    for c in 0..=columns {
+        let x = x_max * c as f64 / columns as f64;
+        let k = steps.partition_point(|p| p[0] <= x);
+        let share = if k == 0 { 0.0 } else { steps[k - 1][1] };
+        if share != previous || c == 0 || c == columns {
+            out.push([x, previous]);
+            out.push([x, share]);
+            previous = share;
+        }
+    }
+    out
 }
 
 /// One CDF series: a name, a CSS class, the staircase and its 90 % value.
@@ -333,33 +413,37 @@ pub fn cdf_plot(series: &[Series<'_>], x_label: &str, id: &str, width_px: f64) -
     plot.axes(x_label, "share of values");
     plot.line([0.0, 0.9], [x_max, 0.9], "p90");
     plot.text([x_max, 0.9], [-4.0, -4.0], "end", "note", "90 %");
+    let columns = (width_px as usize).max(1);
     for s in series {
-        let mut pts: Vec<[f64; 2]> = s
-            .steps
-            .iter()
-            .take_while(|p| p[0] <= x_max)
-            .copied()
-            .collect();
+        let mut pts: Vec<[f64; 2]> = if s.steps.len() > 4 * columns {
+            resampled(&s.steps, x_max, columns)
+        } else {
+            s.steps
+                .iter()
+                .take_while(|p| p[0] <= x_max)
+                .copied()
+                .collect()
+        };
         if let Some(last) = pts.last().copied()
-            && pts.len() < s.steps.len()
+            && last[0] < x_max
+            && s.steps.last().is_some_and(|p| p[0] > x_max)
         {
             pts.push([x_max, last[1]]);
         }
         plot.polyline(&pts, s.class);
     }
-    // The legend at the bottom right, under the curves (they have risen by then).
-    let [_, r] = plot.inner_x_px();
-    let [_, bottom] = plot.inner_y_px();
-    for (k, s) in series.iter().rev().enumerate() {
-        let y = bottom - 8.0 - 16.0 * k as f64;
-        plot.text_px(
-            [r - 8.0, y],
-            "end",
-            &format!("legend {}", s.class),
-            &format!("— {}", s.name),
-        );
+    let mut out = plot.finish(id, x_label);
+    // The legend under the plot, where it cannot cover a curve.
+    out.push_str(r#"<div class="legend cdf-legend">"#);
+    for s in series {
+        out.push_str(&format!(
+            r#"<span><i class="line {}"></i>{}</span>"#,
+            s.class,
+            super::svg::escape(s.name)
+        ));
     }
-    plot.finish(id, x_label)
+    out.push_str("</div>");
+    format!(r#"<figure class="cdf">{out}</figure>"#)
 }
 
 /// The site plan (x, y): points (calibration orange, test purple), each sensor's rough pose as
@@ -404,8 +488,9 @@ pub fn site_plan(report: &Report, width_px: f64) -> (String, f64) {
     let mut labels: Vec<[f64; 4]> = Vec::new();
     let mut label = |plot: &mut Plot, at: [f64; 2], class: &str, text: &str| {
         let (x, y) = (plot.px(at[0]) + 6.0, plot.py(at[1]) - 6.0);
-        let w = 7.0 * text.chars().count() as f64;
-        let b = [x, y - 11.0, x + w, y + 2.0];
+        // Bold 11 px text: about 7.5 px a character; a little room around it.
+        let w = 7.5 * text.chars().count() as f64;
+        let b = [x - 2.0, y - 12.0, x + w + 2.0, y + 3.0];
         if labels
             .iter()
             .any(|o| b[0] < o[2] && o[0] < b[2] && b[1] < o[3] && o[1] < b[3])

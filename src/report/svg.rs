@@ -296,7 +296,14 @@ impl Plot {
     }
 
     /// Text at a data point, moved by `(dx, dy)` pixels.
-    pub fn text(&mut self, p: [f64; 2], offset_px: [f64; 2], anchor: &str, class: &str, text: &str) {
+    pub fn text(
+        &mut self,
+        p: [f64; 2],
+        offset_px: [f64; 2],
+        anchor: &str,
+        class: &str,
+        text: &str,
+    ) {
         let _ = write!(
             self.body,
             r#"<text x="{:.1}" y="{:.1}" text-anchor="{anchor}" class="{class}">{}</text>"#,

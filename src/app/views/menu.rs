@@ -62,6 +62,7 @@ pub fn menu_bar(ui: &mut egui::Ui, v: &mut ViewCtx<'_>, help: &mut HelpWindows) 
                     "Export Silicon Labs positioning config (ok poses)…",
                     ExportFormat::Silabs,
                 ),
+                ("Export report (HTML)…", ExportFormat::Report),
             ] {
                 if ui.button(label).clicked() {
                     v.commands.push(AppCommand::ExportDialog(format));
