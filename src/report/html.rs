@@ -286,15 +286,20 @@ fn sensor_facts(out: &mut String, r: &Report) {
     out.push_str(r#"<div class="scroll"><table id="sensor-status"><thead><tr><th class="l">sensor</th><th class="l">status</th><th class="l">why</th><th class="l">held fixed</th><th class="l">rough pose</th><th class="l">started from</th><th class="l">points left out</th></tr></thead><tbody>"#);
     for (i, s) in r.project.sensors.iter().enumerate() {
         let (status, why, start, left_out) = match &r.adjustment {
-            Some(a) => {
-                let x = &a.sensors[i.min(a.sensors.len().saturating_sub(1))];
-                (
+            Some(a) => match a.sensors.get(i) {
+                Some(x) => (
                     x.status,
                     x.reason.clone().unwrap_or_else(|| "—".into()),
                     "the site adjustment".to_owned(),
                     "—".to_owned(),
-                )
-            }
+                ),
+                None => (
+                    Status::TooFewPoints,
+                    "not adjusted".into(),
+                    "—".into(),
+                    "—".into(),
+                ),
+            },
             None => match r.calibration.sensors.get(i) {
                 Some(c) => {
                     let rep = &c.report;
@@ -423,7 +428,7 @@ fn residual_cdf(out: &mut String, r: &Report) {
     ));
 }
 
-fn accuracy(out: &mut String, r: &Report, e: &Evaluation) {
+fn accuracy(out: &mut String, e: &Evaluation) {
     let _ = write!(
         out,
         r#"<p class="note">Positioning accuracy on {}, as <code>boresight evaluate</code> prints it (its default granularities: per sample, 1 s windows, per dwell).</p>"#,
@@ -527,7 +532,6 @@ fn accuracy(out: &mut String, r: &Report, e: &Evaluation) {
         r#"<p class="note">CDFs {} (the recommendation's granularity); a curve that stops below 1 has failed fixes.</p>"#,
         escape(&g.phrase())
     );
-    let _ = r;
 }
 
 /// Sensors with per-sensor plots: all of them on a small site; else the ones not `ok`, then
@@ -680,7 +684,7 @@ pub fn render(r: &Report) -> String {
 
     out.push_str(r#"<section class="page" id="accuracy-section"><h2>Positioning accuracy</h2>"#);
     match &r.evaluation {
-        Some(e) => accuracy(&mut out, r, e),
+        Some(e) => accuracy(&mut out, e),
         None => {
             out.push_str(r#"<p class="note">Not evaluated (skipped when the report was made).</p>"#)
         }

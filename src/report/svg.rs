@@ -365,7 +365,8 @@ mod tests {
         assert_eq!(ticks(0.0, 10.0, 5), vec![0.0, 2.0, 4.0, 6.0, 8.0, 10.0]);
         let t = ticks(-0.33, 0.41, 6);
         assert!(t.iter().all(|v| (-0.33..=0.41).contains(v)));
-        assert!((t[1] - t[0] - 0.1).abs() < 1e-12);
+        // 0.74 / 6 = 0.123: the next nice step is 0.2.
+        assert!((t[1] - t[0] - 0.2).abs() < 1e-12);
         assert_eq!(tick_label(-0.0, 0.1), "0.0");
         assert_eq!(tick_label(0.25, 0.05), "0.25");
     }
