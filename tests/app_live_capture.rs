@@ -125,15 +125,14 @@ fn record_a_replayed_silabs_capture_at_a_point_and_it_solves_as_the_original() {
     assert_eq!(c.samples, expected);
     assert!(recorded > 0 && recorded <= expected);
     assert!(h.state().document().is_dirty());
-    assert!(
-        h.state()
-            .document()
-            .undo_label()
-            .unwrap()
-            .starts_with("record")
-    );
+    // Recorded at real time over seconds: many additions, one undo step, labelled with all.
+    let label = format!("record {recorded} samples at {point}");
+    assert_eq!(h.state().document().undo_label(), Some(label.as_str()));
     solved(&mut h);
     assert!(h.state().document().report(0).is_some());
+    let ctx = h.ctx.clone();
+    h.state_mut().apply(&ctx, AppCommand::Undo);
+    assert_eq!(samples_at(h.state().document().project(), &point), 0);
 }
 
 #[test]

@@ -126,13 +126,13 @@ fn a_recording_at_a_point_equals_importing_its_samples_and_solves_the_same() {
     }
     // The whole recording (many flushes) is one undo step, and undo/redo are exact.
     let recorded = doc.project().clone();
+    let label = format!("record {n} samples at {point}");
     assert_eq!(
-        doc.undo()
-            .unwrap()
-            .as_deref()
-            .map(|l| l.starts_with("record")),
-        Some(true)
+        doc.undo_label(),
+        Some(label.as_str()),
+        "the label counts the whole recording"
     );
+    assert_eq!(doc.undo().unwrap(), Some(label));
     assert!(doc.project().samples.iter().all(|s| s.point != point));
     assert_eq!(doc.undo().unwrap(), None);
     doc.redo().unwrap();

@@ -1859,9 +1859,10 @@ impl BoresightApp {
             let pressed = super::shortcuts::pressed(ctx);
             self.commands.extend(pressed);
         }
-        // A gesture (drag, typing) ends when nothing is held or focused.
+        // A gesture (drag, typing) ends when nothing is held or focused. A recording is a
+        // gesture too (all its additions one undo step): it ends when the recording stops.
         let idle = !ctx.input(|i| i.pointer.any_down()) && ctx.memory(|m| m.focused().is_none());
-        if idle {
+        if idle && self.capture.recorder().recording().is_none() {
             self.doc.end_gesture();
         }
         // Closing with unsaved changes asks first.

@@ -41,7 +41,8 @@ impl History {
 
     /// Records an applied step given its inverse. With a `merge` key equal to the open gesture
     /// of the last step, the step joins it (its inverse is dropped: the first inverse of the
-    /// gesture already restores the state before it).
+    /// gesture already restores the state before it) and its label becomes the step's (a
+    /// recording's label counts all its samples).
     pub fn push(&mut self, inverse: Edit, label: String, merge: Option<MergeKey>) {
         self.redo.clear();
         self.next_state += 1;
@@ -51,6 +52,7 @@ impl History {
             && last.after == self.state
         {
             last.after = after;
+            last.label = label;
             self.state = after;
             return;
         }
