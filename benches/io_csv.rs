@@ -5,11 +5,13 @@
 //!   (100 sensors × 10 points × 1000 samples, written by `write_site_csv` to a temporary
 //!   directory), next to `aoa_csv/baseline_reference_1M`: the reader it replaced (the whole
 //!   file as characters and a `String` per field, then a table), measured in the same run as
-//!   the yardstick for the ratio.
+//!   the yardstick for the ratio, and `aoa_csv/general_parser_1M`: the same fast path with
+//!   its strict line parser turned off (every block through the general parser, as before
+//!   the strict one was added).
 
 use std::hint::black_box;
 
-use boresight::io::{read_aoa, reference, write_site_csv};
+use boresight::io::{read_aoa, read_aoa_fast_only, reference, write_site_csv};
 use boresight::sim::large_site;
 use criterion::{Criterion, criterion_group, criterion_main};
 
@@ -23,6 +25,23 @@ fn aoa_csv(c: &mut Criterion) {
     group.bench_function("stream_1M", |b| {
         b.iter(|| {
             black_box(read_aoa(&path, &project.sensors, &project.points, None).unwrap());
+        })
+    });
+    // The fast path without its strict line parser: every block through the general parser
+    // (the reader before the strict parser was added).
+    let workers = std::thread::available_parallelism().map_or(1, |n| n.get().clamp(1, 8));
+    group.bench_function("general_parser_1M", |b| {
+        b.iter(|| {
+            let read = read_aoa_fast_only(
+                &path,
+                &project.sensors,
+                &project.points,
+                None,
+                8 << 20,
+                workers,
+                false,
+            );
+            black_box(read.unwrap().unwrap());
         })
     });
     group.bench_function("baseline_reference_1M", |b| {

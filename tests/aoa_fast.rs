@@ -129,6 +129,20 @@ fn clean(shape: Shape, rows: usize, seed: u64) -> Vec<String> {
         } else {
             ","
         };
+        // Numbers in the forms a file may hold besides the shortest one (the fast path reads
+        // them straight from the bytes).
+        let a = match k % 13 {
+            3 => format!("{a:e}"),
+            5 if a >= 0.0 => format!("+{a}"),
+            7 => format!("{a:.0}."),
+            9 => format!("{a:.2}"),
+            _ => format!("{a}"),
+        };
+        let e = match k % 11 {
+            4 => format!("{e:E}"),
+            6 if e.abs() < 1.0 => format!("{e:.3}").replacen("0.", ".", 1),
+            _ => format!("{e}"),
+        };
         let mut line = format!("{}{sep}{}{sep}{a}{sep}{e}", SENSORS[s], POINTS[p]);
         if shape.time {
             t += 0.01;
@@ -181,15 +195,25 @@ fn assert_fast_and_same(site: &Site, path: &Path) {
         assert!(!expected.starts_with("error"), "{expected}");
         for block in BLOCKS {
             for workers in 1..=3 {
-                let fast =
-                    read_aoa_fast_only(path, &site.sensors, &site.points, visits, block, workers)
-                        .unwrap();
-                assert!(fast.is_some(), "the fast path gave up (block {block})");
-                assert_eq!(
-                    format!("{:?}", fast.unwrap()),
-                    expected,
-                    "block {block}, {workers} workers"
-                );
+                // With its strict line parser, and with the general parser alone.
+                for strict in [true, false] {
+                    let fast = read_aoa_fast_only(
+                        path,
+                        &site.sensors,
+                        &site.points,
+                        visits,
+                        block,
+                        workers,
+                        strict,
+                    )
+                    .unwrap();
+                    assert!(fast.is_some(), "the fast path gave up (block {block})");
+                    assert_eq!(
+                        format!("{:?}", fast.unwrap()),
+                        expected,
+                        "block {block}, {workers} workers, strict {strict}"
+                    );
+                }
                 let full = read_aoa_with_block_size(
                     path,
                     &site.sensors,
@@ -210,9 +234,19 @@ fn assert_fallback_and_same(site: &Site, path: &Path) -> String {
     let expected = show(reference::read_aoa(path, &site.sensors, &site.points, None));
     for block in BLOCKS {
         for workers in 1..=3 {
-            let fast = read_aoa_fast_only(path, &site.sensors, &site.points, None, block, workers)
+            for strict in [true, false] {
+                let fast = read_aoa_fast_only(
+                    path,
+                    &site.sensors,
+                    &site.points,
+                    None,
+                    block,
+                    workers,
+                    strict,
+                )
                 .unwrap();
-            assert!(fast.is_none(), "the fast path did not give up");
+                assert!(fast.is_none(), "the fast path did not give up");
+            }
             let full = read_aoa_with_block_size(
                 path,
                 &site.sensors,
@@ -365,6 +399,7 @@ fn files_the_fast_path_leaves_to_the_reader_read_the_same() {
         Some(&site.visits),
         64,
         2,
+        true,
     );
     assert!(fast.unwrap().is_none());
 }

@@ -49,6 +49,9 @@ pub(crate) struct Options {
     pub block_size: usize,
     /// Worker threads (at least one).
     pub workers: usize,
+    /// Try the strict line parser first ([`parse_block_strict`]); off only to measure or test
+    /// the general parser alone.
+    pub strict: bool,
 }
 
 impl Default for Options {
@@ -56,6 +59,7 @@ impl Default for Options {
         Self {
             block_size: BLOCK_SIZE,
             workers: std::thread::available_parallelism().map_or(1, |n| n.get().clamp(1, 8)),
+            strict: true,
         }
     }
 }
@@ -74,6 +78,42 @@ struct Context<'a> {
     radians: bool,
     sensor_index: HashMap<&'a str, usize>,
     point_index: HashMap<&'a str, usize>,
+    /// What each column is, when every column is one of the five the strict line parser
+    /// reads ([`parse_block_strict`]); `None` when the file has other columns.
+    kinds: Option<Vec<Kind>>,
+    /// [`Options::strict`].
+    strict: bool,
+}
+
+/// A column the strict line parser reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Sensor,
+    Point,
+    Azimuth,
+    Elevation,
+    Time,
+}
+
+/// The kinds of the `columns` columns, if each is one of the five.
+fn kinds_of(
+    columns: usize,
+    sensor: usize,
+    point: usize,
+    az: usize,
+    el: usize,
+    time: Option<usize>,
+) -> Option<Vec<Kind>> {
+    (0..columns)
+        .map(|i| match i {
+            _ if i == sensor => Some(Kind::Sensor),
+            _ if i == point => Some(Kind::Point),
+            _ if i == az => Some(Kind::Azimuth),
+            _ if i == el => Some(Kind::Elevation),
+            _ if Some(i) == time => Some(Kind::Time),
+            _ => None,
+        })
+        .collect()
 }
 
 /// A block of whole lines and the file offset just after it.
@@ -169,6 +209,8 @@ pub(crate) fn read_aoa_fast(
         radians,
         sensor_index: index_of(sensors.iter().map(|s| s.id.as_str())),
         point_index: index_of(points.iter().map(|p| p.id.as_str())),
+        kinds: kinds_of(columns, sensor, point, az, el, time),
+        strict: options.strict,
     };
     let merged = run(
         file,
@@ -307,17 +349,27 @@ fn read_blocks(
 ) -> Option<usize> {
     let mut sent = 0usize;
     loop {
+        // A spare block keeps its bytes: growing it zeroes only what it lacks, and the read
+        // overwrites the rest (read_to_end would zero the whole block again each time).
         let mut bytes = spare.take().unwrap_or_default();
-        bytes.clear();
-        bytes.reserve(carry.len() + block_size);
-        bytes.append(&mut carry);
-        let want = if bytes.len() < block_size {
-            block_size - bytes.len()
-        } else {
+        let want = if carry.len() < block_size {
             block_size
-        } as u64;
-        let got = (&mut file).take(want).read_to_end(&mut bytes).ok()?;
-        let at_end = (got as u64) < want;
+        } else {
+            carry.len() + block_size
+        };
+        bytes.resize(want, 0);
+        bytes[..carry.len()].copy_from_slice(&carry);
+        let mut filled = carry.len();
+        while filled < want {
+            match file.read(&mut bytes[filled..]) {
+                Ok(0) => break,
+                Ok(k) => filled += k,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                Err(_) => return None,
+            }
+        }
+        bytes.truncate(filled);
+        let at_end = filled < want;
         let cut = if at_end {
             bytes.len()
         } else {
@@ -326,8 +378,6 @@ fn read_blocks(
                 None => {
                     // A line longer than a block: read on.
                     carry = bytes;
-                    let more = carry.len() + block_size;
-                    carry.reserve(more);
                     continue;
                 }
             }
@@ -355,7 +405,11 @@ fn work(
     pools: &Pools,
 ) {
     for block in jobs {
-        let answer = parse_block(&block.bytes, context, pools.parsed.take()).map(|mut p| {
+        let answer = match parse_block_strict(&block.bytes, context, pools.parsed.take()) {
+            Ok(parsed) => Some(parsed),
+            Err(spare) => parse_block(&block.bytes, context, spare),
+        }
+        .map(|mut p| {
             p.end = block.end;
             p
         });
@@ -365,6 +419,203 @@ fn work(
             return;
         }
     }
+}
+
+/// The ranges a valid azimuth and elevation lie in, in the file's unit.
+fn ranges(radians: bool) -> (f64, f64) {
+    if radians {
+        (std::f64::consts::PI, std::f64::consts::FRAC_PI_2)
+    } else {
+        (180.0, 90.0)
+    }
+}
+
+impl Parsed {
+    /// `spare` emptied, or new columns sized for a block of `bytes` bytes.
+    fn reuse(spare: Option<Parsed>, bytes: usize, has_time: bool) -> Parsed {
+        let guess = bytes / 48 + 1;
+        let mut p = spare.unwrap_or_else(|| Parsed {
+            runs: Vec::new(),
+            az: Vec::with_capacity(guess),
+            el: Vec::with_capacity(guess),
+            time: Vec::with_capacity(if has_time { guess } else { 0 }),
+            end: 0,
+        });
+        p.runs.clear();
+        p.az.clear();
+        p.el.clear();
+        p.time.clear();
+        p
+    }
+
+    /// Appends a sample of `(sensor, point)` (angles in the file's unit), extending the last
+    /// run when it is the same pair.
+    fn push(
+        &mut self,
+        sensor: usize,
+        point: usize,
+        az: f64,
+        el: f64,
+        time: Option<f64>,
+        c: &Context<'_>,
+    ) {
+        let (az, el) = if c.radians {
+            (az, el)
+        } else {
+            (az.to_radians(), el.to_radians())
+        };
+        match self.runs.last_mut() {
+            Some(r) if r.sensor == sensor && r.point == point => {
+                r.len += 1;
+                r.timed &= time.is_some();
+            }
+            _ => self.runs.push(Run {
+                sensor,
+                point,
+                len: 1,
+                timed: time.is_some(),
+            }),
+        }
+        self.az.push(az);
+        self.el.push(el);
+        if c.time.is_some() {
+            self.time.push(time.unwrap_or(f64::NAN));
+        }
+    }
+}
+
+/// Where the next field starts after a field that ends at `i`: past its comma (a field before
+/// the last), or past the LF or CRLF that ends the line (the last field; the block's end is a
+/// line's end too). `None` when something else follows.
+fn after_field(bytes: &[u8], i: usize, last: bool) -> Option<usize> {
+    match (bytes.get(i), last) {
+        (Some(b','), false) | (Some(b'\n'), true) => Some(i + 1),
+        (Some(b'\r'), true) if matches!(bytes.get(i + 1), Some(b'\n') | None) => Some(i + 2),
+        (None, true) => Some(i),
+        _ => None,
+    }
+}
+
+/// An id field's text for the lookup, as the exact reader sees it: `None` when it holds a
+/// quote or a CR (the general parser decides those) or is not UTF-8.
+fn plain_id(raw: &[u8]) -> Option<&str> {
+    if memchr::memchr2(b'"', b'\r', raw).is_some() {
+        return None;
+    }
+    std::str::from_utf8(raw).ok().map(trimmed)
+}
+
+/// A number written plainly at `bytes[i..]`, and where it ends: `fast_float2::parse_partial`
+/// reads the grammar of `f64::from_str` and rounds correctly as it does, so a number that is
+/// the whole field is the same `f64`, bit for bit, as the exact reader's (tested below).
+fn plain_number(bytes: &[u8], i: usize) -> Option<(f64, usize)> {
+    match fast_float2::parse_partial::<f64, _>(bytes.get(i..)?) {
+        Ok((v, len)) if len > 0 => Some((v, i + len)),
+        _ => None,
+    }
+}
+
+/// The strict line parser, for files whose every column is the sensor, the point, an angle or
+/// the time. A line must be its fields separated by single commas and end in LF or CRLF (or
+/// the block's end): ids without quote or CR, numbers with no space around them, a time that is
+/// a number or empty; a line may not start with a space, tab or `#`; empty lines are skipped.
+/// Numbers are parsed straight from the bytes, which spares splitting the line first. On such
+/// lines the CSV rules give exactly these fields, so the samples are the general parser's.
+/// `Err(spare)` at the first line of any other form (a valid one, or an anomaly): the general
+/// parser ([`parse_block`]) then reads the block.
+fn parse_block_strict(
+    bytes: &[u8],
+    c: &Context<'_>,
+    spare: Option<Parsed>,
+) -> Result<Parsed, Option<Parsed>> {
+    let Some(kinds) = c.kinds.as_deref().filter(|_| c.strict) else {
+        return Err(spare);
+    };
+    let mut p = Parsed::reuse(spare, bytes.len(), c.time.is_some());
+    let (az_range, el_range) = ranges(c.radians);
+    let last_column = kinds.len().saturating_sub(1);
+    let n = bytes.len();
+    let mut i = 0usize;
+    // The previous line's raw id fields and what they are.
+    let mut last: Option<(&[u8], &[u8], usize, usize)> = None;
+    while i < n {
+        match bytes[i] {
+            b'\n' => {
+                i += 1;
+                continue;
+            }
+            b'\r' if bytes.get(i + 1) == Some(&b'\n') => {
+                i += 2;
+                continue;
+            }
+            b' ' | b'\t' | b'#' => return Err(Some(p)),
+            _ => {}
+        }
+        let (mut sensor_raw, mut point_raw): (&[u8], &[u8]) = (&[], &[]);
+        let (mut az, mut el, mut time) = (f64::NAN, f64::NAN, None);
+        for (column, &kind) in kinds.iter().enumerate() {
+            let end_of_line = column == last_column;
+            let next = match kind {
+                Kind::Sensor | Kind::Point => {
+                    let rest = &bytes[i.min(n)..];
+                    // Ids are short: a plain loop beats a vectorised search here.
+                    let len = rest
+                        .iter()
+                        .position(|&b| b == b',' || b == b'\n')
+                        .unwrap_or(rest.len());
+                    let mut raw = &rest[..len];
+                    if end_of_line && let Some(r) = raw.strip_suffix(b"\r") {
+                        raw = r;
+                    }
+                    if kind == Kind::Sensor {
+                        sensor_raw = raw;
+                    } else {
+                        point_raw = raw;
+                    }
+                    after_field(bytes, i + len, end_of_line)
+                }
+                Kind::Time if after_field(bytes, i, end_of_line).is_some() => {
+                    // An empty time.
+                    after_field(bytes, i, end_of_line)
+                }
+                Kind::Azimuth | Kind::Elevation | Kind::Time => match plain_number(bytes, i) {
+                    Some((v, end)) if v.is_finite() => {
+                        match kind {
+                            Kind::Azimuth => az = v,
+                            Kind::Elevation => el = v,
+                            _ => time = Some(v),
+                        }
+                        after_field(bytes, end, end_of_line)
+                    }
+                    _ => None,
+                },
+            };
+            match next {
+                Some(k) => i = k,
+                None => return Err(Some(p)),
+            }
+        }
+        if !(-az_range..=az_range).contains(&az) || !(-el_range..=el_range).contains(&el) {
+            return Err(Some(p));
+        }
+        let (sensor, point) = match last {
+            Some((s_raw, p_raw, s, pt)) if same(s_raw, sensor_raw) && same(p_raw, point_raw) => {
+                (s, pt)
+            }
+            _ => {
+                let ids = plain_id(sensor_raw)
+                    .and_then(|s| c.sensor_index.get(s))
+                    .zip(plain_id(point_raw).and_then(|pt| c.point_index.get(pt)));
+                let Some((&s, &pt)) = ids else {
+                    return Err(Some(p));
+                };
+                last = Some((sensor_raw, point_raw, s, pt));
+                (s, pt)
+            }
+        };
+        p.push(sensor, point, az, el, time, c);
+    }
+    Ok(p)
 }
 
 /// The text of a field as the exact reader sees it ([`super::csv::Row::text`]).
@@ -416,23 +667,8 @@ fn parse_block(bytes: &[u8], c: &Context<'_>, spare: Option<Parsed>) -> Option<P
         return None;
     }
     let text = std::str::from_utf8(bytes).ok()?;
-    let guess = n / 48 + 1;
-    let mut p = spare.unwrap_or_else(|| Parsed {
-        runs: Vec::new(),
-        az: Vec::with_capacity(guess),
-        el: Vec::with_capacity(guess),
-        time: Vec::with_capacity(if c.time.is_some() { guess } else { 0 }),
-        end: 0,
-    });
-    p.runs.clear();
-    p.az.clear();
-    p.el.clear();
-    p.time.clear();
-    let (az_range, el_range) = if c.radians {
-        (std::f64::consts::PI, std::f64::consts::FRAC_PI_2)
-    } else {
-        (180.0, 90.0)
-    };
+    let mut p = Parsed::reuse(spare, n, c.time.is_some());
+    let (az_range, el_range) = ranges(c.radians);
     // Field ranges of the current line.
     let mut fields: Vec<(usize, usize)> = Vec::with_capacity(c.columns + 1);
     // The previous line's raw id fields and what they are.
@@ -492,28 +728,7 @@ fn parse_block(bytes: &[u8], c: &Context<'_>, spare: Option<Parsed>) -> Option<P
             None => None,
         };
         fields.clear();
-        let (az, el) = if c.radians {
-            (az, el)
-        } else {
-            (az.to_radians(), el.to_radians())
-        };
-        match p.runs.last_mut() {
-            Some(r) if r.sensor == sensor && r.point == point => {
-                r.len += 1;
-                r.timed &= time.is_some();
-            }
-            _ => p.runs.push(Run {
-                sensor,
-                point,
-                len: 1,
-                timed: time.is_some(),
-            }),
-        }
-        p.az.push(az);
-        p.el.push(el);
-        if c.time.is_some() {
-            p.time.push(time.unwrap_or(f64::NAN));
-        }
+        p.push(sensor, point, az, el, time, c);
     }
     Some(p)
 }
@@ -580,4 +795,203 @@ fn merge(
         return MergeEnd::GaveUp;
     }
     MergeEnd::Done(series, blocks)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Context, Kind, kinds_of, parse_block_strict, plain_number};
+    use std::collections::HashMap;
+
+    fn context(time: bool) -> Context<'static> {
+        let columns = if time { 5 } else { 4 };
+        let time = time.then_some(4);
+        Context {
+            columns,
+            sensor: 0,
+            point: 1,
+            az: 2,
+            el: 3,
+            time,
+            radians: false,
+            sensor_index: HashMap::from([("S1", 0), ("S2", 1)]),
+            point_index: HashMap::from([("P1", 0), ("P 2", 1)]),
+            kinds: kinds_of(columns, 0, 1, 2, 3, time),
+            strict: true,
+        }
+    }
+
+    #[test]
+    fn the_strict_parser_reads_plain_lines_and_leaves_the_rest() {
+        let c = context(true);
+        assert_eq!(
+            c.kinds.as_deref(),
+            Some(
+                &[
+                    Kind::Sensor,
+                    Kind::Point,
+                    Kind::Azimuth,
+                    Kind::Elevation,
+                    Kind::Time
+                ][..]
+            )
+        );
+        let block = b"S1,P1,1.5,2,0.1\r\nS1,P1,+3,4e-1,\n\nS2,P 2,.5,5.,7\r\n\r\nS2,P 2,-180,90,8";
+        let p = parse_block_strict(block, &c, None).ok().unwrap();
+        let degrees = |v: &[f64]| v.iter().map(|x| x.to_degrees()).collect::<Vec<_>>();
+        assert_eq!(p.runs.len(), 2);
+        assert_eq!(
+            (p.runs[0].len, p.runs[0].timed, p.runs[1].len),
+            (2, false, 2)
+        );
+        assert_eq!(p.az, [1.5f64, 3.0, 0.5, -180.0].map(f64::to_radians));
+        let el = degrees(&p.el);
+        assert!(
+            el.iter()
+                .zip([2.0, 0.4, 5.0, 90.0])
+                .all(|(a, b)| (a - b).abs() < 1e-12)
+        );
+        assert_eq!(p.time[0], 0.1);
+        assert!(p.time[1].is_nan());
+        assert_eq!(p.time[2..], [7.0, 8.0]);
+        // Lines of any other form go to the general parser (valid or not).
+        for other in [
+            " S1,P1,1,2,3\n",
+            "#c\nS1,P1,1,2,3\n",
+            "S1,P1, 1,2,3\n",
+            "S1,P1,1 ,2,3\n",
+            "\"S1\",P1,1,2,3\n",
+            "S1,P1,1,2,3,4\n",
+            "S1,P1,1,2\n",
+            "S1,P1,1,2,3\rS1,P1,1,2,3\n",
+            "S1,P1,1,2,3\n\t\n",
+            "S1,P1,181,2,3\n",
+            "S1,P1,1,2,inf\n",
+            "S3,P1,1,2,3\n",
+            "S1,P1,1e,2,3\n",
+        ] {
+            assert!(
+                parse_block_strict(other.as_bytes(), &c, None).is_err(),
+                "{other:?}"
+            );
+        }
+        // Other columns: always the general parser.
+        let mut c = context(false);
+        c.kinds = kinds_of(5, 0, 1, 2, 3, None);
+        assert!(c.kinds.is_none());
+        assert!(parse_block_strict(b"S1,P1,1,2,x\n", &c, None).is_err());
+    }
+
+    /// What the exact reader makes of a whole field: `str::parse`, finite values only.
+    fn exact(text: &str) -> Option<u64> {
+        text.parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .map(f64::to_bits)
+    }
+
+    /// What the strict parser makes of the field `text` followed by a comma: a value only
+    /// when the number is the whole field.
+    fn strict(text: &str) -> Option<u64> {
+        let bytes = format!("{text},");
+        match plain_number(bytes.as_bytes(), 0) {
+            Some((v, end)) if end == text.len() && v.is_finite() => Some(v.to_bits()),
+            _ => None,
+        }
+    }
+
+    #[test]
+    fn a_plain_number_is_the_exact_readers_number_or_is_refused() {
+        let edge = [
+            "0",
+            "-0",
+            "+0",
+            "1",
+            "-1",
+            "+1.5",
+            ".5",
+            "5.",
+            "-.5",
+            "1e5",
+            "1E-5",
+            "1e+5",
+            "1.e5",
+            ".e5",
+            "e5",
+            "1e",
+            "1e+",
+            "-",
+            "+",
+            ".",
+            "",
+            "inf",
+            "-infinity",
+            "NaN",
+            "1e400",
+            "1e-400",
+            "4.9e-324",
+            "2.2250738585072011e-308",
+            "179.99999999999997",
+            "29.146054191972652",
+            "-12.248077323636938",
+            "0x10",
+            "1_0",
+            "1.2.3",
+            "--1",
+            "+-1",
+            "00012.5000",
+            "9007199254740993",
+            "1234567890123456789012345678901234567890",
+            "0.000000000000000000000000000000000000001234",
+            "1,5",
+            " 1",
+            "1 ",
+            "١",
+        ];
+        for text in edge {
+            if let Some(bits) = strict(text) {
+                assert_eq!(exact(text), Some(bits), "{text:?}");
+            }
+        }
+        // A few the strict parser must read itself (the common forms).
+        for text in [
+            "29.146054191972652",
+            "-0.5",
+            "180",
+            "1e-3",
+            "+2.5",
+            ".5",
+            "7.",
+        ] {
+            assert_eq!(strict(text), exact(text), "{text:?}");
+            assert!(strict(text).is_some(), "{text:?}");
+        }
+    }
+
+    #[test]
+    fn random_numbers_and_near_numbers_agree_with_the_exact_reader() {
+        // Strings over the alphabet of numbers, and printed f64s of every magnitude.
+        let alphabet = b"0123456789.eE+-";
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        for _ in 0..40_000 {
+            let len = (next() % 14) as usize;
+            let text: String = (0..len)
+                .map(|_| alphabet[(next() % alphabet.len() as u64) as usize] as char)
+                .collect();
+            if let Some(bits) = strict(&text) {
+                assert_eq!(exact(&text), Some(bits), "{text:?}");
+            }
+            let v = f64::from_bits(next());
+            if v.is_finite() {
+                for text in [format!("{v}"), format!("{v:e}"), format!("{v:.3}")] {
+                    assert_eq!(strict(&text), exact(&text), "{text:?}");
+                }
+            }
+        }
+    }
 }

@@ -438,12 +438,14 @@ pub fn read_aoa_with_block_size(
     let options = super::aoa_fast::Options {
         block_size,
         workers,
+        strict: true,
     };
     read_aoa_tuned(path, sensors, points, visits, progress, options)
 }
 
 /// The fast path of [`read_aoa_with`] alone: `Ok(None)` when it gives the file to the exact
-/// reader (for tests).
+/// reader (for tests). `strict: false` leaves out its strict line parser, so that every block
+/// goes to its general parser (for tests and the `io_csv` benchmark).
 #[doc(hidden)]
 pub fn read_aoa_fast_only(
     path: &Path,
@@ -452,10 +454,12 @@ pub fn read_aoa_fast_only(
     visits: Option<&[Visit]>,
     block_size: usize,
     workers: usize,
+    strict: bool,
 ) -> super::aoa_fast::FastResult {
     let options = super::aoa_fast::Options {
         block_size,
         workers,
+        strict,
     };
     super::aoa_fast::read_aoa_fast(path, sensors, points, visits, &Progress::new(), options)
 }
