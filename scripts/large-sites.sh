@@ -73,12 +73,17 @@ row "import aoa.csv -> big.ron (a new file)" "$import_s" "$import_mb" "target: >
 timed import_again "$BORESIGHT" import --points "$big/points.csv" --sensors "$big/sensors.csv" \
   --aoa "$big/aoa.csv" --out "$work/big.ron"
 row "  the same, replacing the existing big.ron" "$import_again_s" "$import_again_mb" ""
+# Reading alone, as pandas does: the same import with --dry-run (read, check, write nothing).
+timed read_only "$BORESIGHT" import --points "$big/points.csv" --sensors "$big/sensors.csv" \
+  --aoa "$big/aoa.csv" --dry-run
+row "  the same, --dry-run (read and check only)" "$read_only_s" "$read_only_mb" ""
 for lib in pandas polars; do
   if "$PYTHON" -c "import $lib" 2>/dev/null; then
     code="import time, $lib as m; t = time.perf_counter(); f = m.read_csv('$big/aoa.csv'); print(len(f))"
     timed "py_$lib" "$PYTHON" -c "$code"
     v="py_${lib}_s"; m="py_${lib}_mb"
-    row "  $lib read_csv of the same file" "${!v}" "${!m}" "import is $(ratio "${!v}" "$import_s")x faster"
+    row "  $lib read_csv of the same file" "${!v}" "${!m}" \
+      "import is $(ratio "${!v}" "$import_s")x faster; reading alone $(ratio "${!v}" "$read_only_s")x"
   else
     echo "  ($lib not available to $PYTHON: skipped)"
   fi

@@ -253,6 +253,79 @@ fn bad_input_exits_2_and_writes_nothing() {
     assert_eq!(code(&boresight(&["calibrate", "missing.ron"])), 2);
 }
 
+/// `import --dry-run` reads and checks everything, says what the project would hold, and
+/// writes nothing; bad input still exits 2 with the file's place.
+#[test]
+fn import_dry_run_checks_and_writes_nothing() {
+    let dir = TempDir::new("dry-run");
+    let (points, sensors, aoa) = example_csvs(&dir);
+    let ron = dir.path_arg("site.ron");
+    let args = [
+        "import",
+        "--points",
+        &points,
+        "--sensors",
+        &sensors,
+        "--aoa",
+        &aoa,
+    ];
+    let o = boresight(&[&args[..], &["--dry-run"]].concat());
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let samples = boresight::sim::example_project().unwrap().sample_count();
+    assert!(
+        stderr(&o).contains("checked (dry run, nothing written): 4 sensors"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(
+        stderr(&o).contains(&format!("{samples} samples")),
+        "{}",
+        stderr(&o)
+    );
+    let o = boresight(&[&args[..], &["--dry-run", "--out", &ron]].concat());
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    assert!(!Path::new(&ron).exists(), "a dry run wrote the project");
+    // Into an existing project: the file is left as it was.
+    let o = boresight(&[&args[..], &["--out", &ron]].concat());
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let before = std::fs::read(&ron).unwrap();
+    let o = boresight(&[
+        "import",
+        "--into",
+        &ron,
+        "--points",
+        &points,
+        "--aoa",
+        &aoa,
+        "--dry-run",
+    ]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains(&format!("{} samples", 2 * samples)),
+        "{}",
+        stderr(&o)
+    );
+    assert!(
+        std::fs::read(&ron).unwrap() == before,
+        "a dry run changed the project"
+    );
+    // Bad input is still an error with its place.
+    let bad = dir.file("bad.csv", "sensor,point,azimuth,elevation\nS1,P1,1,x\n");
+    let bad = bad.to_str().unwrap();
+    let o = boresight(&[
+        "import",
+        "--points",
+        &points,
+        "--sensors",
+        &sensors,
+        "--aoa",
+        bad,
+        "--dry-run",
+    ]);
+    assert_eq!(code(&o), 2);
+    assert!(stderr(&o).contains("bad.csv:2:"), "{}", stderr(&o));
+}
+
 /// import → calibrate --save → export: the project flow.
 #[test]
 fn import_calibrate_export() {

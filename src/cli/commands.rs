@@ -474,8 +474,12 @@ fn import(args: &ImportArgs) -> Result<u8, IoError> {
             (args.out.clone().unwrap_or_else(|| into.clone()), imported)
         }
         (None, Some(sensors)) => {
-            let Some(out) = args.out.clone() else {
-                return Err(IoError::parse("<command line>", 1, 1, "--out is required"));
+            let out = match (&args.out, args.dry_run) {
+                (Some(out), _) => out.clone(),
+                (None, true) => PathBuf::from("dry-run"),
+                (None, false) => {
+                    return Err(IoError::parse("<command line>", 1, 1, "--out is required"));
+                }
             };
             let fix = fixed_arg(args.fix.as_deref())?;
             let name = args.name.clone().unwrap_or_else(|| {
@@ -527,11 +531,19 @@ fn import(args: &ImportArgs) -> Result<u8, IoError> {
         }
         None => imported,
     };
-    save_project(&out, &imported.project)?;
+    let wrote = if args.dry_run {
+        // What saving would refuse is refused here too.
+        imported.project.validate().map_err(|e| {
+            IoError::parse(&out, 1, 1, format!("the project would be invalid: {e}"))
+        })?;
+        "checked (dry run, nothing written)".to_string()
+    } else {
+        save_project(&out, &imported.project)?;
+        format!("wrote {}", out.display())
+    };
     let p = &imported.project;
     eprintln!(
-        "boresight: wrote {}: {} sensors, {} points ({} test), {} samples in {} (sensor, point) pairs",
-        out.display(),
+        "boresight: {wrote}: {} sensors, {} points ({} test), {} samples in {} (sensor, point) pairs",
         p.sensors.len(),
         p.points.len(),
         p.points

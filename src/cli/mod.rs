@@ -275,8 +275,12 @@ pub struct ImportArgs {
     #[arg(long)]
     pub name: Option<String>,
     /// The project file to write (default with --into: that file).
-    #[arg(long, value_name = "FILE", required_unless_present = "into")]
+    #[arg(long, value_name = "FILE", required_unless_present_any = ["into", "dry_run"])]
     pub out: Option<PathBuf>,
+    /// Read and check everything, print what the project would hold and the warnings, and
+    /// write nothing (a recording checked before it goes into a project; exit codes as usual).
+    #[arg(long)]
+    pub dry_run: bool,
 }
 
 /// Point roles on the command line.
