@@ -269,11 +269,12 @@ fn a_wrong_cable_offset_degrades_the_tdoa_fixes() {
     );
 }
 
-fn temp_dir(name: &str) -> std::path::PathBuf {
-    let dir =
-        std::env::temp_dir().join(format!("boresight-eval-tdoa-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+/// A directory removed when the test ends (passed or not).
+fn temp_dir(name: &str) -> tempfile::TempDir {
+    tempfile::Builder::new()
+        .prefix(&format!("boresight-eval-tdoa-{name}-"))
+        .tempdir()
+        .unwrap()
 }
 
 /// `boresight evaluate site.ron --json` on a saved hall project (leave-one-out over the
@@ -284,7 +285,7 @@ fn temp_dir(name: &str) -> std::path::PathBuf {
 fn the_cli_evaluates_a_project_with_tdoa() {
     let (project, _) = hall(11, 10);
     let dir = temp_dir("cli");
-    let path = dir.join("hall.ron");
+    let path = dir.path().join("hall.ron");
     boresight::io::save_project(&path, &project).unwrap();
     let run = |args: &[&str]| {
         std::process::Command::new(env!("CARGO_BIN_EXE_boresight"))

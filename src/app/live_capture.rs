@@ -106,8 +106,16 @@ impl BoresightApp {
             self.capture.recorder.feed(event, self.doc.project(), now);
         }
         self.flush_capture(now, false);
-        // Samples arrive without any input event: keep drawing them.
-        ctx.request_repaint_after(Duration::from_millis(100));
+        // Samples arrive without any input event: keep drawing them while the source runs, and
+        // while a recording is open (a timed one stops itself on a frame). A replay that ended
+        // with nothing recording leaves the window idle.
+        let ended = matches!(
+            self.capture.recorder.connection(),
+            crate::session::Connection::Ended(_)
+        );
+        if !ended || self.capture.recorder.recording().is_some() {
+            ctx.request_repaint_after(Duration::from_millis(100));
+        }
     }
 
     fn flush_capture(&mut self, now: Instant, force: bool) {

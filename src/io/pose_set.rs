@@ -67,10 +67,8 @@ pub fn name_pose_sets(sets: &mut [PoseSet]) {
 mod tests {
     use super::*;
 
-    fn temp(name: &str, text: &str) -> std::path::PathBuf {
-        let dir = std::env::temp_dir().join(format!("boresight-pose-set-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let p = dir.join(name);
+    fn temp(dir: &tempfile::TempDir, name: &str, text: &str) -> std::path::PathBuf {
+        let p = dir.path().join(name);
         std::fs::write(&p, text).unwrap();
         p
     }
@@ -80,15 +78,17 @@ mod tests {
     #[test]
     fn columns_are_read_by_name() {
         let project = crate::sim::example_project().unwrap();
+        // Removed at the end of the test.
+        let dir = tempfile::tempdir().unwrap();
         let text = "status,x,y,z,yaw,pitch,roll,sensor\n\
                     ok,0.4,0.3,2.0,26,-13,3,S1\n\
                     not_converged,0.3,4.4,2.3,-25,-20,-2,S2\n";
-        let set = read_pose_set(&temp("reordered.csv", text), &project).unwrap();
+        let set = read_pose_set(&temp(&dir, "reordered.csv", text), &project).unwrap();
         assert!(set.poses[0].is_some());
         assert!(set.poses[1].is_none(), "S2 is not ok");
         assert!(set.poses[2].is_none(), "S3 is not in the file");
         let bad = "x,y,z,yaw,pitch,roll,status,sensor\n0,0,2,0,0,0,ok,S1\n0,0,2,0,0,0,ok,Z9\n";
-        let e = read_pose_set(&temp("unknown.csv", bad), &project).unwrap_err();
+        let e = read_pose_set(&temp(&dir, "unknown.csv", bad), &project).unwrap_err();
         let e = e.to_string();
         assert!(e.contains(":3:16") && e.contains("Z9"), "{e}");
     }
