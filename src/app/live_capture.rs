@@ -108,10 +108,14 @@ impl BoresightApp {
         self.flush_capture(now, false);
         // Samples arrive without any input event: keep drawing them while the source runs, and
         // while a recording is open (a timed one stops itself on a frame). A replay that ended
-        // with nothing recording leaves the window idle.
+        // (or a source that gave up) with nothing recording leaves the window idle.
         let ended = matches!(
             self.capture.recorder.connection(),
             crate::session::Connection::Ended(_)
+                | crate::session::Connection::Disconnected {
+                    retrying: false,
+                    ..
+                }
         );
         if !ended || self.capture.recorder.recording().is_some() {
             ctx.request_repaint_after(Duration::from_millis(100));

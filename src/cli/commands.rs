@@ -476,7 +476,7 @@ fn import(args: &ImportArgs) -> Result<u8, IoError> {
         (None, Some(sensors)) => {
             let out = match (&args.out, args.dry_run) {
                 (Some(out), _) => out.clone(),
-                (None, true) => PathBuf::from("dry-run"),
+                (None, true) => PathBuf::from("<dry run>"),
                 (None, false) => {
                     return Err(IoError::parse("<command line>", 1, 1, "--out is required"));
                 }
@@ -534,7 +534,12 @@ fn import(args: &ImportArgs) -> Result<u8, IoError> {
     let wrote = if args.dry_run {
         // What saving would refuse is refused here too.
         imported.project.validate().map_err(|e| {
-            IoError::parse(&out, 1, 1, format!("the project would be invalid: {e}"))
+            IoError::parse(
+                &out,
+                1,
+                1,
+                format!("refusing to save an invalid project: {e}"),
+            )
         })?;
         "checked (dry run, nothing written)".to_string()
     } else {

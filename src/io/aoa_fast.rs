@@ -802,6 +802,99 @@ mod tests {
     use super::{Context, Kind, kinds_of, parse_block_strict, plain_number};
     use std::collections::HashMap;
 
+    /// A context for the columns in `order` (kinds), degrees.
+    fn context_of(order: &[Kind]) -> Context<'static> {
+        let at = |k: Kind| order.iter().position(|&x| x == k);
+        let (sensor, point, az, el) = (
+            at(Kind::Sensor).unwrap(),
+            at(Kind::Point).unwrap(),
+            at(Kind::Azimuth).unwrap(),
+            at(Kind::Elevation).unwrap(),
+        );
+        let time = at(Kind::Time);
+        Context {
+            columns: order.len(),
+            sensor,
+            point,
+            az,
+            el,
+            time,
+            radians: false,
+            sensor_index: HashMap::from([("S1", 0), ("S2", 1)]),
+            point_index: HashMap::from([("P1", 0), ("P 2", 1)]),
+            kinds: kinds_of(order.len(), sensor, point, az, el, time),
+            strict: true,
+        }
+    }
+
+    /// What a parse gave, comparable.
+    type Runs = Vec<(usize, usize, usize, bool)>;
+    fn summary(p: &super::Parsed) -> (Runs, Vec<u64>, Vec<u64>, Vec<u64>) {
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        let runs = p
+            .runs
+            .iter()
+            .map(|r| (r.sensor, r.point, r.len, r.timed))
+            .collect();
+        (runs, bits(&p.az), bits(&p.el), bits(&p.time))
+    }
+
+    /// Plain blocks in every column order, line ending and blank-line layout: the strict
+    /// parser takes them (so it really runs) and gives the general parser's samples.
+    #[test]
+    fn the_strict_parser_takes_plain_blocks_and_agrees_with_the_general_one() {
+        use Kind::*;
+        let orders: [&[Kind]; 5] = [
+            &[Sensor, Point, Azimuth, Elevation],
+            &[Azimuth, Elevation, Sensor, Point],
+            &[Sensor, Time, Point, Azimuth, Elevation],
+            &[Point, Sensor, Elevation, Azimuth, Time],
+            &[Time, Azimuth, Point, Elevation, Sensor],
+        ];
+        let mut taken = 0;
+        for order in orders {
+            let c = context_of(order);
+            for (eol, final_eol, blanks) in [
+                ("\n", true, false),
+                ("\r\n", true, true),
+                ("\n", false, true),
+                ("\r\n", false, false),
+            ] {
+                let mut text = String::new();
+                for k in 0..60usize {
+                    let field = |kind: Kind| match kind {
+                        Sensor => ["S1", "S2"][(k / 7) % 2].to_string(),
+                        Point => ["P1", "P 2"][(k / 5) % 2].to_string(),
+                        Azimuth => format!("{}", (k as f64 * 7.3).sin() * 179.5),
+                        Elevation => format!("{:e}", (k as f64 * 1.1).cos() * 89.0),
+                        // Some times empty (a series then keeps none).
+                        Time if k % 9 == 4 => String::new(),
+                        Time => format!("{}", k as f64 * 0.05),
+                    };
+                    let line: Vec<String> = order.iter().map(|&kind| field(kind)).collect();
+                    text.push_str(&line.join(","));
+                    text.push_str(eol);
+                    if blanks && k % 11 == 3 {
+                        text.push_str(eol);
+                    }
+                }
+                if !final_eol {
+                    text.truncate(text.len() - eol.len());
+                }
+                let bytes = text.as_bytes();
+                let strict = parse_block_strict(bytes, &c, None);
+                let general = super::parse_block(bytes, &c, None).unwrap();
+                let strict = strict
+                    .ok()
+                    .unwrap_or_else(|| panic!("refused {order:?} {eol:?}"));
+                assert_eq!(summary(&strict), summary(&general), "{order:?} {eol:?}");
+                assert_eq!(strict.az.len(), 60);
+                taken += 1;
+            }
+        }
+        assert_eq!(taken, 20);
+    }
+
     fn context(time: bool) -> Context<'static> {
         let columns = if time { 5 } else { 4 };
         let time = time.then_some(4);
@@ -947,10 +1040,10 @@ mod tests {
             "1 ",
             "١",
         ];
+        // Both ways: the strict parser reads every whole field the exact reader reads, and
+        // nothing else.
         for text in edge {
-            if let Some(bits) = strict(text) {
-                assert_eq!(exact(text), Some(bits), "{text:?}");
-            }
+            assert_eq!(strict(text), exact(text), "{text:?}");
         }
         // A few the strict parser must read itself (the common forms).
         for text in [
@@ -983,9 +1076,7 @@ mod tests {
             let text: String = (0..len)
                 .map(|_| alphabet[(next() % alphabet.len() as u64) as usize] as char)
                 .collect();
-            if let Some(bits) = strict(&text) {
-                assert_eq!(exact(&text), Some(bits), "{text:?}");
-            }
+            assert_eq!(strict(&text), exact(&text), "{text:?}");
             let v = f64::from_bits(next());
             if v.is_finite() {
                 for text in [format!("{v}"), format!("{v:e}"), format!("{v:.3}")] {
