@@ -213,3 +213,47 @@ fn a_whole_replay_recorded_gives_the_original_samples_and_poses() {
     h.state_mut().apply(&ctx, AppCommand::Undo);
     assert_eq!(samples_at(h.state().document().project(), &point), 0);
 }
+
+/// The point being recorded at is deleted: the next addition is refused, the recording stops
+/// and the status bar says why; what was recorded before went out with the point, and one
+/// Undo brings the point back with it.
+#[test]
+fn deleting_the_point_being_recorded_at_stops_the_recording_and_says_why() {
+    let dir = tempfile::tempdir().unwrap();
+    let original = example_project().unwrap();
+    let point = original.points[4].id.clone();
+    let (project, _, log) = project_and_log(&point, dir.path());
+    let index = project.points.iter().position(|p| p.id == point).unwrap();
+    let mut h = harness(project, dir.path());
+    let ctx = h.ctx.clone();
+    h.state_mut().apply(
+        &ctx,
+        AppCommand::Capture(CaptureCommand::Connect(
+            boresight::capture::CaptureSource::Replay {
+                path: log,
+                speed: 1.0,
+            },
+        )),
+    );
+    h.state_mut().apply(
+        &ctx,
+        AppCommand::Select(boresight::app::Selection::Point(point.clone())),
+    );
+    h.state_mut()
+        .apply(&ctx, AppCommand::Capture(CaptureCommand::Toggle));
+    run_until(&mut h, "a first addition", |a| {
+        samples_at(a.document().project(), &point) > 0
+    });
+    h.state_mut().apply(&ctx, AppCommand::DeletePoint(index));
+    run_until(&mut h, "the recording to stop", |a| {
+        a.live_capture().recorder().recording().is_none()
+    });
+    let status = h.state().status().to_string();
+    assert!(status.starts_with("Recording stopped: "), "{status}");
+    assert!(status.contains(&point), "{status}");
+    let p = h.state().document().project();
+    assert!(p.points.iter().all(|q| q.id != point));
+    assert_eq!(samples_at(p, &point), 0);
+    h.state_mut().apply(&ctx, AppCommand::Undo);
+    assert!(samples_at(h.state().document().project(), &point) > 0);
+}

@@ -1149,6 +1149,18 @@ impl BoresightApp {
         label: String,
         merge: Option<crate::session::MergeKey>,
     ) {
+        // The status bar already says why a refused edit changed nothing.
+        let _ = self.try_edit(edit, label, merge);
+    }
+
+    /// [`Self::edit`], returning the refusal for a caller that must act on it (a recording
+    /// whose point was deleted stops).
+    pub(super) fn try_edit(
+        &mut self,
+        edit: Edit,
+        label: String,
+        merge: Option<crate::session::MergeKey>,
+    ) -> Result<(), crate::session::EditError> {
         // A renamed sensor or point stays selected under its new id.
         let p = self.doc.project();
         let follow = match &edit {
@@ -1182,8 +1194,12 @@ impl BoresightApp {
                 {
                     self.selection = new;
                 }
+                Ok(())
             }
-            Err(e) => self.status = format!("Not changed: {e}"),
+            Err(e) => {
+                self.status = format!("Not changed: {e}");
+                Err(e)
+            }
         }
     }
 

@@ -131,11 +131,9 @@ impl BoresightApp {
         let Some((edit, label, key)) = flushed else {
             return;
         };
-        let state = self.doc.state();
-        self.edit(edit, label, Some(key));
-        if self.doc.state() == state {
+        if let Err(e) = self.try_edit(edit, label, Some(key)) {
             // Refused (the point was deleted while recording): say so, stop.
-            let why = self.status.clone();
+            let why = e.to_string();
             self.capture.recorder.abandon(&why);
             self.status = format!("Recording stopped: {why}");
         }

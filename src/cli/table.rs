@@ -44,26 +44,39 @@ pub fn calibration_cells(sensor: &Sensor, r: &SolveReport) -> [String; 17] {
 }
 
 fn calibration_line(c: &[String; 17]) -> String {
-    format!(
-        "{:<10} {:<15} {:>4} {:>4} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>6} {:>6} {:>6} {:>6} {:>6} {:>6} {:>7}\n",
-        c[0],
-        c[1],
-        c[2],
-        c[3],
-        c[4],
-        c[5],
-        c[6],
-        c[7],
-        c[8],
-        c[9],
-        c[10],
-        c[11],
-        c[12],
-        c[13],
-        c[14],
-        c[15],
-        c[16]
-    )
+    padded(c, &CALIBRATION_WIDTHS)
+}
+
+/// The calibration table's columns.
+#[rustfmt::skip]
+const CALIBRATION_WIDTHS: [Column; 17] = {
+    use Column::{L, R};
+    [L(10), L(15), R(4), R(4), R(8), R(8), R(8), R(8), R(8), R(8), R(6), R(6), R(6), R(6), R(6),
+     R(6), R(7)]
+};
+
+/// A column of a fixed-width table: its width in characters, the cell left- or right-aligned.
+#[derive(Clone, Copy)]
+enum Column {
+    L(usize),
+    R(usize),
+}
+
+/// A fixed-width row: each cell padded to its column (a longer cell is kept whole), one space
+/// between columns, a newline at the end.
+fn padded(cells: &[String], columns: &[Column]) -> String {
+    let mut out = String::new();
+    for (k, (cell, column)) in cells.iter().zip(columns).enumerate() {
+        if k > 0 {
+            out.push(' ');
+        }
+        match *column {
+            Column::L(w) => out.push_str(&format!("{cell:<w$}")),
+            Column::R(w) => out.push_str(&format!("{cell:>w$}")),
+        }
+    }
+    out.push('\n');
+    out
 }
 
 /// The notes under the table for one sensor: why it is not ok, how it was initialised, points
@@ -220,28 +233,16 @@ pub fn adjustment_cells(s: &crate::calibrate::SensorAdjusted) -> [String; 18] {
 }
 
 fn adjustment_line(c: &[String; 18]) -> String {
-    format!(
-        "{:<10} {:<15} {:>4} {:>5} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>9} {:>6} {:>6} {:>6} {:>6} {:>7} {:>7} {:>8}\n",
-        c[0],
-        c[1],
-        c[2],
-        c[3],
-        c[4],
-        c[5],
-        c[6],
-        c[7],
-        c[8],
-        c[9],
-        c[10],
-        c[11],
-        c[12],
-        c[13],
-        c[14],
-        c[15],
-        c[16],
-        c[17]
-    )
+    padded(c, &ADJUSTMENT_WIDTHS)
 }
+
+/// The site-adjustment table's columns.
+#[rustfmt::skip]
+const ADJUSTMENT_WIDTHS: [Column; 18] = {
+    use Column::{L, R};
+    [L(10), L(15), R(4), R(5), R(8), R(8), R(8), R(8), R(8), R(8), R(9), R(6), R(6), R(6), R(6),
+     R(7), R(7), R(8)]
+};
 
 /// The table of a site adjustment: sensors with cable offsets, estimated points, the phases
 /// and the notes.

@@ -28,18 +28,9 @@ fn recent_data_menu(ui: &mut egui::Ui, dialog: &mut ImportDialog, v: &mut ViewCt
     let mut chosen = false;
     ui.add_enabled_ui(!recent.paths().is_empty(), |ui| {
         ui.menu_button("Recent", |ui| {
-            for (path, label) in recent.labelled() {
-                let gone = recent.is_missing(path);
-                let shown = path.display().to_string();
-                let r = ui
-                    .add_enabled(!gone, egui::Button::new(label))
-                    .on_hover_text(&shown)
-                    .on_disabled_hover_text(format!("{shown} is no longer there"));
-                if r.clicked() {
-                    dialog.path_text = shown;
-                    chosen = true;
-                    ui.close();
-                }
+            if let Some(path) = super::menu::recent_entries(ui, recent) {
+                dialog.path_text = path.display().to_string();
+                chosen = true;
             }
             ui.separator();
             if ui.button("Clear recent data files").clicked() {

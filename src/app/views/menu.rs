@@ -34,14 +34,13 @@ fn command_button(
     }
 }
 
-/// File > Open recent: the recent project files by name (the full path on hover), those no
-/// longer there greyed, and Clear recent. Opening one asks about unsaved changes first, as
-/// File > Open does.
-fn recent_menu(ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
-    let recent = v.recent;
-    if recent.paths().is_empty() {
-        ui.add_enabled(false, egui::Button::new("No recent files"));
-    }
+/// The entries of a recent-files menu: each file by name (the full path on hover), one no
+/// longer there greyed with a hover saying so; the one clicked (the menu then closes).
+pub(super) fn recent_entries(
+    ui: &mut egui::Ui,
+    recent: &crate::app::RecentFiles,
+) -> Option<std::path::PathBuf> {
+    let mut chosen = None;
     for (path, label) in recent.labelled() {
         let gone = recent.is_missing(path);
         let shown = path.display().to_string();
@@ -50,9 +49,23 @@ fn recent_menu(ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
             .on_hover_text(&shown)
             .on_disabled_hover_text(format!("{shown} is no longer there"));
         if r.clicked() {
-            v.commands.push(AppCommand::Open(path.to_path_buf()));
+            chosen = Some(path.to_path_buf());
             ui.close();
         }
+    }
+    chosen
+}
+
+/// File > Open recent: the recent project files by name (the full path on hover), those no
+/// longer there greyed, and Clear recent. Opening one asks about unsaved changes first, as
+/// File > Open does.
+fn recent_menu(ui: &mut egui::Ui, v: &mut ViewCtx<'_>) {
+    let recent = v.recent;
+    if recent.paths().is_empty() {
+        ui.add_enabled(false, egui::Button::new("No recent files"));
+    }
+    if let Some(path) = recent_entries(ui, recent) {
+        v.commands.push(AppCommand::Open(path));
     }
     ui.separator();
     if ui
