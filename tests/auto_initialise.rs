@@ -8,8 +8,6 @@
 
 mod common;
 
-use std::process::{Command, Output};
-
 use boresight::geometry::{Aoa, Pose};
 use boresight::io::{SitePaths, import_site, load_project, save_project, write_site_csv};
 use boresight::model::{FixedParams, Project, RoughKnown, Sensor};
@@ -21,15 +19,9 @@ use boresight::solve::{
     Termination, solve_flexible, solve_flexible_auto,
 };
 use common::TempDir;
+use common::cli::boresight;
 use nalgebra::Vector3;
 use serde_json::Value;
-
-fn boresight(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_boresight"))
-        .args(args)
-        .output()
-        .unwrap()
-}
 
 /// The angle between two poses' rotations (deg) and their distance (m).
 fn pose_gap(a: &Pose, b: &Pose) -> (f64, f64) {

@@ -7,14 +7,8 @@ mod common;
 use std::path::Path;
 
 use common::TempDir;
-use std::process::{Command, Output};
-
-fn boresight(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_boresight"))
-        .args(args)
-        .output()
-        .unwrap()
-}
+use common::cli::{boresight, code, stderr, stdout};
+use std::process::Output;
 
 /// `boresight calibrate --points P --sensors S --aoa A`, then `extra`.
 fn calibrate_csv(points: &str, sensors: &str, aoa: &str, extra: &[&str]) -> Output {
@@ -29,18 +23,6 @@ fn calibrate_csv(points: &str, sensors: &str, aoa: &str, extra: &[&str]) -> Outp
     ];
     args.extend_from_slice(extra);
     boresight(&args)
-}
-
-fn code(o: &Output) -> i32 {
-    o.status.code().unwrap()
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 fn example_csvs(dir: &TempDir) -> (String, String, String) {

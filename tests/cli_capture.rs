@@ -6,23 +6,12 @@
 mod common;
 
 use std::fmt::Write as _;
-use std::process::{Command, Output};
 
 use boresight::io::{boresight_to_ublox, load_project, save_project};
 use boresight::model::SampleSeries;
 use boresight::sim::example_project;
 use common::TempDir;
-
-fn boresight(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_boresight"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
-}
+use common::cli::{boresight, text};
 
 /// The example without its samples at `point` saved in `dir`, and a u-blox `+UUDF` log of
 /// them (10 ms apart, whole degrees as the anchors print them).

@@ -6,20 +6,8 @@
 
 mod common;
 
-use std::process::{Command, Output};
-
 use common::TempDir;
-
-fn boresight(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_boresight"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
-}
+use common::cli::{boresight, text};
 
 fn hall(dir: &TempDir, extra: &[&str]) -> String {
     let csv = dir.path_arg("hall");

@@ -6,21 +6,9 @@
 mod common;
 mod report_html;
 
-use std::process::{Command, Output};
-
 use common::TempDir;
+use common::cli::{boresight, stdout};
 use report_html::{cells_of_rows, element_text, unescape};
-
-fn boresight(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_boresight"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
 
 /// A project file of the embedded example.
 fn example_file(dir: &TempDir) -> String {

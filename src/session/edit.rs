@@ -214,15 +214,25 @@ fn append_samples(
             None => project.samples.push(new),
         }
     }
+    Ok(restore_samples_inverse(point, before, affected))
+}
+
+/// The inverse of an edit of the samples at `point` (which were `before`) and what it changed:
+/// the series of the `affected` sensors there.
+fn restore_samples_inverse(
+    point: String,
+    before: Vec<SampleSeries>,
+    mut affected: Vec<String>,
+) -> (Edit, Vec<Change>) {
     affected.sort();
     affected.dedup();
-    Ok((
+    (
         Edit::RestoreSamples {
             point,
             series: before,
         },
         vec![Change::SensorsOfPoint(affected)],
-    ))
+    )
 }
 
 fn valid_id(id: &str) -> bool {
@@ -666,15 +676,7 @@ impl Edit {
                 rest.sort_by(|a, b| a.sensor.cmp(&b.sensor));
                 affected.extend(rest.iter().map(|s| s.sensor.clone()));
                 project.samples.extend(rest);
-                affected.sort();
-                affected.dedup();
-                Ok((
-                    Edit::RestoreSamples {
-                        point,
-                        series: before,
-                    },
-                    vec![Change::SensorsOfPoint(affected)],
-                ))
+                Ok(restore_samples_inverse(point, before, affected))
             }
             Edit::ReplaceProject(new) => {
                 new.validate()

@@ -130,5 +130,7 @@ pub fn pose_error(estimate: &Pose, truth: &Pose) -> [f64; 6] {
     })
 }
 
+pub mod cli;
+
 #[cfg(feature = "gui")]
 pub mod gui;
