@@ -46,3 +46,4 @@ pub mod session;
 pub mod sim;
 pub mod solve;
 pub mod stats;
+pub mod text;

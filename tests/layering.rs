@@ -1,5 +1,5 @@
 //! The layers stay in order (geometry → model → aggregate / lsq → solve / adjust → io → capture / locate →
-//! calibrate → session/sim → app/cli): the lower layers name nothing above them, so the value types both layers use
+//! calibrate → text → report → session/sim → app/cli): the lower layers name nothing above them, so the value types both layers use
 //! live in `model` and the core never needs the app.
 #![allow(clippy::unwrap_used)] // test helpers fail loudly
 
@@ -95,5 +95,12 @@ fn lower_layers_name_nothing_above_them() {
             "cli",
         ],
     ));
+    // The text of the command line's tables is below both the command line and the report,
+    // and the report below the command line and the app (each names only what is below it).
+    bad.extend(references(
+        &src.join("text"),
+        &["report", "session", "app", "cli"],
+    ));
+    bad.extend(references(&src.join("report"), &["app", "cli"]));
     assert!(bad.is_empty(), "layer violations:\n{}", bad.join("\n"));
 }

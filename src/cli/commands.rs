@@ -16,11 +16,11 @@ use crate::sim::{
 };
 use crate::solve::{Method, SiteCalibration, SiteData};
 
-use super::table::calibration_table;
 use super::{
     AggregatorArg, CalibrateArgs, Cli, Command, EvaluateArgs, ExportArgs, FormatArg, ImportArgs,
     MethodArg, ReportArgs, SimulateCommand, SiteArgs,
 };
+use crate::text::table::calibration_table;
 
 const OK: u8 = 0;
 const UNTRUSTWORTHY: u8 = 1;
@@ -297,7 +297,7 @@ fn evaluate_command(args: &EvaluateArgs) -> Result<u8, IoError> {
         serde_json::to_string_pretty(&super::evaluate::evaluation_json(&e)).unwrap_or_default()
             + "\n"
     } else {
-        super::evaluate::evaluation_table(&project, &e)
+        crate::text::accuracy::evaluation_table(&project, &e)
     };
     write_output(None, &text)?;
     // Exit 1 when the flexible calibration located nothing (from any terms, with TDOA): the
@@ -380,8 +380,8 @@ fn calibrate(args: &CalibrateArgs) -> Result<u8, IoError> {
         super::in_situ::json_text(&project, &cal, &data, &in_situ)
     } else {
         calibration_table(&project, &cal)
-            + &super::table::correction_lines(&data)
-            + &super::in_situ::table(&in_situ)
+            + &crate::text::table::correction_lines(&data)
+            + &crate::text::in_situ::table(&in_situ)
     };
     let mut staged = Vec::new();
     if let Some(out) = &args.out {
@@ -425,7 +425,7 @@ fn calibrate_site(
         let value = crate::calibrate::adjusted_json_value(&project, &adjustment);
         serde_json::to_string_pretty(&value).unwrap_or_default() + "\n"
     } else {
-        super::table::adjustment_table(&project, &adjustment)
+        crate::text::table::adjustment_table(&project, &adjustment)
     };
     let mut staged = Vec::new();
     if let Some(out) = &args.out {

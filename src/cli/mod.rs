@@ -7,7 +7,6 @@ mod commands;
 pub(crate) mod evaluate;
 pub(crate) mod in_situ;
 mod simulate_distorted;
-pub(crate) mod table;
 
 use std::path::PathBuf;
 use std::process::ExitCode;

@@ -3,9 +3,9 @@
 
 use std::fmt::Write as _;
 
-use crate::cli::{evaluate as cli_eval, in_situ as cli_in_situ, table as cli_table};
 use crate::locate::Evaluation;
 use crate::model::{Role, Status};
+use crate::text::{accuracy as cli_eval, in_situ as cli_in_situ, table as cli_table};
 
 use super::plots::{self, Series};
 use super::svg::escape;

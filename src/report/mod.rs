@@ -8,13 +8,12 @@
 //!
 //! Nothing is computed differently from the command line: the calibration is that of
 //! `calibrate` (per sensor, or the site adjustment the project resolves to), the tables are
-//! made of the very cells `calibrate` and `evaluate` print (the crate-private table code of
-//! [`crate::cli`]: its `calibration_cells`, `adjustment_cells`, `accuracy_cells`,
-//! `evaluation_notes`, which also print the command line's tables), the accuracy is
-//! [`crate::locate::evaluate`] with `evaluate`'s default options, and the CDFs are
-//! [`crate::stats::cdf_steps`], as the app draws them. The report thus sits with the command
-//! line at the top of the layers: it names the CLI's text code, and `boresight report` and the
-//! app name it.
+//! made of the very cells `calibrate` and `evaluate` print ([`crate::text`]: its
+//! `calibration_cells`, `adjustment_cells`, `accuracy_cells`, `evaluation_notes`, which also
+//! print the command line's tables), the accuracy is [`crate::locate::evaluate`] with
+//! `evaluate`'s default options, and the CDFs are [`crate::stats::cdf_steps`], as the app draws
+//! them. The report sits just below the command line and the app, which name it; it names
+//! neither.
 //!
 //! The file needs nothing else: the CSS is inline, the plots are inline SVG written here
 //! ([`svg`]), there is no script; a print style sheet puts sections on their own pages, on
