@@ -136,8 +136,12 @@ fn lone_carriage_returns_end_lines() {
 
 #[test]
 fn overlapping_visits_are_warned_even_when_not_neighbours() {
-    let dir = std::env::temp_dir().join(format!("boresight-visits-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    // Removed when the test ends, passed or not.
+    let temp = tempfile::Builder::new()
+        .prefix("boresight-visits-")
+        .tempdir()
+        .unwrap();
+    let dir = temp.path().to_path_buf();
     let v = dir.join("visits.csv");
     std::fs::write(&v, "point,start,end\nA,0,100\nB,10,20\nC,30,40\n").unwrap();
     let points = vec![
@@ -157,5 +161,4 @@ fn overlapping_visits_are_warned_even_when_not_neighbours() {
             .any(|w| w.contains("'C' overlaps the visit of 'A'")),
         "{text:?}"
     );
-    std::fs::remove_dir_all(&dir).unwrap();
 }

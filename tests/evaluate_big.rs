@@ -267,8 +267,12 @@ fn far_single_anchor_fixes_on_real_data_are_failed_fixes() {
 /// table and no recommendation; the JSON says it in `not_evaluated`; the exit code is 1.
 #[test]
 fn the_cli_says_it_could_not_evaluate() {
-    let dir = std::env::temp_dir().join(format!("boresight-eval-big-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    // Removed when the test ends, passed or not.
+    let temp = tempfile::Builder::new()
+        .prefix("boresight-eval-big-")
+        .tempdir()
+        .unwrap();
+    let dir = temp.path().to_path_buf();
     let path = dir.join("plain.ron");
     let text = boresight::io::project_to_string(&large_site(6, 3, 5, 1)).unwrap();
     std::fs::write(&path, text).unwrap();
@@ -300,7 +304,6 @@ fn the_cli_says_it_could_not_evaluate() {
     );
     assert!(json["recommended"].is_null());
     assert_eq!(json["versus_manual"].as_array().unwrap().len(), 0);
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// Issue 8 item 2: a fix whose iteration does not descend ends "no descent", not "converged",

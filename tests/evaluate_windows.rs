@@ -180,8 +180,12 @@ fn untimed_samples_get_dwell_rows_but_no_time_window_rows() {
 #[test]
 fn the_report_says_the_granularity_of_every_row() {
     let project = timed_example(false);
-    let dir = std::env::temp_dir().join(format!("boresight-windows-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    // Removed when the test ends, passed or not.
+    let temp = tempfile::Builder::new()
+        .prefix("boresight-windows-")
+        .tempdir()
+        .unwrap();
+    let dir = temp.path().to_path_buf();
     let site = dir.join("timed.ron");
     boresight::io::save_project(&site, &project).unwrap();
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_boresight"))
@@ -241,5 +245,4 @@ fn the_report_says_the_granularity_of_every_row() {
         .output()
         .unwrap();
     assert!(!bad.status.success());
-    std::fs::remove_dir_all(&dir).ok();
 }

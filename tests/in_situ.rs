@@ -290,8 +290,12 @@ fn boresight(args: &[&str]) -> (i32, String) {
 /// mesh` writes one row per node and sample.
 #[test]
 fn command_line_reports_the_correction() {
-    let dir = std::env::temp_dir().join(format!("boresight-in-situ-cli-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    // Removed when the test ends, passed or not.
+    let temp = tempfile::Builder::new()
+        .prefix("boresight-in-situ-cli-")
+        .tempdir()
+        .unwrap();
+    let dir = temp.path().to_path_buf();
     let d = dir.to_str().unwrap();
     let (code, _) = boresight(&[
         "simulate",
@@ -339,5 +343,4 @@ fn command_line_reports_the_correction() {
     assert!(lines[1].starts_with("-42.500000,-22.500000,"));
     let (code, _) = boresight(&["simulate", "mesh", "--distortion", "lens:1"]);
     assert_eq!(code, 2);
-    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 
 use crate::locate::Evaluation;
 use crate::model::{Role, Status};
-use crate::text::{accuracy as cli_eval, in_situ as cli_in_situ, table as cli_table};
+use crate::text::{accuracy as text_accuracy, in_situ as text_in_situ, table as text_table};
 
 use super::plots::{self, Series};
 use super::svg::escape;
@@ -113,11 +113,11 @@ fn cells_row(out: &mut String, key_attr: &str, columns: &[&str], cells: &[String
 /// The text `calibrate` prints on stdout for this calibration.
 pub fn calibrate_text(r: &Report) -> String {
     match &r.adjustment {
-        Some(a) => cli_table::adjustment_table(&r.project, a),
+        Some(a) => text_table::adjustment_table(&r.project, a),
         None => {
-            cli_table::calibration_table(&r.project, &r.calibration)
-                + &cli_table::correction_lines(&r.data)
-                + &cli_in_situ::table(&r.in_situ)
+            text_table::calibration_table(&r.project, &r.calibration)
+                + &text_table::correction_lines(&r.data)
+                + &text_in_situ::table(&r.in_situ)
         }
     }
 }
@@ -254,27 +254,27 @@ fn poses(out: &mut String, r: &Report) {
     out.push_str(r#"<div class="scroll"><table id="poses">"#);
     match &r.adjustment {
         None => {
-            table_head(out, &cli_table::CALIBRATION_COLUMNS);
+            table_head(out, &text_table::CALIBRATION_COLUMNS);
             out.push_str("<tbody>");
             for (sensor, c) in r.project.sensors.iter().zip(&r.calibration.sensors) {
-                let cells = cli_table::calibration_cells(sensor, &c.report);
+                let cells = text_table::calibration_cells(sensor, &c.report);
                 cells_row(
                     out,
                     "data-sensor",
-                    &cli_table::CALIBRATION_COLUMNS,
+                    &text_table::CALIBRATION_COLUMNS,
                     &cells,
                     c.report.status() == Status::Ok,
                 );
             }
         }
         Some(a) => {
-            let mut columns = cli_table::ADJUSTMENT_COLUMNS.to_vec();
+            let mut columns = text_table::ADJUSTMENT_COLUMNS.to_vec();
             columns.extend(["σpit°", "σrol°"]);
             table_head(out, &columns);
             out.push_str("<tbody>");
             for s in &a.sensors {
-                let mut cells = cli_table::adjustment_cells(s).to_vec();
-                cells.extend(cli_table::adjustment_sigma_pitch_roll(s));
+                let mut cells = text_table::adjustment_cells(s).to_vec();
+                cells.extend(text_table::adjustment_sigma_pitch_roll(s));
                 cells_row(out, "data-sensor", &columns, &cells, s.status == Status::Ok);
             }
         }
@@ -448,7 +448,7 @@ fn accuracy(out: &mut String, e: &Evaluation) {
             return;
         }
     }
-    let mut columns: Vec<&str> = cli_eval::ACCURACY_COLUMNS.to_vec();
+    let mut columns: Vec<&str> = text_accuracy::ACCURACY_COLUMNS.to_vec();
     if !e.with_tdoa {
         columns.remove(1);
     }
@@ -460,7 +460,7 @@ fn accuracy(out: &mut String, e: &Evaluation) {
     }
     out.push_str("</tr></thead><tbody>");
     for m in &e.methods {
-        let mut cells = cli_eval::accuracy_cells(m).to_vec();
+        let mut cells = text_accuracy::accuracy_cells(m).to_vec();
         if !e.with_tdoa {
             cells.remove(1);
         }
@@ -482,7 +482,7 @@ fn accuracy(out: &mut String, e: &Evaluation) {
         out.push_str("</tr>");
     }
     out.push_str("</tbody></table></div>");
-    let notes = cli_eval::evaluation_notes(e);
+    let notes = text_accuracy::evaluation_notes(e);
     let _ = write!(
         out,
         r#"<h3>Verdict</h3><pre id="verdict">{}</pre>"#,
