@@ -66,6 +66,27 @@ fn run_until(h: &mut Harness<'_, BoresightApp>, what: &str, done: impl Fn(&Bores
     h.run();
 }
 
+/// Connects to a replay of `log` at `speed`× real time, selects `point` and presses Record
+/// (the shortcut path: connect and record in one go).
+fn connect_and_record(h: &mut Harness<'_, BoresightApp>, log: &Path, point: &str, speed: f64) {
+    let ctx = h.ctx.clone();
+    h.state_mut().apply(
+        &ctx,
+        AppCommand::Capture(CaptureCommand::Connect(
+            boresight::capture::CaptureSource::Replay {
+                path: log.to_path_buf(),
+                speed,
+            },
+        )),
+    );
+    h.state_mut().apply(
+        &ctx,
+        AppCommand::Select(boresight::app::Selection::Point(point.to_string())),
+    );
+    h.state_mut()
+        .apply(&ctx, AppCommand::Capture(CaptureCommand::Toggle));
+}
+
 fn samples_at(p: &Project, point: &str) -> usize {
     p.samples
         .iter()
@@ -145,21 +166,7 @@ fn a_whole_replay_recorded_gives_the_original_samples_and_poses() {
     let mut h = harness(project, dir.path());
     let ctx = h.ctx.clone();
     // Record from the first sample: connect and record in one go (the shortcut path).
-    h.state_mut().apply(
-        &ctx,
-        AppCommand::Capture(CaptureCommand::Connect(
-            boresight::capture::CaptureSource::Replay {
-                path: log.clone(),
-                speed: 20.0,
-            },
-        )),
-    );
-    h.state_mut().apply(
-        &ctx,
-        AppCommand::Select(boresight::app::Selection::Point(point.clone())),
-    );
-    h.state_mut()
-        .apply(&ctx, AppCommand::Capture(CaptureCommand::Toggle));
+    connect_and_record(&mut h, &log, &point, 20.0);
     assert!(h.state().live_capture().recorder().recording().is_some());
     run_until(&mut h, "the replay to end", |a| {
         matches!(
@@ -226,21 +233,7 @@ fn deleting_the_point_being_recorded_at_stops_the_recording_and_says_why() {
     let index = project.points.iter().position(|p| p.id == point).unwrap();
     let mut h = harness(project, dir.path());
     let ctx = h.ctx.clone();
-    h.state_mut().apply(
-        &ctx,
-        AppCommand::Capture(CaptureCommand::Connect(
-            boresight::capture::CaptureSource::Replay {
-                path: log,
-                speed: 1.0,
-            },
-        )),
-    );
-    h.state_mut().apply(
-        &ctx,
-        AppCommand::Select(boresight::app::Selection::Point(point.clone())),
-    );
-    h.state_mut()
-        .apply(&ctx, AppCommand::Capture(CaptureCommand::Toggle));
+    connect_and_record(&mut h, &log, &point, 1.0);
     run_until(&mut h, "a first addition", |a| {
         samples_at(a.document().project(), &point) > 0
     });

@@ -79,10 +79,9 @@ struct Context<'a> {
     sensor_index: HashMap<&'a str, usize>,
     point_index: HashMap<&'a str, usize>,
     /// What each column is, when every column is one of the five the strict line parser
-    /// reads ([`parse_block_strict`]); `None` when the file has other columns.
+    /// reads ([`parse_block_strict`]); `None` when the file has other columns or
+    /// [`Options::strict`] is off.
     kinds: Option<Vec<Kind>>,
-    /// [`Options::strict`].
-    strict: bool,
 }
 
 /// A column the strict line parser reads.
@@ -209,8 +208,10 @@ pub(crate) fn read_aoa_fast(
         radians,
         sensor_index: index_of(sensors.iter().map(|s| s.id.as_str())),
         point_index: index_of(points.iter().map(|p| p.id.as_str())),
-        kinds: kinds_of(columns, sensor, point, az, el, time),
-        strict: options.strict,
+        kinds: options
+            .strict
+            .then(|| kinds_of(columns, sensor, point, az, el, time))
+            .flatten(),
     };
     let merged = run(
         file,
@@ -528,7 +529,7 @@ fn parse_block_strict(
     c: &Context<'_>,
     spare: Option<Parsed>,
 ) -> Result<Parsed, Option<Parsed>> {
-    let Some(kinds) = c.kinds.as_deref().filter(|_| c.strict) else {
+    let Some(kinds) = c.kinds.as_deref() else {
         return Err(spare);
     };
     let mut p = Parsed::reuse(spare, bytes.len(), c.time.is_some());
@@ -823,7 +824,6 @@ mod tests {
             sensor_index: HashMap::from([("S1", 0), ("S2", 1)]),
             point_index: HashMap::from([("P1", 0), ("P 2", 1)]),
             kinds: kinds_of(order.len(), sensor, point, az, el, time),
-            strict: true,
         }
     }
 
@@ -909,7 +909,6 @@ mod tests {
             sensor_index: HashMap::from([("S1", 0), ("S2", 1)]),
             point_index: HashMap::from([("P1", 0), ("P 2", 1)]),
             kinds: kinds_of(columns, 0, 1, 2, 3, time),
-            strict: true,
         }
     }
 
