@@ -533,14 +533,7 @@ fn import(args: &ImportArgs) -> Result<u8, IoError> {
     };
     let wrote = if args.dry_run {
         // What saving would refuse is refused here too.
-        imported.project.validate().map_err(|e| {
-            IoError::parse(
-                &out,
-                1,
-                1,
-                format!("refusing to save an invalid project: {e}"),
-            )
-        })?;
+        crate::io::check_savable(&out, &imported.project)?;
         "checked (dry run, nothing written)".to_string()
     } else {
         save_project(&out, &imported.project)?;

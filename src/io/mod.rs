@@ -39,8 +39,8 @@ pub use output::{
 pub use pose_set::{name_pose_sets, read_pose_set};
 pub use progress::Progress;
 pub use project_file::{
-    FORMAT_VERSION, OLDEST_FORMAT_VERSION, load_project, load_project_with, parse_project,
-    project_to_string, save_project, save_project_with, write_project,
+    FORMAT_VERSION, OLDEST_FORMAT_VERSION, check_savable, load_project, load_project_with,
+    parse_project, project_to_string, save_project, save_project_with, write_project,
 };
 pub use site_csv::write_site_csv;
 pub use tdoa_csv::read_tdoa;

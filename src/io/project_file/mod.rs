@@ -876,6 +876,19 @@ pub fn project_to_string(project: &Project) -> Result<String, IoError> {
     })
 }
 
+/// What [`save_project`] refuses before writing anything: a project that does not validate
+/// (the error is placed at `path`).
+pub fn check_savable(path: &Path, project: &Project) -> Result<(), IoError> {
+    project.validate().map_err(|e| {
+        IoError::parse(
+            path,
+            1,
+            1,
+            format!("refusing to save an invalid project: {e}"),
+        )
+    })
+}
+
 /// Writes a project file atomically.
 pub fn save_project(path: &Path, project: &Project) -> Result<(), IoError> {
     save_project_with(path, project, &Progress::new())
@@ -893,14 +906,7 @@ pub fn save_project_with(
             file: path.to_path_buf(),
         });
     }
-    project.validate().map_err(|e| {
-        IoError::parse(
-            path,
-            1,
-            1,
-            format!("refusing to save an invalid project: {e}"),
-        )
-    })?;
+    check_savable(path, project)?;
     // About 4/3 · 8 bytes per value, two or three columns per sample.
     progress.set_total((project.sample_count() as u64) * 22 + 4096);
     let staged = stage_with(path, |w: &mut dyn std::io::Write| {
