@@ -7,7 +7,8 @@
 //!   file as characters and a `String` per field, then a table), measured in the same run as
 //!   the yardstick for the ratio, and `aoa_csv/general_parser_1M`: the same fast path with
 //!   its strict line parser turned off (every block through the general parser, as before
-//!   the strict one was added).
+//!   the strict one was added), and `aoa_csv/strict_one_worker_1M`: the fast path with one
+//!   worker (the strict parser's cost on one core).
 
 use std::hint::black_box;
 
@@ -40,6 +41,21 @@ fn aoa_csv(c: &mut Criterion) {
                 8 << 20,
                 workers,
                 false,
+            );
+            black_box(read.unwrap().unwrap());
+        })
+    });
+    // The strict line parser's own cost: one worker, so the time is one core's.
+    group.bench_function("strict_one_worker_1M", |b| {
+        b.iter(|| {
+            let read = read_aoa_fast_only(
+                &path,
+                &project.sensors,
+                &project.points,
+                None,
+                8 << 20,
+                1,
+                true,
             );
             black_box(read.unwrap().unwrap());
         })

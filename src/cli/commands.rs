@@ -6,7 +6,7 @@ use clap::CommandFactory;
 
 use crate::aggregate::Aggregator;
 use crate::io::{
-    IoError, SitePaths, Warning, commit_all, import_run_with, import_site_with, load_project,
+    IoError, SitePaths, Warning, commit_all, import_run_with, import_site_to_file, import_site_with, load_project,
     read_mesh, save_project, solved_csv, solved_json, stage, stage_with, write_atomic,
     write_project,
 };
@@ -452,6 +452,8 @@ fn calibrate_site(
 
 fn import(args: &ImportArgs) -> Result<u8, IoError> {
     let role = args.role.map(Into::into);
+    // Whether the project file was already written (while the CSV was read).
+    let mut saved = false;
     let (out, imported) = match (&args.into, &args.sensors) {
         (Some(into), _) => {
             let project = load_project(into)?;
@@ -487,7 +489,17 @@ fn import(args: &ImportArgs) -> Result<u8, IoError> {
                     .map(|s| s.to_string_lossy().into_owned())
                     .unwrap_or_default()
             });
-            let mut imported = match &args.aoa {
+            let prepare = |project: &mut Project| {
+                for s in &mut project.sensors {
+                    s.fixed = s.fixed.union(fix);
+                }
+                if let Some(role) = role {
+                    for p in &mut project.points {
+                        p.role = role;
+                    }
+                }
+            };
+            let imported = match &args.aoa {
                 Some(aoa) => {
                     let paths = SitePaths {
                         points: args.points.clone(),
@@ -495,22 +507,24 @@ fn import(args: &ImportArgs) -> Result<u8, IoError> {
                         aoa: aoa.clone(),
                         visits: args.visits.clone(),
                     };
-                    import_site_with(&paths, &name, &args.vendor.options())?
+                    if args.dry_run || args.tdoa.is_some() {
+                        let mut imported = import_site_with(&paths, &name, &args.vendor.options())?;
+                        prepare(&mut imported.project);
+                        imported
+                    } else {
+                        // Nothing to add: the file is written as the CSV is read.
+                        saved = true;
+                        import_site_to_file(&paths, &name, &args.vendor.options(), prepare, &out)?
+                    }
                 }
                 None => {
                     // A TDOA-only site: the TDOA is added below.
-                    let (project, warnings) = points_and_sensors(&args.points, sensors, &name)?;
+                    let (mut project, warnings) =
+                        points_and_sensors(&args.points, sensors, &name)?;
+                    prepare(&mut project);
                     crate::io::Imported { project, warnings }
                 }
             };
-            for s in &mut imported.project.sensors {
-                s.fixed = s.fixed.union(fix);
-            }
-            if let Some(role) = role {
-                for p in &mut imported.project.points {
-                    p.role = role;
-                }
-            }
             (out, imported)
         }
         (None, None) => {
@@ -536,7 +550,9 @@ fn import(args: &ImportArgs) -> Result<u8, IoError> {
         crate::io::check_savable(&out, &imported.project)?;
         "checked (dry run, nothing written)".to_string()
     } else {
-        save_project(&out, &imported.project)?;
+        if !saved {
+            save_project(&out, &imported.project)?;
+        }
         format!("wrote {}", out.display())
     };
     let p = &imported.project;

@@ -10,7 +10,15 @@
 //! workers' results strictly in block order and appends the runs to the series in order of
 //! first appearance, exactly as [`SampleSeries::push`] would sample by sample (times are kept
 //! only while every sample of the series has one). At most two blocks per worker are in flight,
-//! so memory stays bounded.
+//! so memory stays bounded. Given a [`SeriesStream`] ([`Options::stream`]), the merge also
+//! hands each series over, in order, once a whole block has passed without a sample of it, so
+//! that a writer can write the project file while the rest is read (the hand-off is a guess
+//! that the stream checks; see [`super::series_stream`]).
+//!
+//! The strict line parser ([`parse_block_strict`]) reads the common layout without splitting
+//! lines into fields first; where the two ids lead the line, a line that starts with the
+//! previous line's ids (through the comma after them) has the same pair, which one comparison
+//! tells.
 //!
 //! Why results are identical: the fast path handles only what it can handle exactly — files
 //! with a `point` column whose data lines hold no `"`, no CR except the one of a CRLF, no
@@ -34,6 +42,7 @@ use crate::model::{SampleSeries, Sensor, SurveyPoint};
 
 use super::aoa::{KNOWN_COLUMNS, Layout, index_of, layout};
 use super::csv::{CsvTable, open};
+use super::series_stream::SeriesStream;
 use super::{IoError, Progress, Visit, Warning};
 
 /// The default block size (bytes).
@@ -44,7 +53,7 @@ const HEAD_LIMIT: u64 = 1 << 20;
 
 /// How the fast path runs.
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct Options {
+pub(crate) struct Options<'s> {
     /// Bytes per block (a block is longer when a line is).
     pub block_size: usize,
     /// Worker threads (at least one).
@@ -52,14 +61,19 @@ pub(crate) struct Options {
     /// Try the strict line parser first ([`parse_block_strict`]); off only to measure or test
     /// the general parser alone.
     pub strict: bool,
+    /// Where complete-looking series are handed over while the file is still being read
+    /// (module docs of [`super::series_stream`]): a series is handed over once a whole block
+    /// passed without a sample of it.
+    pub stream: Option<&'s SeriesStream>,
 }
 
-impl Default for Options {
+impl Default for Options<'_> {
     fn default() -> Self {
         Self {
             block_size: BLOCK_SIZE,
             workers: std::thread::available_parallelism().map_or(1, |n| n.get().clamp(1, 8)),
             strict: true,
+            stream: None,
         }
     }
 }
@@ -151,7 +165,7 @@ pub(crate) fn read_aoa_fast(
     points: &[SurveyPoint],
     visits: Option<&[Visit]>,
     progress: &Progress,
-    options: Options,
+    options: Options<'_>,
 ) -> FastResult {
     // The header, as the exact reader reads it.
     let Ok(mut stream) = open(path, Some(progress)) else {
@@ -298,7 +312,7 @@ fn run(
     sensors: &[Sensor],
     points: &[SurveyPoint],
     progress: &Progress,
-    options: Options,
+    options: Options<'_>,
 ) -> Merged {
     let workers = options.workers.max(1);
     let block_size = options.block_size.max(1);
@@ -323,6 +337,7 @@ fn run(
             context.time.is_some(),
             progress,
             pools,
+            options.stream,
         );
         // Stops the workers and the reader if the merge ended early.
         drop(answers);
@@ -350,6 +365,22 @@ fn read_blocks(
 ) -> Option<usize> {
     let mut sent = 0usize;
     loop {
+        // What was read with the header may hold many blocks' worth: whole lines of it go
+        // first, a block at a time.
+        if carry.len() > block_size
+            && let Some(k) = memchr::memrchr(b'\n', &carry[..block_size])
+        {
+            let rest = carry.split_off(k + 1);
+            offset += carry.len() as u64;
+            workers[sent % workers.len()]
+                .send(Block {
+                    bytes: std::mem::replace(&mut carry, rest),
+                    end: offset,
+                })
+                .ok()?;
+            sent += 1;
+            continue;
+        }
         // A spare block keeps its bytes: growing it zeroes only what it lacks, and the read
         // overwrites the rest (read_to_end would zero the whole block again each time).
         let mut bytes = spare.take().unwrap_or_default();
@@ -451,6 +482,7 @@ impl Parsed {
 
     /// Appends a sample of `(sensor, point)` (angles in the file's unit), extending the last
     /// run when it is the same pair.
+    #[inline]
     fn push(
         &mut self,
         sensor: usize,
@@ -539,6 +571,15 @@ fn parse_block_strict(
     let mut i = 0usize;
     // The previous line's raw id fields and what they are.
     let mut last: Option<(&[u8], &[u8], usize, usize)> = None;
+    // When the two ids lead the line (then only numbers), the previous line's start through
+    // the comma after its ids: a line that starts so has the same ids (a comma ends an id),
+    // which one comparison tells instead of reading the ids again.
+    let ids_lead = kinds.len() > 2
+        && matches!(
+            kinds[..2],
+            [Kind::Sensor, Kind::Point] | [Kind::Point, Kind::Sensor]
+        );
+    let mut lead: &[u8] = &[];
     while i < n {
         match bytes[i] {
             b'\n' => {
@@ -552,9 +593,18 @@ fn parse_block_strict(
             b' ' | b'\t' | b'#' => return Err(Some(p)),
             _ => {}
         }
+        let line_start = i;
+        let same_lead = !lead.is_empty() && starts_with(&bytes[i..], lead);
+        let first_column = if same_lead {
+            i += lead.len();
+            2
+        } else {
+            0
+        };
+        let mut ids_end = i;
         let (mut sensor_raw, mut point_raw): (&[u8], &[u8]) = (&[], &[]);
         let (mut az, mut el, mut time) = (f64::NAN, f64::NAN, None);
-        for (column, &kind) in kinds.iter().enumerate() {
+        for (column, &kind) in kinds.iter().enumerate().skip(first_column) {
             let end_of_line = column == last_column;
             let next = match kind {
                 Kind::Sensor | Kind::Point => {
@@ -595,12 +645,19 @@ fn parse_block_strict(
                 Some(k) => i = k,
                 None => return Err(Some(p)),
             }
+            if column == 1 {
+                ids_end = i;
+            }
         }
         if !(-az_range..=az_range).contains(&az) || !(-el_range..=el_range).contains(&el) {
             return Err(Some(p));
         }
         let (sensor, point) = match last {
+            Some((_, _, s, pt)) if same_lead => (s, pt),
             Some((s_raw, p_raw, s, pt)) if same(s_raw, sensor_raw) && same(p_raw, point_raw) => {
+                if ids_lead {
+                    lead = &bytes[line_start..ids_end];
+                }
                 (s, pt)
             }
             _ => {
@@ -611,6 +668,9 @@ fn parse_block_strict(
                     return Err(Some(p));
                 };
                 last = Some((sensor_raw, point_raw, s, pt));
+                if ids_lead {
+                    lead = &bytes[line_start..ids_end];
+                }
                 (s, pt)
             }
         };
@@ -651,6 +711,29 @@ fn number(raw: &str) -> Option<f64> {
 /// A number within `[-range, range]`, if it is one.
 fn number_in(raw: &str, range: f64) -> Option<f64> {
     number(raw).filter(|&v| !(v < -range || v > range))
+}
+
+/// `bytes.starts_with(lead)` for a short `lead` (a line's ids), eight bytes at a time and
+/// without a call.
+#[inline]
+fn starts_with(bytes: &[u8], lead: &[u8]) -> bool {
+    let Some(head) = bytes.get(..lead.len()) else {
+        return false;
+    };
+    let word = |b: &[u8]| {
+        let mut w = [0u8; 8];
+        w[..b.len()].copy_from_slice(b);
+        u64::from_ne_bytes(w)
+    };
+    let mut a = head.chunks(8);
+    let mut b = lead.chunks(8);
+    loop {
+        match (a.next(), b.next()) {
+            (Some(x), Some(y)) if word(x) == word(y) => {}
+            (None, None) => return true,
+            _ => return false,
+        }
+    }
 }
 
 /// Byte equality for short slices (ids), without a call.
@@ -749,8 +832,12 @@ fn merge(
     has_time: bool,
     progress: &Progress,
     pools: &Pools,
+    mut stream: Option<&SeriesStream>,
 ) -> MergeEnd {
     let mut series: Vec<SampleSeries> = Vec::new();
+    // The last block each series had samples in, and how many were handed to `stream`.
+    let mut last_block: Vec<usize> = Vec::new();
+    let mut handed = 0usize;
     let mut series_of: HashMap<(usize, usize), usize> = HashMap::new();
     let mut last: Option<(usize, usize, usize)> = None;
     let mut samples = 0usize;
@@ -769,10 +856,18 @@ fn merge(
                         sensors[run.sensor].id.clone(),
                         points[run.point].id.clone(),
                     ));
+                    last_block.push(0);
                     series.len() - 1
                 }),
             };
             last = Some((run.sensor, run.point, index));
+            last_block[index] = blocks;
+            if index < handed
+                && let Some(s) = stream.take()
+            {
+                // A series handed over grows: the file is not grouped as guessed.
+                s.abandon();
+            }
             let c = series[index].columns_mut();
             let range = at..at + run.len;
             // As `SampleSeries::push` sample by sample: times only while all have one.
@@ -786,6 +881,13 @@ fn merge(
             at += run.len;
         }
         samples += p.az.len();
+        if let Some(s) = stream {
+            // Series with no sample in this whole block (blocks are counted from 1).
+            while handed < series.len() && last_block[handed] < blocks {
+                s.hand(&series[handed]);
+                handed += 1;
+            }
+        }
         progress.set_done(p.end);
         pools.parsed.give(p);
         if progress.is_cancelled() {

@@ -13,6 +13,7 @@ use crate::geometry::{Pose, wrap_angle_rad};
 use crate::model::{FixedParams, Project, Role, RoughKnown, SampleSeries, Sensor, SurveyPoint};
 
 use super::csv::{CsvRecord, CsvTable, read_table};
+use super::series_stream::SeriesStream;
 use super::{IoError, Located, Progress, VendorOptions, Warning};
 
 fn check_duplicate(
@@ -386,6 +387,28 @@ pub fn read_aoa_any(
     vendor: &VendorOptions<'_>,
     progress: &Progress,
 ) -> Result<(Vec<SampleSeries>, Vec<Warning>), IoError> {
+    read_aoa_handing(
+        path,
+        sensors,
+        points,
+        visits,
+        vendor,
+        progress,
+        super::aoa_fast::Options::default(),
+    )
+}
+
+/// [`read_aoa_any`] with the fast path of `aoa.csv` run as `fast` says (which may hand
+/// series to a stream as they look complete; see [`super::series_stream`]).
+fn read_aoa_handing(
+    path: &Path,
+    sensors: &[Sensor],
+    points: &[SurveyPoint],
+    visits: Option<&[Visit]>,
+    vendor: &VendorOptions<'_>,
+    progress: &Progress,
+    fast: super::aoa_fast::Options<'_>,
+) -> Result<(Vec<SampleSeries>, Vec<Warning>), IoError> {
     if let Some(format) = vendor_format_of(path)? {
         return super::read_vendor_log(path, format, sensors, points, visits, vendor);
     }
@@ -408,7 +431,7 @@ pub fn read_aoa_any(
         points,
         visits,
         progress,
-        super::aoa_fast::Options::default(),
+        fast,
     )
 }
 
@@ -439,6 +462,7 @@ pub fn read_aoa_with_block_size(
         block_size,
         workers,
         strict: true,
+        stream: None,
     };
     read_aoa_tuned(path, sensors, points, visits, progress, options)
 }
@@ -460,6 +484,7 @@ pub fn read_aoa_fast_only(
         block_size,
         workers,
         strict,
+        stream: None,
     };
     super::aoa_fast::read_aoa_fast(path, sensors, points, visits, &Progress::new(), options)
 }
@@ -471,7 +496,7 @@ fn read_aoa_tuned(
     points: &[SurveyPoint],
     visits: Option<&[Visit]>,
     progress: &Progress,
-    options: super::aoa_fast::Options,
+    options: super::aoa_fast::Options<'_>,
 ) -> Result<(Vec<SampleSeries>, Vec<Warning>), IoError> {
     if let Some(done) =
         super::aoa_fast::read_aoa_fast(path, sensors, points, visits, progress, options)?
@@ -545,6 +570,26 @@ pub fn import_site_with(
     name: &str,
     vendor: &VendorOptions<'_>,
 ) -> Result<Imported, IoError> {
+    let (mut project, visits, mut warnings) = site_without_samples(paths, name)?;
+    let (samples, w) = read_aoa_any(
+        &paths.aoa,
+        &project.sensors,
+        &project.points,
+        visits.as_deref(),
+        vendor,
+        &Progress::new(),
+    )?;
+    warnings.extend(w);
+    project.samples = samples;
+    Ok(Imported { project, warnings })
+}
+
+/// The site's project without samples (points, sensors, default settings), its visits and
+/// the warnings so far.
+type SiteStart = (Project, Option<Vec<Visit>>, Vec<Warning>);
+
+/// Reads the site's points, sensors and visits.
+fn site_without_samples(paths: &SitePaths, name: &str) -> Result<SiteStart, IoError> {
     let (points, mut warnings) = read_points(&paths.points)?;
     let (sensors, w) = read_sensors(&paths.sensors)?;
     warnings.extend(w);
@@ -556,25 +601,109 @@ pub fn import_site_with(
         }
         None => None,
     };
-    let (samples, w) = read_aoa_any(
-        &paths.aoa,
-        &sensors,
-        &points,
-        visits.as_deref(),
-        vendor,
-        &Progress::new(),
-    )?;
-    warnings.extend(w);
     let project = Project {
         name: name.to_string(),
         sensors,
         points,
-        samples,
+        samples: Vec::new(),
         tdoa: Vec::new(),
         settings: Default::default(),
         correction_maps: Vec::new(),
     };
-    Ok(Imported { project, warnings })
+    Ok((project, visits, warnings))
+}
+
+/// [`import_site_with`], saved as a new project file at `out` (atomically, and refused as
+/// [`super::save_project`] refuses), with `prepare` applied to the project before its samples
+/// are read (it may change the sensors and points, not add samples): the command line's
+/// `import` of a new site.
+///
+/// When the series of `aoa.csv` come grouped (by point, or by sensor and point), the file is
+/// written while the CSV is still being read (see [`super::series_stream`] for how, and why
+/// this can never change the file); otherwise it is written once the CSV has been read.
+/// Either way the file is the one `save_project` writes for the returned project, byte for
+/// byte, and nothing is written when anything fails.
+pub fn import_site_to_file(
+    paths: &SitePaths,
+    name: &str,
+    vendor: &VendorOptions<'_>,
+    prepare: impl FnOnce(&mut Project),
+    out: &Path,
+) -> Result<Imported, IoError> {
+    import_site_to_file_tuned(
+        paths,
+        name,
+        vendor,
+        prepare,
+        out,
+        super::aoa_fast::BLOCK_SIZE,
+    )
+    .map(|(imported, _)| imported)
+}
+
+/// [`import_site_to_file`] with the fast path's blocks of `block_size` bytes (for tests: a
+/// small file spans many blocks), and, when the file was written as the CSV was read, how
+/// many series were handed to the writer before the reading ended (`None`: the ordinary
+/// save wrote it).
+#[doc(hidden)]
+pub fn import_site_to_file_tuned(
+    paths: &SitePaths,
+    name: &str,
+    vendor: &VendorOptions<'_>,
+    prepare: impl FnOnce(&mut Project),
+    out: &Path,
+    block_size: usize,
+) -> Result<(Imported, Option<usize>), IoError> {
+    let (mut project, visits, mut warnings) = site_without_samples(paths, name)?;
+    prepare(&mut project);
+    project.samples.clear();
+    let header = project.clone();
+    let (read, written) = std::thread::scope(|scope| {
+        // Made here, not outside: should anything here panic, the stream drops and the
+        // writer ends before the scope waits for it.
+        let (stream, from_reader) = SeriesStream::new();
+        let header = &header;
+        let writer = scope.spawn(move || {
+            super::stage_with(out, |w| {
+                super::project_file::write_project_streamed(w, header, &from_reader)
+            })
+        });
+        let read = read_aoa_handing(
+            &paths.aoa,
+            &project.sensors,
+            &project.points,
+            visits.as_deref(),
+            vendor,
+            &Progress::new(),
+            super::aoa_fast::Options {
+                stream: Some(&stream),
+                block_size,
+                ..Default::default()
+            },
+        )
+        .map(|(samples, w)| {
+            project.samples = samples;
+            w
+        });
+        let early = stream.handed();
+        let complete = read.is_ok() && stream.finish(&project.samples);
+        if !complete {
+            stream.abandon();
+        }
+        drop(stream);
+        // What saving refuses is refused here too, while the writer finishes.
+        let read = read.and_then(|w| super::check_savable(out, &project).map(|()| w));
+        let staged = writer.join().ok().and_then(Result::ok);
+        (read, staged.filter(|_| complete).map(|s| (s, early)))
+    });
+    warnings.extend(read?);
+    let streamed = written.as_ref().map(|(_, early)| *early);
+    match written {
+        Some((staged, _)) => staged.commit()?,
+        // The series did not come grouped (or the early write failed): the ordinary save.
+        None => super::save_project(out, &project)?,
+    }
+    Ok((Imported { project, warnings }, streamed))
 }
 
 /// Merge into the points there, or replace them.

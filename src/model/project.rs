@@ -138,6 +138,9 @@ impl Project {
                     "time list must be empty or as long as the samples".into()
                 ));
             }
+            if plainly_valid(series) {
+                continue;
+            }
             let all = series
                 .azimuth_rad()
                 .iter()
@@ -198,4 +201,23 @@ impl Project {
         }
         Ok(())
     }
+}
+
+/// True when every sample of `series` is finite and within the angle ranges that
+/// [`Project::validate`] checks (lengths are checked before): one pass without early exits,
+/// which the compiler vectorises (a comparison with NaN is false, and ±∞ is out of range).
+/// When false, the detailed checks find the first bad value.
+fn plainly_valid(series: &SampleSeries) -> bool {
+    const AZ: f64 = std::f64::consts::PI + 1e-12;
+    const EL: f64 = std::f64::consts::FRAC_PI_2 + 1e-12;
+    let angles = series
+        .azimuth_rad()
+        .iter()
+        .zip(series.elevation_rad())
+        .fold(true, |ok, (az, el)| ok & (az.abs() <= AZ) & (el.abs() <= EL));
+    let times = series
+        .time_s()
+        .iter()
+        .fold(true, |ok, t| ok & t.is_finite());
+    angles && times
 }

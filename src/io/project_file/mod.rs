@@ -39,6 +39,7 @@ use crate::model::{
 };
 use crate::solve::{Method, Residuals, SolverSettings, Status};
 
+use super::series_stream::SeriesReceiver;
 use super::{IoError, Progress, stage_with};
 use packed::{PackedList, PackedSeries, PackedTdoa};
 
@@ -372,7 +373,9 @@ fn deg(rad: f64) -> f64 {
     best
 }
 
-fn to_file(project: &Project) -> ProjectFile<'static, PackedList<'_>> {
+/// The project as the file has it, with the sample list left empty (written apart:
+/// [`write_file`]).
+fn to_file(project: &Project) -> ProjectFile<'static, Vec<PackedSeries<'static>>> {
     ProjectFile {
         format_version: FORMAT_VERSION,
         name: project.name.clone(),
@@ -417,7 +420,7 @@ fn to_file(project: &Project) -> ProjectFile<'static, PackedList<'_>> {
             })
             .collect(),
         correction_maps: project.correction_maps.iter().map(MapFile::from).collect(),
-        samples: PackedList(&project.samples),
+        samples: Vec::new(),
         tdoa: {
             let mut scratch = Vec::new();
             project
@@ -839,20 +842,92 @@ const HEADER: &str = "\
 /// Writes the project as RON text into `out`, streaming: samples are packed one series at a
 /// time, so the file's text is never held in memory (see [`project_to_string`] for a string).
 pub fn write_project(out: &mut dyn std::io::Write, project: &Project) -> std::io::Result<()> {
-    super::note_file_access("serialise", std::path::Path::new(&project.name));
-    out.write_all(HEADER.as_bytes())?;
-    let config = ron::ser::PrettyConfig::new()
+    write_file(
+        out,
+        &project.name,
+        to_file(project),
+        &PackedList::Slice(&project.samples),
+    )
+}
+
+/// [`write_project`] of `header` with the sample series `from_reader` hands over in place of
+/// its own (it has none), each written as it arrives: the text is `write_project`'s for the
+/// project that has those series. Fails (and the caller discards the output) when the reader
+/// abandons the stream.
+pub(crate) fn write_project_streamed(
+    out: &mut dyn std::io::Write,
+    header: &Project,
+    from_reader: &SeriesReceiver,
+) -> std::io::Result<()> {
+    write_file(
+        out,
+        &header.name,
+        to_file(header),
+        &PackedList::Stream(from_reader),
+    )
+}
+
+/// The part of the file after the sample list, when there are TDOA series.
+#[derive(Serialize)]
+struct TdoaTail<'a> {
+    tdoa: Vec<PackedTdoa<'a>>,
+}
+
+/// How the file's RON is laid out.
+fn ron_config() -> ron::ser::PrettyConfig {
+    ron::ser::PrettyConfig::new()
         .depth_limit(3)
         .struct_names(false)
         .separate_tuple_members(false)
         // Strings are written as they are: the base64 columns are most of a large file, and
         // escaping them character by character is what made saving slow. A name holding a
         // quote or backslash becomes a raw string (`r#"…"#`), which RON reads back the same.
-        .escape_strings(false);
-    ron::Options::default()
-        .to_io_writer_pretty(&mut *out, &to_file(project), config)
-        .map_err(std::io::Error::other)?;
+        .escape_strings(false)
+}
+
+/// Writes the header comment, then `file` as RON with `samples` as its sample list.
+///
+/// The text is RON's for the whole file (tested against it), but the sample list, most of a
+/// large file, is written by [`PackedList::write`] rather than through the serializer, which
+/// would scan and copy every column string again: RON writes everything before it (`file`
+/// with an empty list and no TDOA, which ends `samples: [],` then `)`), then the list, then
+/// the TDOA series (RON's text of a struct holding just them, which is the same at that
+/// depth) and the closing parenthesis.
+fn write_file(
+    out: &mut dyn std::io::Write,
+    name: &str,
+    mut file: ProjectFile<'_, Vec<PackedSeries<'_>>>,
+    samples: &PackedList<'_>,
+) -> std::io::Result<()> {
+    super::note_file_access("serialise", std::path::Path::new(name));
+    out.write_all(HEADER.as_bytes())?;
+    let tdoa = std::mem::take(&mut file.tdoa);
+    file.samples.clear();
+    let head = ron_text(&file)?;
+    let unexpected = || std::io::Error::other("the project's RON text is not laid out as expected");
+    let head = head
+        .strip_suffix(b"[],\n)")
+        .filter(|h| h.ends_with(b"\n    samples: "))
+        .ok_or_else(unexpected)?;
+    out.write_all(head)?;
+    samples.write(out)?;
+    out.write_all(b",\n")?;
+    if tdoa.is_empty() {
+        out.write_all(b")")?;
+    } else {
+        let tail = ron_text(&TdoaTail { tdoa })?;
+        out.write_all(tail.strip_prefix(b"(\n").ok_or_else(unexpected)?)?;
+    }
     out.write_all(b"\n")
+}
+
+/// `value` as RON text with the project file's layout.
+fn ron_text<T: Serialize>(value: &T) -> std::io::Result<Vec<u8>> {
+    let mut text = Vec::new();
+    ron::Options::default()
+        .to_io_writer_pretty(&mut text, value, ron_config())
+        .map_err(std::io::Error::other)?;
+    Ok(text)
 }
 
 /// The project as RON text, with a header comment.
@@ -965,5 +1040,89 @@ impl std::io::Write for ProgressWriter<'_> {
 
     fn flush(&mut self) -> std::io::Result<()> {
         self.inner.flush()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::TdoaSeries;
+
+    /// The file's text as RON's serializer writes it alone, every series packed first (the
+    /// text the file had before the sample list was written apart).
+    fn ron_reference(project: &Project) -> Vec<u8> {
+        let mut file = to_file(project);
+        let mut scratch = Vec::new();
+        file.samples = project
+            .samples
+            .iter()
+            .map(|s| packed::pack(s, &mut scratch))
+            .collect();
+        let mut out = HEADER.as_bytes().to_vec();
+        out.extend(ron_text(&file).unwrap());
+        out.push(b'\n');
+        out
+    }
+
+    fn written(project: &Project) -> Vec<u8> {
+        let mut out = Vec::new();
+        write_project(&mut out, project).unwrap();
+        out
+    }
+
+    #[test]
+    fn the_file_is_rons_text_for_the_whole_project() {
+        let mut projects = vec![crate::sim::example_project().unwrap(), Project::default()];
+        // Many long series: rendered on helper threads.
+        let mut big = crate::sim::large_site(20, 6, 600, 3);
+        assert!(big.samples.len() >= packed::PACK_IN_PARALLEL_FROM);
+        // Times in some series, none in others.
+        for (k, s) in big.samples.iter_mut().enumerate().filter(|(k, _)| k % 3 == 0) {
+            let n = s.len();
+            s.columns_mut().time_s = (0..n).map(|j| (k * 1000 + j) as f64 * 0.01).collect();
+        }
+        projects.push(big.clone());
+        // Ids RON must write as raw strings, with `#` runs, a newline and non-ASCII text.
+        let mut odd = crate::sim::large_site(3, 2, 5, 4);
+        let names = ["S\"1", "back\\slash", "r#\"x\"#", "line\nbreak", "Ünïcode ##"];
+        for (k, s) in odd.samples.iter_mut().enumerate() {
+            s.sensor = names[k % names.len()].to_string();
+            s.point = names[(k + 2) % names.len()].to_string();
+        }
+        odd.sensors[0].id = names[0].to_string();
+        odd.name = names[2].to_string();
+        // TDOA after the samples.
+        odd.tdoa.push(TdoaSeries::with_columns(
+            "S000",
+            "S001",
+            "S000-P00",
+            crate::model::TdoaColumns {
+                tdoa_m: vec![0.25, -0.5],
+                time_s: vec![1.0, 2.0],
+            },
+        ));
+        projects.push(odd.clone());
+        // TDOA and no samples.
+        odd.samples.clear();
+        projects.push(odd);
+        for project in &projects {
+            let ours = written(project);
+            let reference = ron_reference(project);
+            assert!(
+                ours == reference,
+                "project '{}': {}\nvs\n{}",
+                project.name,
+                String::from_utf8_lossy(&ours[..ours.len().min(3000)]),
+                String::from_utf8_lossy(&reference[..reference.len().min(3000)])
+            );
+            // And its samples read back bit for bit (poses are written in degrees, so they
+            // need not).
+            let back = parse_project(Path::new("t.ron"), std::str::from_utf8(&ours).unwrap());
+            if project.validate().is_ok() {
+                let back = back.unwrap();
+                assert_eq!(back.samples, project.samples);
+                assert_eq!(back.tdoa, project.tdoa);
+            }
+        }
     }
 }

@@ -21,8 +21,11 @@ use std::borrow::Cow;
 
 use base64::Engine;
 use base64::engine::general_purpose::STANDARD;
-use serde::{Deserialize, Serialize, Serializer};
+use std::io::Write;
 
+use serde::{Deserialize, Serialize};
+
+use crate::io::series_stream::{Next, SeriesReceiver};
 use crate::model::{SampleColumns, SampleSeries, TdoaColumns, TdoaSeries};
 
 /// One series as it stands in the file; the column strings borrow from the file's text.
@@ -74,6 +77,7 @@ fn le_bytes<'a>(values: &'a [f64], scratch: &'a mut Vec<u8>) -> &'a [u8] {
 }
 
 /// The packed form of a series (the strings are new).
+#[cfg(test)]
 pub(super) fn pack(series: &SampleSeries, scratch: &mut Vec<u8>) -> PackedSeries<'static> {
     let mut p = Packer::new(scratch);
     PackedSeries {
@@ -320,65 +324,187 @@ pub(super) fn unpack_tdoa(
     ))
 }
 
-/// Serialises a project's series one at a time (each packed just before it is written), so a
-/// save never holds the whole file's text in memory. With many series, packing (binary, CRC,
-/// base64) runs on helper threads, a few series ahead of the writer, series `k` on helper
-/// `k % n`; they are written strictly in order, so the text is the same.
-pub(super) struct PackedList<'p>(pub &'p [SampleSeries]);
+/// A project's sample list as the project file has it after `samples: `: `[]`, or `[`, each
+/// series' text, and the closing `    ]` (see [`render`]). Series are packed and written one at
+/// a time, so a save never holds the file's text in memory. With many series, packing and
+/// rendering (binary, CRC, base64, text) run on helper threads, a few series ahead of the
+/// writer, series `k` on helper `k % n`; they are written strictly in order, so the text is
+/// the same.
+///
+/// A list can also come from a [`SeriesReceiver`] while the series are still being read (an
+/// import writing its project as it reads, [`crate::io::import_site_to_file`]): each series is
+/// rendered as it arrives, on the writing thread. An abandoned stream is an error, so the
+/// writing stops and what was written is discarded.
+pub(super) enum PackedList<'p> {
+    /// A project's series.
+    Slice(&'p [SampleSeries]),
+    /// Series handed over by a reader, in file order.
+    Stream(&'p SeriesReceiver),
+}
 
-/// Series packed ahead per helper thread.
+/// Series rendered ahead per helper thread.
 const PACK_AHEAD: usize = 8;
 
-/// Below this many series the packing stays on the writing thread.
-const PACK_IN_PARALLEL_FROM: usize = 64;
+/// Below this many series the rendering stays on the writing thread.
+pub(super) const PACK_IN_PARALLEL_FROM: usize = 64;
 
 /// Series shorter than this on average stay on the writing thread too: handing each one to a
 /// helper costs more than packing it (measured: the 600 000-sample site of 6 000 series of 100
 /// samples wrote in 41 ms in parallel, 23 ms on one thread; 10 000 series of 1 000 gain).
 const PACK_IN_PARALLEL_FROM_MEAN_SAMPLES: usize = 500;
 
-impl Serialize for PackedList<'_> {
-    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        use serde::ser::SerializeSeq;
-        let all = self.0;
-        let mut seq = serializer.serialize_seq(Some(all.len()))?;
-        let mut scratch = Vec::new();
-        let helpers = std::thread::available_parallelism().map_or(1, |n| n.get().clamp(1, 4));
-        let samples: usize = all.iter().map(SampleSeries::len).sum();
-        if all.len() < PACK_IN_PARALLEL_FROM
-            || samples < PACK_IN_PARALLEL_FROM_MEAN_SAMPLES * all.len()
-            || helpers < 2
-        {
-            for series in all {
-                seq.serialize_element(&pack(series, &mut scratch))?;
-            }
-            return seq.end();
-        }
-        std::thread::scope(|scope| {
-            let mut packed = Vec::with_capacity(helpers);
-            for first in 0..helpers {
-                let (tx, rx) = std::sync::mpsc::sync_channel(PACK_AHEAD);
-                packed.push(rx);
-                scope.spawn(move || {
-                    let mut scratch = Vec::new();
-                    for series in all.iter().skip(first).step_by(helpers) {
-                        if tx.send(pack(series, &mut scratch)).is_err() {
-                            return;
+/// Bytes of rendered series gathered before a write, on the writing thread.
+const WRITE_BATCH: usize = 1 << 20;
+
+impl PackedList<'_> {
+    /// Writes the list (type docs).
+    pub(super) fn write(&self, out: &mut dyn Write) -> std::io::Result<()> {
+        match self {
+            Self::Slice(all) => write_slice(all, out),
+            Self::Stream(from_reader) => {
+                let mut scratch = Vec::new();
+                let mut text = Vec::new();
+                let mut first = true;
+                loop {
+                    match from_reader.next() {
+                        Next::Series(series) => {
+                            if first {
+                                out.write_all(b"[\n")?;
+                                first = false;
+                            }
+                            render(&series, &mut scratch, &mut text);
+                            if text.len() >= WRITE_BATCH {
+                                out.write_all(&text)?;
+                                text.clear();
+                            }
+                        }
+                        Next::End => {
+                            out.write_all(&text)?;
+                            return out.write_all(if first { b"[]" } else { b"    ]" });
+                        }
+                        Next::Abandoned => {
+                            return Err(std::io::Error::other(
+                                "the streamed samples were abandoned",
+                            ));
                         }
                     }
-                });
+                }
             }
-            for (k, series) in all.iter().enumerate() {
-                // A helper that stopped (it cannot, short of a panic): pack here.
-                let p = packed[k % helpers]
-                    .recv()
-                    .unwrap_or_else(|_| pack(series, &mut scratch));
-                seq.serialize_element(&p)?;
+        }
+    }
+}
+
+/// [`PackedList::write`] of a project's series.
+fn write_slice(all: &[SampleSeries], out: &mut dyn Write) -> std::io::Result<()> {
+    if all.is_empty() {
+        return out.write_all(b"[]");
+    }
+    out.write_all(b"[\n")?;
+    let helpers = std::thread::available_parallelism().map_or(1, |n| n.get().clamp(1, 4));
+    let samples: usize = all.iter().map(SampleSeries::len).sum();
+    if all.len() < PACK_IN_PARALLEL_FROM
+        || samples < PACK_IN_PARALLEL_FROM_MEAN_SAMPLES * all.len()
+        || helpers < 2
+    {
+        let mut scratch = Vec::new();
+        let mut text = Vec::new();
+        for series in all {
+            render(series, &mut scratch, &mut text);
+            if text.len() >= WRITE_BATCH {
+                out.write_all(&text)?;
+                text.clear();
             }
-            // Dropping the receivers (on an error above too) stops the helpers.
-            Ok(())
-        })?;
-        seq.end()
+        }
+        out.write_all(&text)?;
+        return out.write_all(b"    ]");
+    }
+    std::thread::scope(|scope| {
+        let mut rendered = Vec::with_capacity(helpers);
+        for first in 0..helpers {
+            let (tx, rx) = std::sync::mpsc::sync_channel::<Vec<u8>>(PACK_AHEAD);
+            rendered.push(rx);
+            scope.spawn(move || {
+                let mut scratch = Vec::new();
+                for series in all.iter().skip(first).step_by(helpers) {
+                    let mut text = Vec::new();
+                    render(series, &mut scratch, &mut text);
+                    if tx.send(text).is_err() {
+                        return;
+                    }
+                }
+            });
+        }
+        let mut scratch = Vec::new();
+        for (k, series) in all.iter().enumerate() {
+            // A helper that stopped (it cannot, short of a panic): render here.
+            let text = rendered[k % helpers].recv().unwrap_or_else(|_| {
+                let mut text = Vec::new();
+                render(series, &mut scratch, &mut text);
+                text
+            });
+            out.write_all(&text)?;
+        }
+        // Dropping the receivers (on an error above too) stops the helpers.
+        Ok::<_, std::io::Error>(())
+    })?;
+    out.write_all(b"    ]")
+}
+
+/// Appends one series as it stands in the project file's sample list: the text RON writes
+/// for its [`PackedSeries`] there (pretty, 4-space indents, trailing commas, unescaped strings;
+/// tested against RON), with the columns base64-encoded straight into `out`.
+pub(super) fn render(series: &SampleSeries, scratch: &mut Vec<u8>, out: &mut Vec<u8>) {
+    let mut crc = crc32fast::Hasher::new();
+    out.extend_from_slice(b"        (\n            sensor: ");
+    push_ron_str(out, &series.sensor);
+    out.extend_from_slice(b",\n            point: ");
+    push_ron_str(out, &series.point);
+    out.extend_from_slice(b",\n            count: ");
+    out.extend_from_slice(series.len().to_string().as_bytes());
+    let columns = [
+        ("azimuth_rad", series.azimuth_rad()),
+        ("elevation_rad", series.elevation_rad()),
+        ("time_s", series.time_s()),
+    ];
+    for (name, values) in columns {
+        // As `PackedSeries`: an empty time column is left out.
+        if name == "time_s" && values.is_empty() {
+            continue;
+        }
+        let bytes = le_bytes(values, scratch);
+        crc.update(bytes);
+        out.extend_from_slice(b",\n            ");
+        out.extend_from_slice(name.as_bytes());
+        out.extend_from_slice(b": \"");
+        base64_simd::STANDARD.encode_append(bytes, out);
+        out.push(b'"');
+    }
+    out.extend_from_slice(b",\n            crc32: ");
+    out.extend_from_slice(crc.finalize().to_string().as_bytes());
+    out.extend_from_slice(b",\n        ),\n");
+}
+
+/// Appends `text` as RON writes a string without escapes: in quotes, or, when it holds a quote
+/// or a backslash, as a raw string with one `#` more than its longest run of them.
+fn push_ron_str(out: &mut Vec<u8>, text: &str) {
+    if text.contains(['"', '\\']) {
+        let mut longest = 0;
+        let mut run = 0;
+        for c in text.chars() {
+            run = if c == '#' { run + 1 } else { 0 };
+            longest = longest.max(run);
+        }
+        let hashes = "#".repeat(longest + 1);
+        out.push(b'r');
+        out.extend_from_slice(hashes.as_bytes());
+        out.push(b'"');
+        out.extend_from_slice(text.as_bytes());
+        out.push(b'"');
+        out.extend_from_slice(hashes.as_bytes());
+    } else {
+        out.push(b'"');
+        out.extend_from_slice(text.as_bytes());
+        out.push(b'"');
     }
 }
 
@@ -394,7 +520,7 @@ mod tests {
     }
 
     #[test]
-    fn many_series_are_packed_in_parallel_into_the_same_text() {
+    fn many_series_are_rendered_in_parallel_into_the_same_text() {
         let all: Vec<SampleSeries> = (0..PACK_IN_PARALLEL_FROM * 3 + 5)
             .map(|k| {
                 let mut s = SampleSeries::new(format!("S{k}"), "P1");
@@ -405,14 +531,16 @@ mod tests {
                 s
             })
             .collect();
-        let one_by_one: Vec<PackedSeries<'static>> = {
-            let mut scratch = Vec::new();
-            all.iter().map(|s| pack(s, &mut scratch)).collect()
-        };
-        let config = ron::ser::PrettyConfig::new();
-        let parallel = ron::ser::to_string_pretty(&PackedList(&all), config.clone()).unwrap();
-        let serial = ron::ser::to_string_pretty(&one_by_one, config).unwrap();
-        assert_eq!(parallel, serial);
+        assert!(all.len() >= PACK_IN_PARALLEL_FROM);
+        let mut parallel = Vec::new();
+        PackedList::Slice(&all).write(&mut parallel).unwrap();
+        let mut serial = b"[\n".to_vec();
+        let mut scratch = Vec::new();
+        for s in &all {
+            render(s, &mut scratch, &mut serial);
+        }
+        serial.extend_from_slice(b"    ]");
+        assert!(parallel == serial);
     }
 
     #[test]
