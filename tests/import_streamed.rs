@@ -10,8 +10,8 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use boresight::io::{
-    Imported, SitePaths, VendorOptions, import_site_to_file_tuned, import_site_with,
-    save_project, write_site_csv,
+    Imported, SitePaths, VendorOptions, import_site_to_file_tuned, import_site_with, save_project,
+    write_site_csv,
 };
 use boresight::model::{FixedParams, Project, Role};
 use boresight::sim::large_site;
@@ -98,7 +98,14 @@ fn grouped(project: &Project) -> Vec<(String, String, f64, f64)> {
             s.azimuth_rad()
                 .iter()
                 .zip(s.elevation_rad())
-                .map(|(az, el)| (s.sensor.clone(), s.point.clone(), az.to_degrees(), el.to_degrees()))
+                .map(|(az, el)| {
+                    (
+                        s.sensor.clone(),
+                        s.point.clone(),
+                        az.to_degrees(),
+                        el.to_degrees(),
+                    )
+                })
         })
         .collect()
 }
@@ -115,7 +122,10 @@ fn a_grouped_file_is_written_while_it_is_read_and_is_the_ordinary_file() {
         early > series / 2,
         "{early} of {series} series were written before the reading ended"
     );
-    assert!(bytes == expected, "the streamed file differs from the ordinary save");
+    assert!(
+        bytes == expected,
+        "the streamed file differs from the ordinary save"
+    );
     assert_eq!(imported.project, ordinary_import.project);
     assert_eq!(imported.warnings, ordinary_import.warnings);
     // Whole-file blocks: nothing to hand over early, the series go at the end; same file.
@@ -131,7 +141,11 @@ fn a_file_grouped_by_point_with_sensors_interleaved_is_streamed_too() {
     let dir = site_with_lines("streamed-by-point", |project| {
         let mut lines = Vec::new();
         for point in &project.points {
-            let at: Vec<_> = project.samples.iter().filter(|s| s.point == point.id).collect();
+            let at: Vec<_> = project
+                .samples
+                .iter()
+                .filter(|s| s.point == point.id)
+                .collect();
             let longest = at.iter().map(|s| s.len()).max().unwrap_or(0);
             for k in 0..longest {
                 for s in &at {
@@ -186,7 +200,10 @@ fn a_file_the_fast_path_gives_up_on_late_is_read_exactly_and_saved_the_ordinary_
     let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
     let near_end = lines.len() - 3;
     let fields: Vec<String> = lines[near_end].split(',').map(str::to_string).collect();
-    lines[near_end] = format!("\"{}\",{},{},{}", fields[0], fields[1], fields[2], fields[3]);
+    lines[near_end] = format!(
+        "\"{}\",{},{},{}",
+        fields[0], fields[1], fields[2], fields[3]
+    );
     std::fs::write(&aoa, lines.join("\n") + "\n").unwrap();
     let (expected, _) = ordinary(&dir, "site");
     let (bytes, _, early) = streamed(&dir, "site", BLOCK);
@@ -215,11 +232,10 @@ fn a_failed_import_writes_nothing_and_leaves_the_old_file() {
         BLOCK,
     )
     .unwrap_err();
-    let ordinary_err = import_site_with(&paths(&dir.0), "site", &VendorOptions::default())
-        .unwrap_err();
+    let ordinary_err =
+        import_site_with(&paths(&dir.0), "site", &VendorOptions::default()).unwrap_err();
     assert_eq!(err.to_string(), ordinary_err.to_string());
     assert!(err.to_string().contains("NOPE"), "{err}");
     assert_eq!(std::fs::read_to_string(&out).unwrap(), "the old file");
     assert_no_temporaries(&dir);
 }
-

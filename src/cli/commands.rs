@@ -6,9 +6,9 @@ use clap::CommandFactory;
 
 use crate::aggregate::Aggregator;
 use crate::io::{
-    IoError, SitePaths, Warning, commit_all, import_run_with, import_site_to_file, import_site_with, load_project,
-    read_mesh, save_project, solved_csv, solved_json, stage, stage_with, write_atomic,
-    write_project,
+    IoError, SitePaths, Warning, commit_all, import_run_with, import_site_to_file,
+    import_site_with, load_project, read_mesh, save_project, solved_csv, solved_json, stage,
+    stage_with, write_atomic, write_project,
 };
 use crate::model::{FixedParams, Project};
 use crate::sim::{
@@ -519,8 +519,7 @@ fn import(args: &ImportArgs) -> Result<u8, IoError> {
                 }
                 None => {
                     // A TDOA-only site: the TDOA is added below.
-                    let (mut project, warnings) =
-                        points_and_sensors(&args.points, sensors, &name)?;
+                    let (mut project, warnings) = points_and_sensors(&args.points, sensors, &name)?;
                     prepare(&mut project);
                     crate::io::Imported { project, warnings }
                 }

@@ -237,6 +237,12 @@ pub(crate) fn read_aoa_fast(
         progress,
         options,
     );
+    if !matches!(merged, Merged::Done(_))
+        && let Some(stream) = options.stream
+    {
+        // What was handed over will not be the result: the writer can stop now.
+        stream.abandon();
+    }
     match merged {
         Merged::Done(series) => Ok(Some((series, warnings))),
         Merged::GaveUp => Ok(None),
@@ -364,23 +370,24 @@ fn read_blocks(
     spare: &Pool<Vec<u8>>,
 ) -> Option<usize> {
     let mut sent = 0usize;
+    // What was read with the header may hold many blocks' worth (with small blocks): whole
+    // lines of it go first, a block at a time.
+    let mut start = 0;
+    while carry.len() - start > block_size {
+        let Some(k) = memchr::memrchr(b'\n', &carry[start..start + block_size]) else {
+            // A line longer than a block: the loop below reads on.
+            break;
+        };
+        let bytes = carry[start..start + k + 1].to_vec();
+        start += k + 1;
+        offset += bytes.len() as u64;
+        workers[sent % workers.len()]
+            .send(Block { bytes, end: offset })
+            .ok()?;
+        sent += 1;
+    }
+    carry.drain(..start);
     loop {
-        // What was read with the header may hold many blocks' worth: whole lines of it go
-        // first, a block at a time.
-        if carry.len() > block_size
-            && let Some(k) = memchr::memrchr(b'\n', &carry[..block_size])
-        {
-            let rest = carry.split_off(k + 1);
-            offset += carry.len() as u64;
-            workers[sent % workers.len()]
-                .send(Block {
-                    bytes: std::mem::replace(&mut carry, rest),
-                    end: offset,
-                })
-                .ok()?;
-            sent += 1;
-            continue;
-        }
         // A spare block keeps its bytes: growing it zeroes only what it lacks, and the read
         // overwrites the rest (read_to_end would zero the whole block again each time).
         let mut bytes = spare.take().unwrap_or_default();
@@ -478,6 +485,26 @@ impl Parsed {
         p.el.clear();
         p.time.clear();
         p
+    }
+
+    /// [`Parsed::push`] of an untimed sample of the pair of the line before (so of the last
+    /// run, when there is one), without the time column's work.
+    #[inline]
+    fn push_to_last_run(&mut self, sensor: usize, point: usize, az: f64, el: f64, c: &Context<'_>) {
+        match self.runs.last_mut() {
+            Some(r) if c.time.is_none() && r.sensor == sensor && r.point == point => {
+                r.len += 1;
+                r.timed = false;
+                let (az, el) = if c.radians {
+                    (az, el)
+                } else {
+                    (az.to_radians(), el.to_radians())
+                };
+                self.az.push(az);
+                self.el.push(el);
+            }
+            _ => self.push(sensor, point, az, el, None, c),
+        }
     }
 
     /// Appends a sample of `(sensor, point)` (angles in the file's unit), extending the last
@@ -580,6 +607,8 @@ fn parse_block_strict(
             [Kind::Sensor, Kind::Point] | [Kind::Point, Kind::Sensor]
         );
     let mut lead: &[u8] = &[];
+    // The commonest layout of all: the ids, then azimuth and elevation.
+    let ids_then_angles = ids_lead && kinds[2..] == [Kind::Azimuth, Kind::Elevation];
     while i < n {
         match bytes[i] {
             b'\n' => {
@@ -595,6 +624,31 @@ fn parse_block_strict(
         }
         let line_start = i;
         let same_lead = !lead.is_empty() && starts_with(&bytes[i..], lead);
+        if same_lead
+            && ids_then_angles
+            && let Some((sensor, point)) = last.map(|(_, _, s, pt)| (s, pt))
+        {
+            // The same pair as the line before, then two numbers: what the loop below does for
+            // this line, without going through the columns.
+            let angles = plain_number(bytes, i + lead.len())
+                .filter(|(az, end)| az.is_finite() && bytes.get(*end) == Some(&b','))
+                .and_then(|(az, end)| {
+                    let (el, end) = plain_number(bytes, end + 1)?;
+                    let next = after_field(bytes, end, true)?;
+                    el.is_finite().then_some((az, el, next))
+                });
+            match angles {
+                Some((az, el, next))
+                    if (-az_range..=az_range).contains(&az)
+                        && (-el_range..=el_range).contains(&el) =>
+                {
+                    p.push_to_last_run(sensor, point, az, el, c);
+                    i = next;
+                    continue;
+                }
+                _ => return Err(Some(p)),
+            }
+        }
         let first_column = if same_lead {
             i += lead.len();
             2
@@ -720,6 +774,16 @@ fn starts_with(bytes: &[u8], lead: &[u8]) -> bool {
     let Some(head) = bytes.get(..lead.len()) else {
         return false;
     };
+    let word_at = |b: &[u8], at: usize| {
+        b.get(at..at + 8)
+            .and_then(|w| <[u8; 8]>::try_from(w).ok())
+            .map(u64::from_ne_bytes)
+    };
+    if (8..=16).contains(&lead.len()) {
+        // Two words, overlapping in the middle: the first eight bytes and the last eight.
+        let tail = lead.len() - 8;
+        return word_at(head, 0) == word_at(lead, 0) && word_at(head, tail) == word_at(lead, tail);
+    }
     let word = |b: &[u8]| {
         let mut w = [0u8; 8];
         w[..b.len()].copy_from_slice(b);
@@ -883,10 +947,11 @@ fn merge(
         samples += p.az.len();
         if let Some(s) = stream {
             // Series with no sample in this whole block (blocks are counted from 1).
+            let from = handed;
             while handed < series.len() && last_block[handed] < blocks {
-                s.hand(&series[handed]);
                 handed += 1;
             }
+            s.hand(&series[from..handed]);
         }
         progress.set_done(p.end);
         pools.parsed.give(p);
@@ -1015,6 +1080,28 @@ mod tests {
     }
 
     #[test]
+    fn starts_with_is_the_slice_method() {
+        let base: Vec<u8> = (0..48u8).map(|k| b'A' + k % 26).collect();
+        for len in 1..=40 {
+            let lead = &base[..len];
+            assert!(super::starts_with(&base, lead), "{len}");
+            assert!(
+                !super::starts_with(&base[..len - 1], lead),
+                "short input {len}"
+            );
+            for at in 0..len {
+                let mut other = base.clone();
+                other[at] ^= 0x20;
+                assert_eq!(
+                    super::starts_with(&other, lead),
+                    other.starts_with(lead),
+                    "{len} {at}"
+                );
+            }
+        }
+    }
+
+    #[test]
     fn the_strict_parser_reads_plain_lines_and_leaves_the_rest() {
         let c = context(true);
         assert_eq!(
@@ -1066,6 +1153,57 @@ mod tests {
             assert!(
                 parse_block_strict(other.as_bytes(), &c, None).is_err(),
                 "{other:?}"
+            );
+        }
+        // The ids-then-angles layout, where a line with the line before's ids is read in one
+        // go: the same samples as line by line, and the same refusals after such a line.
+        let c = context(false);
+        let block = b"S1,P1,1.5,2\nS1,P1,+3,4e-1\r\nS1,P1,.5,5.\n\nS1,P 2,1,1\nS1,P 2,-180,90";
+        let p = parse_block_strict(block, &c, None).ok().unwrap();
+        assert_eq!(
+            p.runs
+                .iter()
+                .map(|r| (r.sensor, r.point, r.len))
+                .collect::<Vec<_>>(),
+            [(0, 0, 3), (0, 1, 2)]
+        );
+        assert_eq!(p.az, [1.5f64, 3.0, 0.5, 1.0, -180.0].map(f64::to_radians));
+        assert_eq!(p.el[4], 90f64.to_radians());
+        // A longer lead than a word, and one shorter.
+        let mut long = context(false);
+        long.sensor_index = HashMap::from([("SENSOR-0001", 0)]);
+        long.point_index = HashMap::from([("POINT-000001", 0), ("P", 1)]);
+        let block =
+            b"SENSOR-0001,POINT-000001,1,2\nSENSOR-0001,POINT-000001,3,4\nSENSOR-0001,P,5,6\n";
+        let p = parse_block_strict(block, &long, None).ok().unwrap();
+        assert_eq!(p.runs.iter().map(|r| r.len).collect::<Vec<_>>(), [2, 1]);
+        let mut short = context(false);
+        short.sensor_index = HashMap::from([("S", 0)]);
+        short.point_index = HashMap::from([("P", 0), ("Q", 1)]);
+        let p = parse_block_strict(b"S,P,1,2\nS,P,3,4\nS,Q,5,6\nS,P,7,8", &short, None)
+            .ok()
+            .unwrap();
+        assert_eq!(p.runs.iter().map(|r| r.len).collect::<Vec<_>>(), [2, 1, 1]);
+        for second in [
+            "S1,P1,1,2,3\n",
+            "S1,P1,1\n",
+            "S1,P1,1,\n",
+            "S1,P1,,2\n",
+            "S1,P1,1,2 \n",
+            "S1,P1,1, 2\n",
+            "S1,P1,1,2\rS1,P1,1,2\n",
+            "S1,P1,181,2\n",
+            "S1,P1,1,91\n",
+            "S1,P1,nan,2\n",
+            "S1,P1,1,inf\n",
+            "S1,P1,1e,2\n",
+            "S1,P1,1,\"2\"\n",
+            "S1,P1x,1,2\n",
+        ] {
+            let block = format!("S1,P1,1,2\n{second}");
+            assert!(
+                parse_block_strict(block.as_bytes(), &c, None).is_err(),
+                "{second:?}"
             );
         }
         // Other columns: always the general parser.

@@ -4,8 +4,9 @@
 //! One file: the contents go to a temporary file in the target's directory (created by
 //! `tempfile` with an unpredictable name and `O_EXCL`, so nothing placed there beforehand — a
 //! symbolic link, say — is followed), take the permissions of the file they replace, are
-//! flushed to disk (its write-back starts while it is written, [`super::writeback`]), and the temporary is renamed over the target (atomic on POSIX and NTFS);
-//! then the directory is flushed so the rename itself survives a power cut.
+//! flushed to disk (a large file is synced as it is written, [`super::writeback`]), and the
+//! temporary is renamed over the target (atomic on POSIX and NTFS); then the directory is
+//! flushed so the rename itself survives a power cut.
 //!
 //! Several files ([`commit_all`]): each is staged as above; before the first rename every
 //! existing target is kept under a temporary name (a hard link, else a copy), so that when a

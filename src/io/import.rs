@@ -425,14 +425,7 @@ fn read_aoa_handing(
             file: path.to_path_buf(),
         });
     }
-    read_aoa_tuned(
-        path,
-        sensors,
-        points,
-        visits,
-        progress,
-        fast,
-    )
+    read_aoa_tuned(path, sensors, points, visits, progress, fast)
 }
 
 /// The vendor format of the file at `path`, read from its first 4 KiB.
@@ -657,6 +650,9 @@ pub fn import_site_to_file_tuned(
     let (mut project, visits, mut warnings) = site_without_samples(paths, name)?;
     prepare(&mut project);
     project.samples.clear();
+    // What saving would refuse in the sensors and points is refused before anything is read
+    // or written (the samples are checked again with them at the end).
+    super::check_savable(out, &project)?;
     let header = project.clone();
     let (read, written) = std::thread::scope(|scope| {
         // Made here, not outside: should anything here panic, the stream drops and the

@@ -30,8 +30,9 @@ pub use file_access::{
 };
 pub use import::{
     Imported, MergeMode, PointMerge, SitePaths, Visit, import_run, import_run_with, import_site,
-    import_site_to_file, import_site_to_file_tuned, import_site_with, import_tdoa, merge_points, read_aoa, read_aoa_any, read_aoa_fast_only,
-    read_aoa_with, read_aoa_with_block_size, read_points, read_sensors, read_visits,
+    import_site_to_file, import_site_to_file_tuned, import_site_with, import_tdoa, merge_points,
+    read_aoa, read_aoa_any, read_aoa_fast_only, read_aoa_with, read_aoa_with_block_size,
+    read_points, read_sensors, read_visits,
 };
 pub use mesh_csv::{MeshImport, read_mesh};
 pub use output::{

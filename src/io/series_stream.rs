@@ -39,15 +39,23 @@ pub(crate) struct SeriesStream {
 struct State {
     /// Every series handed over, in order (each shares its columns with the writer's copy).
     handed: Vec<SampleSeries>,
-    /// `None` once finished or abandoned.
-    to_writer: Option<Sender<SampleSeries>>,
+    /// `None` once finished or abandoned. Series go in batches (all those a block
+    /// completed), so that the writer is woken once a block, not once a series.
+    to_writer: Option<Sender<Vec<SampleSeries>>>,
 }
 
 /// The writer's end: series in file order until the reader finishes (or abandons).
 #[derive(Debug)]
 pub(crate) struct SeriesReceiver {
-    from_reader: Mutex<Receiver<SampleSeries>>,
+    from_reader: Mutex<Batches>,
     abandoned: Arc<AtomicBool>,
+}
+
+/// The channel and what is left of the batch being written.
+#[derive(Debug)]
+struct Batches {
+    channel: Receiver<Vec<SampleSeries>>,
+    current: std::vec::IntoIter<SampleSeries>,
 }
 
 /// What the writer got from [`SeriesReceiver::next`].
@@ -75,7 +83,10 @@ impl SeriesStream {
                 abandoned: Arc::clone(&abandoned),
             },
             SeriesReceiver {
-                from_reader: Mutex::new(rx),
+                from_reader: Mutex::new(Batches {
+                    channel: rx,
+                    current: Vec::new().into_iter(),
+                }),
                 abandoned,
             },
         )
@@ -95,17 +106,20 @@ impl SeriesStream {
         self.abandoned.load(Ordering::Acquire)
     }
 
-    /// Hands `series` over as the next one in file order (ignored once finished or
+    /// Hands `batch` over as the next series in file order (ignored once finished or
     /// abandoned).
-    pub(crate) fn hand(&self, series: &SampleSeries) {
+    pub(crate) fn hand(&self, batch: &[SampleSeries]) {
+        if batch.is_empty() {
+            return;
+        }
         let mut state = self.state();
         if let Some(tx) = &state.to_writer {
-            if tx.send(series.clone()).is_err() {
+            if tx.send(batch.to_vec()).is_err() {
                 // The writer stopped (a write error): nothing more to hand.
                 state.to_writer = None;
                 return;
             }
-            state.handed.push(series.clone());
+            state.handed.extend_from_slice(batch);
         }
     }
 
@@ -138,9 +152,7 @@ impl SeriesStream {
             return false;
         }
         let from = self.handed();
-        for series in &all[from..] {
-            self.hand(series);
-        }
+        self.hand(&all[from..]);
         let complete = self.handed() == all.len();
         if complete {
             // Dropping the sender ends the writer's list.
@@ -153,20 +165,39 @@ impl SeriesStream {
     }
 }
 
+impl Drop for SeriesStream {
+    /// A stream dropped before it finished (a reader that failed or panicked) is abandoned,
+    /// so that the writer can only ever see the end of its list after [`SeriesStream::finish`].
+    fn drop(&mut self) {
+        if self.state().to_writer.is_some() {
+            self.abandon();
+        }
+    }
+}
+
 impl SeriesReceiver {
     /// The next series, waiting for the reader.
     pub(crate) fn next(&self) -> Next {
-        let got = self
+        let mut batches = self
             .from_reader
             .lock()
-            .unwrap_or_else(PoisonError::into_inner)
-            .recv();
+            .unwrap_or_else(PoisonError::into_inner);
+        let got = match batches.current.next() {
+            Some(series) => Some(series),
+            None => match batches.channel.recv() {
+                Ok(batch) => {
+                    batches.current = batch.into_iter();
+                    batches.current.next()
+                }
+                Err(_) => None,
+            },
+        };
         if self.abandoned.load(Ordering::Acquire) {
             return Next::Abandoned;
         }
         match got {
-            Ok(series) => Next::Series(series),
-            Err(_) => Next::End,
+            Some(series) => Next::Series(series),
+            None => Next::End,
         }
     }
 }
@@ -197,8 +228,12 @@ mod tests {
     #[test]
     fn handed_series_that_did_not_change_finish_the_list() {
         let (stream, rx) = SeriesStream::new();
-        let all = vec![series("S1", "P1", 3), series("S2", "P1", 2), series("S1", "P2", 1)];
-        stream.hand(&all[0]);
+        let all = vec![
+            series("S1", "P1", 3),
+            series("S2", "P1", 2),
+            series("S1", "P2", 1),
+        ];
+        stream.hand(&all[..1]);
         assert_eq!(stream.handed(), 1);
         assert!(stream.finish(&all));
         let (got, ended) = drain(&rx);
@@ -211,13 +246,16 @@ mod tests {
     fn a_handed_series_that_grew_afterwards_abandons_the_stream() {
         let (stream, rx) = SeriesStream::new();
         let mut all = vec![series("S1", "P1", 3), series("S2", "P1", 2)];
-        stream.hand(&all[0]);
+        stream.hand(&all[..1]);
         // A sample after the hand-off copies the columns (they are shared with the writer).
         all[0].push(0.5, 0.5, None);
         assert!(!stream.finish(&all));
         assert!(stream.is_abandoned());
         let (got, ended) = drain(&rx);
-        assert!(!ended, "the writer must learn that its list is not the project");
+        assert!(
+            !ended,
+            "the writer must learn that its list is not the project"
+        );
         assert!(got.len() <= 1);
     }
 
@@ -225,13 +263,13 @@ mod tests {
     fn handed_series_out_of_place_or_missing_abandon_the_stream() {
         let all = vec![series("S1", "P1", 3), series("S2", "P1", 2)];
         let (stream, rx) = SeriesStream::new();
-        stream.hand(&all[1]);
+        stream.hand(&all[1..2]);
         assert!(!stream.finish(&all));
         assert!(!drain(&rx).1);
 
         let (stream, rx) = SeriesStream::new();
-        stream.hand(&all[0]);
-        stream.hand(&all[1]);
+        stream.hand(&all[..1]);
+        stream.hand(&all[1..2]);
         assert!(!stream.finish(&all[..1]));
         assert!(!drain(&rx).1);
 
@@ -241,12 +279,21 @@ mod tests {
     }
 
     #[test]
+    fn a_stream_dropped_before_it_finished_is_abandoned() {
+        let all = vec![series("S1", "P1", 3)];
+        let (stream, rx) = SeriesStream::new();
+        stream.hand(&all);
+        drop(stream);
+        assert!(!drain(&rx).1, "a dropped stream must not end the list");
+    }
+
+    #[test]
     fn an_abandoned_stream_stays_abandoned() {
         let all = vec![series("S1", "P1", 3)];
         let (stream, rx) = SeriesStream::new();
-        stream.hand(&all[0]);
+        stream.hand(&all[..1]);
         stream.abandon();
-        stream.hand(&all[0]);
+        stream.hand(&all[..1]);
         assert_eq!(stream.handed(), 0);
         assert!(!stream.finish(&all));
         assert!(!drain(&rx).1);

@@ -8,13 +8,14 @@
 //! `fsync` still took 0.17–0.21 s, since it is the device's cache flush that costs, and that
 //! comes only with a sync.
 //!
-//! So every [`CHUNK_BYTES`] written, a helper thread is asked to `fdatasync` the file (asks
+//! So every [`CHUNK_BYTES`] (8 MB) written, a helper thread is asked to `fdatasync` the file (asks
 //! that come while it is syncing are merged into one). Each sync writes and flushes only what
 //! came since the last, while the writer goes on producing the rest; the caller's final
 //! `fsync` then waits for the tail alone. Measured with a writer producing 216 MB over
 //! 0.68 s (the pace of an import writing as it reads): the final `fsync` took 15 ms with the
 //! helper, 0.27 s without. Durability is unchanged: the caller's `fsync` still decides when the
-//! file is safe, and a failed early sync only leaves the work to it.
+//! file is safe, and a failed early sync only leaves the work to it. This was measured on
+//! Linux, and only there is the helper used; elsewhere this is a plain writer.
 
 use std::fs::File;
 use std::io::Write;
@@ -22,7 +23,7 @@ use std::sync::mpsc::{Sender, channel};
 use std::thread::JoinHandle;
 
 /// Bytes written between two sync requests.
-pub(crate) const CHUNK_BYTES: u64 = 16 << 20;
+pub(crate) const CHUNK_BYTES: u64 = 8 << 20;
 
 /// Writes to a file, having it synced every [`CHUNK_BYTES`] by a helper (module docs).
 pub(crate) struct Writeback<'a> {
@@ -30,6 +31,8 @@ pub(crate) struct Writeback<'a> {
     written: u64,
     requested: u64,
     syncer: Option<Syncer>,
+    /// No helper could be started: the final `fsync` does all the work.
+    no_helper: bool,
 }
 
 /// The helper thread and the way to ask it for a sync.
@@ -76,20 +79,28 @@ impl<'a> Writeback<'a> {
             written: 0,
             requested: 0,
             syncer: None,
+            // Measured on Linux only: elsewhere (on macOS `sync_data` is a full flush of the
+            // device's cache) the writer stays plain, as before.
+            no_helper: !cfg!(target_os = "linux"),
         }
     }
 
     /// Asks for a sync of everything written so far.
     fn request(&mut self) {
+        self.requested = self.written;
+        if self.no_helper {
+            return;
+        }
         if self.syncer.is_none() {
             self.syncer = Syncer::start(self.file);
+            self.no_helper = self.syncer.is_none();
         }
         if let Some(s) = &self.syncer
             && s.ask.send(()).is_err()
         {
             self.syncer = None;
+            self.no_helper = true;
         }
-        self.requested = self.written;
     }
 
     /// Waits for the helper to finish (the caller's `fsync` follows); the number of syncs it
@@ -140,7 +151,11 @@ mod tests {
             assert_eq!(w.get_ref().written, data.len() as u64);
             assert!(w.get_ref().requested >= 2 * CHUNK_BYTES);
             let syncs = w.get_mut().finish();
-            assert!((1..=3).contains(&syncs), "{syncs} syncs");
+            if cfg!(target_os = "linux") {
+                assert!((1..=3).contains(&syncs), "{syncs} syncs");
+            } else {
+                assert_eq!(syncs, 0);
+            }
         }
         file.rewind().unwrap();
         let mut back = Vec::new();

@@ -118,7 +118,8 @@ impl Project {
             }
             p.check()?;
         }
-        for series in &self.samples {
+        let plain = plainly_valid_all(&self.samples);
+        for (series, plain) in self.samples.iter().zip(plain) {
             if !sensor_ids.contains(series.sensor.as_str()) {
                 return Err(ModelError::UnknownSensor(series.sensor.clone()));
             }
@@ -138,7 +139,7 @@ impl Project {
                     "time list must be empty or as long as the samples".into()
                 ));
             }
-            if plainly_valid(series) {
+            if plain {
                 continue;
             }
             let all = series
@@ -203,6 +204,43 @@ impl Project {
     }
 }
 
+/// [`plainly_valid`] of each series (false too when its angle columns differ in length); for
+/// a large project on two threads, each with half the samples, as this is most of the time a
+/// save takes to check it. A false only sends the series to the detailed checks.
+fn plainly_valid_all(samples: &[SampleSeries]) -> Vec<bool> {
+    /// Below this many samples one thread is quicker.
+    const IN_PARALLEL_FROM: usize = 1 << 20;
+    let count: usize = samples.iter().map(SampleSeries::len).sum();
+    let check = |all: &[SampleSeries]| -> Vec<bool> {
+        all.iter()
+            .map(|s| s.elevation_rad().len() == s.azimuth_rad().len() && plainly_valid(s))
+            .collect()
+    };
+    if count < IN_PARALLEL_FROM || samples.len() < 2 {
+        return check(samples);
+    }
+    // Where half the samples are.
+    let mut seen = 0;
+    let half = samples
+        .iter()
+        .position(|s| {
+            seen += s.len();
+            seen >= count / 2
+        })
+        .map_or(samples.len() / 2, |k| k + 1);
+    let (first, second) = samples.split_at(half);
+    std::thread::scope(|scope| {
+        let helper = std::thread::Builder::new().spawn_scoped(scope, || check(second));
+        let mut plain = check(first);
+        match helper.map(|h| h.join()) {
+            Ok(Ok(rest)) => plain.extend(rest),
+            // No helper (the system refused a thread), or one that could not finish.
+            _ => plain.extend(check(second)),
+        }
+        plain
+    })
+}
+
 /// True when every sample of `series` is finite and within the angle ranges that
 /// [`Project::validate`] checks (lengths are checked before): one pass without early exits,
 /// which the compiler vectorises (a comparison with NaN is false, and ±∞ is out of range).
@@ -214,7 +252,9 @@ fn plainly_valid(series: &SampleSeries) -> bool {
         .azimuth_rad()
         .iter()
         .zip(series.elevation_rad())
-        .fold(true, |ok, (az, el)| ok & (az.abs() <= AZ) & (el.abs() <= EL));
+        .fold(true, |ok, (az, el)| {
+            ok & (az.abs() <= AZ) & (el.abs() <= EL)
+        });
     let times = series
         .time_s()
         .iter()

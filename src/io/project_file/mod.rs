@@ -902,7 +902,8 @@ fn write_file(
     super::note_file_access("serialise", std::path::Path::new(name));
     out.write_all(HEADER.as_bytes())?;
     let tdoa = std::mem::take(&mut file.tdoa);
-    file.samples.clear();
+    // `to_file` leaves the sample list empty, as the head needs it.
+    debug_assert!(file.samples.is_empty());
     let head = ron_text(&file)?;
     let unexpected = || std::io::Error::other("the project's RON text is not laid out as expected");
     let head = head
@@ -1077,14 +1078,25 @@ mod tests {
         let mut big = crate::sim::large_site(20, 6, 600, 3);
         assert!(big.samples.len() >= packed::PACK_IN_PARALLEL_FROM);
         // Times in some series, none in others.
-        for (k, s) in big.samples.iter_mut().enumerate().filter(|(k, _)| k % 3 == 0) {
+        for (k, s) in big
+            .samples
+            .iter_mut()
+            .enumerate()
+            .filter(|(k, _)| k % 3 == 0)
+        {
             let n = s.len();
             s.columns_mut().time_s = (0..n).map(|j| (k * 1000 + j) as f64 * 0.01).collect();
         }
         projects.push(big.clone());
         // Ids RON must write as raw strings, with `#` runs, a newline and non-ASCII text.
         let mut odd = crate::sim::large_site(3, 2, 5, 4);
-        let names = ["S\"1", "back\\slash", "r#\"x\"#", "line\nbreak", "Ünïcode ##"];
+        let names = [
+            "S\"1",
+            "back\\slash",
+            "r#\"x\"#",
+            "line\nbreak",
+            "Ünïcode ##",
+        ];
         for (k, s) in odd.samples.iter_mut().enumerate() {
             s.sensor = names[k % names.len()].to_string();
             s.point = names[(k + 2) % names.len()].to_string();

@@ -380,6 +380,8 @@ impl PackedList<'_> {
                         }
                         Next::End => {
                             out.write_all(&text)?;
+                            // An empty stream is abandoned (`SeriesStream::finish`); `[]` keeps
+                            // the text right all the same.
                             return out.write_all(if first { b"[]" } else { b"    ]" });
                         }
                         Next::Abandoned => {
