@@ -30,36 +30,24 @@ fn aoa_csv(c: &mut Criterion) {
     });
     // The fast path without its strict line parser: every block through the general parser
     // (the reader before the strict parser was added).
+    let fast_only = |workers: usize, strict: bool| {
+        let read = read_aoa_fast_only(
+            &path,
+            &project.sensors,
+            &project.points,
+            None,
+            8 << 20,
+            workers,
+            strict,
+        );
+        black_box(read.unwrap().unwrap());
+    };
     let workers = std::thread::available_parallelism().map_or(1, |n| n.get().clamp(1, 8));
     group.bench_function("general_parser_1M", |b| {
-        b.iter(|| {
-            let read = read_aoa_fast_only(
-                &path,
-                &project.sensors,
-                &project.points,
-                None,
-                8 << 20,
-                workers,
-                false,
-            );
-            black_box(read.unwrap().unwrap());
-        })
+        b.iter(|| fast_only(workers, false))
     });
     // The strict line parser's own cost: one worker, so the time is one core's.
-    group.bench_function("strict_one_worker_1M", |b| {
-        b.iter(|| {
-            let read = read_aoa_fast_only(
-                &path,
-                &project.sensors,
-                &project.points,
-                None,
-                8 << 20,
-                1,
-                true,
-            );
-            black_box(read.unwrap().unwrap());
-        })
-    });
+    group.bench_function("strict_one_worker_1M", |b| b.iter(|| fast_only(1, true)));
     group.bench_function("baseline_reference_1M", |b| {
         b.iter(|| {
             black_box(reference::read_aoa(&path, &project.sensors, &project.points, None).unwrap());

@@ -64,6 +64,19 @@ fn streamed(dir: &TempDir, name: &str, block: usize) -> (Vec<u8>, Imported, Opti
     (std::fs::read(&out).unwrap(), imported, early)
 }
 
+/// Imports `dir`'s site both ways with small blocks and checks that the files are the same
+/// and no temporary was left; both imports and how many series went early.
+fn compare(dir: &TempDir) -> (Imported, Imported, Option<usize>) {
+    let (expected, ordinary_import) = ordinary(dir, "site");
+    let (bytes, imported, early) = streamed(dir, "site", BLOCK);
+    assert!(
+        bytes == expected,
+        "the streamed file differs from the ordinary save"
+    );
+    assert_no_temporaries(dir);
+    (ordinary_import, imported, early)
+}
+
 /// Only the expected files are in the directory (no temporary left behind).
 fn assert_no_temporaries(dir: &TempDir) {
     for entry in std::fs::read_dir(&dir.0).unwrap() {
@@ -162,13 +175,10 @@ fn a_file_grouped_by_point_with_sensors_interleaved_is_streamed_too() {
         }
         lines
     });
-    let (expected, _) = ordinary(&dir, "site");
-    let (bytes, imported, early) = streamed(&dir, "site", BLOCK);
+    let (_, imported, early) = compare(&dir);
     // A point's series complete together, once a block has passed after its visit.
     let series = imported.project.samples.len();
     assert!(early.unwrap() > series / 2, "{early:?} of {series}");
-    assert!(bytes == expected);
-    assert_no_temporaries(&dir);
 }
 
 #[test]
@@ -182,12 +192,9 @@ fn a_series_that_comes_back_later_falls_back_to_the_ordinary_save() {
         lines.extend(back);
         lines
     });
-    let (expected, ordinary_import) = ordinary(&dir, "site");
-    let (bytes, imported, early) = streamed(&dir, "site", BLOCK);
+    let (ordinary_import, imported, early) = compare(&dir);
     assert_eq!(early, None, "the early write must have been abandoned");
-    assert!(bytes == expected);
     assert_eq!(imported.project, ordinary_import.project);
-    assert_no_temporaries(&dir);
 }
 
 #[test]
@@ -205,11 +212,8 @@ fn a_file_the_fast_path_gives_up_on_late_is_read_exactly_and_saved_the_ordinary_
         fields[0], fields[1], fields[2], fields[3]
     );
     std::fs::write(&aoa, lines.join("\n") + "\n").unwrap();
-    let (expected, _) = ordinary(&dir, "site");
-    let (bytes, _, early) = streamed(&dir, "site", BLOCK);
+    let (_, _, early) = compare(&dir);
     assert_eq!(early, None);
-    assert!(bytes == expected);
-    assert_no_temporaries(&dir);
 }
 
 #[test]

@@ -682,10 +682,8 @@ pub fn import_site_to_file_tuned(
             w
         });
         let early = stream.handed();
+        // A failed `finish` abandons the stream; so does dropping it unfinished (a failed read).
         let complete = read.is_ok() && stream.finish(&project.samples);
-        if !complete {
-            stream.abandon();
-        }
         drop(stream);
         // What saving refuses is refused here too, while the writer finishes.
         let read = read.and_then(|w| super::check_savable(out, &project).map(|()| w));
