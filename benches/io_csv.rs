@@ -9,10 +9,14 @@
 //!   its strict line parser turned off (every block through the general parser, as before
 //!   the strict one was added), and `aoa_csv/strict_one_worker_1M`: the fast path with one
 //!   worker (the strict parser's cost on one core).
+//! * `decimal/parse_plain_1M` — the sample reader's number parser (`io::parse_plain`) on the
+//!   1 000 000 angles of a 500 000-line `aoa.csv`, each number read from where the one before
+//!   ended (as the reader does), next to `decimal/baseline_fast_float2_1M`:
+//!   `fast_float2::parse_partial`, which it used before, on the same numbers in the same run.
 
 use std::hint::black_box;
 
-use boresight::io::{read_aoa, read_aoa_fast_only, reference, write_site_csv};
+use boresight::io::{parse_plain, read_aoa, read_aoa_fast_only, reference, write_site_csv};
 use boresight::sim::large_site;
 use criterion::{Criterion, criterion_group, criterion_main};
 
@@ -56,5 +60,48 @@ fn aoa_csv(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, aoa_csv);
+/// Reads the two angles of every line of `text` (after the header) with `parse`, each number
+/// starting where the one before ended, as the sample reader does: the ids are skipped to the
+/// second comma, the elevation starts after the azimuth's comma, the next line after the
+/// elevation's end.
+fn read_angles(text: &[u8], parse: impl Fn(&[u8], usize) -> Option<(f64, usize)>) -> f64 {
+    let mut i = memchr::memchr(b'\n', text).unwrap() + 1;
+    let mut sum = 0.0;
+    while i < text.len() {
+        let first = i + memchr::memchr(b',', &text[i..]).unwrap() + 1;
+        let second = first + memchr::memchr(b',', &text[first..]).unwrap() + 1;
+        let (azimuth, end) = parse(text, second).unwrap();
+        let (elevation, end) = parse(text, end + 1).unwrap();
+        sum += azimuth + elevation;
+        i = end + 1;
+    }
+    sum
+}
+
+fn decimal(c: &mut Criterion) {
+    let project = large_site(50, 10, 1000, 3);
+    let dir = tempfile::tempdir().unwrap();
+    write_site_csv(&project, dir.path()).unwrap();
+    let text = std::fs::read(dir.path().join("aoa.csv")).unwrap();
+    let fast_float2 = |bytes: &[u8], at: usize| {
+        let (v, len) = fast_float2::parse_partial::<f64, _>(&bytes[at..]).ok()?;
+        Some((v, at + len))
+    };
+    // Both read the same numbers to the same sum.
+    assert_eq!(
+        read_angles(&text, parse_plain).to_bits(),
+        read_angles(&text, fast_float2).to_bits()
+    );
+    let mut group = c.benchmark_group("decimal");
+    group.sample_size(20);
+    group.bench_function("parse_plain_1M", |b| {
+        b.iter(|| black_box(read_angles(&text, parse_plain)))
+    });
+    group.bench_function("baseline_fast_float2_1M", |b| {
+        b.iter(|| black_box(read_angles(&text, fast_float2)))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, aoa_csv, decimal);
 criterion_main!(benches);

@@ -565,14 +565,13 @@ fn plain_id(raw: &[u8]) -> Option<&str> {
     std::str::from_utf8(raw).ok().map(trimmed)
 }
 
-/// A number written plainly at `bytes[i..]`, and where it ends: `fast_float2::parse_partial`
+/// A number written plainly at `bytes[i..]`, and where it ends: [`super::decimal::parse_plain`]
+/// reads the commonest shape itself and the rest with `fast_float2::parse_partial`, which
 /// reads the grammar of `f64::from_str` and rounds correctly as it does, so a number that is
 /// the whole field is the same `f64`, bit for bit, as the exact reader's (tested below).
+#[inline(always)]
 fn plain_number(bytes: &[u8], i: usize) -> Option<(f64, usize)> {
-    match fast_float2::parse_partial::<f64, _>(bytes.get(i..)?) {
-        Ok((v, len)) if len > 0 => Some((v, i + len)),
-        _ => None,
-    }
+    super::decimal::parse_plain(bytes, i)
 }
 
 /// The strict line parser, for files whose every column is the sensor, the point, an angle or

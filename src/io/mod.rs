@@ -6,6 +6,7 @@ mod aoa;
 mod aoa_fast;
 mod atomic;
 mod csv;
+mod decimal;
 mod error;
 mod file_access;
 mod import;
@@ -24,6 +25,9 @@ mod writeback;
 
 pub use atomic::{Staged, commit_all, stage, stage_with, write_atomic};
 pub use csv::{CsvField, CsvRecord, CsvTable, csv_field, parse_csv, parse_csv_bytes};
+/// The sample reader's number parser, for the `io_csv` benchmark.
+#[doc(hidden)]
+pub use decimal::parse_plain;
 pub use error::{IoError, Located, Warning};
 pub use file_access::{
     mark_ui_thread, note as note_file_access, read_text, take_ui_thread_accesses,
