@@ -55,14 +55,18 @@ const POW10: [u64; 9] = [
     100_000_000,
 ];
 
-/// `T_k` for `k = 1..=18` as (high word, low word): `⌊2^(z+127) / 5^k⌋ + 1`, `z` the bit
-/// length of `5^k` (see the module docs). The quotient is computed as two 64-bit digits:
-/// `2^(z+63) / 5^k`, then the remainder times `2^64` over `5^k`.
-const FIVE_TO_MINUS_K: [(u64, u64); 18] = {
-    let mut table = [(0u64, 0u64); 18];
+/// Fraction lengths the tables below cover: three words of digits (only 1..=18 are used; the
+/// size lets the compiler see that a sum of three word counts is always in bounds).
+const LENGTHS: usize = 25;
+
+/// `T_k` for `k = 1..LENGTHS` as (high word, low word): `⌊2^(z+127) / 5^k⌋ + 1`, `z` the bit
+/// length of `5^k` (see the module docs); entry 0 is unused. The quotient is computed as two
+/// 64-bit digits: `2^(z+63) / 5^k`, then the remainder times `2^64` over `5^k`.
+const FIVE_TO_MINUS_K: [(u64, u64); LENGTHS] = {
+    let mut table = [(0u64, 0u64); LENGTHS];
     let mut k = 1;
     let mut five_k: u64 = 1;
-    while k <= 18 {
+    while k < LENGTHS {
         five_k *= 5;
         let z = 64 - five_k.leading_zeros();
         let dividend = 1u128 << (z + 63);
@@ -70,7 +74,19 @@ const FIVE_TO_MINUS_K: [(u64, u64); 18] = {
         let high = dividend / divisor;
         let low = ((dividend % divisor) << 64) / divisor;
         let t = ((high << 64) | low) + 1;
-        table[k - 1] = ((t >> 64) as u64, t as u64);
+        table[k] = ((t >> 64) as u64, t as u64);
+        k += 1;
+    }
+    table
+};
+
+/// The biased binary exponent of `2^63 · 10^-k` (before the product's top bit and `w`'s
+/// leading zeros): `⌊−k · log2 10⌋ + 63 + 1023`, with `log2 10` as `217 706 / 2^16`.
+const EXPONENT_OF_TEN_TO_MINUS_K: [i32; LENGTHS] = {
+    let mut table = [0i32; LENGTHS];
+    let mut k = 0;
+    while k < LENGTHS {
+        table[k] = ((-(k as i32) * (152_170 + 65_536)) >> 16) + 63 + 1023;
         k += 1;
     }
     table
@@ -171,10 +187,10 @@ fn fast(window: &[u8; WINDOW]) -> Option<(f64, usize)> {
     if fraction_len == 0 || int_len + fraction_len > 19 {
         return None;
     }
+    // Each count stopped at a byte that is not a digit (three full words, 24 digits, were
+    // refused above), so the number ends here unless an exponent follows.
     let end = fraction + fraction_len;
-    // Twenty-four digits fill all three words: the byte after them must not be a digit either
-    // (more than 19 digits were refused above, so this is only a guard).
-    if window[end] | 0x20 == b'e' || window[end].is_ascii_digit() {
+    if window[end] | 0x20 == b'e' {
         return None;
     }
     let w = ((int * POW10[first_len] + digits_value(first, first_len)) * POW10[second_len]
@@ -189,16 +205,16 @@ fn fast(window: &[u8; WINDOW]) -> Option<(f64, usize)> {
     Some((with_sign(value), end))
 }
 
-/// `w · 10^-k` rounded to the nearest double, ties to even, for `w > 0` and `1 ≤ k ≤ 18`.
+/// `w · 10^-k` rounded to the nearest double, ties to even, for `w > 0` and `1 ≤ k ≤ 18`
+/// (`k < LENGTHS` keeps the tables in bounds; above 18 the result would not be exact).
 #[inline(always)]
 fn eisel_lemire(w: u64, k: usize) -> f64 {
     const EXPLICIT_BITS: i32 = 52;
     // The product's bits below the significand and its rounding bit.
     const BELOW: u64 = u64::MAX >> (EXPLICIT_BITS + 3);
-    let q = -(k as i32);
     let leading_zeros = w.leading_zeros();
     let w = w << leading_zeros;
-    let (t_high, t_low) = FIVE_TO_MINUS_K[k - 1];
+    let (t_high, t_low) = FIVE_TO_MINUS_K[k];
     let product = u128::from(w) * u128::from(t_high);
     let (mut low, mut high) = (product as u64, (product >> 64) as u64);
     if high & BELOW == BELOW {
@@ -211,10 +227,9 @@ fn eisel_lemire(w: u64, k: usize) -> f64 {
     let top_bit = (high >> 63) as i32;
     let shift = top_bit + 64 - EXPLICIT_BITS - 3;
     let mut significand = high >> shift;
-    let mut exponent =
-        ((q * (152_170 + 65_536)) >> 16) + 63 + top_bit - leading_zeros as i32 + 1023;
+    let mut exponent = EXPONENT_OF_TEN_TO_MINUS_K[k] + top_bit - leading_zeros as i32;
     // An exact tie (only possible for small k): round to even rather than up.
-    if low <= 1 && q >= -4 && significand & 3 == 1 && (significand << shift) == high {
+    if low <= 1 && k <= 4 && significand & 3 == 1 && (significand << shift) == high {
         significand &= !1;
     }
     significand += significand & 1;
@@ -229,7 +244,7 @@ fn eisel_lemire(w: u64, k: usize) -> f64 {
 
 #[cfg(test)]
 mod tests {
-    use super::{FIVE_TO_MINUS_K, WINDOW, fast, parse_plain};
+    use super::{EXPONENT_OF_TEN_TO_MINUS_K, FIVE_TO_MINUS_K, WINDOW, fast, parse_plain};
 
     /// What `parse_plain` must give: `fast_float2`'s reading, which `str::parse` confirms.
     fn expected(bytes: &[u8]) -> Option<(f64, usize)> {
@@ -278,23 +293,33 @@ mod tests {
     fn the_table_holds_five_to_minus_k_rounded_up_in_128_bits() {
         // 1/5 = 0.00110011…b and 1/25 = 0.0000101000111101…b, and 5^-16's and 5^-18's known digits.
         assert_eq!(
-            FIVE_TO_MINUS_K[0],
+            FIVE_TO_MINUS_K[1],
             (0xcccc_cccc_cccc_cccc, 0xcccc_cccc_cccc_cccd)
         );
         assert_eq!(
-            FIVE_TO_MINUS_K[1],
+            FIVE_TO_MINUS_K[2],
             (0xa3d7_0a3d_70a3_d70a, 0x3d70_a3d7_0a3d_70a4)
         );
         assert_eq!(
-            FIVE_TO_MINUS_K[15],
+            FIVE_TO_MINUS_K[16],
             (0xe695_94be_c44d_e15b, 0x4c2e_be68_7989_a9b4)
         );
         assert_eq!(
-            FIVE_TO_MINUS_K[17],
+            FIVE_TO_MINUS_K[18],
             (0x9392_ee8e_921d_5d07, 0x3aff_322e_6243_9fd0)
         );
-        for (i, &(high, _)) in FIVE_TO_MINUS_K.iter().enumerate() {
+        for (i, &(high, _)) in FIVE_TO_MINUS_K.iter().enumerate().skip(1) {
             assert!(high >> 63 == 1, "entry {i} is not normalised");
+        }
+        // 10^-k lies in [2^(e-1023), 2^(e-1022)) with e the table's exponent less 63, to
+        // within one (the top bit of the product decides).
+        for k in 1..19 {
+            let e = EXPONENT_OF_TEN_TO_MINUS_K[k] - 63 - 1023;
+            let lg = -(k as f64) * 10f64.log2();
+            assert!(
+                (lg - f64::from(e)).abs() <= 1.0,
+                "k = {k}: {e} against {lg}"
+            );
         }
     }
 
