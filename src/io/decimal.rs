@@ -313,8 +313,13 @@ mod tests {
         }
         // 10^-k lies in [2^(e-1023), 2^(e-1022)) with e the table's exponent less 63, to
         // within one (the top bit of the product decides).
-        for k in 1..19 {
-            let e = EXPONENT_OF_TEN_TO_MINUS_K[k] - 63 - 1023;
+        for (k, &biased) in EXPONENT_OF_TEN_TO_MINUS_K
+            .iter()
+            .enumerate()
+            .take(19)
+            .skip(1)
+        {
+            let e = biased - 63 - 1023;
             let lg = -(k as f64) * 10f64.log2();
             assert!(
                 (lg - f64::from(e)).abs() <= 1.0,
