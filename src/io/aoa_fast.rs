@@ -1220,10 +1220,11 @@ mod tests {
             .map(f64::to_bits)
     }
 
-    /// What the strict parser makes of the field `text` followed by a comma: a value only
-    /// when the number is the whole field.
+    /// What the strict parser makes of the field `text` followed by a comma (and the rest of
+    /// a line, so that a short number is read by the fast path): a value only when the number
+    /// is the whole field.
     fn strict(text: &str) -> Option<u64> {
-        let bytes = format!("{text},");
+        let bytes = format!("{text},-12.248077323636938,S001,S001-P01,1.5,2.5\n");
         match plain_number(bytes.as_bytes(), 0) {
             Some((v, end)) if end == text.len() && v.is_finite() => Some(v.to_bits()),
             _ => None,

@@ -3,9 +3,9 @@
 //! Nearly every number in an `aoa.csv` is an angle as Rust, Python or a vendor tool prints a
 //! double: an optional `-`, one to three integer digits, a point and up to eighteen fraction
 //! digits, seventeen significant digits in all. [`parse_plain`] reads that shape without a
-//! loop per digit and without data-dependent branches, and hands every other shape (more
-//! digits, an exponent, `inf`, `.5`, the last bytes of a buffer) to `fast_float2`, so the
-//! value and the length read are always `fast_float2::parse_partial`'s.
+//! loop or a branch per digit, and hands every other shape (more digits, an exponent, `inf`,
+//! `.5`, a number starting fewer than [`WINDOW`] bytes from the buffer's end) to
+//! `fast_float2`, so the value and the length read are always `fast_float2::parse_partial`'s.
 //!
 //! ## The shape and its value
 //! The fast path takes `[-]I.F` or `[-]I` with `I` 1–7 digits, `F` 1–18 digits and at most
@@ -19,24 +19,29 @@
 //! on the whole word, carries and borrows only move towards later bytes, so the lowest
 //! flagged byte is exactly the first non-digit, and the number of leading digits is
 //! `trailing_zeros / 8`. The first `n` digits become their value by shifting the word left by
-//! `8·(8 − n)` bits (the dropped bytes leave zeros in front) and three multiply–adds: pairs
-//! `10·a + b`, fours `100·ab + cd`, then `10⁴·abcd + efgh`.
+//! `8·(8 − n)` bits (the dropped bytes leave zeros in front), then one multiply–add makes the
+//! four pairs `10·a + b` and two more give `10⁶·p₀ + 10⁴·p₁ + 10²·p₂ + p₃`.
 //!
 //! ## Rounding `w · 10^-k` to the nearest double (Eisel–Lemire)
 //! `10^-k = 5^-k · 2^-k`, and `5^-k` is held as the 128-bit integer
 //! `T_k = ⌊2^(z+127) / 5^k⌋ + 1`, with `z` the bit length of `5^k`, so `T_k ∈ [2^127, 2^128)`.
-//! With `w` shifted left until its top bit is set, the high word of `w · T_k` (using the low
-//! word of `T_k` only when the product's low 9 bits are all ones) holds the significand's 53
-//! bits, one rounding bit and the bits below it. The significand is rounded half up on that
-//! bit, and a product whose remainder is at most 1 for `k ≤ 4` is an exact tie, rounded to
-//! even instead. For exponents from −27 up, this truncated product always decides the
-//! rounding correctly (D. Lemire, "Number parsing at a gigabyte per second", 2021), so the
-//! fast path needs no slower fallback of its own. The binary exponent is
+//! With `w` shifted left until its top bit is set, the high word of `w · T_k` (adding in the
+//! product with the low word of `T_k` only when the high word's low 9 bits are all ones)
+//! holds the significand's 53 bits, one rounding bit and the bits below it, and the
+//! significand is rounded half up on that bit. For exponents from −27 up, this truncated
+//! product always decides the rounding correctly (D. Lemire, "Number parsing at a gigabyte
+//! per second", 2021), so the fast path needs no slower fallback of its own. Half up is
+//! ties to even here because no value of the fast path is a tie: a double's midpoint
+//! `(2a + 1) · 2^(p−53)` in `[2^p, 2^(p+1))` equals `w · 10^-k` only if `2^(k+p−53)` is a
+//! whole number, so `p ≥ 53 − k ≥ 35`, while the fast path's values are below `10^7 < 2^24`.
+//! The binary exponent is
 //! `⌊−k · log2 10⌋ + 63 + (top bit) − (leading zeros of w) + 1023`, with the logarithm as the
 //! fixed-point product `(−k · 217 706) >> 16`.
 
-/// Bytes the fast path reads from where the number starts (the words it loads, with room).
-const WINDOW: usize = 40;
+/// Bytes the fast path may read from where the number starts: the sign, then words at the
+/// integer (`start ≤ 1`) and at the fraction (`fraction ≤ 1 + 7 + 1`, words up to
+/// `fraction + 24 = 33`).
+const WINDOW: usize = 33;
 /// 0x01 in every byte.
 const ONES: u64 = 0x0101_0101_0101_0101;
 /// The high bit of every byte.
@@ -205,8 +210,9 @@ fn fast(window: &[u8; WINDOW]) -> Option<(f64, usize)> {
     Some((with_sign(value), end))
 }
 
-/// `w · 10^-k` rounded to the nearest double, ties to even, for `w > 0` and `1 ≤ k ≤ 18`
-/// (`k < LENGTHS` keeps the tables in bounds; above 18 the result would not be exact).
+/// `w · 10^-k` rounded to the nearest double for `w > 0`, `1 ≤ k ≤ 18` (the most a fraction of
+/// the fast path has: 19 digits with at least one before the point; `k < LENGTHS` keeps the
+/// tables in bounds) and `w · 10^-k < 2^35`, below which no such value is a tie (module docs).
 #[inline(always)]
 fn eisel_lemire(w: u64, k: usize) -> f64 {
     const EXPLICIT_BITS: i32 = 52;
@@ -228,10 +234,6 @@ fn eisel_lemire(w: u64, k: usize) -> f64 {
     let shift = top_bit + 64 - EXPLICIT_BITS - 3;
     let mut significand = high >> shift;
     let mut exponent = EXPONENT_OF_TEN_TO_MINUS_K[k] + top_bit - leading_zeros as i32;
-    // An exact tie (only possible for small k): round to even rather than up.
-    if low <= 1 && k <= 4 && significand & 3 == 1 && (significand << shift) == high {
-        significand &= !1;
-    }
     significand += significand & 1;
     significand >>= 1;
     if significand >= 2 << EXPLICIT_BITS {
@@ -311,8 +313,8 @@ mod tests {
         for (i, &(high, _)) in FIVE_TO_MINUS_K.iter().enumerate().skip(1) {
             assert!(high >> 63 == 1, "entry {i} is not normalised");
         }
-        // 10^-k lies in [2^(e-1023), 2^(e-1022)) with e the table's exponent less 63, to
-        // within one (the top bit of the product decides).
+        // The table less 63 and the bias is ⌊log2 10^-k⌋ (no −k·log2 10 for k ≤ 18 is within
+        // 0.05 of a whole number, so the floating-point logarithm decides it safely).
         for (k, &biased) in EXPONENT_OF_TEN_TO_MINUS_K
             .iter()
             .enumerate()
@@ -321,10 +323,7 @@ mod tests {
         {
             let e = biased - 63 - 1023;
             let lg = -(k as f64) * 10f64.log2();
-            assert!(
-                (lg - f64::from(e)).abs() <= 1.0,
-                "k = {k}: {e} against {lg}"
-            );
+            assert_eq!(f64::from(e), lg.floor(), "k = {k}");
         }
     }
 
@@ -412,6 +411,21 @@ mod tests {
         ] {
             check(text);
         }
+        // The carry into the next power of two, and short ones, on the fast path itself (the
+        // ties above have eight or more integer digits and go to the general reader: the
+        // fast path's values are too small to be ties, see the module docs).
+        for text in [
+            "9.9999999999999999",
+            "0.99999999999999999",
+            "1.0000000000000002",
+            "0.30000000000000004",
+            "3.1415926535897931",
+            "1.7976931348623157",
+            "2.2250738585072014",
+            "9999999.999999999999",
+        ] {
+            assert!(check(text), "{text} left the fast path");
+        }
     }
 
     #[test]
@@ -459,6 +473,31 @@ mod tests {
 
     #[test]
     fn numbers_near_a_buffers_end_are_read_whole() {
+        // A window that ends exactly at the buffer's end is read by the fast path; one byte
+        // less and the general reader takes the number; both as `fast_float2` reads it.
+        let fillers: [&[u8]; 2] = [
+            b",S001,S001-P01,1.5,2.5\n,,,,,,,,,,,,,,,,,,,,,,,,,,,,,,,,,,",
+            b"\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n\n",
+        ];
+        for number in [
+            "29.146054191972652",
+            "-12.248077323636938",
+            "-0.98765432109876543",
+            "7",
+        ] {
+            for filler in fillers {
+                let mut bytes = number.as_bytes().to_vec();
+                bytes.extend_from_slice(&filler[..WINDOW - number.len()]);
+                let window: &[u8; WINDOW] = bytes.as_slice().try_into().unwrap();
+                assert!(fast(window).is_some(), "{number:?} left the fast path");
+                for cut in 0..=bytes.len() {
+                    let got = parse_plain(&bytes[..cut], 0).map(|(v, n)| (v.to_bits(), n));
+                    let want = expected(&bytes[..cut]).map(|(v, n)| (v.to_bits(), n));
+                    assert_eq!(got, want, "{number:?} cut at {cut}");
+                }
+            }
+        }
+        // Numbers in the middle of a line, cut anywhere.
         let line = b"S000,S000-P00,29.146054191972652,-12.248077323636938\n";
         for cut in 14..line.len() {
             let bytes = &line[..cut];
@@ -472,5 +511,23 @@ mod tests {
         }
         assert_eq!(parse_plain(b"12.5", 9), None);
         assert_eq!(parse_plain(b"12.5", usize::MAX), None);
+    }
+
+    #[test]
+    fn every_byte_after_a_number_ends_it_as_fast_float2_says() {
+        // After the integer and after the fraction, each of the 256 byte values: a digit
+        // extends the number, `e`/`E` may start an exponent, a point ends the fraction, and
+        // every other byte (0x2F and 0x3A next to the digits, bytes above 0x7F, CR, LF,
+        // space) ends the number.
+        for head in [&b"12"[..], b"-12.5", b"3.1415926535897931", b"0.5"] {
+            for byte in 0..=255u8 {
+                let mut bytes = head.to_vec();
+                bytes.push(byte);
+                bytes.extend_from_slice(b"5,S001,S001-P01,1.5,2.5\n0123456789012345678901");
+                let got = parse_plain(&bytes, 0).map(|(v, n)| (v.to_bits(), n));
+                let want = expected(&bytes).map(|(v, n)| (v.to_bits(), n));
+                assert_eq!(got, want, "{head:?} then byte {byte:#04x}");
+            }
+        }
     }
 }
