@@ -42,6 +42,9 @@ use crate::model::{SampleSeries, Sensor, SurveyPoint};
 
 use super::aoa::{KNOWN_COLUMNS, Layout, index_of, layout};
 use super::csv::{CsvTable, open};
+// Numbers written plainly, straight from the bytes: the same `f64`, bit for bit, as the exact
+// reader's `str::parse` of the whole field (tested below).
+use super::decimal::parse_plain;
 use super::series_stream::SeriesStream;
 use super::{IoError, Progress, Visit, Warning};
 
@@ -565,15 +568,6 @@ fn plain_id(raw: &[u8]) -> Option<&str> {
     std::str::from_utf8(raw).ok().map(trimmed)
 }
 
-/// A number written plainly at `bytes[i..]`, and where it ends: [`super::decimal::parse_plain`]
-/// reads the commonest shape itself and the rest with `fast_float2::parse_partial`, which
-/// reads the grammar of `f64::from_str` and rounds correctly as it does, so a number that is
-/// the whole field is the same `f64`, bit for bit, as the exact reader's (tested below).
-#[inline(always)]
-fn plain_number(bytes: &[u8], i: usize) -> Option<(f64, usize)> {
-    super::decimal::parse_plain(bytes, i)
-}
-
 /// The strict line parser, for files whose every column is the sensor, the point, an angle or
 /// the time. A line must be its fields separated by single commas and end in LF or CRLF (or
 /// the block's end): ids without quote or CR, numbers with no space around them, a time that is
@@ -629,10 +623,10 @@ fn parse_block_strict(
         {
             // The same pair as the line before, then two numbers: what the loop below does for
             // this line, without going through the columns.
-            let angles = plain_number(bytes, i + lead.len())
+            let angles = parse_plain(bytes, i + lead.len())
                 .filter(|(az, end)| az.is_finite() && bytes.get(*end) == Some(&b','))
                 .and_then(|(az, end)| {
-                    let (el, end) = plain_number(bytes, end + 1)?;
+                    let (el, end) = parse_plain(bytes, end + 1)?;
                     let next = after_field(bytes, end, true)?;
                     el.is_finite().then_some((az, el, next))
                 });
@@ -682,7 +676,7 @@ fn parse_block_strict(
                     // An empty time.
                     after_field(bytes, i, end_of_line)
                 }
-                Kind::Azimuth | Kind::Elevation | Kind::Time => match plain_number(bytes, i) {
+                Kind::Azimuth | Kind::Elevation | Kind::Time => match parse_plain(bytes, i) {
                     Some((v, end)) if v.is_finite() => {
                         match kind {
                             Kind::Azimuth => az = v,
@@ -966,7 +960,7 @@ fn merge(
 
 #[cfg(test)]
 mod tests {
-    use super::{Context, Kind, kinds_of, parse_block_strict, plain_number};
+    use super::{Context, Kind, kinds_of, parse_block_strict, parse_plain};
     use std::collections::HashMap;
 
     /// A context for the columns in `order` (kinds), degrees.
@@ -1225,7 +1219,7 @@ mod tests {
     /// is the whole field.
     fn strict(text: &str) -> Option<u64> {
         let bytes = format!("{text},-12.248077323636938,S001,S001-P01,1.5,2.5\n");
-        match plain_number(bytes.as_bytes(), 0) {
+        match parse_plain(bytes.as_bytes(), 0) {
             Some((v, end)) if end == text.len() && v.is_finite() => Some(v.to_bits()),
             _ => None,
         }

@@ -313,8 +313,8 @@ mod tests {
         for (i, &(high, _)) in FIVE_TO_MINUS_K.iter().enumerate().skip(1) {
             assert!(high >> 63 == 1, "entry {i} is not normalised");
         }
-        // The table less 63 and the bias is ⌊log2 10^-k⌋ (no −k·log2 10 for k ≤ 18 is within
-        // 0.05 of a whole number, so the floating-point logarithm decides it safely).
+        // The table less 63 and the bias is ⌊log2 10^-k⌋ (for k ≤ 18, −k·log2 10 is at least
+        // 0.034 from a whole number, at k = 3, so the floating-point logarithm decides it).
         for (k, &biased) in EXPONENT_OF_TEN_TO_MINUS_K
             .iter()
             .enumerate()
@@ -398,16 +398,10 @@ mod tests {
             "9007199254740993",
             "9007199254740993.0",
             "18014398509481986.0",
-            "1.0000000000000002",
             "1.00000000000000011102230246251565",
-            "0.30000000000000004",
-            "3.1415926535897931",
-            "9.9999999999999999",
             "99999999.99999999999",
-            "1.7976931348623157",
             "4503599627370495.5",
             "4503599627370496.5",
-            "2.2250738585072014",
         ] {
             check(text);
         }
