@@ -156,9 +156,7 @@ impl Project {
                 .zip(series.elevation_rad())
                 .enumerate()
             {
-                if az.abs() > std::f64::consts::PI + 1e-12
-                    || el.abs() > std::f64::consts::FRAC_PI_2 + 1e-12
-                {
+                if az.abs() > AZIMUTH_LIMIT_RAD || el.abs() > ELEVATION_LIMIT_RAD {
                     return Err(bad(format!(
                         "sample #{} ({:.3}°, {:.3}°) is outside azimuth [-180, 180] / elevation [-90, 90]",
                         i + 1,
@@ -204,6 +202,11 @@ impl Project {
     }
 }
 
+/// The largest |azimuth| a sample may have: π, with room for rounding.
+const AZIMUTH_LIMIT_RAD: f64 = std::f64::consts::PI + 1e-12;
+/// The largest |elevation| a sample may have: π/2, with room for rounding.
+const ELEVATION_LIMIT_RAD: f64 = std::f64::consts::FRAC_PI_2 + 1e-12;
+
 /// [`plainly_valid`] of each series (false too when its angle columns differ in length); for
 /// a large project on two threads, each with half the samples, as this is most of the time a
 /// save takes to check it. A false only sends the series to the detailed checks.
@@ -246,14 +249,12 @@ fn plainly_valid_all(samples: &[SampleSeries]) -> Vec<bool> {
 /// which the compiler vectorises (a comparison with NaN is false, and ±∞ is out of range).
 /// When false, the detailed checks find the first bad value.
 fn plainly_valid(series: &SampleSeries) -> bool {
-    const AZ: f64 = std::f64::consts::PI + 1e-12;
-    const EL: f64 = std::f64::consts::FRAC_PI_2 + 1e-12;
     let angles = series
         .azimuth_rad()
         .iter()
         .zip(series.elevation_rad())
         .fold(true, |ok, (az, el)| {
-            ok & (az.abs() <= AZ) & (el.abs() <= EL)
+            ok & (az.abs() <= AZIMUTH_LIMIT_RAD) & (el.abs() <= ELEVATION_LIMIT_RAD)
         });
     let times = series
         .time_s()
